@@ -1,0 +1,526 @@
+//! The `stewart` command-line tool: the engine's analyses for scripts and acceptance checks.
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use serde_json::json;
+use stewart_model::derivation::Derivation;
+use stewart_model::frf::{FrequencyGrid, FrequencyResponse};
+use stewart_model::modal::{ComplexValue, ModalAnalysis};
+use stewart_model::motor::{MotorReport, TransferFunction};
+use stewart_model::scenario::Scenario;
+use stewart_model::simulation::{EnergyTracking, Sample, SimulationSettings, Simulator};
+use stewart_model::sweep::{Spacing, Sweep};
+use stewart_model::system::DerivedOutputs;
+use stewart_model::{InputSignal, ModelError, ParamName};
+
+/// Largest input file read [bytes].
+const MAX_FILE_BYTES: u64 = 512 * 1024 * 1024;
+
+#[derive(Debug, Parser)]
+#[command(name = "stewart", version, about = "Vertical dynamics of the Stewart platform used for spacecraft docking tests (three-mass model).")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Args, Clone, Default)]
+struct ModelArgs {
+    /// A scenario JSON file (the app's "download scenario").
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Override a parameter: m1 m2 m3 [kg], k1 k2 k3 k4 [N/m], c1 [N s/m]. Repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum Format {
+    Csv,
+    Json,
+    Summary,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// The paper's derivation of k1..k4 and m1..m3, line by line, checked against the printed numbers.
+    Derive {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Use the standard inclined-strut projection instead of the paper's.
+        #[arg(long)]
+        inclined_strut: bool,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Natural frequencies, mode shapes, damping ratios, static deflection, sensitivities.
+    Modal {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time response to an input force, exact at the samples.
+    Simulate {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// step:AMP_N, impulse:IMPULSE_NS, sine:AMP_N,FREQ_HZ, chirp:AMP_N,F0_HZ,F1_HZ,DURATION_S[,log],
+        /// pulse:PEAK_N,DURATION_S, ramp:RATE_N_PER_S, none, file:PATH.csv (columns t,Fa).
+        #[arg(long, value_name = "SPEC")]
+        input: Option<String>,
+        /// End time [s] (default: the scenario's).
+        #[arg(long = "t-end", value_name = "S")]
+        t_end: Option<f64>,
+        /// Sample interval [s] (default: the scenario's).
+        #[arg(long, value_name = "S")]
+        dt: Option<f64>,
+        /// csv (one row per sample), json (arrays) or summary (finals and peaks).
+        #[arg(long, value_enum, default_value = "csv")]
+        format: Format,
+        /// Write to this file instead of standard output.
+        #[arg(long, value_name = "PATH")]
+        output: Option<PathBuf>,
+    },
+    /// Frequency response X1, X2, X3 per Fa and the base-reaction transmissibility.
+    Frf {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// [Hz]
+        #[arg(long = "f-min", value_name = "HZ")]
+        f_min: f64,
+        /// [Hz]
+        #[arg(long = "f-max", value_name = "HZ")]
+        f_max: f64,
+        /// Number of log-spaced frequencies.
+        #[arg(long, value_name = "N")]
+        points: usize,
+        /// Add this many points around each resonance (resolves the lightly damped modes).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        refine: usize,
+        /// Print JSON (default: CSV).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Sweep one parameter: natural frequencies, damping ratios, static deflection, peak receptance.
+    Sweep {
+        /// m1 m2 m3 k1 k2 k3 k4 c1
+        name: String,
+        /// First value [SI].
+        #[arg(long, allow_negative_numbers = true)]
+        from: f64,
+        /// Last value [SI].
+        #[arg(long, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of values.
+        #[arg(long)]
+        points: usize,
+        /// Logarithmic spacing.
+        #[arg(long)]
+        log: bool,
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Print JSON (default: CSV).
+        #[arg(long)]
+        json: bool,
+    },
+    /// The motor transfer function of Table III: poles, zeros, right-half-plane zeros.
+    Motor {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A URL fragment that opens the browser app on this scenario.
+    Link {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// The view to open (time, modes, frf, whatif, derive, motor, sysid).
+        #[arg(long)]
+        view: Option<String>,
+    },
+    /// Time the simulator in-process (used by the benchmark comparison script).
+    #[command(hide = true)]
+    Timing {
+        /// Number of steps.
+        #[arg(long)]
+        steps: usize,
+        /// Repetitions; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
+}
+
+/// The one error type of the CLI: printed as one line, exit status 2.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    #[error("{0}")]
+    Io(String),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                print!("{e}");
+                return ExitCode::SUCCESS;
+            }
+            let text = e.to_string();
+            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid arguments");
+            eprintln!("{}", line.trim());
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn read_file(path: &Path) -> Result<String, CliError> {
+    let meta = std::fs::metadata(path).map_err(|e| CliError::Io(format!("cannot read {}: {e}", path.display())))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(CliError::Io(format!("{} is larger than {MAX_FILE_BYTES} bytes", path.display())));
+    }
+    std::fs::read_to_string(path).map_err(|e| CliError::Io(format!("cannot read {}: {e}", path.display())))
+}
+
+fn load_scenario(args: &ModelArgs) -> Result<Scenario, CliError> {
+    let mut scenario = match &args.scenario {
+        Some(path) => Scenario::from_json(&read_file(path)?)
+            .map_err(|e| CliError::Io(format!("{}: {e}", path.display())))?,
+        None => Scenario::default(),
+    };
+    for item in &args.set {
+        let Some((name, value)) = item.split_once('=') else {
+            return Err(CliError::Io(format!("--set '{item}' must look like NAME=VALUE, e.g. k4=60000")));
+        };
+        let name = ParamName::parse(name)?;
+        let value = stewart_model::input::parse_number(value).ok_or_else(|| {
+            ModelError::out_of_range(name.as_str(), f64::NAN, name.allowed())
+        })?;
+        scenario.parameters = scenario.parameters.with(name, value)?;
+    }
+    scenario.parameters.validate()?;
+    Ok(scenario)
+}
+
+fn print_json(value: &serde_json::Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| CliError::Io(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
+
+fn run(command: Command) -> Result<(), CliError> {
+    match command {
+        Command::Derive {
+            model,
+            inclined_strut,
+            json,
+        } => {
+            let scenario = load_scenario(&model)?;
+            let mut inputs = scenario.derivation;
+            if inclined_strut {
+                inputs.projection = stewart_model::derivation::Projection::InclinedStrut;
+            }
+            let d = Derivation::new(&inputs, scenario.parameters.c1_n_s_per_m)?;
+            if json {
+                print_json(&serde_json::to_value(&d).map_err(|e| CliError::Io(e.to_string()))?)
+            } else {
+                for s in &d.steps {
+                    let printed = s.printed.clone().unwrap_or_else(|| "-".to_owned());
+                    let verdict = match s.agreement {
+                        stewart_model::derivation::Agreement::Agrees => "agrees",
+                        stewart_model::derivation::Agreement::Disagrees => "DISAGREES",
+                        stewart_model::derivation::Agreement::LastDigit => "last digit off",
+                        stewart_model::derivation::Agreement::Input => "input",
+                        stewart_model::derivation::Agreement::NotPrinted => "",
+                    };
+                    println!("{:<28} {:>14.6e} {:<6} printed {:<12} {verdict}", s.symbol, s.value, s.unit, printed);
+                }
+                println!();
+                for line in &d.discrepancies {
+                    println!("! {line}");
+                }
+                Ok(())
+            }
+        }
+        Command::Modal { model, json } => {
+            let scenario = load_scenario(&model)?;
+            let m = ModalAnalysis::new(&scenario.parameters)?;
+            if json {
+                let mut v = serde_json::to_value(&m).map_err(|e| CliError::Io(e.to_string()))?;
+                v["parameters_sensitivity_order"] = json!(ParamName::ALL.map(ParamName::as_str));
+                v["descriptions"] = json!((0..3).map(|i| m.describe(i)).collect::<Vec<_>>());
+                v["c1_is_assumed"] = json!(true);
+                print_json(&v)
+            } else {
+                println!("mode  f_n [Hz]      f_d [Hz]      zeta          shape (x1, x2, x3)");
+                for i in 0..3 {
+                    let s = m.mode_shapes[i];
+                    println!(
+                        "{}     {:<13.6} {:<13.6} {:<13.6e} ({:+.4}, {:+.4}, {:+.4})  {}",
+                        i + 1,
+                        m.natural_frequencies_hz[i],
+                        m.damped_frequencies_hz[i],
+                        m.damping_ratios[i],
+                        s[0],
+                        s[1],
+                        s[2],
+                        m.describe(i)
+                    );
+                }
+                let x = m.static_deflection_m_per_n;
+                println!("static deflection per N at m1: x1 {:.6e}, x2 {:.6e}, x3 {:.6e} m/N", x[0], x[1], x[2]);
+                Ok(())
+            }
+        }
+        Command::Simulate {
+            model,
+            input,
+            t_end,
+            dt,
+            format,
+            output,
+        } => {
+            let mut scenario = load_scenario(&model)?;
+            if let Some(spec) = input {
+                scenario.input = match spec.strip_prefix("file:") {
+                    Some(path) => {
+                        let path = Path::new(path);
+                        InputSignal::from_csv(&read_file(path)?)
+                            .map_err(|e| CliError::Io(format!("{}: {e}", path.display())))?
+                    }
+                    None => InputSignal::parse_spec(&spec)?,
+                };
+            }
+            let settings = SimulationSettings {
+                t_end_s: t_end.unwrap_or(scenario.simulation.t_end_s),
+                dt_s: dt.unwrap_or(scenario.simulation.dt_s),
+            };
+            simulate(&scenario, &settings, format, output.as_deref())
+        }
+        Command::Frf {
+            model,
+            f_min,
+            f_max,
+            points,
+            refine,
+            json,
+        } => {
+            let scenario = load_scenario(&model)?;
+            let grid = if refine > 0 {
+                FrequencyGrid::Refined {
+                    f_min_hz: f_min,
+                    f_max_hz: f_max,
+                    points,
+                    per_mode: refine,
+                }
+            } else {
+                FrequencyGrid::Log {
+                    f_min_hz: f_min,
+                    f_max_hz: f_max,
+                    points,
+                }
+            };
+            let r = FrequencyResponse::on_grid(&scenario.parameters, &grid)?;
+            if json {
+                let part = |b: stewart_model::frf::Bode, unit_key: &str| {
+                    let mut o = serde_json::Map::new();
+                    o.insert(unit_key.to_owned(), json!(b.magnitude));
+                    o.insert("magnitude_db".to_owned(), json!(b.magnitude_db));
+                    o.insert("phase_deg".to_owned(), json!(b.phase_deg));
+                    serde_json::Value::Object(o)
+                };
+                print_json(&json!({
+                    "frequency_hz": r.frequency_hz,
+                    "x1": part(r.bode(0), "magnitude_m_per_n"),
+                    "x2": part(r.bode(1), "magnitude_m_per_n"),
+                    "x3": part(r.bode(2), "magnitude_m_per_n"),
+                    "transmissibility": part(r.bode_transmissibility(), "magnitude"),
+                }))
+            } else {
+                let b = [r.bode(0), r.bode(1), r.bode(2), r.bode_transmissibility()];
+                let mut out = BufWriter::new(std::io::stdout().lock());
+                let io = |e: std::io::Error| CliError::Io(e.to_string());
+                writeln!(out, "frequency_hz,x1_m_per_n,x1_phase_deg,x2_m_per_n,x2_phase_deg,x3_m_per_n,x3_phase_deg,transmissibility,transmissibility_phase_deg").map_err(io)?;
+                for k in 0..r.frequency_hz.len() {
+                    write!(out, "{}", r.frequency_hz[k]).map_err(io)?;
+                    for bi in &b {
+                        write!(out, ",{},{}", bi.magnitude[k], bi.phase_deg[k]).map_err(io)?;
+                    }
+                    writeln!(out).map_err(io)?;
+                }
+                out.flush().map_err(io)
+            }
+        }
+        Command::Sweep {
+            name,
+            from,
+            to,
+            points,
+            log,
+            model,
+            json,
+        } => {
+            let scenario = load_scenario(&model)?;
+            let name = ParamName::parse(&name)?;
+            let spacing = if log { Spacing::Logarithmic } else { Spacing::Linear };
+            let s = Sweep::new(&scenario.parameters, name, from, to, points, spacing)?;
+            if json {
+                print_json(&serde_json::to_value(&s).map_err(|e| CliError::Io(e.to_string()))?)
+            } else {
+                println!("{},f1_hz,f2_hz,f3_hz,zeta1,zeta2,zeta3,x1_static_m_per_n,x3_peak_m_per_n", name.as_str());
+                for k in 0..s.values.len() {
+                    let f = s.natural_frequencies_hz[k];
+                    let z = s.damping_ratios[k];
+                    println!(
+                        "{},{},{},{},{},{},{},{},{}",
+                        s.values[k], f[0], f[1], f[2], z[0], z[1], z[2], s.static_deflection_m_per_n[k][0], s.peak_receptance_m_per_n[k][2]
+                    );
+                }
+                Ok(())
+            }
+        }
+        Command::Motor { json } => {
+            let report = MotorReport::new(&TransferFunction::table_iii())?;
+            if json {
+                print_json(&serde_json::to_value(&report).map_err(|e| CliError::Io(e.to_string()))?)
+            } else {
+                let show = |v: &[ComplexValue]| v.iter().map(|c| format!("{:.6} {:+.6}j", c.re, c.im)).collect::<Vec<_>>().join(", ");
+                println!("poles [rad/s]: {}", show(&report.poles));
+                println!("zeros [rad/s]: {}", show(&report.zeros));
+                println!("right-half-plane zeros: {}", show(&report.right_half_plane_zeros));
+                println!("{}", report.note);
+                Ok(())
+            }
+        }
+        Command::Link { model, view } => {
+            let scenario = load_scenario(&model)?;
+            if let Some(v) = &view
+                && !v.chars().all(|c| c.is_ascii_alphanumeric())
+            {
+                return Err(CliError::Io(format!("--view '{v}' must be a name such as time, modes or frf")));
+            }
+            println!("{}", scenario.to_fragment(view.as_deref()));
+            Ok(())
+        }
+        Command::Timing { steps, repeats } => timing(steps, repeats),
+    }
+}
+
+fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
+    if steps == 0 || steps > 10_000_000 || repeats == 0 || repeats > 1000 {
+        return Err(CliError::Io("--steps must be 1..=1e7 and --repeats 1..=1000".to_owned()));
+    }
+    let scenario = Scenario::default();
+    #[allow(clippy::cast_precision_loss)]
+    let settings = SimulationSettings {
+        t_end_s: steps as f64 * 1e-5,
+        dt_s: 1e-5,
+    };
+    let input = InputSignal::Step { amplitude_n: 1000.0 };
+    let mut times = Vec::with_capacity(repeats);
+    let mut checksum = 0.0;
+    for _ in 0..repeats {
+        let start = std::time::Instant::now();
+        let sim = Simulator::new(&scenario.parameters, &input, &scenario.initial, &settings, EnergyTracking::Off)?;
+        let series = sim.run_collect()?;
+        times.push(start.elapsed().as_secs_f64());
+        checksum += series.x_m[2].last().copied().unwrap_or(0.0);
+    }
+    times.sort_by(f64::total_cmp);
+    print_json(&json!({"steps": steps, "median_s": times[times.len() / 2], "checksum": checksum}))
+}
+
+fn simulate(scenario: &Scenario, settings: &SimulationSettings, format: Format, output: Option<&Path>) -> Result<(), CliError> {
+    let p = scenario.parameters;
+    let sim = Simulator::new(&p, &scenario.input, &scenario.initial, settings, EnergyTracking::On)?;
+    let sink: Box<dyn Write> = match output {
+        Some(path) => Box::new(
+            std::fs::File::create(path).map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))?,
+        ),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut out = BufWriter::new(sink);
+    let io = |e: std::io::Error| CliError::Io(e.to_string());
+    match format {
+        Format::Csv => {
+            writeln!(out, "t,x1,x2,x3,v1,v2,v3,fa,a1,a2,a3,base_reaction,kinetic,potential,dissipated,work").map_err(io)?;
+            let mut failure = None;
+            sim.run(|s| {
+                if failure.is_some() {
+                    return;
+                }
+                let d = DerivedOutputs::new(&p, &s.x_m, &s.v_m_per_s, s.fa_n);
+                let a = d.acceleration_m_per_s2;
+                if let Err(e) = writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    s.t_s, s.x_m[0], s.x_m[1], s.x_m[2], s.v_m_per_s[0], s.v_m_per_s[1], s.v_m_per_s[2], s.fa_n,
+                    a[0], a[1], a[2], d.base_reaction_n, d.kinetic_total_j(), d.potential_total_j(), s.dissipated_j, s.work_j
+                ) {
+                    failure = Some(e);
+                }
+            })?;
+            if let Some(e) = failure {
+                return Err(io(e));
+            }
+        }
+        Format::Json => {
+            let series = sim.run_collect()?;
+            let value = json!({
+                "t": series.t_s, "x1": series.x_m[0], "x2": series.x_m[1], "x3": series.x_m[2],
+                "v1": series.v_m_per_s[0], "v2": series.v_m_per_s[1], "v3": series.v_m_per_s[2],
+                "fa": series.fa_n, "dissipated": series.dissipated_j, "work": series.work_j,
+            });
+            serde_json::to_writer(&mut out, &value).map_err(|e| CliError::Io(e.to_string()))?;
+            writeln!(out).map_err(io)?;
+        }
+        Format::Summary => {
+            let mut peaks = [(0.0_f64, 0.0_f64); 7]; // x1..x3, v1..v3, base reaction: (|peak| value, t)
+            let mut last = Sample::default();
+            let mut balance = 0.0_f64;
+            let e0 = stewart_model::system::mechanical_energy_j(&p, &scenario.initial.x_m, &scenario.initial.v_m_per_s);
+            sim.run(|s| {
+                let d = DerivedOutputs::new(&p, &s.x_m, &s.v_m_per_s, s.fa_n);
+                let vals = [s.x_m[0], s.x_m[1], s.x_m[2], s.v_m_per_s[0], s.v_m_per_s[1], s.v_m_per_s[2], d.base_reaction_n];
+                for (slot, v) in peaks.iter_mut().zip(vals) {
+                    if v.abs() > slot.0.abs() {
+                        *slot = (v, s.t_s);
+                    }
+                }
+                let e = d.kinetic_total_j() + d.potential_total_j();
+                balance = balance.max((s.work_j - (e - e0) - s.dissipated_j).abs());
+                last = *s;
+            })?;
+            let names = ["x1", "x2", "x3", "v1", "v2", "v3", "base_reaction"];
+            let mut peak_obj = serde_json::Map::new();
+            for (n, (v, t)) in names.iter().zip(peaks) {
+                peak_obj.insert((*n).to_owned(), json!({"value": v, "t": t}));
+            }
+            let value = json!({
+                "samples": sim.sample_count(),
+                "t_end": last.t_s,
+                "final": {"x1": last.x_m[0], "x2": last.x_m[1], "x3": last.x_m[2],
+                          "v1": last.v_m_per_s[0], "v2": last.v_m_per_s[1], "v3": last.v_m_per_s[2], "fa": last.fa_n},
+                "peaks": peak_obj,
+                "dissipated_j": last.dissipated_j,
+                "work_j": last.work_j,
+                "max_energy_balance_error_j": balance,
+            });
+            let text = serde_json::to_string_pretty(&value).map_err(|e| CliError::Io(e.to_string()))?;
+            writeln!(out, "{text}").map_err(io)?;
+        }
+    }
+    out.flush().map_err(io)
+}
