@@ -267,13 +267,18 @@ fn damped_modes(p: &Parameters, omega: &[f64; 3]) -> Result<[DampedMode; 3], Mod
             a[(i + 3, j)] /= w_ref;
         }
     }
-    let schur = nalgebra::Schur::try_new(a, 1e-15, 100_000)
-        .ok_or_else(|| ModelError::Numerical("the damped eigenvalue iteration did not converge".to_owned()))?;
-    let eigen: Vec<Complex64> = schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|l: &Complex<f64>| polish(&m, &c, &k, Complex64::new(l.re, l.im)))
-        .collect();
+    let eigen: Vec<Complex64> = if p.c1_n_s_per_m == 0.0 {
+        // Undamped: the eigenvalues are exactly +-j w.
+        omega.iter().flat_map(|&w| [Complex64::new(0.0, w), Complex64::new(0.0, -w)]).collect()
+    } else {
+        let schur = nalgebra::Schur::try_new(a, 1e-15, 100_000)
+            .ok_or_else(|| ModelError::Numerical("the damped eigenvalue iteration did not converge".to_owned()))?;
+        schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|l: &Complex<f64>| polish(&m, &c, &k, Complex64::new(l.re, l.im)))
+            .collect()
+    };
     if eigen.iter().any(|l| !(l.re.is_finite() && l.im.is_finite())) {
         return Err(ModelError::Numerical("a damped eigenvalue is not finite".to_owned()));
     }

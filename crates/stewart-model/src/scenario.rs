@@ -96,8 +96,15 @@ impl Scenario {
                 }
             }
         }
-        let scenario: Self =
-            serde_json::from_value(value).map_err(|e| ModelError::parse("scenario JSON", e.to_string()))?;
+        let scenario: Self = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            if path == "." || path.is_empty() {
+                ModelError::parse("scenario JSON", inner)
+            } else {
+                ModelError::parse("scenario JSON", format!("{path}: {inner}"))
+            }
+        })?;
         scenario.validate()?;
         Ok(scenario)
     }
