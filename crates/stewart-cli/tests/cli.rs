@@ -1,0 +1,173 @@
+//! The `stewart` CLI contract, checked by running the binary as a script would.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::Command;
+
+fn stewart(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_stewart")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = stewart(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn modal_json_contract() {
+    let v = json(&["modal", "--json"]);
+    let f = floats(&v["natural_frequencies_hz"]);
+    assert_eq!(f.len(), 3);
+    assert!(f[0] < f[1] && f[1] < f[2]);
+    // Independent: the lowest mode is close to the whole stack on k1 + the k2-k3-k4 chain.
+    let (m, k): (f64, f64) = (2167.079 + 221.42487 + 9.023637933, 1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0));
+    let f1 = (k / m).sqrt() / (2.0 * std::f64::consts::PI);
+    assert!((f[0] - f1).abs() / f1 < 1e-3, "{} vs {f1}", f[0]);
+    for shape in v["mode_shapes"].as_array().unwrap() {
+        let s = floats(shape);
+        let max = s.iter().copied().fold(f64::MIN, f64::max);
+        let max_abs = s.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        assert_eq!(max, 1.0);
+        assert_eq!(max_abs, 1.0);
+    }
+    let x = floats(&v["static_deflection_m_per_n"]);
+    let x1 = 1.0 / k;
+    assert!((x[0] - x1).abs() / x1 < 1e-12);
+    assert_eq!(floats(&v["damping_ratios"]).len(), 3);
+    // --set overrides.
+    let soft = json(&["modal", "--set", "k4=10k", "--json"]);
+    assert!(floats(&soft["natural_frequencies_hz"])[0] < f[0]);
+}
+
+#[test]
+fn simulate_csv_contract() {
+    let (code, out, err) = stewart(&["simulate", "--input", "step:1000", "--t-end", "0.01", "--dt", "0.001"]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines[0].starts_with("t,x1,x2,x3,v1,v2,v3"));
+    assert_eq!(lines.len(), 1 + 11, "t = 0 to t_end inclusive");
+    let last: Vec<f64> = lines[11].split(',').map(|c| c.parse().unwrap()).collect();
+    assert!((last[0] - 0.01).abs() < 1e-15);
+    let first: Vec<f64> = lines[1].split(',').map(|c| c.parse().unwrap()).collect();
+    assert_eq!(&first[..7], &[0.0; 7], "from rest");
+    // Impulse: post-impulse state at t = 0, v1 = J / m1.
+    let (_, out, _) = stewart(&["simulate", "--input", "impulse:10", "--t-end", "0.001", "--dt", "0.001"]);
+    let row: Vec<f64> = out.lines().nth(1).unwrap().split(',').map(|c| c.parse().unwrap()).collect();
+    assert!((row[4] - 10.0 / 2167.079).abs() < 1e-15);
+}
+
+#[test]
+fn simulate_summary_and_csv_file_input() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("force.csv");
+    std::fs::write(&csv, "t,Fa\n0,0\n0.05,1000\n1,1000\n").unwrap();
+    let spec = format!("file:{}", csv.display());
+    let v = json(&["simulate", "--input", &spec, "--t-end", "2", "--dt", "1e-4", "--format", "summary", "--set", "c1=2e5"]);
+    // Close to the static deflection of the 1 kN final force (mode 3 rings at ppm level).
+    let x1 = v["final"]["x1"].as_f64().unwrap();
+    let k = 1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0);
+    assert!((x1 - 1000.0 / k).abs() / (1000.0 / k) < 1e-3, "{x1}");
+    assert!(v["max_energy_balance_error_j"].as_f64().unwrap() < 1e-9 * v["work_j"].as_f64().unwrap().abs());
+    let out = dir.join("out.csv");
+    let (code, _, err) = stewart(&["simulate", "--input", "sine:10,50", "--t-end", "0.1", "--dt", "1e-3", "--output", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 102);
+    std::fs::write(&csv, "t,Fa\n0,0\nzero,1\n").unwrap();
+    let (code, _, err) = stewart(&["simulate", "--input", &spec, "--t-end", "1", "--dt", "1e-3"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("line 3"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn frf_json_contract() {
+    let v = json(&["frf", "--f-min", "1", "--f-max", "1000", "--points", "31", "--json"]);
+    let f = floats(&v["frequency_hz"]);
+    assert_eq!(f.len(), 31);
+    assert_eq!(f[0], 1.0);
+    assert_eq!(f[30], 1000.0);
+    for w in f.windows(3) {
+        assert!(((w[1] / w[0]) - (w[2] / w[1])).abs() < 1e-12, "log spacing");
+    }
+    for key in ["x1", "x2", "x3"] {
+        assert_eq!(floats(&v[key]["magnitude_m_per_n"]).len(), 31);
+        assert_eq!(floats(&v[key]["phase_deg"]).len(), 31);
+    }
+    // At 1 Hz, well below the first mode (4.26 Hz), |X1| is close to the static compliance.
+    let m = floats(&v["x1"]["magnitude_m_per_n"])[0];
+    let k = 1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0);
+    let r = (1.0 / k) / m;
+    assert!(r > 0.9 && r < 1.0, "{r}");
+}
+
+#[test]
+fn sweep_motor_link_derive() {
+    let v = json(&["sweep", "k4", "--from", "1e3", "--to", "1e6", "--points", "4", "--log", "--json"]);
+    let values = floats(&v["values"]);
+    assert_eq!(values.len(), 4);
+    assert!((values[1] - 1e4).abs() < 1e-6);
+    assert_eq!(v["natural_frequencies_hz"].as_array().unwrap().len(), 4);
+    let m = json(&["motor", "--json"]);
+    let poles = m["poles"].as_array().unwrap();
+    assert_eq!(poles.len(), 4);
+    assert!(poles.iter().all(|p| p["re"].is_f64() && p["im"].is_f64()));
+    assert_eq!(m["zeros"].as_array().unwrap().len(), 3);
+    let (code, link, _) = stewart(&["link", "--set", "k4=60000", "--view", "frf"]);
+    assert_eq!(code, 0);
+    let parsed = stewart_model::scenario::parse_fragment(link.trim()).unwrap();
+    assert_eq!(parsed.scenario.unwrap().parameters.k4_n_per_m, 60000.0);
+    assert_eq!(parsed.view.as_deref(), Some("frf"));
+    let d = json(&["derive", "--json"]);
+    assert!(d["discrepancies"].as_array().unwrap().len() >= 2);
+    assert!((d["parameters"]["k3"].as_f64().unwrap() - 7.5037e7).abs() / 7.5037e7 < 1e-4);
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let cases: &[&[&str]] = &[
+        &["modal", "--set", "k4=-1", "--json"],
+        &["modal", "--set", "m1=nan", "--json"],
+        &["modal", "--set", "q7=1"],
+        &["modal", "--set", "k4"],
+        &["modal", "--scenario", "/nonexistent/s.json"],
+        &["simulate", "--input", "step:1", "--t-end", "1", "--dt", "0"],
+        &["simulate", "--input", "step:1", "--t-end", "1", "--dt", "-1"],
+        &["simulate", "--input", "step:1", "--t-end", "1e7", "--dt", "1e-9"],
+        &["simulate", "--input", "warp:9"],
+        &["simulate", "--input", "sine:1"],
+        &["simulate", "--input", "file:/nonexistent.csv"],
+        &["frf", "--f-min", "10", "--f-max", "1", "--points", "5"],
+        &["frf", "--f-min", "1", "--f-max", "10", "--points", "99999999999"],
+        &["sweep", "k4", "--from", "0", "--to", "1", "--points", "3", "--log"],
+        &["sweep", "zz", "--from", "1", "--to", "2", "--points", "3"],
+        &["sweep", "k4", "--from", "1", "--to", "2", "--points", "99999999999"],
+        &["nonsense"],
+        &["frf", "--f-min", "abc", "--f-max", "1", "--points", "1"],
+    ];
+    for args in cases {
+        let (code, out, err) = stewart(args);
+        assert_eq!(code, 2, "{args:?}: stdout {out:.200}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    let dir = std::env::temp_dir().join(format!("stewart-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, text) in ["{", "[]", r#"{"version": 9}"#, r#"{"version":1,"parameters":{"m2":-1}}"#].iter().enumerate() {
+        let path = dir.join(format!("s{i}.json"));
+        std::fs::write(&path, text).unwrap();
+        let (code, _, err) = stewart(&["modal", "--scenario", path.to_str().unwrap()]);
+        assert_eq!(code, 2, "{text}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
