@@ -20,7 +20,11 @@ use stewart_model::{InputSignal, ModelError, ParamName};
 const MAX_FILE_BYTES: u64 = 512 * 1024 * 1024;
 
 #[derive(Debug, Parser)]
-#[command(name = "stewart", version, about = "Vertical dynamics of the Stewart platform used for spacecraft docking tests (three-mass model).")]
+#[command(
+    name = "stewart",
+    version,
+    about = "Vertical dynamics of the Stewart platform used for spacecraft docking tests (three-mass model)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -172,7 +176,10 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             let text = e.to_string();
-            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid arguments");
+            let line = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("invalid arguments");
             eprintln!("{}", line.trim());
             return ExitCode::from(2);
         }
@@ -187,11 +194,16 @@ fn main() -> ExitCode {
 }
 
 fn read_file(path: &Path) -> Result<String, CliError> {
-    let meta = std::fs::metadata(path).map_err(|e| CliError::Io(format!("cannot read {}: {e}", path.display())))?;
+    let meta = std::fs::metadata(path)
+        .map_err(|e| CliError::Io(format!("cannot read {}: {e}", path.display())))?;
     if meta.len() > MAX_FILE_BYTES {
-        return Err(CliError::Io(format!("{} is larger than {MAX_FILE_BYTES} bytes", path.display())));
+        return Err(CliError::Io(format!(
+            "{} is larger than {MAX_FILE_BYTES} bytes",
+            path.display()
+        )));
     }
-    std::fs::read_to_string(path).map_err(|e| CliError::Io(format!("cannot read {}: {e}", path.display())))
+    std::fs::read_to_string(path)
+        .map_err(|e| CliError::Io(format!("cannot read {}: {e}", path.display())))
 }
 
 fn load_scenario(args: &ModelArgs) -> Result<Scenario, CliError> {
@@ -202,12 +214,13 @@ fn load_scenario(args: &ModelArgs) -> Result<Scenario, CliError> {
     };
     for item in &args.set {
         let Some((name, value)) = item.split_once('=') else {
-            return Err(CliError::Io(format!("--set '{item}' must look like NAME=VALUE, e.g. k4=60000")));
+            return Err(CliError::Io(format!(
+                "--set '{item}' must look like NAME=VALUE, e.g. k4=60000"
+            )));
         };
         let name = ParamName::parse(name)?;
-        let value = stewart_model::input::parse_number(value).ok_or_else(|| {
-            ModelError::out_of_range(name.as_str(), f64::NAN, name.allowed())
-        })?;
+        let value = stewart_model::input::parse_number(value)
+            .ok_or_else(|| ModelError::out_of_range(name.as_str(), f64::NAN, name.allowed()))?;
         scenario.parameters = scenario.parameters.with(name, value)?;
     }
     scenario.parameters.validate()?;
@@ -245,7 +258,10 @@ fn run(command: Command) -> Result<(), CliError> {
                         stewart_model::derivation::Agreement::Input => "input",
                         stewart_model::derivation::Agreement::NotPrinted => "",
                     };
-                    println!("{:<28} {:>14.6e} {:<6} printed {:<12} {verdict}", s.symbol, s.value, s.unit, printed);
+                    println!(
+                        "{:<28} {:>14.6e} {:<6} printed {:<12} {verdict}",
+                        s.symbol, s.value, s.unit, printed
+                    );
                 }
                 println!();
                 for line in &d.discrepancies {
@@ -280,7 +296,10 @@ fn run(command: Command) -> Result<(), CliError> {
                     );
                 }
                 let x = m.static_deflection_m_per_n;
-                println!("static deflection per N at m1: x1 {:.6e}, x2 {:.6e}, x3 {:.6e} m/N", x[0], x[1], x[2]);
+                println!(
+                    "static deflection per N at m1: x1 {:.6e}, x2 {:.6e}, x3 {:.6e} m/N",
+                    x[0], x[1], x[2]
+                );
                 Ok(())
             }
         }
@@ -374,18 +393,33 @@ fn run(command: Command) -> Result<(), CliError> {
         } => {
             let scenario = load_scenario(&model)?;
             let name = ParamName::parse(&name)?;
-            let spacing = if log { Spacing::Logarithmic } else { Spacing::Linear };
+            let spacing = if log {
+                Spacing::Logarithmic
+            } else {
+                Spacing::Linear
+            };
             let s = Sweep::new(&scenario.parameters, name, from, to, points, spacing)?;
             if json {
                 print_json(&serde_json::to_value(&s).map_err(|e| CliError::Io(e.to_string()))?)
             } else {
-                println!("{},f1_hz,f2_hz,f3_hz,zeta1,zeta2,zeta3,x1_static_m_per_n,x3_peak_m_per_n", name.as_str());
+                println!(
+                    "{},f1_hz,f2_hz,f3_hz,zeta1,zeta2,zeta3,x1_static_m_per_n,x3_peak_m_per_n",
+                    name.as_str()
+                );
                 for k in 0..s.values.len() {
                     let f = s.natural_frequencies_hz[k];
                     let z = s.damping_ratios[k];
                     println!(
                         "{},{},{},{},{},{},{},{},{}",
-                        s.values[k], f[0], f[1], f[2], z[0], z[1], z[2], s.static_deflection_m_per_n[k][0], s.peak_receptance_m_per_n[k][2]
+                        s.values[k],
+                        f[0],
+                        f[1],
+                        f[2],
+                        z[0],
+                        z[1],
+                        z[2],
+                        s.static_deflection_m_per_n[k][0],
+                        s.peak_receptance_m_per_n[k][2]
                     );
                 }
                 Ok(())
@@ -396,10 +430,18 @@ fn run(command: Command) -> Result<(), CliError> {
             if json {
                 print_json(&serde_json::to_value(&report).map_err(|e| CliError::Io(e.to_string()))?)
             } else {
-                let show = |v: &[ComplexValue]| v.iter().map(|c| format!("{:.6} {:+.6}j", c.re, c.im)).collect::<Vec<_>>().join(", ");
+                let show = |v: &[ComplexValue]| {
+                    v.iter()
+                        .map(|c| format!("{:.6} {:+.6}j", c.re, c.im))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
                 println!("poles [rad/s]: {}", show(&report.poles));
                 println!("zeros [rad/s]: {}", show(&report.zeros));
-                println!("right-half-plane zeros: {}", show(&report.right_half_plane_zeros));
+                println!(
+                    "right-half-plane zeros: {}",
+                    show(&report.right_half_plane_zeros)
+                );
                 println!("{}", report.note);
                 Ok(())
             }
@@ -409,7 +451,9 @@ fn run(command: Command) -> Result<(), CliError> {
             if let Some(v) = &view
                 && !v.chars().all(|c| c.is_ascii_alphanumeric())
             {
-                return Err(CliError::Io(format!("--view '{v}' must be a name such as time, modes or frf")));
+                return Err(CliError::Io(format!(
+                    "--view '{v}' must be a name such as time, modes or frf"
+                )));
             }
             println!("{}", scenario.to_fragment(view.as_deref()));
             Ok(())
@@ -420,7 +464,9 @@ fn run(command: Command) -> Result<(), CliError> {
 
 fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
     if steps == 0 || steps > 10_000_000 || repeats == 0 || repeats > 1000 {
-        return Err(CliError::Io("--steps must be 1..=1e7 and --repeats 1..=1000".to_owned()));
+        return Err(CliError::Io(
+            "--steps must be 1..=1e7 and --repeats 1..=1000".to_owned(),
+        ));
     }
     let scenario = Scenario::default();
     #[allow(clippy::cast_precision_loss)]
@@ -428,12 +474,20 @@ fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
         t_end_s: steps as f64 * 1e-5,
         dt_s: 1e-5,
     };
-    let input = InputSignal::Step { amplitude_n: 1000.0 };
+    let input = InputSignal::Step {
+        amplitude_n: 1000.0,
+    };
     let mut times = Vec::with_capacity(repeats);
     let mut checksum = 0.0;
     for _ in 0..repeats {
         let start = std::time::Instant::now();
-        let sim = Simulator::new(&scenario.parameters, &input, &scenario.initial, &settings, EnergyTracking::Off)?;
+        let sim = Simulator::new(
+            &scenario.parameters,
+            &input,
+            &scenario.initial,
+            &settings,
+            EnergyTracking::Off,
+        )?;
         let series = sim.run_collect()?;
         times.push(start.elapsed().as_secs_f64());
         checksum += series.x_m[2].last().copied().unwrap_or(0.0);
@@ -442,12 +496,24 @@ fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
     print_json(&json!({"steps": steps, "median_s": times[times.len() / 2], "checksum": checksum}))
 }
 
-fn simulate(scenario: &Scenario, settings: &SimulationSettings, format: Format, output: Option<&Path>) -> Result<(), CliError> {
+fn simulate(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+    format: Format,
+    output: Option<&Path>,
+) -> Result<(), CliError> {
     let p = scenario.parameters;
-    let sim = Simulator::new(&p, &scenario.input, &scenario.initial, settings, EnergyTracking::On)?;
+    let sim = Simulator::new(
+        &p,
+        &scenario.input,
+        &scenario.initial,
+        settings,
+        EnergyTracking::On,
+    )?;
     let sink: Box<dyn Write> = match output {
         Some(path) => Box::new(
-            std::fs::File::create(path).map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))?,
+            std::fs::File::create(path)
+                .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))?,
         ),
         None => Box::new(std::io::stdout().lock()),
     };
@@ -455,7 +521,11 @@ fn simulate(scenario: &Scenario, settings: &SimulationSettings, format: Format, 
     let io = |e: std::io::Error| CliError::Io(e.to_string());
     match format {
         Format::Csv => {
-            writeln!(out, "t,x1,x2,x3,v1,v2,v3,fa,a1,a2,a3,base_reaction,kinetic,potential,dissipated,work").map_err(io)?;
+            writeln!(
+                out,
+                "t,x1,x2,x3,v1,v2,v3,fa,a1,a2,a3,base_reaction,kinetic,potential,dissipated,work"
+            )
+            .map_err(io)?;
             let mut failure = None;
             sim.run(|s| {
                 if failure.is_some() {
@@ -466,8 +536,22 @@ fn simulate(scenario: &Scenario, settings: &SimulationSettings, format: Format, 
                 if let Err(e) = writeln!(
                     out,
                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    s.t_s, s.x_m[0], s.x_m[1], s.x_m[2], s.v_m_per_s[0], s.v_m_per_s[1], s.v_m_per_s[2], s.fa_n,
-                    a[0], a[1], a[2], d.base_reaction_n, d.kinetic_total_j(), d.potential_total_j(), s.dissipated_j, s.work_j
+                    s.t_s,
+                    s.x_m[0],
+                    s.x_m[1],
+                    s.x_m[2],
+                    s.v_m_per_s[0],
+                    s.v_m_per_s[1],
+                    s.v_m_per_s[2],
+                    s.fa_n,
+                    a[0],
+                    a[1],
+                    a[2],
+                    d.base_reaction_n,
+                    d.kinetic_total_j(),
+                    d.potential_total_j(),
+                    s.dissipated_j,
+                    s.work_j
                 ) {
                     failure = Some(e);
                 }
@@ -490,10 +574,22 @@ fn simulate(scenario: &Scenario, settings: &SimulationSettings, format: Format, 
             let mut peaks = [(0.0_f64, 0.0_f64); 7]; // x1..x3, v1..v3, base reaction: (|peak| value, t)
             let mut last = Sample::default();
             let mut balance = 0.0_f64;
-            let e0 = stewart_model::system::mechanical_energy_j(&p, &scenario.initial.x_m, &scenario.initial.v_m_per_s);
+            let e0 = stewart_model::system::mechanical_energy_j(
+                &p,
+                &scenario.initial.x_m,
+                &scenario.initial.v_m_per_s,
+            );
             sim.run(|s| {
                 let d = DerivedOutputs::new(&p, &s.x_m, &s.v_m_per_s, s.fa_n);
-                let vals = [s.x_m[0], s.x_m[1], s.x_m[2], s.v_m_per_s[0], s.v_m_per_s[1], s.v_m_per_s[2], d.base_reaction_n];
+                let vals = [
+                    s.x_m[0],
+                    s.x_m[1],
+                    s.x_m[2],
+                    s.v_m_per_s[0],
+                    s.v_m_per_s[1],
+                    s.v_m_per_s[2],
+                    d.base_reaction_n,
+                ];
                 for (slot, v) in peaks.iter_mut().zip(vals) {
                     if v.abs() > slot.0.abs() {
                         *slot = (v, s.t_s);
@@ -518,7 +614,8 @@ fn simulate(scenario: &Scenario, settings: &SimulationSettings, format: Format, 
                 "work_j": last.work_j,
                 "max_energy_balance_error_j": balance,
             });
-            let text = serde_json::to_string_pretty(&value).map_err(|e| CliError::Io(e.to_string()))?;
+            let text =
+                serde_json::to_string_pretty(&value).map_err(|e| CliError::Io(e.to_string()))?;
             writeln!(out, "{text}").map_err(io)?;
         }
     }

@@ -4,7 +4,10 @@
 use std::process::Command;
 
 fn stewart(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_stewart")).args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(args)
+        .output()
+        .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -19,7 +22,11 @@ fn json(args: &[&str]) -> serde_json::Value {
 }
 
 fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 #[test]
@@ -29,7 +36,10 @@ fn modal_json_contract() {
     assert_eq!(f.len(), 3);
     assert!(f[0] < f[1] && f[1] < f[2]);
     // Independent: the lowest mode is close to the whole stack on k1 + the k2-k3-k4 chain.
-    let (m, k): (f64, f64) = (2167.079 + 221.42487 + 9.023637933, 1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0));
+    let (m, k): (f64, f64) = (
+        2167.079 + 221.42487 + 9.023637933,
+        1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0),
+    );
     let f1 = (k / m).sqrt() / (2.0 * std::f64::consts::PI);
     assert!((f[0] - f1).abs() / f1 < 1e-3, "{} vs {f1}", f[0]);
     for shape in v["mode_shapes"].as_array().unwrap() {
@@ -50,7 +60,15 @@ fn modal_json_contract() {
 
 #[test]
 fn simulate_csv_contract() {
-    let (code, out, err) = stewart(&["simulate", "--input", "step:1000", "--t-end", "0.01", "--dt", "0.001"]);
+    let (code, out, err) = stewart(&[
+        "simulate",
+        "--input",
+        "step:1000",
+        "--t-end",
+        "0.01",
+        "--dt",
+        "0.001",
+    ]);
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
     assert!(lines[0].starts_with("t,x1,x2,x3,v1,v2,v3"));
@@ -60,8 +78,22 @@ fn simulate_csv_contract() {
     let first: Vec<f64> = lines[1].split(',').map(|c| c.parse().unwrap()).collect();
     assert_eq!(&first[..7], &[0.0; 7], "from rest");
     // Impulse: post-impulse state at t = 0, v1 = J / m1.
-    let (_, out, _) = stewart(&["simulate", "--input", "impulse:10", "--t-end", "0.001", "--dt", "0.001"]);
-    let row: Vec<f64> = out.lines().nth(1).unwrap().split(',').map(|c| c.parse().unwrap()).collect();
+    let (_, out, _) = stewart(&[
+        "simulate",
+        "--input",
+        "impulse:10",
+        "--t-end",
+        "0.001",
+        "--dt",
+        "0.001",
+    ]);
+    let row: Vec<f64> = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
     assert!((row[4] - 10.0 / 2167.079).abs() < 1e-15);
 }
 
@@ -72,14 +104,30 @@ fn simulate_summary_and_csv_file_input() {
     let csv = dir.join("force.csv");
     std::fs::write(&csv, "t,Fa\n0,0\n0.05,1000\n1,1000\n").unwrap();
     let spec = format!("file:{}", csv.display());
-    let v = json(&["simulate", "--input", &spec, "--t-end", "2", "--dt", "1e-4", "--format", "summary", "--set", "c1=2e5"]);
+    let v = json(&[
+        "simulate", "--input", &spec, "--t-end", "2", "--dt", "1e-4", "--format", "summary",
+        "--set", "c1=2e5",
+    ]);
     // Close to the static deflection of the 1 kN final force (mode 3 rings at ppm level).
     let x1 = v["final"]["x1"].as_f64().unwrap();
     let k = 1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0);
     assert!((x1 - 1000.0 / k).abs() / (1000.0 / k) < 1e-3, "{x1}");
-    assert!(v["max_energy_balance_error_j"].as_f64().unwrap() < 1e-9 * v["work_j"].as_f64().unwrap().abs());
+    assert!(
+        v["max_energy_balance_error_j"].as_f64().unwrap()
+            < 1e-9 * v["work_j"].as_f64().unwrap().abs()
+    );
     let out = dir.join("out.csv");
-    let (code, _, err) = stewart(&["simulate", "--input", "sine:10,50", "--t-end", "0.1", "--dt", "1e-3", "--output", out.to_str().unwrap()]);
+    let (code, _, err) = stewart(&[
+        "simulate",
+        "--input",
+        "sine:10,50",
+        "--t-end",
+        "0.1",
+        "--dt",
+        "1e-3",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 102);
     std::fs::write(&csv, "t,Fa\n0,0\nzero,1\n").unwrap();
@@ -91,7 +139,9 @@ fn simulate_summary_and_csv_file_input() {
 
 #[test]
 fn frf_json_contract() {
-    let v = json(&["frf", "--f-min", "1", "--f-max", "1000", "--points", "31", "--json"]);
+    let v = json(&[
+        "frf", "--f-min", "1", "--f-max", "1000", "--points", "31", "--json",
+    ]);
     let f = floats(&v["frequency_hz"]);
     assert_eq!(f.len(), 31);
     assert_eq!(f[0], 1.0);
@@ -112,7 +162,9 @@ fn frf_json_contract() {
 
 #[test]
 fn sweep_motor_link_derive() {
-    let v = json(&["sweep", "k4", "--from", "1e3", "--to", "1e6", "--points", "4", "--log", "--json"]);
+    let v = json(&[
+        "sweep", "k4", "--from", "1e3", "--to", "1e6", "--points", "4", "--log", "--json",
+    ]);
     let values = floats(&v["values"]);
     assert_eq!(values.len(), 4);
     assert!((values[1] - 1e4).abs() < 1e-6);
@@ -141,16 +193,39 @@ fn bad_input_exits_2_with_one_line() {
         &["modal", "--set", "k4"],
         &["modal", "--scenario", "/nonexistent/s.json"],
         &["simulate", "--input", "step:1", "--t-end", "1", "--dt", "0"],
-        &["simulate", "--input", "step:1", "--t-end", "1", "--dt", "-1"],
-        &["simulate", "--input", "step:1", "--t-end", "1e7", "--dt", "1e-9"],
+        &[
+            "simulate", "--input", "step:1", "--t-end", "1", "--dt", "-1",
+        ],
+        &[
+            "simulate", "--input", "step:1", "--t-end", "1e7", "--dt", "1e-9",
+        ],
         &["simulate", "--input", "warp:9"],
         &["simulate", "--input", "sine:1"],
         &["simulate", "--input", "file:/nonexistent.csv"],
         &["frf", "--f-min", "10", "--f-max", "1", "--points", "5"],
-        &["frf", "--f-min", "1", "--f-max", "10", "--points", "99999999999"],
-        &["sweep", "k4", "--from", "0", "--to", "1", "--points", "3", "--log"],
+        &[
+            "frf",
+            "--f-min",
+            "1",
+            "--f-max",
+            "10",
+            "--points",
+            "99999999999",
+        ],
+        &[
+            "sweep", "k4", "--from", "0", "--to", "1", "--points", "3", "--log",
+        ],
         &["sweep", "zz", "--from", "1", "--to", "2", "--points", "3"],
-        &["sweep", "k4", "--from", "1", "--to", "2", "--points", "99999999999"],
+        &[
+            "sweep",
+            "k4",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--points",
+            "99999999999",
+        ],
         &["nonsense"],
         &["frf", "--f-min", "abc", "--f-max", "1", "--points", "1"],
     ];
@@ -162,7 +237,15 @@ fn bad_input_exits_2_with_one_line() {
     }
     let dir = std::env::temp_dir().join(format!("stewart-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for (i, text) in ["{", "[]", r#"{"version": 9}"#, r#"{"version":1,"parameters":{"m2":-1}}"#].iter().enumerate() {
+    for (i, text) in [
+        "{",
+        "[]",
+        r#"{"version": 9}"#,
+        r#"{"version":1,"parameters":{"m2":-1}}"#,
+    ]
+    .iter()
+    .enumerate()
+    {
         let path = dir.join(format!("s{i}.json"));
         std::fs::write(&path, text).unwrap();
         let (code, _, err) = stewart(&["modal", "--scenario", path.to_str().unwrap()]);

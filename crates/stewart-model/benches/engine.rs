@@ -1,1 +1,127 @@
-fn main(){}
+//! criterion benchmarks: simulation (1e4, 1e5, 1e6 steps), modal analysis, FRF (1e3, 1e5 frequencies),
+//! a 1000-point k4 sweep, and what the app recomputes on each slider move.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};
+use stewart_model::frf::{FrequencyGrid, FrequencyResponse};
+use stewart_model::modal::ModalAnalysis;
+use stewart_model::simulation::{EnergyTracking, InitialConditions, SimulationSettings, Simulator};
+use stewart_model::sweep::{Spacing, Sweep};
+use stewart_model::{InputSignal, ParamName, Parameters};
+
+fn simulation(c: &mut Criterion) {
+    let p = Parameters::paper();
+    let input = InputSignal::Step {
+        amplitude_n: 1000.0,
+    };
+    let mut g = c.benchmark_group("simulate_step");
+    g.sample_size(10);
+    for steps in [10_000usize, 100_000, 1_000_000] {
+        #[allow(clippy::cast_precision_loss)]
+        let settings = SimulationSettings {
+            t_end_s: steps as f64 * 1e-5,
+            dt_s: 1e-5,
+        };
+        g.bench_with_input(BenchmarkId::new("stored", steps), &settings, |b, s| {
+            b.iter(|| {
+                let sim = Simulator::new(
+                    &p,
+                    &input,
+                    &InitialConditions::default(),
+                    s,
+                    EnergyTracking::Off,
+                )
+                .unwrap();
+                black_box(sim.run_collect().unwrap())
+            });
+        });
+        g.bench_with_input(
+            BenchmarkId::new("stored_with_energy", steps),
+            &settings,
+            |b, s| {
+                b.iter(|| {
+                    let sim = Simulator::new(
+                        &p,
+                        &input,
+                        &InitialConditions::default(),
+                        s,
+                        EnergyTracking::On,
+                    )
+                    .unwrap();
+                    black_box(sim.run_collect().unwrap())
+                });
+            },
+        );
+    }
+    g.finish();
+}
+
+fn modal(c: &mut Criterion) {
+    let p = Parameters::paper();
+    c.bench_function("modal_analysis", |b| {
+        b.iter(|| black_box(ModalAnalysis::new(black_box(&p)).unwrap()))
+    });
+}
+
+fn frf(c: &mut Criterion) {
+    let p = Parameters::paper();
+    let mut g = c.benchmark_group("frf");
+    for points in [1_000usize, 100_000] {
+        let grid = FrequencyGrid::Log {
+            f_min_hz: 0.1,
+            f_max_hz: 1e4,
+            points,
+        };
+        g.bench_with_input(BenchmarkId::new("log_grid", points), &grid, |b, grid| {
+            b.iter(|| black_box(FrequencyResponse::on_grid(&p, grid).unwrap()));
+        });
+    }
+    g.finish();
+}
+
+fn sweep(c: &mut Criterion) {
+    let p = Parameters::paper();
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10);
+    g.bench_function("k4_1000_points", |b| {
+        b.iter(|| {
+            black_box(Sweep::new(&p, ParamName::K4, 1e3, 1e7, 1000, Spacing::Logarithmic).unwrap())
+        });
+    });
+    g.finish();
+}
+
+/// What the app recomputes on a slider move: modal analysis, FRF at 1000 frequencies, 20,000 steps.
+fn slider_move(c: &mut Criterion) {
+    let p = Parameters::paper();
+    let input = InputSignal::Step {
+        amplitude_n: 1000.0,
+    };
+    let settings = SimulationSettings {
+        t_end_s: 2.0,
+        dt_s: 1e-4,
+    };
+    let grid = FrequencyGrid::Log {
+        f_min_hz: 0.1,
+        f_max_hz: 1e4,
+        points: 1000,
+    };
+    c.bench_function("slider_move_recompute", |b| {
+        b.iter(|| {
+            let m = ModalAnalysis::new(&p).unwrap();
+            let r = FrequencyResponse::on_grid(&p, &grid).unwrap();
+            let sim = Simulator::new(
+                &p,
+                &input,
+                &InitialConditions::default(),
+                &settings,
+                EnergyTracking::On,
+            )
+            .unwrap();
+            black_box((m, r, sim.run_collect().unwrap()))
+        });
+    });
+}
+
+criterion_group!(benches, simulation, modal, frf, sweep, slider_move);
+criterion_main!(benches);

@@ -136,13 +136,22 @@ impl DerivationInputs {
 
     /// Checks every input's range.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let pos = |f: &str, v: f64, max: f64, unit: &str| check_positive(f, v, max, unit).map(|_| ());
+        let pos =
+            |f: &str, v: f64, max: f64, unit: &str| check_positive(f, v, max, unit).map(|_| ());
         pos("steel_modulus_pa", self.steel_modulus_pa, 1e13, "Pa")?;
-        pos("aluminium_modulus_pa", self.aluminium_modulus_pa, 1e13, "Pa")?;
+        pos(
+            "aluminium_modulus_pa",
+            self.aluminium_modulus_pa,
+            1e13,
+            "Pa",
+        )?;
         for (f, v) in [
             ("lead_screw_diameter_m", self.lead_screw_diameter_m),
             ("lead_screw_length_m", self.lead_screw_length_m),
-            ("bottom_cylinder_diameter_m", self.bottom_cylinder_diameter_m),
+            (
+                "bottom_cylinder_diameter_m",
+                self.bottom_cylinder_diameter_m,
+            ),
             ("bottom_cylinder_length_m", self.bottom_cylinder_length_m),
             ("crossbeam_length_m", self.crossbeam_length_m),
         ] {
@@ -159,15 +168,43 @@ impl DerivationInputs {
         if let Some(k) = self.extra_bending_stiffness_n_per_m {
             pos("extra_bending_stiffness_n_per_m", k, 1e15, "N/m")?;
         }
-        pos("actuator_compression_n_per_m", self.actuator_compression_n_per_m, 1e15, "N/m")?;
-        check_range("actuator_angle_deg", self.actuator_angle_deg, 1.0, 89.0, "deg")?;
-        for (f, v) in [("actuator_count", self.actuator_count), ("sensor_count", self.sensor_count)] {
-            if !(v.is_finite() && v >= 1.0 && v <= 1000.0 && v.fract() == 0.0) {
-                return Err(ModelError::out_of_range(f, v, "a whole number from 1 to 1000"));
+        pos(
+            "actuator_compression_n_per_m",
+            self.actuator_compression_n_per_m,
+            1e15,
+            "N/m",
+        )?;
+        check_range(
+            "actuator_angle_deg",
+            self.actuator_angle_deg,
+            1.0,
+            89.0,
+            "deg",
+        )?;
+        for (f, v) in [
+            ("actuator_count", self.actuator_count),
+            ("sensor_count", self.sensor_count),
+        ] {
+            if !(v.is_finite() && (1.0..=1000.0).contains(&v) && v.fract() == 0.0) {
+                return Err(ModelError::out_of_range(
+                    f,
+                    v,
+                    "a whole number from 1 to 1000",
+                ));
             }
         }
-        pos("sensor_stiffness_n_per_m", self.sensor_stiffness_n_per_m, 1e15, "N/m")?;
-        pos("coil_spring_stiffness_n_per_m", self.coil_spring_stiffness_n_per_m, 1e13, "N/m")?;
+        pos(
+            "sensor_stiffness_n_per_m",
+            self.sensor_stiffness_n_per_m,
+            1e15,
+            "N/m",
+        )?;
+        pos(
+            "coil_spring_stiffness_n_per_m",
+            self.coil_spring_stiffness_n_per_m,
+            1e13,
+            "N/m",
+        )?;
         for (f, v) in [
             ("crossbeam_mass_kg", self.crossbeam_mass_kg),
             ("coil_spring_mass_kg", self.coil_spring_mass_kg),
@@ -180,7 +217,13 @@ impl DerivationInputs {
         ] {
             check_range(f, v, 0.0, 1e12, "kg")?;
         }
-        check_range("spring_mass_fraction", self.spring_mass_fraction, 0.0, 1.0, "")?;
+        check_range(
+            "spring_mass_fraction",
+            self.spring_mass_fraction,
+            0.0,
+            1.0,
+            "",
+        )?;
         Ok(())
     }
 }
@@ -249,11 +292,18 @@ pub struct Derivation {
 fn printed_precision(text: &str) -> Option<(f64, f64)> {
     let value: f64 = text.parse().ok()?;
     let mantissa = text.split(['e', 'E']).next()?;
-    let exponent: i32 = text.split(['e', 'E']).nth(1).map_or(Some(0), |e| e.parse().ok())?;
+    let exponent: i32 = text
+        .split(['e', 'E'])
+        .nth(1)
+        .map_or(Some(0), |e| e.parse().ok())?;
     let decimals = mantissa.split('.').nth(1).map_or(0, str::len);
     #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
     let ulp = 10f64.powi(exponent - decimals as i32);
-    let rel = if value == 0.0 { f64::INFINITY } else { 0.5 * ulp / value.abs() };
+    let rel = if value == 0.0 {
+        f64::INFINITY
+    } else {
+        0.5 * ulp / value.abs()
+    };
     Some((value, rel))
 }
 
@@ -272,7 +322,14 @@ impl Builder {
         self.values.get(key).copied().unwrap_or(f64::NAN)
     }
 
-    fn input(&mut self, key: &'static str, symbol: &str, unit: &str, value: f64, printed: Option<&'static str>) {
+    fn input(
+        &mut self,
+        key: &'static str,
+        symbol: &str,
+        unit: &str,
+        value: f64,
+        printed: Option<&'static str>,
+    ) {
         self.values.insert(key, value);
         self.inputs.insert(key);
         if let Some(p) = printed {
@@ -314,38 +371,48 @@ impl Builder {
             self.printed.insert(key, p);
         }
         let printed_parsed = printed.and_then(printed_precision);
-        let (from_printed_operands, line_relative_error, tolerance, agreement) = match printed_parsed {
-            Some((pv, result_rel)) => {
-                let mut rel_sum = result_rel;
-                let ops: Vec<f64> = operands
-                    .iter()
-                    .map(|k| {
-                        if let Some((v, r)) = self.printed.get(k).and_then(|t| printed_precision(t)) {
-                            if !self.inputs.contains(k) {
-                                rel_sum += r;
+        let (from_printed_operands, line_relative_error, tolerance, agreement) =
+            match printed_parsed {
+                Some((pv, result_rel)) => {
+                    let mut rel_sum = result_rel;
+                    let ops: Vec<f64> = operands
+                        .iter()
+                        .map(|k| {
+                            if let Some((v, r)) =
+                                self.printed.get(k).and_then(|t| printed_precision(t))
+                            {
+                                if !self.inputs.contains(k) {
+                                    rel_sum += r;
+                                }
+                                v
+                            } else {
+                                self.paper
+                                    .as_ref()
+                                    .and_then(|m| m.get(k).copied())
+                                    .unwrap_or_else(|| self.get(k))
                             }
-                            v
+                        })
+                        .collect();
+                    let line = f(&ops);
+                    let err = relative(line, pv);
+                    let tol = rel_sum * 1.01 + 1e-12;
+                    let agreement = if pv == 0.0 {
+                        if line.abs() <= 1e-9 {
+                            Agreement::Agrees
                         } else {
-                            self.paper.as_ref().and_then(|m| m.get(k).copied()).unwrap_or_else(|| self.get(k))
+                            Agreement::Disagrees
                         }
-                    })
-                    .collect();
-                let line = f(&ops);
-                let err = relative(line, pv);
-                let tol = rel_sum * 1.01 + 1e-12;
-                let agreement = if pv == 0.0 {
-                    if line.abs() <= 1e-9 { Agreement::Agrees } else { Agreement::Disagrees }
-                } else if err.abs() <= tol {
-                    Agreement::Agrees
-                } else if err.abs() <= 3.0 * tol {
-                    Agreement::LastDigit
-                } else {
-                    Agreement::Disagrees
-                };
-                (Some(line), Some(err), Some(tol), agreement)
-            }
-            None => (None, None, None, Agreement::NotPrinted),
-        };
+                    } else if err.abs() <= tol {
+                        Agreement::Agrees
+                    } else if err.abs() <= 3.0 * tol {
+                        Agreement::LastDigit
+                    } else {
+                        Agreement::Disagrees
+                    };
+                    (Some(line), Some(err), Some(tol), agreement)
+                }
+                None => (None, None, None, Agreement::NotPrinted),
+            };
         let printed_value = printed_parsed.map(|p| p.0);
         self.steps.push(DerivationStep {
             key: key.to_owned(),
@@ -373,7 +440,11 @@ impl Builder {
 }
 
 fn relative(value: f64, reference: f64) -> f64 {
-    if reference == 0.0 { value } else { (value - reference) / reference }
+    if reference == 0.0 {
+        value
+    } else {
+        (value - reference) / reference
+    }
 }
 
 fn series(k: &[f64]) -> f64 {
@@ -392,19 +463,77 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
         let b = &mut b;
         let i = inputs;
         // --- k1: the actuators -------------------------------------------------------------
-        b.input("e_steel", "E (steel)", "Pa", i.steel_modulus_pa, Some("200e9"));
-        b.input("d_ls", "d (lead screw)", "m", i.lead_screw_diameter_m, Some("0.063"));
-        b.input("l_ls", "L (lead screw)", "m", i.lead_screw_length_m, Some("1.477158"));
-        b.step("i_ls", "I_z,LS", "pi d^4 / 64", "m^4", None, &["d_ls"], |v| PI * v[0].powi(4) / 64.0);
-        b.step("k_ls_bend", "k_LS,bend", "12 E I_z / L^3", "N/m", Some("5.75788e5"), &["e_steel", "i_ls", "l_ls"], |v| {
-            12.0 * v[0] * v[1] / v[2].powi(3)
-        });
-        b.input("d_bc", "d (bottom cylinder)", "m", i.bottom_cylinder_diameter_m, Some("0.0316"));
-        b.input("l_bc", "L (bottom cylinder)", "m", i.bottom_cylinder_length_m, Some("0.0277"));
-        b.step("i_bc", "I_z,BottomCyl", "pi d^4 / 64", "m^4", None, &["d_bc"], |v| PI * v[0].powi(4) / 64.0);
-        b.step("k_bc_bend", "k_BottomCyl,bend", "12 E I_z / L^3", "N/m", Some("5.513e9"), &["e_steel", "i_bc", "l_bc"], |v| {
-            12.0 * v[0] * v[1] / v[2].powi(3)
-        });
+        b.input(
+            "e_steel",
+            "E (steel)",
+            "Pa",
+            i.steel_modulus_pa,
+            Some("200e9"),
+        );
+        b.input(
+            "d_ls",
+            "d (lead screw)",
+            "m",
+            i.lead_screw_diameter_m,
+            Some("0.063"),
+        );
+        b.input(
+            "l_ls",
+            "L (lead screw)",
+            "m",
+            i.lead_screw_length_m,
+            Some("1.477158"),
+        );
+        b.step(
+            "i_ls",
+            "I_z,LS",
+            "pi d^4 / 64",
+            "m^4",
+            None,
+            &["d_ls"],
+            |v| PI * v[0].powi(4) / 64.0,
+        );
+        b.step(
+            "k_ls_bend",
+            "k_LS,bend",
+            "12 E I_z / L^3",
+            "N/m",
+            Some("5.75788e5"),
+            &["e_steel", "i_ls", "l_ls"],
+            |v| 12.0 * v[0] * v[1] / v[2].powi(3),
+        );
+        b.input(
+            "d_bc",
+            "d (bottom cylinder)",
+            "m",
+            i.bottom_cylinder_diameter_m,
+            Some("0.0316"),
+        );
+        b.input(
+            "l_bc",
+            "L (bottom cylinder)",
+            "m",
+            i.bottom_cylinder_length_m,
+            Some("0.0277"),
+        );
+        b.step(
+            "i_bc",
+            "I_z,BottomCyl",
+            "pi d^4 / 64",
+            "m^4",
+            None,
+            &["d_bc"],
+            |v| PI * v[0].powi(4) / 64.0,
+        );
+        b.step(
+            "k_bc_bend",
+            "k_BottomCyl,bend",
+            "12 E I_z / L^3",
+            "N/m",
+            Some("5.513e9"),
+            &["e_steel", "i_bc", "l_bc"],
+            |v| 12.0 * v[0] * v[1] / v[2].powi(3),
+        );
         b.note("12 x 200e9 x pi x 0.0316^4 / (64 x 0.0277^3) is 5.527e9 N/m, not the printed 5.513e9 (0.25 % apart).".to_owned());
         let extra = i.extra_bending_stiffness_n_per_m.unwrap_or(f64::INFINITY);
         b.input("k_extra", "k_extra,bend (inferred)", "N/m", extra, None);
@@ -412,7 +541,15 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
             "Not in the paper: the series element that the printed k_eq,bend implies beyond the two printed cylinders, 1/(1/4.48786e5 - 1/5.75788e5 - 1/5.513e9) = {:.5e} N/m. The paper mentions an upper cylinder whose numbers are not printed. Set to none to use the printed cylinders alone.",
             inferred_extra_bending_n_per_m()
         ));
-        b.step("k_eq_bend", "k_eq,bend", "1 / (1/k_LS,bend + 1/k_BottomCyl,bend) (+ 1/k_extra, inferred)", "N/m", Some("4.48786e5"), &["k_ls_bend", "k_bc_bend"], |v| series(v));
+        b.step(
+            "k_eq_bend",
+            "k_eq,bend",
+            "1 / (1/k_LS,bend + 1/k_BottomCyl,bend) (+ 1/k_extra, inferred)",
+            "N/m",
+            Some("4.48786e5"),
+            &["k_ls_bend", "k_bc_bend"],
+            series,
+        );
         // The chained value includes the inferred element; the line check (printed operands) does not.
         let with_extra = series(&[b.get("k_ls_bend"), b.get("k_bc_bend"), extra]);
         b.values.insert("k_eq_bend", with_extra);
@@ -423,86 +560,377 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
                 "The two printed cylinders in series give 5.7573e5 N/m, not the printed 4.48786e5 N/m: the printed value does not follow from the printed inputs (28 % apart).".to_owned(),
             );
         }
-        b.input("k_eq_comp", "k_eq,comp", "N/m", i.actuator_compression_n_per_m, Some("2.9288e8"));
+        b.input(
+            "k_eq_comp",
+            "k_eq,comp",
+            "N/m",
+            i.actuator_compression_n_per_m,
+            Some("2.9288e8"),
+        );
         b.note("Printed without its derivation in the available text.".to_owned());
         b.input("theta", "theta", "deg", i.actuator_angle_deg, Some("51.7"));
         b.input("n_act", "actuators", "", i.actuator_count, Some("6"));
         match i.projection {
             Projection::Paper => {
-                b.step("k_comp_y", "k_eq,comp-y", "k_eq,comp sin(theta)", "N/m", Some("2.2984e8"), &["k_eq_comp", "theta"], |v| {
-                    v[0] * v[1].to_radians().sin()
-                });
-                b.step("k_bend_y", "k_eq,bend-y", "k_eq,bend cos(theta)", "N/m", Some("2.78148e5"), &["k_eq_bend", "theta"], |v| {
-                    v[0] * v[1].to_radians().cos()
-                });
-                b.step("k1_single", "k_1-single", "1 / (1/k_eq,comp-y + 1/k_eq,bend-y)", "N/m", Some("2.77812e5"), &["k_comp_y", "k_bend_y"], |v| {
-                    series(v)
-                });
+                b.step(
+                    "k_comp_y",
+                    "k_eq,comp-y",
+                    "k_eq,comp sin(theta)",
+                    "N/m",
+                    Some("2.2984e8"),
+                    &["k_eq_comp", "theta"],
+                    |v| v[0] * v[1].to_radians().sin(),
+                );
+                b.step(
+                    "k_bend_y",
+                    "k_eq,bend-y",
+                    "k_eq,bend cos(theta)",
+                    "N/m",
+                    Some("2.78148e5"),
+                    &["k_eq_bend", "theta"],
+                    |v| v[0] * v[1].to_radians().cos(),
+                );
+                b.step(
+                    "k1_single",
+                    "k_1-single",
+                    "1 / (1/k_eq,comp-y + 1/k_eq,bend-y)",
+                    "N/m",
+                    Some("2.77812e5"),
+                    &["k_comp_y", "k_bend_y"],
+                    |v| series(v),
+                );
             }
             Projection::InclinedStrut => {
-                b.step("k1_single", "k_1-single (inclined strut)", "k_eq,comp sin^2(theta) + k_eq,bend cos^2(theta)", "N/m", None, &["k_eq_comp", "k_eq_bend", "theta"], |v| {
-                    let t = v[2].to_radians();
-                    v[0] * t.sin().powi(2) + v[1] * t.cos().powi(2)
-                });
+                b.step(
+                    "k1_single",
+                    "k_1-single (inclined strut)",
+                    "k_eq,comp sin^2(theta) + k_eq,bend cos^2(theta)",
+                    "N/m",
+                    None,
+                    &["k_eq_comp", "k_eq_bend", "theta"],
+                    |v| {
+                        let t = v[2].to_radians();
+                        v[0] * t.sin().powi(2) + v[1] * t.cos().powi(2)
+                    },
+                );
                 b.note("Alternative, not the paper's: a strut's axial stiffness projects onto the vertical as sin^2 of its angle, and axial and lateral paths act in parallel.".to_owned());
             }
         }
-        b.step("k1", "k1", "n k_1-single (actuators in parallel)", "N/m", Some("1.667e6"), &["n_act", "k1_single"], |v| v[0] * v[1]);
+        b.step(
+            "k1",
+            "k1",
+            "n k_1-single (actuators in parallel)",
+            "N/m",
+            Some("1.667e6"),
+            &["n_act", "k1_single"],
+            |v| v[0] * v[1],
+        );
         // --- k2: the force-moment sensors --------------------------------------------------
-        b.input("k_sensor", "k (one ATI Omega160)", "N/m", i.sensor_stiffness_n_per_m, Some("1.2e8"));
+        b.input(
+            "k_sensor",
+            "k (one ATI Omega160)",
+            "N/m",
+            i.sensor_stiffness_n_per_m,
+            Some("1.2e8"),
+        );
         b.input("n_sensor", "sensors", "", i.sensor_count, Some("3"));
-        b.step("k2", "k2", "n k_sensor (in parallel)", "N/m", Some("3.6e8"), &["n_sensor", "k_sensor"], |v| v[0] * v[1]);
+        b.step(
+            "k2",
+            "k2",
+            "n k_sensor (in parallel)",
+            "N/m",
+            Some("3.6e8"),
+            &["n_sensor", "k_sensor"],
+            |v| v[0] * v[1],
+        );
         // --- k3: the crossbeam I-beam --------------------------------------------------------
-        b.input("e_al", "E (AL 6061)", "Pa", i.aluminium_modulus_pa, Some("69e9"));
-        b.input("b1", "b1 = b3 (flange width)", "in", i.flange_width_in, Some("3.332"));
-        b.input("h1", "h1 = h3 (flange thickness)", "in", i.flange_thickness_in, Some("0.359"));
-        b.input("b2", "b2 (web thickness)", "in", i.web_thickness_in, Some("0.232"));
-        b.input("h2", "h2 (web height)", "in", i.web_height_in, Some("5.282"));
-        b.step("a1", "A1", "b1 h1", "in^2", Some("1.196188"), &["b1", "h1"], |v| v[0] * v[1]);
-        b.step("a2", "A2", "b2 h2", "in^2", Some("1.225424"), &["b2", "h2"], |v| v[0] * v[1]);
-        b.step("a3", "A3", "b3 h3", "in^2", Some("1.196188"), &["b1", "h1"], |v| v[0] * v[1]);
-        b.step("a_sum", "sum A_i", "A1 + A2 + A3", "in^2", Some("3.6178"), &["a1", "a2", "a3"], |v| v.iter().sum());
-        b.step("y1", "Y1", "h3 + h2 + h1/2", "in", Some("5.8205"), &["h1", "h2"], |v| v[0] + v[1] + 0.5 * v[0]);
-        b.step("y2", "Y2", "h3 + h2/2", "in", Some("3"), &["h1", "h2"], |v| v[0] + 0.5 * v[1]);
-        b.step("y3", "Y3", "h3/2", "in", Some("0.1795"), &["h1"], |v| 0.5 * v[0]);
-        b.step("y_bar", "y_bar", "(Y1 A1 + Y2 A2 + Y3 A3) / sum A_i", "in", Some("3"), &["y1", "a1", "y2", "a2", "y3", "a3", "a_sum"], |v| {
-            (v[0] * v[1] + v[2] * v[3] + v[4] * v[5]) / v[6]
+        b.input(
+            "e_al",
+            "E (AL 6061)",
+            "Pa",
+            i.aluminium_modulus_pa,
+            Some("69e9"),
+        );
+        b.input(
+            "b1",
+            "b1 = b3 (flange width)",
+            "in",
+            i.flange_width_in,
+            Some("3.332"),
+        );
+        b.input(
+            "h1",
+            "h1 = h3 (flange thickness)",
+            "in",
+            i.flange_thickness_in,
+            Some("0.359"),
+        );
+        b.input(
+            "b2",
+            "b2 (web thickness)",
+            "in",
+            i.web_thickness_in,
+            Some("0.232"),
+        );
+        b.input(
+            "h2",
+            "h2 (web height)",
+            "in",
+            i.web_height_in,
+            Some("5.282"),
+        );
+        b.step(
+            "a1",
+            "A1",
+            "b1 h1",
+            "in^2",
+            Some("1.196188"),
+            &["b1", "h1"],
+            |v| v[0] * v[1],
+        );
+        b.step(
+            "a2",
+            "A2",
+            "b2 h2",
+            "in^2",
+            Some("1.225424"),
+            &["b2", "h2"],
+            |v| v[0] * v[1],
+        );
+        b.step(
+            "a3",
+            "A3",
+            "b3 h3",
+            "in^2",
+            Some("1.196188"),
+            &["b1", "h1"],
+            |v| v[0] * v[1],
+        );
+        b.step(
+            "a_sum",
+            "sum A_i",
+            "A1 + A2 + A3",
+            "in^2",
+            Some("3.6178"),
+            &["a1", "a2", "a3"],
+            |v| v.iter().sum(),
+        );
+        b.step(
+            "y1",
+            "Y1",
+            "h3 + h2 + h1/2",
+            "in",
+            Some("5.8205"),
+            &["h1", "h2"],
+            |v| v[0] + v[1] + 0.5 * v[0],
+        );
+        b.step(
+            "y2",
+            "Y2",
+            "h3 + h2/2",
+            "in",
+            Some("3"),
+            &["h1", "h2"],
+            |v| v[0] + 0.5 * v[1],
+        );
+        b.step("y3", "Y3", "h3/2", "in", Some("0.1795"), &["h1"], |v| {
+            0.5 * v[0]
         });
-        b.step("i1", "I1", "b1 h1^3 / 12", "in^4", Some("0.012847"), &["b1", "h1"], |v| v[0] * v[1].powi(3) / 12.0);
-        b.step("i2", "I2", "b2 h2^3 / 12", "in^4", Some("2.849062"), &["b2", "h2"], |v| v[0] * v[1].powi(3) / 12.0);
-        b.step("i3", "I3", "b3 h3^3 / 12", "in^4", Some("0.012847"), &["b1", "h1"], |v| v[0] * v[1].powi(3) / 12.0);
-        b.step("d1", "d1", "|Y1 - y_bar|", "in", Some("2.8205"), &["y1", "y_bar"], |v| (v[0] - v[1]).abs());
-        b.step("d2", "d2", "|Y2 - y_bar|", "in", Some("0"), &["y2", "y_bar"], |v| (v[0] - v[1]).abs());
-        b.step("d3", "d3", "|Y3 - y_bar|", "in", Some("2.8205"), &["y3", "y_bar"], |v| (v[0] - v[1]).abs());
-        b.step("i_total_in4", "I_total", "sum (I_i + A_i d_i^2) (parallel axes)", "in^4", Some("21.9066"), &["i1", "a1", "d1", "i2", "a2", "d2", "i3", "a3", "d3"], |v| {
-            v[0] + v[1] * v[2] * v[2] + v[3] + v[4] * v[5] * v[5] + v[6] + v[7] * v[8] * v[8]
-        });
-        b.step("i_total", "I_total", "I_total [in^4] x 0.0254^4", "m^4", Some("9.1182e-6"), &["i_total_in4"], |v| v[0] * M_PER_IN.powi(4));
-        b.input("l_beam", "l (crossbeam)", "m", i.crossbeam_length_m, Some("1.172"));
-        b.step("k3", "k3 = k_t", "192 E I_z / l^3 (fixed-fixed beam)", "N/m", Some("7.5037e7"), &["e_al", "i_total", "l_beam"], |v| {
-            192.0 * v[0] * v[1] / v[2].powi(3)
-        });
+        b.step(
+            "y_bar",
+            "y_bar",
+            "(Y1 A1 + Y2 A2 + Y3 A3) / sum A_i",
+            "in",
+            Some("3"),
+            &["y1", "a1", "y2", "a2", "y3", "a3", "a_sum"],
+            |v| (v[0] * v[1] + v[2] * v[3] + v[4] * v[5]) / v[6],
+        );
+        b.step(
+            "i1",
+            "I1",
+            "b1 h1^3 / 12",
+            "in^4",
+            Some("0.012847"),
+            &["b1", "h1"],
+            |v| v[0] * v[1].powi(3) / 12.0,
+        );
+        b.step(
+            "i2",
+            "I2",
+            "b2 h2^3 / 12",
+            "in^4",
+            Some("2.849062"),
+            &["b2", "h2"],
+            |v| v[0] * v[1].powi(3) / 12.0,
+        );
+        b.step(
+            "i3",
+            "I3",
+            "b3 h3^3 / 12",
+            "in^4",
+            Some("0.012847"),
+            &["b1", "h1"],
+            |v| v[0] * v[1].powi(3) / 12.0,
+        );
+        b.step(
+            "d1",
+            "d1",
+            "|Y1 - y_bar|",
+            "in",
+            Some("2.8205"),
+            &["y1", "y_bar"],
+            |v| (v[0] - v[1]).abs(),
+        );
+        b.step(
+            "d2",
+            "d2",
+            "|Y2 - y_bar|",
+            "in",
+            Some("0"),
+            &["y2", "y_bar"],
+            |v| (v[0] - v[1]).abs(),
+        );
+        b.step(
+            "d3",
+            "d3",
+            "|Y3 - y_bar|",
+            "in",
+            Some("2.8205"),
+            &["y3", "y_bar"],
+            |v| (v[0] - v[1]).abs(),
+        );
+        b.step(
+            "i_total_in4",
+            "I_total",
+            "sum (I_i + A_i d_i^2) (parallel axes)",
+            "in^4",
+            Some("21.9066"),
+            &["i1", "a1", "d1", "i2", "a2", "d2", "i3", "a3", "d3"],
+            |v| v[0] + v[1] * v[2] * v[2] + v[3] + v[4] * v[5] * v[5] + v[6] + v[7] * v[8] * v[8],
+        );
+        b.step(
+            "i_total",
+            "I_total",
+            "I_total [in^4] x 0.0254^4",
+            "m^4",
+            Some("9.1182e-6"),
+            &["i_total_in4"],
+            |v| v[0] * M_PER_IN.powi(4),
+        );
+        b.input(
+            "l_beam",
+            "l (crossbeam)",
+            "m",
+            i.crossbeam_length_m,
+            Some("1.172"),
+        );
+        b.step(
+            "k3",
+            "k3 = k_t",
+            "192 E I_z / l^3 (fixed-fixed beam)",
+            "N/m",
+            Some("7.5037e7"),
+            &["e_al", "i_total", "l_beam"],
+            |v| 192.0 * v[0] * v[1] / v[2].powi(3),
+        );
         // --- k4: the coil spring ---------------------------------------------------------------
-        b.input("k4", "k4", "N/m", i.coil_spring_stiffness_n_per_m, Some("50787"));
+        b.input(
+            "k4",
+            "k4",
+            "N/m",
+            i.coil_spring_stiffness_n_per_m,
+            Some("50787"),
+        );
         b.note("Selected, not derived: the coil spring is the adjustable component.".to_owned());
         // --- masses (Table II) -------------------------------------------------------------------
-        b.input("m_crossbeam", "crossbeam", "kg", i.crossbeam_mass_kg, Some("7.3819146"));
-        b.input("m_spring", "coil spring", "kg", i.coil_spring_mass_kg, Some("4.92517"));
-        b.input("spring_fraction", "effective fraction", "", i.spring_mass_fraction, None);
-        b.note("A uniform spring's effective mass is a third of its mass (Ueda & Sadamoto).".to_owned());
-        b.step("m3", "m3", "m_crossbeam + m_coil_spring / 3", "kg", Some("9.023637933"), &["m_crossbeam", "m_spring", "spring_fraction"], |v| {
-            v[0] + v[1] * v[2]
-        });
-        b.input("m_long", "long I-beam", "kg", i.long_ibeam_mass_kg, Some("8.44277"));
-        b.input("m_short", "short I-beam", "kg", i.short_ibeam_mass_kg, Some("3.5228"));
-        b.input("m_ring", "load ring", "kg", i.load_ring_mass_kg, Some("209.4593"));
-        b.step("m2", "m2", "m_long + m_short + m_ring", "kg", Some("221.42487"), &["m_long", "m_short", "m_ring"], |v| v.iter().sum());
+        b.input(
+            "m_crossbeam",
+            "crossbeam",
+            "kg",
+            i.crossbeam_mass_kg,
+            Some("7.3819146"),
+        );
+        b.input(
+            "m_spring",
+            "coil spring",
+            "kg",
+            i.coil_spring_mass_kg,
+            Some("4.92517"),
+        );
+        b.input(
+            "spring_fraction",
+            "effective fraction",
+            "",
+            i.spring_mass_fraction,
+            None,
+        );
+        b.note(
+            "A uniform spring's effective mass is a third of its mass (Ueda & Sadamoto)."
+                .to_owned(),
+        );
+        b.step(
+            "m3",
+            "m3",
+            "m_crossbeam + m_coil_spring / 3",
+            "kg",
+            Some("9.023637933"),
+            &["m_crossbeam", "m_spring", "spring_fraction"],
+            |v| v[0] + v[1] * v[2],
+        );
+        b.input(
+            "m_long",
+            "long I-beam",
+            "kg",
+            i.long_ibeam_mass_kg,
+            Some("8.44277"),
+        );
+        b.input(
+            "m_short",
+            "short I-beam",
+            "kg",
+            i.short_ibeam_mass_kg,
+            Some("3.5228"),
+        );
+        b.input(
+            "m_ring",
+            "load ring",
+            "kg",
+            i.load_ring_mass_kg,
+            Some("209.4593"),
+        );
+        b.step(
+            "m2",
+            "m2",
+            "m_long + m_short + m_ring",
+            "kg",
+            Some("221.42487"),
+            &["m_long", "m_short", "m_ring"],
+            |v| v.iter().sum(),
+        );
         b.input("m_ati", "3 x ATI's", "kg", i.sensors_mass_kg, Some("8.16"));
-        b.input("m_platform", "platform", "kg", i.platform_mass_kg, Some("801.419"));
-        b.input("m_actuators", "6 x actuators", "kg", i.actuators_mass_kg, Some("1357.5"));
-        b.step("m1", "m1", "m_ATI + m_platform + m_actuators", "kg", Some("2167.079"), &["m_ati", "m_platform", "m_actuators"], |v| {
-            v.iter().sum()
-        });
+        b.input(
+            "m_platform",
+            "platform",
+            "kg",
+            i.platform_mass_kg,
+            Some("801.419"),
+        );
+        b.input(
+            "m_actuators",
+            "6 x actuators",
+            "kg",
+            i.actuators_mass_kg,
+            Some("1357.5"),
+        );
+        b.step(
+            "m1",
+            "m1",
+            "m_ATI + m_platform + m_actuators",
+            "kg",
+            Some("2167.079"),
+            &["m_ati", "m_platform", "m_actuators"],
+            |v| v.iter().sum(),
+        );
     }
     b
 }
@@ -544,7 +972,10 @@ impl Derivation {
         discrepancies.push(
             "State-space form: the printed matrix's second row omits the +k2/m2 x1 term (its (2,1) entry is printed 0); the equations are followed here.".to_owned(),
         );
-        discrepancies.push("Table III: the denominator is printed b3 s^3 + b2 s^2 + b3 s + b0; b1 s is meant.".to_owned());
+        discrepancies.push(
+            "Table III: the denominator is printed b3 s^3 + b2 s^2 + b3 s + b0; b1 s is meant."
+                .to_owned(),
+        );
         parameters.validate()?;
         Ok(Self {
             inputs: *inputs,

@@ -82,14 +82,24 @@ pub fn format_value(value: f64) -> String {
 }
 
 /// Checks that `value` is finite and within `[min, max]`.
-pub fn check_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> Result<f64, ModelError> {
+pub fn check_range(
+    field: &str,
+    value: f64,
+    min: f64,
+    max: f64,
+    unit: &str,
+) -> Result<f64, ModelError> {
     if value.is_finite() && value >= min && value <= max {
         Ok(value)
     } else {
         Err(ModelError::out_of_range(
             field,
             value,
-            format!("a finite number from {} to {} {unit}", format_value(min), format_value(max)),
+            format!(
+                "a finite number from {} to {} {unit}",
+                format_value(min),
+                format_value(max)
+            ),
         ))
     }
 }
@@ -102,7 +112,10 @@ pub fn check_positive(field: &str, value: f64, max: f64, unit: &str) -> Result<f
         Err(ModelError::out_of_range(
             field,
             value,
-            format!("a finite number greater than 0 and at most {} {unit}", format_value(max)),
+            format!(
+                "a finite number greater than 0 and at most {} {unit}",
+                format_value(max)
+            ),
         ))
     }
 }

@@ -27,7 +27,11 @@ pub fn receptance(p: &Parameters, omega_rad_s: f64) -> [Complex64; 3] {
     let d3 = k3 + k4 - w2 * p.m3_kg;
     let minor = d2 * d3 - k3 * k3;
     let det = d1 * minor - k2 * k2 * d3;
-    let x = [minor / det, k2 * d3 / det, Complex64::new(k2 * k3, 0.0) / det];
+    let x = [
+        minor / det,
+        k2 * d3 / det,
+        Complex64::new(k2 * k3, 0.0) / det,
+    ];
     if x.iter().all(|c| c.re.is_finite() && c.im.is_finite()) {
         x
     } else {
@@ -42,7 +46,11 @@ pub fn receptance_lu(p: &Parameters, omega_rad_s: f64) -> [Complex64; 3] {
     let m = crate::system::mass_matrix(p);
     let c = crate::system::damping_matrix(p);
     let d = Matrix3::from_fn(|i, j| Complex64::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)]));
-    let rhs = Vector3::new(Complex64::new(1.0, 0.0), Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+    let rhs = Vector3::new(
+        Complex64::new(1.0, 0.0),
+        Complex64::new(0.0, 0.0),
+        Complex64::new(0.0, 0.0),
+    );
     match d.lu().solve(&rhs) {
         Some(x) => [x[0], x[1], x[2]],
         None => [Complex64::new(f64::INFINITY, 0.0); 3],
@@ -106,10 +114,15 @@ impl FrequencyGrid {
                     }
                     // Half-power half-bandwidth ~ zeta f_n; pack points within +-200 of them,
                     // denser near the peak (u^3 spacing), never closer than 1e-12 relative.
-                    let half_bw = (mode.damping_ratio.abs() * mode.natural_frequency_hz).max(1e-12 * f_r);
+                    let half_bw =
+                        (mode.damping_ratio.abs() * mode.natural_frequency_hz).max(1e-12 * f_r);
                     #[allow(clippy::cast_precision_loss)]
                     for i in 0..per_mode {
-                        let u = if per_mode == 1 { 0.0 } else { -1.0 + 2.0 * i as f64 / (per_mode - 1) as f64 };
+                        let u = if per_mode == 1 {
+                            0.0
+                        } else {
+                            -1.0 + 2.0 * i as f64 / (per_mode - 1) as f64
+                        };
                         let fi = f_r + 200.0 * half_bw * u * u * u;
                         if fi >= f_min_hz && fi <= f_max_hz {
                             f.push(fi);
@@ -148,7 +161,11 @@ fn check_count(points: usize) -> Result<(), ModelError> {
 /// `points` frequencies logarithmically spaced from f_min to f_max inclusive [Hz].
 pub fn log_space(f_min_hz: f64, f_max_hz: f64, points: usize) -> Result<Vec<f64>, ModelError> {
     if !(f_min_hz.is_finite() && f_min_hz > 0.0 && f_min_hz <= 1e9) {
-        return Err(ModelError::out_of_range("f_min", f_min_hz, "a frequency greater than 0 and at most 1e9 Hz"));
+        return Err(ModelError::out_of_range(
+            "f_min",
+            f_min_hz,
+            "a frequency greater than 0 and at most 1e9 Hz",
+        ));
     }
     if !(f_max_hz.is_finite() && f_max_hz >= f_min_hz && f_max_hz <= 1e9) {
         return Err(ModelError::out_of_range(
@@ -158,7 +175,11 @@ pub fn log_space(f_min_hz: f64, f_max_hz: f64, points: usize) -> Result<Vec<f64>
         ));
     }
     if points == 0 {
-        return Err(ModelError::out_of_range("points", 0.0, "at least 1 frequency"));
+        return Err(ModelError::out_of_range(
+            "points",
+            0.0,
+            "at least 1 frequency",
+        ));
     }
     check_count(points)?;
     if points == 1 {
@@ -207,11 +228,19 @@ impl FrequencyResponse {
         p.validate()?;
         check_count(frequency_hz.len())?;
         let n = frequency_hz.len();
-        let mut x = [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)];
+        let mut x = [
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        ];
         let mut transmissibility = Vec::with_capacity(n);
         for &f in &frequency_hz {
             if !(f.is_finite() && f >= 0.0) {
-                return Err(ModelError::out_of_range("frequency", f, "a finite frequency of at least 0 Hz"));
+                return Err(ModelError::out_of_range(
+                    "frequency",
+                    f,
+                    "a finite frequency of at least 0 Hz",
+                ));
             }
             let w = 2.0 * PI * f;
             let r = receptance(p, w);
@@ -284,10 +313,11 @@ pub fn resonance_peaks(p: &Parameters, modal: &ModalAnalysis) -> [[(f64, f64); 3
     let mut out = [[(0.0, 0.0); 3]; 3];
     for (m, mode) in modal.damped.iter().enumerate() {
         let f_c = resonance_estimate_hz(mode);
-        let width = (mode.damping_ratio.abs().min(0.5) * mode.natural_frequency_hz * 4.0).max(1e-9 * f_c);
-        for i in 0..3 {
+        let width =
+            (mode.damping_ratio.abs().min(0.5) * mode.natural_frequency_hz * 4.0).max(1e-9 * f_c);
+        for (i, slot) in out[m].iter_mut().enumerate() {
             let mag = |f: f64| receptance(p, 2.0 * PI * f)[i].norm();
-            out[m][i] = golden_max(mag, (f_c - width).max(0.0), f_c + width);
+            *slot = golden_max(mag, (f_c - width).max(0.0), f_c + width);
         }
     }
     out

@@ -85,7 +85,9 @@ pub enum InputSignal {
 
 impl Default for InputSignal {
     fn default() -> Self {
-        Self::Step { amplitude_n: 1000.0 }
+        Self::Step {
+            amplitude_n: 1000.0,
+        }
     }
 }
 
@@ -95,7 +97,11 @@ pub(crate) enum Generator {
     /// `Fa = a + b (t - t_start)`: exact for constants, ramps and first-order hold.
     Poly { a: f64, b: f64 },
     /// `Fa = amplitude sin(omega (t - t_start) + phase)`: exact for sines.
-    Osc { omega_rad_s: f64, amplitude: f64, phase: f64 },
+    Osc {
+        omega_rad_s: f64,
+        amplitude: f64,
+        phase: f64,
+    },
 }
 
 /// The representation of a whole signal: exact generator segments, or samples with first-order hold.
@@ -124,8 +130,10 @@ impl InputSignal {
 
     /// Checks every field; the error names the field and its range.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let force = |field: &str, v: f64| check_range(field, v, -MAX_FORCE_N, MAX_FORCE_N, "N").map(|_| ());
-        let freq = |field: &str, v: f64| check_range(field, v, 0.0, MAX_FREQUENCY_HZ, "Hz").map(|_| ());
+        let force =
+            |field: &str, v: f64| check_range(field, v, -MAX_FORCE_N, MAX_FORCE_N, "N").map(|_| ());
+        let freq =
+            |field: &str, v: f64| check_range(field, v, 0.0, MAX_FREQUENCY_HZ, "Hz").map(|_| ());
         let duration = |field: &str, v: f64| {
             if v.is_finite() && v > 0.0 && v <= MAX_DURATION_S {
                 Ok(())
@@ -140,12 +148,22 @@ impl InputSignal {
         match self {
             Self::None => Ok(()),
             Self::Step { amplitude_n } => force("input.amplitude_n", *amplitude_n),
-            Self::Impulse { impulse_n_s } => {
-                check_range("input.impulse_n_s", *impulse_n_s, -MAX_FORCE_N, MAX_FORCE_N, "N s").map(|_| ())
-            }
-            Self::Ramp { rate_n_per_s } => {
-                check_range("input.rate_n_per_s", *rate_n_per_s, -MAX_FORCE_N, MAX_FORCE_N, "N/s").map(|_| ())
-            }
+            Self::Impulse { impulse_n_s } => check_range(
+                "input.impulse_n_s",
+                *impulse_n_s,
+                -MAX_FORCE_N,
+                MAX_FORCE_N,
+                "N s",
+            )
+            .map(|_| ()),
+            Self::Ramp { rate_n_per_s } => check_range(
+                "input.rate_n_per_s",
+                *rate_n_per_s,
+                -MAX_FORCE_N,
+                MAX_FORCE_N,
+                "N/s",
+            )
+            .map(|_| ()),
             Self::Sine {
                 amplitude_n,
                 frequency_hz,
@@ -288,7 +306,10 @@ impl InputSignal {
         };
         let num = |i: usize, name: &str| -> Result<f64, ModelError> {
             let text = numbers.get(i).ok_or_else(|| {
-                ModelError::parse("input spec", format!("'{kind}' needs {name} as argument {}", i + 1))
+                ModelError::parse(
+                    "input spec",
+                    format!("'{kind}' needs {name} as argument {}", i + 1),
+                )
             })?;
             parse_number(text).ok_or_else(|| {
                 ModelError::parse("input spec", format!("{name} '{text}' is not a number"))
@@ -298,7 +319,10 @@ impl InputSignal {
             if numbers.len() < n || numbers.len() > m {
                 Err(ModelError::parse(
                     "input spec",
-                    format!("'{kind}' takes {n} comma-separated values, got {}", numbers.len()),
+                    format!(
+                        "'{kind}' takes {n} comma-separated values, got {}",
+                        numbers.len()
+                    ),
                 ))
             } else {
                 Ok(())
@@ -386,7 +410,8 @@ impl InputSignal {
         let mut fa_n = Vec::new();
         for (index, record) in reader.records().enumerate() {
             let line = index + 1;
-            let record = record.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
+            let record =
+                record.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
             if record.iter().all(str::is_empty) {
                 continue;
             }
@@ -457,12 +482,28 @@ fn validate_table(t_s: &[f64], fa_n: &[f64]) -> Result<(), ModelError> {
         });
     }
     for (i, (&t, &f)) in t_s.iter().zip(fa_n).enumerate() {
-        check_range(&format!("force table t (row {})", i + 1), t, -MAX_DURATION_S, MAX_DURATION_S, "s")?;
-        check_range(&format!("force table Fa (row {})", i + 1), f, -MAX_FORCE_N, MAX_FORCE_N, "N")?;
+        check_range(
+            &format!("force table t (row {})", i + 1),
+            t,
+            -MAX_DURATION_S,
+            MAX_DURATION_S,
+            "s",
+        )?;
+        check_range(
+            &format!("force table Fa (row {})", i + 1),
+            f,
+            -MAX_FORCE_N,
+            MAX_FORCE_N,
+            "N",
+        )?;
         if i > 0 && t <= t_s[i - 1] {
             return Err(ModelError::parse(
                 "force table",
-                format!("times must increase strictly (row {} has t = {t} after {})", i + 1, t_s[i - 1]),
+                format!(
+                    "times must increase strictly (row {} has t = {t} after {})",
+                    i + 1,
+                    t_s[i - 1]
+                ),
             ));
         }
     }
@@ -537,7 +578,15 @@ mod tests {
                 frequency_hz: 50.0
             })
         );
-        for bad in ["step", "step:abc", "sine:1", "warp:3", "pulse:1,-1", "chirp:1,0,10,1,log", "step:1e300"] {
+        for bad in [
+            "step",
+            "step:abc",
+            "sine:1",
+            "warp:3",
+            "pulse:1,-1",
+            "chirp:1,0,10,1,log",
+            "step:1e300",
+        ] {
             assert!(InputSignal::parse_spec(bad).is_err(), "{bad}");
         }
     }
@@ -545,10 +594,19 @@ mod tests {
     #[test]
     fn csv_tables() {
         let s = InputSignal::from_csv("t,Fa\n0,0\n1,10\n2,10\n").ok();
-        let Some(sig) = s else { panic!("valid CSV rejected") };
+        let Some(sig) = s else {
+            panic!("valid CSV rejected")
+        };
         assert!((sig.force_n(0.5) - 5.0).abs() < 1e-12);
         assert!((sig.force_n(5.0) - 10.0).abs() < 1e-12);
-        for bad in ["", "t,Fa\n", "0,1\n0,2\n", "0,1\nx,2\n", "0\n", "0,1\n1,nan\n"] {
+        for bad in [
+            "",
+            "t,Fa\n",
+            "0,1\n0,2\n",
+            "0,1\nx,2\n",
+            "0\n",
+            "0,1\n1,nan\n",
+        ] {
             assert!(InputSignal::from_csv(bad).is_err(), "{bad:?}");
         }
     }

@@ -14,8 +14,8 @@ pub mod modal;
 pub mod motor;
 pub mod params;
 pub mod scenario;
-pub mod sweep;
 pub mod simulation;
+pub mod sweep;
 pub mod system;
 
 pub use error::ModelError;

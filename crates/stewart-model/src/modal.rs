@@ -86,7 +86,10 @@ impl ModalAnalysis {
         let mut modal_masses_kg = [0.0; 3];
         for i in 0..3 {
             let v = phi_mass[i];
-            let pivot = v.iter().copied().fold(0.0_f64, |acc, x| if x.abs() > acc.abs() { x } else { acc });
+            let pivot = v
+                .iter()
+                .copied()
+                .fold(0.0_f64, |acc, x| if x.abs() > acc.abs() { x } else { acc });
             // Fix the sign of the mass-normalised shape too, so both agree.
             let sign = pivot.signum();
             mass_normalized_shapes[i] = [v[0] * sign, v[1] * sign, v[2] * sign];
@@ -172,8 +175,9 @@ pub fn undamped_modes(p: &Parameters) -> Result<([f64; 3], [[f64; 3]; 3]), Model
     let m_inv_sqrt = Vector3::new(p.m1_kg, p.m2_kg, p.m3_kg).map(|m| 1.0 / m.sqrt());
     let k = stiffness_matrix(p);
     let a = Mat3::from_fn(|i, j| k[(i, j)] * m_inv_sqrt[i] * m_inv_sqrt[j]);
-    let eig = SymmetricEigen::try_new(a, 1e-15, 10_000)
-        .ok_or_else(|| ModelError::Numerical("symmetric eigenproblem did not converge".to_owned()))?;
+    let eig = SymmetricEigen::try_new(a, 1e-15, 10_000).ok_or_else(|| {
+        ModelError::Numerical("symmetric eigenproblem did not converge".to_owned())
+    })?;
     let mut order = [0usize, 1, 2];
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
     let mut omega = [0.0; 3];
@@ -202,7 +206,9 @@ pub fn static_deflection(p: &Parameters) -> Result<[f64; 3], ModelError> {
     if x.iter().all(|v| v.is_finite()) {
         Ok([x[0], x[1], x[2]])
     } else {
-        Err(ModelError::Unsolvable("the static deflection is not finite".to_owned()))
+        Err(ModelError::Unsolvable(
+            "the static deflection is not finite".to_owned(),
+        ))
     }
 }
 
@@ -243,10 +249,18 @@ fn polish(m: &Mat3, c: &Mat3, k: &Mat3, mut lambda: Complex64) -> Complex64 {
 fn null_vector(q: &CMat3) -> [Complex64; 3] {
     let row = |i: usize| [q[(i, 0)], q[(i, 1)], q[(i, 2)]];
     let cross = |a: [Complex64; 3], b: [Complex64; 3]| {
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
     };
     let norm = |v: &[Complex64; 3]| v.iter().map(|c| c.norm_sqr()).sum::<f64>();
-    let candidates = [cross(row(0), row(1)), cross(row(0), row(2)), cross(row(1), row(2))];
+    let candidates = [
+        cross(row(0), row(1)),
+        cross(row(0), row(2)),
+        cross(row(1), row(2)),
+    ];
     let mut best = candidates[0];
     for c in candidates {
         if norm(&c) > norm(&best) {
@@ -269,18 +283,27 @@ fn damped_modes(p: &Parameters, omega: &[f64; 3]) -> Result<[DampedMode; 3], Mod
     }
     let eigen: Vec<Complex64> = if p.c1_n_s_per_m == 0.0 {
         // Undamped: the eigenvalues are exactly +-j w.
-        omega.iter().flat_map(|&w| [Complex64::new(0.0, w), Complex64::new(0.0, -w)]).collect()
+        omega
+            .iter()
+            .flat_map(|&w| [Complex64::new(0.0, w), Complex64::new(0.0, -w)])
+            .collect()
     } else {
-        let schur = nalgebra::Schur::try_new(a, 1e-15, 100_000)
-            .ok_or_else(|| ModelError::Numerical("the damped eigenvalue iteration did not converge".to_owned()))?;
+        let schur = nalgebra::Schur::try_new(a, 1e-15, 100_000).ok_or_else(|| {
+            ModelError::Numerical("the damped eigenvalue iteration did not converge".to_owned())
+        })?;
         schur
             .complex_eigenvalues()
             .iter()
             .map(|l: &Complex<f64>| polish(&m, &c, &k, Complex64::new(l.re, l.im)))
             .collect()
     };
-    if eigen.iter().any(|l| !(l.re.is_finite() && l.im.is_finite())) {
-        return Err(ModelError::Numerical("a damped eigenvalue is not finite".to_owned()));
+    if eigen
+        .iter()
+        .any(|l| !(l.re.is_finite() && l.im.is_finite()))
+    {
+        return Err(ModelError::Numerical(
+            "a damped eigenvalue is not finite".to_owned(),
+        ));
     }
     // Oscillating modes: one of each conjugate pair. Overdamped modes: pairs of real roots.
     let scale = omega[2];
@@ -289,7 +312,11 @@ fn damped_modes(p: &Parameters, omega: &[f64; 3]) -> Result<[DampedMode; 3], Mod
         .filter(|l| l.im > 1e-12 * scale)
         .map(|&l| (l, None))
         .collect();
-    let mut reals: Vec<f64> = eigen.iter().filter(|l| l.im.abs() <= 1e-12 * scale).map(|l| l.re).collect();
+    let mut reals: Vec<f64> = eigen
+        .iter()
+        .filter(|l| l.im.abs() <= 1e-12 * scale)
+        .map(|l| l.re)
+        .collect();
     reals.sort_by(|a, b| b.total_cmp(a)); // slowest (closest to 0) first
     for pair in reals.chunks(2) {
         if let [a, b] = pair {
@@ -323,7 +350,9 @@ fn damped_modes(p: &Parameters, omega: &[f64; 3]) -> Result<[DampedMode; 3], Mod
             Some(b) => -(lambda.re + b) / (2.0 * w_n),
         };
         let v = null_vector(&pencil(&m, &c, &k, lambda));
-        let pivot = v.iter().copied().fold(Complex64::new(0.0, 0.0), |acc, x| if x.norm() > acc.norm() { x } else { acc });
+        let pivot = v.iter().copied().fold(Complex64::new(0.0, 0.0), |acc, x| {
+            if x.norm() > acc.norm() { x } else { acc }
+        });
         let shape = if pivot.norm() > 0.0 {
             v.map(|x| ComplexValue::from(x / pivot))
         } else {

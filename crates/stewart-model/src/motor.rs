@@ -54,10 +54,16 @@ impl TransferFunction {
         let trimmed_num = trim_leading(&self.num);
         let trimmed_den = trim_leading(&self.den);
         if self.num.iter().chain(&self.den).any(|c| !c.is_finite()) {
-            return Err(ModelError::parse("transfer function", "every coefficient must be finite"));
+            return Err(ModelError::parse(
+                "transfer function",
+                "every coefficient must be finite",
+            ));
         }
         if trimmed_den.is_empty() {
-            return Err(ModelError::parse("transfer function", "the denominator is zero"));
+            return Err(ModelError::parse(
+                "transfer function",
+                "the denominator is zero",
+            ));
         }
         if trimmed_num.len() > trimmed_den.len() {
             return Err(ModelError::parse(
@@ -126,7 +132,8 @@ fn trim_leading(c: &[f64]) -> &[f64] {
 }
 
 fn horner(c: &[f64], s: Complex64) -> Complex64 {
-    c.iter().fold(Complex64::new(0.0, 0.0), |acc, &x| acc * s + x)
+    c.iter()
+        .fold(Complex64::new(0.0, 0.0), |acc, &x| acc * s + x)
 }
 
 fn horner_derivative(c: &[f64], s: Complex64) -> Complex64 {
@@ -144,7 +151,10 @@ fn horner_derivative(c: &[f64], s: Complex64) -> Complex64 {
 /// polished by Newton's method; exact zeros at the origin from trailing zero coefficients.
 pub fn roots(coefficients: &[f64]) -> Result<Vec<Complex64>, ModelError> {
     if coefficients.iter().any(|c| !c.is_finite()) {
-        return Err(ModelError::parse("polynomial", "every coefficient must be finite"));
+        return Err(ModelError::parse(
+            "polynomial",
+            "every coefficient must be finite",
+        ));
     }
     let c = trim_leading(coefficients);
     if c.len() <= 1 {
@@ -165,8 +175,9 @@ pub fn roots(coefficients: &[f64]) -> Result<Vec<Complex64>, ModelError> {
     for i in 1..n {
         comp[(i, i - 1)] = 1.0;
     }
-    let schur = nalgebra::Schur::try_new(comp, 1e-15, 100_000)
-        .ok_or_else(|| ModelError::Numerical("polynomial root iteration did not converge".to_owned()))?;
+    let schur = nalgebra::Schur::try_new(comp, 1e-15, 100_000).ok_or_else(|| {
+        ModelError::Numerical("polynomial root iteration did not converge".to_owned())
+    })?;
     for l in schur.complex_eigenvalues().iter() {
         let mut z = Complex64::new(l.re, l.im);
         for _ in 0..20 {
@@ -199,7 +210,11 @@ impl StateSpace {
     /// (first-order hold), from a zero state. One output per input sample.
     pub fn simulate_foh(&self, u: &[f64], dt_s: f64) -> Result<Vec<f64>, ModelError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(ModelError::out_of_range("dt", dt_s, "a time greater than 0 s"));
+            return Err(ModelError::out_of_range(
+                "dt",
+                dt_s,
+                "a time greater than 0 s",
+            ));
         }
         let n = self.order();
         // exp([[A, B, 0], [0, 0, 1/dt], [0, 0, 0]] dt) = [[Phi, G0, G1], ...]:
@@ -212,15 +227,26 @@ impl StateSpace {
         let phi = e.view((0, 0), (n, n)).into_owned();
         let g0 = e.view((0, n), (n, 1)).column(0).into_owned();
         let g1 = e.view((0, n + 1), (n, 1)).column(0).into_owned();
-        if phi.iter().chain(g0.iter()).chain(g1.iter()).any(|v| !v.is_finite()) {
-            return Err(ModelError::Numerical("the discretised motor model is not finite".to_owned()));
+        if phi
+            .iter()
+            .chain(g0.iter())
+            .chain(g1.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(ModelError::Numerical(
+                "the discretised motor model is not finite".to_owned(),
+            ));
         }
         let mut x = DVector::zeros(n);
         let mut next = DVector::zeros(n);
         let mut y = Vec::with_capacity(u.len());
         for k in 0..u.len() {
             if !u[k].is_finite() {
-                return Err(ModelError::out_of_range(format!("input sample {}", k + 1), u[k], "a finite number"));
+                return Err(ModelError::out_of_range(
+                    format!("input sample {}", k + 1),
+                    u[k],
+                    "a finite number",
+                ));
             }
             y.push(self.c.dot(&x) + self.d * u[k]);
             if k + 1 < u.len() {
@@ -261,9 +287,16 @@ impl MotorReport {
             num: tf.num.clone(),
             den: tf.den.clone(),
             poles: poles.iter().copied().map(ComplexValue::from).collect(),
-            right_half_plane_zeros: zeros.iter().filter(|z| z.re > 0.0).copied().map(ComplexValue::from).collect(),
+            right_half_plane_zeros: zeros
+                .iter()
+                .filter(|z| z.re > 0.0)
+                .copied()
+                .map(ComplexValue::from)
+                .collect(),
             zeros: zeros.iter().copied().map(ComplexValue::from).collect(),
-            note: "Table III: the paper prints the denominator's linear term as b3 s; b1 s is meant.".to_owned(),
+            note:
+                "Table III: the paper prints the denominator's linear term as b3 s; b1 s is meant."
+                    .to_owned(),
         })
     }
 }

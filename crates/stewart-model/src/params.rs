@@ -111,9 +111,22 @@ impl Parameters {
         }
         // The static problem K x = F has a unique solution iff every mass is connected to the
         // ground through springs: ground -k1- m1 -k2- m2 -k3- m3 -k4- frame.
-        let k = [self.k1_n_per_m, self.k2_n_per_m, self.k3_n_per_m, self.k4_n_per_m];
-        let grounded_from_below = [k[0] > 0.0, k[0] > 0.0 && k[1] > 0.0, k[0] > 0.0 && k[1] > 0.0 && k[2] > 0.0];
-        let grounded_from_above = [k[3] > 0.0 && k[2] > 0.0 && k[1] > 0.0, k[3] > 0.0 && k[2] > 0.0, k[3] > 0.0];
+        let k = [
+            self.k1_n_per_m,
+            self.k2_n_per_m,
+            self.k3_n_per_m,
+            self.k4_n_per_m,
+        ];
+        let grounded_from_below = [
+            k[0] > 0.0,
+            k[0] > 0.0 && k[1] > 0.0,
+            k[0] > 0.0 && k[1] > 0.0 && k[2] > 0.0,
+        ];
+        let grounded_from_above = [
+            k[3] > 0.0 && k[2] > 0.0 && k[1] > 0.0,
+            k[3] > 0.0 && k[2] > 0.0,
+            k[3] > 0.0,
+        ];
         for i in 0..3 {
             if !(grounded_from_below[i] || grounded_from_above[i]) {
                 return Err(ModelError::Unsolvable(format!(
@@ -222,8 +235,12 @@ impl ParamName {
         match self {
             Self::M1 => "Combined mass of actuators, platform, and force-moment sensors.",
             Self::M2 => "Combined mass of load ring, short I-beam, and long I-beam.",
-            Self::M3 => "Combined mass of crossbeam and coil spring (a third of the spring's mass).",
-            Self::K1 => "Combined lumped stiffness of the six actuators (bending and compression), ground to m1.",
+            Self::M3 => {
+                "Combined mass of crossbeam and coil spring (a third of the spring's mass)."
+            }
+            Self::K1 => {
+                "Combined lumped stiffness of the six actuators (bending and compression), ground to m1."
+            }
             Self::K2 => "Vertical stiffness of the three force-moment sensors, m1 to m2.",
             Self::K3 => "Lumped bending stiffness of the crossbeam, m2 to m3.",
             Self::K4 => "Coil spring stiffness, m3 to the fixed frame (the adjustable component).",
@@ -265,7 +282,11 @@ impl ParamName {
         if ok {
             Ok(value)
         } else {
-            Err(ModelError::out_of_range(self.as_str(), value, self.allowed()))
+            Err(ModelError::out_of_range(
+                self.as_str(),
+                value,
+                self.allowed(),
+            ))
         }
     }
 }
@@ -296,7 +317,11 @@ mod tests {
             (ParamName::K1, 1e14),
             (ParamName::K3, 1e-9),
         ] {
-            let err = p.with(name, bad).err().map(|e| e.to_string()).unwrap_or_default();
+            let err = p
+                .with(name, bad)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
             assert!(err.starts_with(name.as_str()), "{err}");
         }
     }
@@ -311,6 +336,9 @@ mod tests {
         let mut q = Parameters::paper();
         q.k3_n_per_m = 0.0;
         q.k4_n_per_m = 0.0;
-        assert!(matches!(q.validate(), Err(ModelError::Unsolvable(_))), "m3 is free");
+        assert!(
+            matches!(q.validate(), Err(ModelError::Unsolvable(_))),
+            "m3 is free"
+        );
     }
 }

@@ -43,7 +43,8 @@ impl Default for Scenario {
         Self {
             version: SCENARIO_VERSION,
             name: "Paper default".to_owned(),
-            description: "The paper's parameters with the assumed c1 = 1e4 N s/m, a 1 kN step.".to_owned(),
+            description: "The paper's parameters with the assumed c1 = 1e4 N s/m, a 1 kN step."
+                .to_owned(),
             parameters: Parameters::paper(),
             derivation: DerivationInputs::paper(),
             input: InputSignal::default(),
@@ -80,10 +81,13 @@ impl Scenario {
             });
         }
         // Check the version first, so an unknown version is reported as such.
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| ModelError::parse("scenario JSON", e.to_string()))?;
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| ModelError::parse("scenario JSON", e.to_string()))?;
         if !value.is_object() {
-            return Err(ModelError::parse("scenario JSON", "expected an object { ... }"));
+            return Err(ModelError::parse(
+                "scenario JSON",
+                "expected an object { ... }",
+            ));
         }
         if let Some(v) = value.get("version") {
             match v.as_u64() {
@@ -151,21 +155,32 @@ pub fn parse_fragment(fragment: &str) -> Result<Fragment, ModelError> {
             "scenario" => {
                 let bytes = base64::engine::general_purpose::URL_SAFE_NO_PAD
                     .decode(value.trim_end_matches('=').as_bytes())
-                    .map_err(|e| ModelError::parse("URL fragment", format!("scenario is not base64url: {e}")))?;
+                    .map_err(|e| {
+                        ModelError::parse("URL fragment", format!("scenario is not base64url: {e}"))
+                    })?;
                 let text = String::from_utf8(bytes)
                     .map_err(|_| ModelError::parse("URL fragment", "scenario is not UTF-8 text"))?;
                 out.scenario = Some(Scenario::from_json(&text)?);
             }
             "view" => {
-                if value.is_empty() || value.len() > 32 || !value.chars().all(|c| c.is_ascii_alphanumeric()) {
-                    return Err(ModelError::parse("URL fragment", "view must be a short name such as time or modes"));
+                if value.is_empty()
+                    || value.len() > 32
+                    || !value.chars().all(|c| c.is_ascii_alphanumeric())
+                {
+                    return Err(ModelError::parse(
+                        "URL fragment",
+                        "view must be a short name such as time or modes",
+                    ));
                 }
                 out.view = Some(value.to_owned());
             }
             other => {
                 return Err(ModelError::parse(
                     "URL fragment",
-                    format!("unknown key '{}': expected scenario or view", other.chars().take(32).collect::<String>()),
+                    format!(
+                        "unknown key '{}': expected scenario or view",
+                        other.chars().take(32).collect::<String>()
+                    ),
                 ));
             }
         }

@@ -84,7 +84,11 @@ fn check_positive_time(field: &str, v: f64) -> Result<(), ModelError> {
     if v.is_finite() && v > 0.0 && v <= 1e7 {
         Ok(())
     } else {
-        Err(ModelError::out_of_range(field, v, "a time greater than 0 and at most 1e7 s"))
+        Err(ModelError::out_of_range(
+            field,
+            v,
+            "a time greater than 0 and at most 1e7 s",
+        ))
     }
 }
 
@@ -102,8 +106,20 @@ impl InitialConditions {
     /// Checks that every entry is finite and of sane size.
     pub fn validate(&self) -> Result<(), ModelError> {
         for i in 0..3 {
-            check_range(&format!("initial.x{}", i + 1), self.x_m[i], -MAX_INITIAL, MAX_INITIAL, "m")?;
-            check_range(&format!("initial.v{}", i + 1), self.v_m_per_s[i], -MAX_INITIAL, MAX_INITIAL, "m/s")?;
+            check_range(
+                &format!("initial.x{}", i + 1),
+                self.x_m[i],
+                -MAX_INITIAL,
+                MAX_INITIAL,
+                "m",
+            )?;
+            check_range(
+                &format!("initial.v{}", i + 1),
+                self.v_m_per_s[i],
+                -MAX_INITIAL,
+                MAX_INITIAL,
+                "m/s",
+            )?;
         }
         Ok(())
     }
@@ -182,7 +198,11 @@ impl TimeSeries {
         Some(Sample {
             t_s: *self.t_s.get(k)?,
             x_m: [self.x_m[0][k], self.x_m[1][k], self.x_m[2][k]],
-            v_m_per_s: [self.v_m_per_s[0][k], self.v_m_per_s[1][k], self.v_m_per_s[2][k]],
+            v_m_per_s: [
+                self.v_m_per_s[0][k],
+                self.v_m_per_s[1][k],
+                self.v_m_per_s[2][k],
+            ],
             fa_n: self.fa_n[k],
             dissipated_j: self.dissipated_j[k],
             work_j: self.work_j[k],
@@ -307,7 +327,12 @@ impl Simulator {
             }
             EnergyTracking::Off => (Mat8::zeros(), Mat8::zeros()),
         };
-        if phi.iter().chain(dissipation.iter()).chain(work.iter()).all(|v| v.is_finite()) {
+        if phi
+            .iter()
+            .chain(dissipation.iter())
+            .chain(work.iter())
+            .all(|v| v.is_finite())
+        {
             Ok(Operator {
                 phi,
                 dissipation,
@@ -321,7 +346,10 @@ impl Simulator {
     }
 
     fn full_op(&self, kind: GeneratorKind) -> Option<&Operator> {
-        self.full_ops.iter().find(|(k, _)| *k == kind).map(|(_, op)| op)
+        self.full_ops
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, op)| op)
     }
 
     /// Runs the simulation and calls `sink` for every sample, t = 0 first. No allocation per step.
@@ -416,12 +444,17 @@ impl Simulator {
                         set_generator(&mut z, &next);
                     }
                     let Some(g) = generator else {
-                        return Err(ModelError::Numerical("input plan has no segment".to_owned()));
+                        return Err(ModelError::Numerical(
+                            "input plan has no segment".to_owned(),
+                        ));
                     };
                     let kind = kind_of(&g);
                     let rest = t1 - t;
                     if rest > tol {
-                        if (t - t0).abs() <= 0.0 && full && let Some(op) = self.full_op(kind) {
+                        if (t - t0).abs() <= 0.0
+                            && full
+                            && let Some(op) = self.full_op(kind)
+                        {
                             apply(&mut z, op, &mut dissipated, &mut work);
                         } else {
                             let op = self.operator(kind, rest)?;
@@ -463,7 +496,8 @@ fn augmented_matrix(p: &Parameters, kind: GeneratorKind) -> Mat8 {
 /// `exp([[-A', Q], [0, A]] h) = [[F11, F12], [0, F22]]`, `W = F22' F12`.
 fn van_loan(a: &Mat8, q: &Mat8, h: f64) -> Mat8 {
     let mut c = Mat16::zeros();
-    c.fixed_view_mut::<8, 8>(0, 0).copy_from(&(-a.transpose() * h));
+    c.fixed_view_mut::<8, 8>(0, 0)
+        .copy_from(&(-a.transpose() * h));
     c.fixed_view_mut::<8, 8>(0, 8).copy_from(&(q * h));
     c.fixed_view_mut::<8, 8>(8, 8).copy_from(&(a * h));
     let e = c.exp();

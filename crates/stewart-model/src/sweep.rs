@@ -40,9 +40,17 @@ pub struct Sweep {
 }
 
 /// The values of a sweep from `from` to `to` inclusive.
-pub fn sweep_values(name: ParamName, from: f64, to: f64, points: usize, spacing: Spacing) -> Result<Vec<f64>, ModelError> {
-    name.check(from).map_err(|_| ModelError::out_of_range("from", from, name.allowed()))?;
-    name.check(to).map_err(|_| ModelError::out_of_range("to", to, name.allowed()))?;
+pub fn sweep_values(
+    name: ParamName,
+    from: f64,
+    to: f64,
+    points: usize,
+    spacing: Spacing,
+) -> Result<Vec<f64>, ModelError> {
+    name.check(from)
+        .map_err(|_| ModelError::out_of_range("from", from, name.allowed()))?;
+    name.check(to)
+        .map_err(|_| ModelError::out_of_range("to", to, name.allowed()))?;
     if points == 0 || points > MAX_SWEEP_POINTS {
         #[allow(clippy::cast_precision_loss)]
         return Err(ModelError::out_of_range(
@@ -104,9 +112,11 @@ impl Sweep {
             let peaks = resonance_peaks(&p, &modal);
             let peak = [0, 1, 2].map(|i| peaks.iter().map(|m| m[i].1).fold(0.0, f64::max));
             out.values.push(v);
-            out.natural_frequencies_hz.push(modal.natural_frequencies_hz);
+            out.natural_frequencies_hz
+                .push(modal.natural_frequencies_hz);
             out.damping_ratios.push(modal.damping_ratios);
-            out.static_deflection_m_per_n.push(modal.static_deflection_m_per_n);
+            out.static_deflection_m_per_n
+                .push(modal.static_deflection_m_per_n);
             out.peak_receptance_m_per_n.push(peak);
         }
         Ok(out)

@@ -157,7 +157,11 @@ mod tests {
         let vv = Vector3::from(v);
         let by_matrix = 0.5 * (vv.transpose() * mass_matrix(&p) * vv)[0]
             + 0.5 * (xv.transpose() * stiffness_matrix(&p) * xv)[0];
-        assert_relative_eq!(mechanical_energy_j(&p, &x, &v), by_matrix, max_relative = 1e-13);
+        assert_relative_eq!(
+            mechanical_energy_j(&p, &x, &v),
+            by_matrix,
+            max_relative = 1e-13
+        );
     }
 
     #[test]

@@ -92,7 +92,13 @@ fn scenario_round_trips_exactly_and_defaults_fill_gaps() {
     let mut s = Scenario::default();
     s.parameters.k4_n_per_m = 0.1 + 0.2; // not representable in short decimal: must survive
     s.parameters.m3_kg = 9.023637933;
-    s.input = InputSignal::Chirp { amplitude_n: 10.0, f0_hz: 0.1, f1_hz: 50.0, duration_s: 20.0, sweep: stewart_model::input::ChirpSweep::Logarithmic };
+    s.input = InputSignal::Chirp {
+        amplitude_n: 10.0,
+        f0_hz: 0.1,
+        f1_hz: 50.0,
+        duration_s: 20.0,
+        sweep: stewart_model::input::ChirpSweep::Logarithmic,
+    };
     s.initial.x_m = [1e-7, -2.5e-6, 3.0000000000000004e-5];
     let back = Scenario::from_json(&s.to_json()).unwrap();
     assert_eq!(back, s);
@@ -119,13 +125,25 @@ fn bad_scenarios_are_clear_errors() {
         ("{", "JSON"),
     ];
     for (text, needle) in cases {
-        let err = Scenario::from_json(text).err().map(|e| e.to_string()).unwrap_or_default();
+        let err = Scenario::from_json(text)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(err.contains(needle), "{text}: {err}");
     }
-    for frag in ["#scenario=!!!", "#view=../../etc", "#scenario=bnVsbA", "#foo=1", &format!("#scenario={}", "A".repeat(300_000))] {
+    for frag in [
+        "#scenario=!!!",
+        "#view=../../etc",
+        "#scenario=bnVsbA",
+        "#foo=1",
+        &format!("#scenario={}", "A".repeat(300_000)),
+    ] {
         assert!(parse_fragment(frag).is_err(), "{frag:.40}");
     }
-    assert_eq!(parse_fragment("#view=modes").unwrap().view.as_deref(), Some("modes"));
+    assert_eq!(
+        parse_fragment("#view=modes").unwrap().view.as_deref(),
+        Some("modes")
+    );
 }
 
 #[test]
@@ -148,7 +166,9 @@ fn presets_load_and_differ_as_named() {
             "undamped" => assert_eq!(s.parameters.c1_n_s_per_m, 0.0),
             "soft_coil_spring" => assert!(s.parameters.k4_n_per_m < paper.k4_n_per_m),
             "stiff_coil_spring" => assert!(s.parameters.k4_n_per_m > paper.k4_n_per_m),
-            "heavier_payload" => assert!(s.parameters.m3_kg > paper.m3_kg || s.parameters.m2_kg > paper.m2_kg),
+            "heavier_payload" => {
+                assert!(s.parameters.m3_kg > paper.m3_kg || s.parameters.m2_kg > paper.m2_kg)
+            }
             _ => {}
         }
     }

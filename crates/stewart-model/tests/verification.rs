@@ -9,10 +9,14 @@ use num_complex::Complex64;
 use reference::*;
 use std::f64::consts::PI;
 use stewart_model::derivation::{Agreement, Derivation, DerivationInputs, Projection};
-use stewart_model::frf::{FrequencyGrid, FrequencyResponse, receptance, receptance_lu, resonance_peaks};
+use stewart_model::frf::{
+    FrequencyGrid, FrequencyResponse, receptance, receptance_lu, resonance_peaks,
+};
 use stewart_model::modal::ModalAnalysis;
 use stewart_model::motor::{TransferFunction, roots};
-use stewart_model::simulation::{EnergyTracking, InitialConditions, SimulationSettings, Simulator, simulate};
+use stewart_model::simulation::{
+    EnergyTracking, InitialConditions, SimulationSettings, Simulator, simulate,
+};
 use stewart_model::sweep::{Spacing, Sweep};
 use stewart_model::system::{mass_matrix, mechanical_energy_j, stiffness_matrix};
 use stewart_model::{InputSignal, ParamName, Parameters};
@@ -30,7 +34,11 @@ fn natural_frequencies_match_the_cubic_closed_form() {
     let m = ModalAnalysis::new(&p).unwrap();
     let l = eigenvalues_by_cubic(&p);
     for i in 0..3 {
-        assert_relative_eq!(m.natural_frequencies_rad_s[i].powi(2), l[i], max_relative = 1e-8);
+        assert_relative_eq!(
+            m.natural_frequencies_rad_s[i].powi(2),
+            l[i],
+            max_relative = 1e-8
+        );
     }
     // The paper's system: about 4.26, 208.3 and 470.5 Hz.
     assert!((m.natural_frequencies_hz[0] - 4.26).abs() < 0.01);
@@ -45,7 +53,8 @@ fn mode_shapes_are_eigenvectors_and_scaled() {
     for i in 0..3 {
         let phi = nalgebra::Vector3::from(m.mode_shapes[i]);
         let w2 = m.natural_frequencies_rad_s[i].powi(2);
-        let residual = (k * phi - mm * phi * w2).norm() / (k * phi).norm().max((mm * phi * w2).norm());
+        let residual =
+            (k * phi - mm * phi * w2).norm() / (k * phi).norm().max((mm * phi * w2).norm());
         assert!(residual < 1e-10, "mode {i} residual {residual}");
         let max = m.mode_shapes[i].iter().copied().fold(f64::MIN, f64::max);
         assert_relative_eq!(max, 1.0, max_relative = 1e-15);
@@ -54,7 +63,10 @@ fn mode_shapes_are_eigenvectors_and_scaled() {
             let a = nalgebra::Vector3::from(m.mass_normalized_shapes[i]);
             let b = nalgebra::Vector3::from(m.mass_normalized_shapes[j]);
             let g = (a.transpose() * mm * b)[0];
-            assert!((g - if i == j { 1.0 } else { 0.0 }).abs() < 1e-10, "{i},{j}: {g}");
+            assert!(
+                (g - if i == j { 1.0 } else { 0.0 }).abs() < 1e-10,
+                "{i},{j}: {g}"
+            );
         }
     }
 }
@@ -72,7 +84,13 @@ fn damped_eigenvalues_solve_the_quadratic_pencil() {
             let mut acc = Complex64::new(0.0, 0.0);
             let mut scale = 0.0;
             for c in 0..3 {
-                let q = l * l * mm[(r, c)] + k[(r, c)] + if r == 0 && c == 0 { l * p.c1_n_s_per_m } else { Complex64::new(0.0, 0.0) };
+                let q = l * l * mm[(r, c)]
+                    + k[(r, c)]
+                    + if r == 0 && c == 0 {
+                        l * p.c1_n_s_per_m
+                    } else {
+                        Complex64::new(0.0, 0.0)
+                    };
                 acc += q * u[c];
                 scale += (l * l * mm[(r, c)]).norm() * u[c].norm() + k[(r, c)].abs() * u[c].norm();
             }
@@ -92,7 +110,11 @@ fn light_damping_matches_first_order_perturbation() {
         let estimate = p.c1_n_s_per_m * phi[0] * phi[0] / (2.0 * m.natural_frequencies_rad_s[i]);
         assert_relative_eq!(m.damping_ratios[i], estimate, max_relative = 1e-2);
     }
-    assert!(m.damping_ratios[2] < 1e-6 && m.damping_ratios[2] > 1e-8, "mode 3 zeta {}", m.damping_ratios[2]);
+    assert!(
+        m.damping_ratios[2] < 1e-6 && m.damping_ratios[2] > 1e-8,
+        "mode 3 zeta {}",
+        m.damping_ratios[2]
+    );
 }
 
 #[test]
@@ -105,17 +127,32 @@ fn decoupled_single_mass_limit() {
     let m = ModalAnalysis::new(&p).unwrap();
     let w = (p.k1_n_per_m / p.m1_kg).sqrt();
     let i = (0..3)
-        .min_by(|&a, &b| (m.natural_frequencies_rad_s[a] - w).abs().total_cmp(&(m.natural_frequencies_rad_s[b] - w).abs()))
+        .min_by(|&a, &b| {
+            (m.natural_frequencies_rad_s[a] - w)
+                .abs()
+                .total_cmp(&(m.natural_frequencies_rad_s[b] - w).abs())
+        })
         .unwrap();
     assert_relative_eq!(m.natural_frequencies_rad_s[i], w, max_relative = 1e-12);
-    assert_relative_eq!(m.damping_ratios[i], p.c1_n_s_per_m / (2.0 * (p.k1_n_per_m * p.m1_kg).sqrt()), max_relative = 1e-9);
+    assert_relative_eq!(
+        m.damping_ratios[i],
+        p.c1_n_s_per_m / (2.0 * (p.k1_n_per_m * p.m1_kg).sqrt()),
+        max_relative = 1e-9
+    );
     // The m2-m3 pair on k3, k4: a 2x2 closed form.
-    let (a, b, c) = (p.k3_n_per_m / p.m2_kg, (p.k3_n_per_m + p.k4_n_per_m) / p.m3_kg, p.k3_n_per_m / (p.m2_kg * p.m3_kg).sqrt());
+    let (a, b, c) = (
+        p.k3_n_per_m / p.m2_kg,
+        (p.k3_n_per_m + p.k4_n_per_m) / p.m3_kg,
+        p.k3_n_per_m / (p.m2_kg * p.m3_kg).sqrt(),
+    );
     let mean = 0.5 * (a + b);
     let disc = (0.25 * (a - b).powi(2) + c * c).sqrt();
     let mut pair = [(mean - disc).sqrt(), (mean + disc).sqrt()];
     pair.sort_by(f64::total_cmp);
-    let others: Vec<f64> = (0..3).filter(|&j| j != i).map(|j| m.natural_frequencies_rad_s[j]).collect();
+    let others: Vec<f64> = (0..3)
+        .filter(|&j| j != i)
+        .map(|j| m.natural_frequencies_rad_s[j])
+        .collect();
     assert_relative_eq!(others[0], pair[0], max_relative = 1e-9);
     assert_relative_eq!(others[1], pair[1], max_relative = 1e-9);
 }
@@ -137,8 +174,13 @@ fn step_settles_on_the_static_deflection() {
         c1_n_s_per_m: 2e5,
         ..Parameters::paper()
     };
-    let settings = SimulationSettings { t_end_s: 40.0, dt_s: 1e-4 };
-    let input = InputSignal::Step { amplitude_n: 1000.0 };
+    let settings = SimulationSettings {
+        t_end_s: 40.0,
+        dt_s: 1e-4,
+    };
+    let input = InputSignal::Step {
+        amplitude_n: 1000.0,
+    };
     let ts = simulate(&p, &input, &InitialConditions::default(), &settings).unwrap();
     let net = static_deflection_by_network(&p);
     for i in 0..3 {
@@ -169,7 +211,13 @@ fn frf_direct_solve_matches_pivoted_lu() {
         let a = receptance(&p, w);
         let b = receptance_lu(&p, w);
         for i in 0..3 {
-            assert!((a[i] - b[i]).norm() <= 1e-9 * b[i].norm(), "f {f} x{}: {} vs {}", i + 1, a[i], b[i]);
+            assert!(
+                (a[i] - b[i]).norm() <= 1e-9 * b[i].norm(),
+                "f {f} x{}: {} vs {}",
+                i + 1,
+                a[i],
+                b[i]
+            );
         }
     }
 }
@@ -191,7 +239,15 @@ fn refined_grid_resolves_the_lightly_damped_peak() {
     let max3 = r.x[2].iter().map(|c| c.norm()).fold(0.0, f64::max);
     assert_relative_eq!(max3, peaks[2][2].1, max_relative = 1e-3);
     // A plain log grid of the same size misses it by orders of magnitude.
-    let plain = FrequencyResponse::on_grid(&p, &FrequencyGrid::Log { f_min_hz: 1.0, f_max_hz: 1000.0, points: 1603 }).unwrap();
+    let plain = FrequencyResponse::on_grid(
+        &p,
+        &FrequencyGrid::Log {
+            f_min_hz: 1.0,
+            f_max_hz: 1000.0,
+            points: 1603,
+        },
+    )
+    .unwrap();
     let plain_max = plain
         .frequency_hz
         .iter()
@@ -199,7 +255,10 @@ fn refined_grid_resolves_the_lightly_damped_peak() {
         .filter(|(f, _)| (400.0..500.0).contains(*f))
         .map(|(_, c)| c.norm())
         .fold(0.0, f64::max);
-    assert!(plain_max < 0.01 * max3, "log grid {plain_max} vs refined {max3}");
+    assert!(
+        plain_max < 0.01 * max3,
+        "log grid {plain_max} vs refined {max3}"
+    );
     // The modal estimate of the mode-3 peak of x3: phi31 phi33 / (2 zeta w^2) (mass-normalised).
     let phi = m.mass_normalized_shapes[2];
     let w = m.natural_frequencies_rad_s[2];
@@ -214,12 +273,16 @@ fn energy_is_conserved_without_damping_over_a_million_steps() {
         x_m: [1e-4, 2e-4, -1e-4],
         v_m_per_s: [0.0, 0.01, 0.02],
     };
-    let settings = SimulationSettings { t_end_s: 10.0, dt_s: 1e-5 };
+    let settings = SimulationSettings {
+        t_end_s: 10.0,
+        dt_s: 1e-5,
+    };
     let sim = Simulator::new(&p, &InputSignal::None, &ic, &settings, EnergyTracking::Off).unwrap();
     assert_eq!(sim.sample_count(), 1_000_001);
     let e0 = mechanical_energy_j(&p, &ic.x_m, &ic.v_m_per_s);
     let mut worst = 0.0_f64;
-    sim.run(|s| worst = worst.max((mechanical_energy_j(&p, &s.x_m, &s.v_m_per_s) - e0).abs() / e0)).unwrap();
+    sim.run(|s| worst = worst.max((mechanical_energy_j(&p, &s.x_m, &s.v_m_per_s) - e0).abs() / e0))
+        .unwrap();
     assert!(worst < 1e-9, "relative energy drift {worst:e}");
 }
 
@@ -231,15 +294,37 @@ fn energy_balance_holds_for_every_input() {
         v_m_per_s: [0.0, 0.0, 1e-3],
     };
     let inputs = [
-        InputSignal::Step { amplitude_n: 1000.0 },
+        InputSignal::Step {
+            amplitude_n: 1000.0,
+        },
         InputSignal::Impulse { impulse_n_s: 5.0 },
-        InputSignal::Ramp { rate_n_per_s: 2000.0 },
-        InputSignal::Sine { amplitude_n: 500.0, frequency_hz: 208.0 },
-        InputSignal::Pulse { peak_n: 3000.0, duration_s: 0.01234 },
-        InputSignal::Chirp { amplitude_n: 100.0, f0_hz: 1.0, f1_hz: 300.0, duration_s: 0.3, sweep: Default::default() },
-        InputSignal::Table { t_s: vec![0.0, 0.1, 0.2], fa_n: vec![0.0, 1000.0, -500.0] },
+        InputSignal::Ramp {
+            rate_n_per_s: 2000.0,
+        },
+        InputSignal::Sine {
+            amplitude_n: 500.0,
+            frequency_hz: 208.0,
+        },
+        InputSignal::Pulse {
+            peak_n: 3000.0,
+            duration_s: 0.01234,
+        },
+        InputSignal::Chirp {
+            amplitude_n: 100.0,
+            f0_hz: 1.0,
+            f1_hz: 300.0,
+            duration_s: 0.3,
+            sweep: Default::default(),
+        },
+        InputSignal::Table {
+            t_s: vec![0.0, 0.1, 0.2],
+            fa_n: vec![0.0, 1000.0, -500.0],
+        },
     ];
-    let settings = SimulationSettings { t_end_s: 0.5, dt_s: 1e-4 };
+    let settings = SimulationSettings {
+        t_end_s: 0.5,
+        dt_s: 1e-4,
+    };
     let e0 = mechanical_energy_j(&p, &ic.x_m, &ic.v_m_per_s);
     for input in &inputs {
         let ts = simulate(&p, input, &ic, &settings).unwrap();
@@ -251,7 +336,12 @@ fn energy_balance_holds_for_every_input() {
             scale = scale.max(s.work_j.abs()).max(e).max(s.dissipated_j);
             worst = worst.max((s.work_j - (e - e0) - s.dissipated_j).abs());
         }
-        assert!(worst / scale < 1e-9, "{}: balance error {:e} of {scale:e} J", input.kind_name(), worst);
+        assert!(
+            worst / scale < 1e-9,
+            "{}: balance error {:e} of {scale:e} J",
+            input.kind_name(),
+            worst
+        );
     }
 }
 
@@ -272,14 +362,29 @@ fn modal_sum(p: &Parameters, t: f64, g: impl Fn(f64, f64) -> f64) -> [f64; 3] {
 #[test]
 fn modal_superposition_equals_the_time_simulation() {
     let p = undamped();
-    let settings = SimulationSettings { t_end_s: 0.3, dt_s: 1e-4 };
+    let settings = SimulationSettings {
+        t_end_s: 0.3,
+        dt_s: 1e-4,
+    };
     let (f, j, r, a, wf) = (1000.0, 2.0, 5000.0, 300.0, 2.0 * PI * 37.0);
     let cases: Vec<(InputSignal, Box<dyn Fn(f64, f64) -> f64>)> = vec![
-        (InputSignal::Step { amplitude_n: f }, Box::new(move |w, t| f * (1.0 - (w * t).cos()) / (w * w))),
-        (InputSignal::Impulse { impulse_n_s: j }, Box::new(move |w, t| j * (w * t).sin() / w)),
-        (InputSignal::Ramp { rate_n_per_s: r }, Box::new(move |w, t| r * (t / (w * w) - (w * t).sin() / (w * w * w)))),
         (
-            InputSignal::Sine { amplitude_n: a, frequency_hz: 37.0 },
+            InputSignal::Step { amplitude_n: f },
+            Box::new(move |w, t| f * (1.0 - (w * t).cos()) / (w * w)),
+        ),
+        (
+            InputSignal::Impulse { impulse_n_s: j },
+            Box::new(move |w, t| j * (w * t).sin() / w),
+        ),
+        (
+            InputSignal::Ramp { rate_n_per_s: r },
+            Box::new(move |w, t| r * (t / (w * w) - (w * t).sin() / (w * w * w))),
+        ),
+        (
+            InputSignal::Sine {
+                amplitude_n: a,
+                frequency_hz: 37.0,
+            },
             Box::new(move |w, t| a * ((wf * t).sin() - wf / w * (w * t).sin()) / (w * w - wf * wf)),
         ),
     ];
@@ -289,7 +394,15 @@ fn modal_superposition_equals_the_time_simulation() {
         for k in (0..ts.len()).step_by(97) {
             let x = modal_sum(&p, ts.t_s[k], &g);
             for i in 0..3 {
-                assert!(rel(ts.x_m[i][k], x[i], peak) < 1e-9, "{} x{} at t={}: {} vs {}", input.kind_name(), i + 1, ts.t_s[k], ts.x_m[i][k], x[i]);
+                assert!(
+                    rel(ts.x_m[i][k], x[i], peak) < 1e-9,
+                    "{} x{} at t={}: {} vs {}",
+                    input.kind_name(),
+                    i + 1,
+                    ts.t_s[k],
+                    ts.x_m[i][k],
+                    x[i]
+                );
             }
         }
     }
@@ -299,20 +412,59 @@ fn modal_superposition_equals_the_time_simulation() {
 fn samples_do_not_depend_on_the_step_for_exact_inputs() {
     let p = Parameters::paper();
     let inputs = [
-        InputSignal::Step { amplitude_n: 1000.0 },
+        InputSignal::Step {
+            amplitude_n: 1000.0,
+        },
         InputSignal::Impulse { impulse_n_s: 1.0 },
-        InputSignal::Ramp { rate_n_per_s: 100.0 },
-        InputSignal::Sine { amplitude_n: 100.0, frequency_hz: 470.0 },
-        InputSignal::Pulse { peak_n: 1000.0, duration_s: 0.0123 },
+        InputSignal::Ramp {
+            rate_n_per_s: 100.0,
+        },
+        InputSignal::Sine {
+            amplitude_n: 100.0,
+            frequency_hz: 470.0,
+        },
+        InputSignal::Pulse {
+            peak_n: 1000.0,
+            duration_s: 0.0123,
+        },
     ];
     for input in &inputs {
-        let coarse = simulate(&p, input, &InitialConditions::default(), &SimulationSettings { t_end_s: 0.2, dt_s: 1e-3 }).unwrap();
-        let fine = simulate(&p, input, &InitialConditions::default(), &SimulationSettings { t_end_s: 0.2, dt_s: 1e-3 / 7.0 }).unwrap();
-        let peak = coarse.x_m.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
+        let coarse = simulate(
+            &p,
+            input,
+            &InitialConditions::default(),
+            &SimulationSettings {
+                t_end_s: 0.2,
+                dt_s: 1e-3,
+            },
+        )
+        .unwrap();
+        let fine = simulate(
+            &p,
+            input,
+            &InitialConditions::default(),
+            &SimulationSettings {
+                t_end_s: 0.2,
+                dt_s: 1e-3 / 7.0,
+            },
+        )
+        .unwrap();
+        let peak = coarse
+            .x_m
+            .iter()
+            .flatten()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max);
         for k in 0..coarse.len() {
             for i in 0..3 {
                 let d = rel(coarse.x_m[i][k], fine.x_m[i][7 * k], peak);
-                assert!(d < 1e-9, "{} x{} at {}: {d:e}", input.kind_name(), i + 1, coarse.t_s[k]);
+                assert!(
+                    d < 1e-9,
+                    "{} x{} at {}: {d:e}",
+                    input.kind_name(),
+                    i + 1,
+                    coarse.t_s[k]
+                );
             }
         }
     }
@@ -321,21 +473,59 @@ fn samples_do_not_depend_on_the_step_for_exact_inputs() {
 #[test]
 fn table_input_equals_the_exact_ramp_and_chirp_converges() {
     let p = Parameters::paper();
-    let settings = SimulationSettings { t_end_s: 0.1, dt_s: 1e-4 };
-    let ramp = simulate(&p, &InputSignal::Ramp { rate_n_per_s: 1e4 }, &InitialConditions::default(), &settings).unwrap();
-    let table = simulate(&p, &InputSignal::Table { t_s: vec![0.0, 0.2], fa_n: vec![0.0, 2000.0] }, &InitialConditions::default(), &settings).unwrap();
+    let settings = SimulationSettings {
+        t_end_s: 0.1,
+        dt_s: 1e-4,
+    };
+    let ramp = simulate(
+        &p,
+        &InputSignal::Ramp { rate_n_per_s: 1e4 },
+        &InitialConditions::default(),
+        &settings,
+    )
+    .unwrap();
+    let table = simulate(
+        &p,
+        &InputSignal::Table {
+            t_s: vec![0.0, 0.2],
+            fa_n: vec![0.0, 2000.0],
+        },
+        &InitialConditions::default(),
+        &settings,
+    )
+    .unwrap();
     let peak = ramp.x_m[2].iter().map(|v| v.abs()).fold(0.0, f64::max);
     for k in 0..ramp.len() {
         assert!(rel(ramp.x_m[2][k], table.x_m[2][k], peak) < 1e-9);
     }
     // First-order hold converges as dt^2 on a chirp.
-    let chirp = InputSignal::Chirp { amplitude_n: 100.0, f0_hz: 1.0, f1_hz: 100.0, duration_s: 0.1, sweep: Default::default() };
-    let run = |dt: f64| simulate(&p, &chirp, &InitialConditions::default(), &SimulationSettings { t_end_s: 0.1, dt_s: dt }).unwrap();
+    let chirp = InputSignal::Chirp {
+        amplitude_n: 100.0,
+        f0_hz: 1.0,
+        f1_hz: 100.0,
+        duration_s: 0.1,
+        sweep: Default::default(),
+    };
+    let run = |dt: f64| {
+        simulate(
+            &p,
+            &chirp,
+            &InitialConditions::default(),
+            &SimulationSettings {
+                t_end_s: 0.1,
+                dt_s: dt,
+            },
+        )
+        .unwrap()
+    };
     let (a, b, c) = (run(1e-4), run(5e-5), run(1.25e-5));
     let last = |ts: &stewart_model::simulation::TimeSeries| *ts.x_m[0].last().unwrap();
     let e1 = (last(&a) - last(&c)).abs();
     let e2 = (last(&b) - last(&c)).abs();
-    assert!(e2 < 0.4 * e1, "FOH error should fall ~4x when dt halves: {e1:e} -> {e2:e}");
+    assert!(
+        e2 < 0.4 * e1,
+        "FOH error should fall ~4x when dt halves: {e1:e} -> {e2:e}"
+    );
 }
 
 #[test]
@@ -352,7 +542,11 @@ fn frequency_sensitivities_match_finite_differences() {
         for i in 0..3 {
             let fd = (up.natural_frequencies_hz[i] - down.natural_frequencies_hz[i]) / (2.0 * h);
             let scale = m.natural_frequencies_hz[i] / p.get(name);
-            assert!((fd - m.frequency_sensitivity[i][j]).abs() < 1e-5 * scale, "mode {i} {name}: {fd} vs {}", m.frequency_sensitivity[i][j]);
+            assert!(
+                (fd - m.frequency_sensitivity[i][j]).abs() < 1e-5 * scale,
+                "mode {i} {name}: {fd} vs {}",
+                m.frequency_sensitivity[i][j]
+            );
         }
     }
 }
@@ -371,24 +565,63 @@ fn derivation_reproduces_the_paper_and_flags_its_discrepancies() {
     let verdict = |k: &str| d.step(k).unwrap().agreement;
     assert_eq!(verdict("k_eq_bend"), Agreement::Disagrees);
     assert_eq!(verdict("k_bc_bend"), Agreement::Disagrees);
-    for k in ["k_ls_bend", "k_bend_y", "k1_single", "k1", "k2", "a1", "i2", "i_total_in4", "i_total", "k3", "m1", "m2", "m3"] {
+    for k in [
+        "k_ls_bend",
+        "k_bend_y",
+        "k1_single",
+        "k1",
+        "k2",
+        "a1",
+        "i2",
+        "i_total_in4",
+        "i_total",
+        "k3",
+        "m1",
+        "m2",
+        "m3",
+    ] {
         assert_eq!(verdict(k), Agreement::Agrees, "{k}");
     }
     // Independent arithmetic of the paper's k_LS,bend line.
     let k_ls = 12.0 * 200e9 * PI * 0.063_f64.powi(4) / (64.0 * 1.477158_f64.powi(3));
-    assert_relative_eq!(d.step("k_ls_bend").unwrap().value, k_ls, max_relative = 1e-14);
+    assert_relative_eq!(
+        d.step("k_ls_bend").unwrap().value,
+        k_ls,
+        max_relative = 1e-14
+    );
     // Without the inferred element, k1 follows from the printed cylinders alone.
-    let inputs = DerivationInputs { extra_bending_stiffness_n_per_m: None, ..DerivationInputs::paper() };
+    let inputs = DerivationInputs {
+        extra_bending_stiffness_n_per_m: None,
+        ..DerivationInputs::paper()
+    };
     let alone = Derivation::new(&inputs, 1e4).unwrap();
     assert!(alone.parameters.k1_n_per_m > 1.2 * paper.k1_n_per_m);
     // The inclined-strut alternative: n (k_comp sin^2 + k_bend cos^2).
-    let strut = Derivation::new(&DerivationInputs { projection: Projection::InclinedStrut, ..DerivationInputs::paper() }, 1e4).unwrap();
+    let strut = Derivation::new(
+        &DerivationInputs {
+            projection: Projection::InclinedStrut,
+            ..DerivationInputs::paper()
+        },
+        1e4,
+    )
+    .unwrap();
     let t = 51.7_f64.to_radians();
     let expected = 6.0 * (2.9288e8 * t.sin().powi(2) + 4.48786e5 * t.cos().powi(2));
     assert_relative_eq!(strut.parameters.k1_n_per_m, expected, max_relative = 1e-5);
     // Changing the crossbeam length changes k3 as 1/l^3.
-    let longer = Derivation::new(&DerivationInputs { crossbeam_length_m: 2.0 * 1.172, ..DerivationInputs::paper() }, 1e4).unwrap();
-    assert_relative_eq!(longer.parameters.k3_n_per_m, d.parameters.k3_n_per_m / 8.0, max_relative = 1e-12);
+    let longer = Derivation::new(
+        &DerivationInputs {
+            crossbeam_length_m: 2.0 * 1.172,
+            ..DerivationInputs::paper()
+        },
+        1e4,
+    )
+    .unwrap();
+    assert_relative_eq!(
+        longer.parameters.k3_n_per_m,
+        d.parameters.k3_n_per_m / 8.0,
+        max_relative = 1e-12
+    );
 }
 
 #[test]
@@ -397,8 +630,13 @@ fn motor_poles_and_zeros_match_an_independent_root_finder() {
     fn durand_kerner(c: &[f64]) -> Vec<Complex64> {
         let n = c.len() - 1;
         let lead = c[0];
-        let eval = |z: Complex64| c.iter().fold(Complex64::new(0.0, 0.0), |acc, &x| acc * z + x / lead);
-        let mut z: Vec<Complex64> = (0..n).map(|k| Complex64::from_polar(500.0, 0.4 + 2.0 * PI * k as f64 / n as f64)).collect();
+        let eval = |z: Complex64| {
+            c.iter()
+                .fold(Complex64::new(0.0, 0.0), |acc, &x| acc * z + x / lead)
+        };
+        let mut z: Vec<Complex64> = (0..n)
+            .map(|k| Complex64::from_polar(500.0, 0.4 + 2.0 * PI * k as f64 / n as f64))
+            .collect();
         for _ in 0..2000 {
             for i in 0..n {
                 let mut den = Complex64::new(1.0, 0.0);
@@ -418,16 +656,32 @@ fn motor_poles_and_zeros_match_an_independent_root_finder() {
         assert_eq!(ours.len(), theirs.len());
         for t in theirs {
             let best = ours.iter().map(|o| (o - t).norm()).fold(f64::MAX, f64::min);
-            assert!(best <= 1e-8 * t.norm().max(1.0), "root {t} not found: {best:e}");
+            assert!(
+                best <= 1e-8 * t.norm().max(1.0),
+                "root {t} not found: {best:e}"
+            );
         }
     };
     check(tf.zeros().unwrap(), durand_kerner(&tf.num));
     let poles = tf.poles().unwrap();
-    assert!(poles.iter().any(|p| p.norm() == 0.0), "the integrator pole at s = 0");
-    check(poles.into_iter().filter(|p| p.norm() > 0.0).collect(), durand_kerner(&tf.den[..4]));
+    assert!(
+        poles.iter().any(|p| p.norm() == 0.0),
+        "the integrator pole at s = 0"
+    );
+    check(
+        poles.into_iter().filter(|p| p.norm() > 0.0).collect(),
+        durand_kerner(&tf.den[..4]),
+    );
     // Two zeros in the right half plane.
     assert_eq!(tf.zeros().unwrap().iter().filter(|z| z.re > 0.0).count(), 2);
-    assert_eq!(roots(&[1.0, -3.0, 2.0]).unwrap().iter().map(|r| r.re.round() as i64).collect::<Vec<_>>(), vec![1, 2]);
+    assert_eq!(
+        roots(&[1.0, -3.0, 2.0])
+            .unwrap()
+            .iter()
+            .map(|r| r.re.round() as i64)
+            .collect::<Vec<_>>(),
+        vec![1, 2]
+    );
 }
 
 #[test]
@@ -437,12 +691,17 @@ fn motor_state_space_matches_the_transfer_function() {
     for f in [0.01, 1.0, 10.0, 100.0, 1000.0] {
         let s = Complex64::new(0.0, 2.0 * PI * f);
         let n = ss.order();
-        let a = nalgebra::DMatrix::from_fn(n, n, |i, j| Complex64::new(if i == j { 1.0 } else { 0.0 }, 0.0) * s - ss.a[(i, j)]);
+        let a = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+            Complex64::new(if i == j { 1.0 } else { 0.0 }, 0.0) * s - ss.a[(i, j)]
+        });
         let b = nalgebra::DVector::from_fn(n, |i, _| Complex64::new(ss.b[i], 0.0));
         let x = a.lu().solve(&b).unwrap();
         let h: Complex64 = (0..n).map(|i| x[i] * ss.c[i]).sum::<Complex64>() + ss.d;
         let direct = tf.eval(s);
-        assert!((h - direct).norm() <= 1e-9 * direct.norm(), "f {f}: {h} vs {direct}");
+        assert!(
+            (h - direct).norm() <= 1e-9 * direct.norm(),
+            "f {f}: {h} vs {direct}"
+        );
     }
     // Step response by FOH vs a fine RK4 of the same state space.
     let dt = 1e-3;
@@ -461,7 +720,13 @@ fn motor_state_space_matches_the_transfer_function() {
             x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
         }
         let yk = ss.c.dot(&x) + ss.d;
-        assert!((yk - y[k + 1]).abs() <= 1e-7 * yk.abs().max(1e-6), "t {}: {} vs {}", (k + 1) as f64 * dt, y[k + 1], yk);
+        assert!(
+            (yk - y[k + 1]).abs() <= 1e-7 * yk.abs().max(1e-6),
+            "t {}: {} vs {}",
+            (k + 1) as f64 * dt,
+            y[k + 1],
+            yk
+        );
     }
 }
 
@@ -474,10 +739,18 @@ fn sweep_over_k4_matches_pointwise_analyses() {
     for (k, v) in s.values.iter().enumerate() {
         let l = eigenvalues_by_cubic(&p.with(ParamName::K4, *v).unwrap());
         for i in 0..3 {
-            assert_relative_eq!(s.natural_frequencies_hz[k][i], l[i].sqrt() / (2.0 * PI), max_relative = 1e-8);
+            assert_relative_eq!(
+                s.natural_frequencies_hz[k][i],
+                l[i].sqrt() / (2.0 * PI),
+                max_relative = 1e-8
+            );
         }
         let net = static_deflection_by_network(&p.with(ParamName::K4, *v).unwrap());
-        assert_relative_eq!(s.static_deflection_m_per_n[k][2], net[2], max_relative = 1e-12);
+        assert_relative_eq!(
+            s.static_deflection_m_per_n[k][2],
+            net[2],
+            max_relative = 1e-12
+        );
     }
     // A stiffer coil spring raises every natural frequency.
     for k in 1..9 {

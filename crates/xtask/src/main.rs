@@ -1,1 +1,211 @@
-fn main(){}
+//! Project automation: `cargo xtask test` runs everything CI runs; `cargo xtask bench` the benchmarks.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+const WASM_TARGET: &str = "wasm32-unknown-unknown";
+/// Crates that must never appear in the model crate's dependency tree.
+const UI_CRATES: [&str; 6] = ["egui", "eframe", "wgpu", "winit", "web-sys", "egui_plot"];
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("test") => test(),
+        Some("bench") => bench(args.iter().any(|a| a == "--quick")),
+        Some("wasm") => wasm_check(),
+        Some("serve") => Err(
+            "the browser app is not built yet: it arrives with the app issue; `cargo xtask test` runs the engine's checks".to_owned(),
+        ),
+        _ => Err("usage: cargo xtask <test | bench [--quick] | wasm | serve>".to_owned()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned()));
+    c.current_dir(root());
+    c
+}
+
+fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
+    println!("xtask: {what}");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("{what}: cannot start: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({status})"))
+    }
+}
+
+fn output(cmd: &mut Command) -> Option<String> {
+    let out = cmd.output().ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+fn test() -> Result<(), String> {
+    run(
+        "cargo fmt --check",
+        cargo().args(["fmt", "--all", "--", "--check"]),
+    )?;
+    run(
+        "cargo clippy (all targets, warnings are errors)",
+        cargo().args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--release",
+            "--",
+            "-D",
+            "warnings",
+        ]),
+    )?;
+    run(
+        "cargo test (workspace, release)",
+        cargo().args(["test", "--workspace", "--release"]),
+    )?;
+    model_has_no_ui_dependency()?;
+    wasm_check()?;
+    println!("xtask: all checks passed");
+    Ok(())
+}
+
+fn model_has_no_ui_dependency() -> Result<(), String> {
+    println!("xtask: the model crate has no UI dependency");
+    let tree = output(cargo().args([
+        "tree",
+        "-p",
+        "stewart-model",
+        "-e",
+        "normal",
+        "--prefix",
+        "none",
+    ]))
+    .ok_or("cargo tree failed")?;
+    for line in tree.lines() {
+        let name = line.split_whitespace().next().unwrap_or("");
+        if UI_CRATES.contains(&name) {
+            return Err(format!("stewart-model depends on the UI crate {name}"));
+        }
+    }
+    Ok(())
+}
+
+/// Builds the model crate for wasm32: rustup's target if present or quickly installable, else
+/// Debian's rustc-web with the std built from source (see shared/docs/toolchain.md).
+fn wasm_check() -> Result<(), String> {
+    let build = |cmd: &mut Command| run("build stewart-model for wasm32", cmd);
+    let installed = output(Command::new("rustup").args(["target", "list", "--installed"]))
+        .is_some_and(|t| t.lines().any(|l| l.trim() == WASM_TARGET));
+    if installed || try_rustup_target() {
+        return build(cargo().args([
+            "build",
+            "-p",
+            "stewart-model",
+            "--release",
+            "--target",
+            WASM_TARGET,
+        ]));
+    }
+    ensure_debian_wasm_toolchain()?;
+    let path = format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default());
+    build(
+        Command::new("/usr/bin/cargo")
+            .current_dir(root())
+            .env("PATH", path)
+            .env("RUSTC", "/usr/bin/rustc")
+            .env("RUSTC_BOOTSTRAP", "1")
+            .env("CARGO_UNSTABLE_BUILD_STD", "std,panic_abort")
+            .env_remove("RUSTUP_TOOLCHAIN")
+            .env_remove("CARGO")
+            .args([
+                "build",
+                "-p",
+                "stewart-model",
+                "--release",
+                "--target",
+                WASM_TARGET,
+            ]),
+    )
+}
+
+fn try_rustup_target() -> bool {
+    println!("xtask: trying `rustup target add {WASM_TARGET}` (60 s at most)");
+    Command::new("timeout")
+        .args(["60", "rustup", "target", "add", WASM_TARGET])
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+fn debian_toolchain_present() -> bool {
+    Path::new("/usr/bin/rustc").exists()
+        && Path::new("/usr/bin/cargo").exists()
+        && output(Command::new("/usr/bin/rustc").args(["--print", "sysroot"])).is_some_and(|s| {
+            Path::new(s.trim())
+                .join("lib/rustlib/src/rust/library")
+                .exists()
+        })
+}
+
+fn ensure_debian_wasm_toolchain() -> Result<(), String> {
+    if debian_toolchain_present() {
+        return Ok(());
+    }
+    let is_root = output(Command::new("id").arg("-u")).is_some_and(|u| u.trim() == "0");
+    if !is_root || !Path::new("/usr/bin/apt-get").exists() {
+        return Err(format!(
+            "no wasm32 standard library: run `rustup target add {WASM_TARGET}`, or as root on Debian `apt-get install rustc-web cargo-web rust-web-src rust-web-llvm lld-22`"
+        ));
+    }
+    run(
+        "apt-get update",
+        Command::new("apt-get").args(["update", "-qq"]),
+    )?;
+    run(
+        "apt-get install the wasm32 toolchain",
+        Command::new("apt-get")
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .args([
+                "install",
+                "-y",
+                "-qq",
+                "rustc-web",
+                "cargo-web",
+                "rust-web-src",
+                "rust-web-llvm",
+                "lld-22",
+            ]),
+    )
+}
+
+fn bench(quick: bool) -> Result<(), String> {
+    run(
+        "build the stewart CLI (release)",
+        cargo().args(["build", "--release", "-p", "stewart-cli"]),
+    )?;
+    let mut criterion = cargo();
+    criterion.args(["bench", "-p", "stewart-model", "--bench", "engine"]);
+    if quick {
+        criterion.args(["--", "--quick"]);
+    }
+    run("criterion benchmarks", &mut criterion)?;
+    run(
+        "compare with scipy.signal.lsim and python-control",
+        Command::new("bash")
+            .current_dir(root())
+            .arg("scripts/bench_python.sh"),
+    )
+}
