@@ -477,23 +477,34 @@ fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
     let input = InputSignal::Step {
         amplitude_n: 1000.0,
     };
-    let mut times = Vec::with_capacity(repeats);
+    let mut stored = Vec::with_capacity(repeats);
+    let mut streamed = Vec::with_capacity(repeats);
     let mut checksum = 0.0;
+    let p = &scenario.parameters;
     for _ in 0..repeats {
+        // Stored: every state at every sample kept in memory, as lsim returns it.
         let start = std::time::Instant::now();
-        let sim = Simulator::new(
-            &scenario.parameters,
-            &input,
-            &scenario.initial,
-            &settings,
-            EnergyTracking::Off,
-        )?;
+        let sim = Simulator::new(p, &input, &scenario.initial, &settings, EnergyTracking::Off)?;
         let series = sim.run_collect()?;
-        times.push(start.elapsed().as_secs_f64());
+        stored.push(start.elapsed().as_secs_f64());
         checksum += series.x_m[2].last().copied().unwrap_or(0.0);
+        drop(series);
+        // Streamed: each sample handed to a consumer (as the CLI writes CSV), nothing stored.
+        let start = std::time::Instant::now();
+        let sim = Simulator::new(p, &input, &scenario.initial, &settings, EnergyTracking::Off)?;
+        let mut peak = 0.0_f64;
+        sim.run(|s| peak = peak.max(s.x_m[2].abs()))?;
+        streamed.push(start.elapsed().as_secs_f64());
+        checksum += peak;
     }
-    times.sort_by(f64::total_cmp);
-    print_json(&json!({"steps": steps, "median_s": times[times.len() / 2], "checksum": checksum}))
+    stored.sort_by(f64::total_cmp);
+    streamed.sort_by(f64::total_cmp);
+    print_json(&json!({
+        "steps": steps,
+        "median_s": stored[stored.len() / 2],
+        "median_streamed_s": streamed[streamed.len() / 2],
+        "checksum": checksum,
+    }))
 }
 
 fn simulate(

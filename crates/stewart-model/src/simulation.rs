@@ -153,34 +153,43 @@ pub struct TimeSeries {
     pub v_m_per_s: [Vec<f64>; 3],
     /// Fa [N]
     pub fa_n: Vec<f64>,
-    /// Energy dissipated by c1 since t = 0 [J].
+    /// Energy dissipated by c1 since t = 0 [J] (empty when energy tracking is off).
     pub dissipated_j: Vec<f64>,
-    /// Work done by Fa since t = 0 [J].
+    /// Work done by Fa since t = 0 [J] (empty when energy tracking is off).
     pub work_j: Vec<f64>,
 }
 
 impl TimeSeries {
-    fn with_capacity(n: usize) -> Self {
+    fn with_capacity(n: usize, energy: EnergyTracking) -> Self {
         let v = || Vec::with_capacity(n);
+        let e = || {
+            if energy == EnergyTracking::On {
+                Vec::with_capacity(n)
+            } else {
+                Vec::new()
+            }
+        };
         Self {
             t_s: v(),
             x_m: [v(), v(), v()],
             v_m_per_s: [v(), v(), v()],
             fa_n: v(),
-            dissipated_j: v(),
-            work_j: v(),
+            dissipated_j: e(),
+            work_j: e(),
         }
     }
 
-    fn push(&mut self, s: &Sample) {
+    fn push(&mut self, s: &Sample, energy: bool) {
         self.t_s.push(s.t_s);
         for i in 0..3 {
             self.x_m[i].push(s.x_m[i]);
             self.v_m_per_s[i].push(s.v_m_per_s[i]);
         }
         self.fa_n.push(s.fa_n);
-        self.dissipated_j.push(s.dissipated_j);
-        self.work_j.push(s.work_j);
+        if energy {
+            self.dissipated_j.push(s.dissipated_j);
+            self.work_j.push(s.work_j);
+        }
     }
 
     /// Number of samples.
@@ -204,8 +213,8 @@ impl TimeSeries {
                 self.v_m_per_s[2][k],
             ],
             fa_n: self.fa_n[k],
-            dissipated_j: self.dissipated_j[k],
-            work_j: self.work_j[k],
+            dissipated_j: self.dissipated_j.get(k).copied().unwrap_or(0.0),
+            work_j: self.work_j.get(k).copied().unwrap_or(0.0),
         })
     }
 }
@@ -247,6 +256,19 @@ fn generator_state(g: &Generator) -> (f64, f64) {
             amplitude, phase, ..
         } => (amplitude * phase.sin(), amplitude * phase.cos()),
     }
+}
+
+/// Hands one sample to the sink (generic, so the sink inlines into the step loop).
+#[inline(always)]
+fn emit(sink: &mut impl FnMut(&Sample), z: &Vec8, t: f64, dissipated: f64, work: f64) {
+    sink(&Sample {
+        t_s: t,
+        x_m: [z[0], z[1], z[2]],
+        v_m_per_s: [z[3], z[4], z[5]],
+        fa_n: z[6],
+        dissipated_j: dissipated,
+        work_j: work,
+    });
 }
 
 /// A ready-to-run simulation: validated inputs and the precomputed propagators.
@@ -384,16 +406,6 @@ impl Simulator {
         } else {
             z[6] = self.input.force_n(0.0);
         }
-        let emit = |sink: &mut dyn FnMut(&Sample), z: &Vec8, t: f64, dissipated: f64, work: f64| {
-            sink(&Sample {
-                t_s: t,
-                x_m: [z[0], z[1], z[2]],
-                v_m_per_s: [z[3], z[4], z[5]],
-                fa_n: z[6],
-                dissipated_j: dissipated,
-                work_j: work,
-            });
-        };
         emit(&mut sink, &z, 0.0, dissipated, work);
         let energy = self.energy == EnergyTracking::On;
         // Sample times are k dt rounded: steps within this of dt use the precomputed propagator.
@@ -470,8 +482,9 @@ impl Simulator {
 
     /// Runs the simulation and stores every sample.
     pub fn run_collect(&self) -> Result<TimeSeries, ModelError> {
-        let mut series = TimeSeries::with_capacity(self.sample_count());
-        self.run(|s| series.push(s))?;
+        let mut series = TimeSeries::with_capacity(self.sample_count(), self.energy);
+        let energy = self.energy == EnergyTracking::On;
+        self.run(|s| series.push(s, energy))?;
         Ok(series)
     }
 }
