@@ -597,7 +597,7 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
                     "N/m",
                     Some("2.77812e5"),
                     &["k_comp_y", "k_bend_y"],
-                    |v| series(v),
+                    series,
                 );
             }
             Projection::InclinedStrut => {
