@@ -223,6 +223,7 @@ impl StateSpace {
         big.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt_s));
         big.view_mut((0, n), (n, 1)).copy_from(&(&self.b * dt_s));
         big[(n, n + 1)] = 1.0;
+        crate::simulation::check_exponent_norm(big.norm(), dt_s)?;
         let e = big.exp();
         let phi = e.view((0, 0), (n, n)).into_owned();
         let g0 = e.view((0, n), (n, 1)).column(0).into_owned();

@@ -337,6 +337,7 @@ impl Simulator {
             GeneratorKind::Poly => self.a_aug_poly,
             GeneratorKind::Osc(_) => augmented_matrix(&self.params, kind),
         };
+        check_exponent_norm(a.norm() * h, h)?;
         let phi = (a * h).exp();
         let (dissipation, work) = match self.energy {
             EnergyTracking::On => {
@@ -503,6 +504,21 @@ fn augmented_matrix(p: &Parameters, kind: GeneratorKind) -> Mat8 {
         }
     }
     m
+}
+
+/// Largest `||A h||` handed to the matrix exponential: beyond it scaling-and-squaring needs too
+/// many squarings to stay accurate (and an infinite norm would never finish).
+pub const MAX_EXPONENT_NORM: f64 = 1e12;
+
+/// Rejects a step whose exponent is not finite or too large.
+pub(crate) fn check_exponent_norm(norm: f64, h: f64) -> Result<(), ModelError> {
+    if norm.is_finite() && norm <= MAX_EXPONENT_NORM {
+        Ok(())
+    } else {
+        Err(ModelError::Numerical(format!(
+            "a step of {h:e} s is too long for these stiffness/mass ratios (||A dt|| = {norm:e}, at most {MAX_EXPONENT_NORM:e}): reduce dt"
+        )))
+    }
 }
 
 /// Van Loan (1978): `W = int_0^h exp(A' t) Q exp(A t) dt` from one block exponential

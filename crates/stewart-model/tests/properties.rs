@@ -88,6 +88,33 @@ proptest! {
 }
 
 #[test]
+fn extreme_but_valid_systems_give_errors_or_results_never_hangs() {
+    let p = Parameters {
+        m1_kg: 1e-6,
+        m2_kg: 1e-6,
+        m3_kg: 1e-6,
+        k1_n_per_m: 1e13,
+        k2_n_per_m: 1e13,
+        k3_n_per_m: 1e13,
+        k4_n_per_m: 1e13,
+        c1_n_s_per_m: 1e13,
+    };
+    let settings = SimulationSettings {
+        t_end_s: 10.0,
+        dt_s: 1.0,
+    };
+    let r = simulate(
+        &p,
+        &InputSignal::Step { amplitude_n: 1.0 },
+        &InitialConditions::default(),
+        &settings,
+    );
+    assert!(r.is_err());
+    let _ = ModalAnalysis::new(&p);
+    let _ = stewart_model::frf::FrequencyResponse::new(&p, vec![0.0, 1.0, 1e9]);
+}
+
+#[test]
 fn scenario_round_trips_exactly_and_defaults_fill_gaps() {
     let mut s = Scenario::default();
     s.parameters.k4_n_per_m = 0.1 + 0.2; // not representable in short decimal: must survive

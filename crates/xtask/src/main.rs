@@ -49,6 +49,45 @@ fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
     }
 }
 
+/// Runs the workspace tests, echoing their output, and closes with one `N passed, N failed` line.
+fn run_tests() -> Result<(), String> {
+    use std::io::{BufRead as _, BufReader};
+    println!("xtask: cargo test (workspace, release)");
+    let mut child = cargo()
+        .args(["test", "--workspace", "--release"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("cargo test: cannot start: {e}"))?;
+    let (mut passed, mut failed) = (0u64, 0u64);
+    if let Some(stdout) = child.stdout.take() {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            println!("{line}");
+            if let Some(rest) = line.strip_prefix("test result: ") {
+                for part in rest.split(['.', ';']) {
+                    let mut words = part.split_whitespace();
+                    if let (Some(n), Some(kind)) = (words.next(), words.next()) {
+                        let n: u64 = n.parse().unwrap_or(0);
+                        match kind {
+                            "passed" => passed += n,
+                            "failed" => failed += n,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let status = child.wait().map_err(|e| format!("cargo test: {e}"))?;
+    println!("tests: {passed} passed, {failed} failed");
+    if status.success() && passed > 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "cargo test failed ({status}, {passed} passed, {failed} failed)"
+        ))
+    }
+}
+
 fn output(cmd: &mut Command) -> Option<String> {
     let out = cmd.output().ok()?;
     out.status
@@ -73,10 +112,7 @@ fn test() -> Result<(), String> {
             "warnings",
         ]),
     )?;
-    run(
-        "cargo test (workspace, release)",
-        cargo().args(["test", "--workspace", "--release"]),
-    )?;
+    run_tests()?;
     model_has_no_ui_dependency()?;
     wasm_check()?;
     println!("xtask: all checks passed");
