@@ -315,6 +315,8 @@ struct Builder {
     printed: HashMap<&'static str, &'static str>,
     /// Keys of given values: taken as exact, so they add nothing to a line's rounding tolerance.
     inputs: std::collections::HashSet<&'static str>,
+    /// Operands the paper's own lines do not have, with the neutral value its lines imply.
+    absent_in_paper: HashMap<&'static str, f64>,
 }
 
 impl Builder {
@@ -378,7 +380,9 @@ impl Builder {
                     let ops: Vec<f64> = operands
                         .iter()
                         .map(|k| {
-                            if let Some((v, r)) =
+                            if let Some(&v) = self.absent_in_paper.get(k) {
+                                v
+                            } else if let Some((v, r)) =
                                 self.printed.get(k).and_then(|t| printed_precision(t))
                             {
                                 if !self.inputs.contains(k) {
@@ -458,6 +462,7 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
         paper,
         printed: HashMap::new(),
         inputs: std::collections::HashSet::new(),
+        absent_in_paper: HashMap::new(),
     };
     {
         let b = &mut b;
@@ -537,6 +542,8 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
         b.note("12 x 200e9 x pi x 0.0316^4 / (64 x 0.0277^3) is 5.527e9 N/m, not the printed 5.513e9 (0.25 % apart).".to_owned());
         let extra = i.extra_bending_stiffness_n_per_m.unwrap_or(f64::INFINITY);
         b.input("k_extra", "k_extra,bend (inferred)", "N/m", extra, None);
+        // The paper's line has no such element: an infinitely stiff one in its check.
+        b.absent_in_paper.insert("k_extra", f64::INFINITY);
         b.note(format!(
             "Not in the paper: the series element that the printed k_eq,bend implies beyond the two printed cylinders, 1/(1/4.48786e5 - 1/5.75788e5 - 1/5.513e9) = {:.5e} N/m. The paper mentions an upper cylinder whose numbers are not printed. Set to none to use the printed cylinders alone.",
             inferred_extra_bending_n_per_m()
@@ -547,19 +554,12 @@ fn build(inputs: &DerivationInputs, paper: Option<HashMap<&'static str, f64>>) -
             "1 / (1/k_LS,bend + 1/k_BottomCyl,bend) (+ 1/k_extra, inferred)",
             "N/m",
             Some("4.48786e5"),
-            &["k_ls_bend", "k_bc_bend"],
+            &["k_ls_bend", "k_bc_bend", "k_extra"],
             series,
         );
-        // The chained value includes the inferred element; the line check (printed operands) does not.
-        let with_extra = series(&[b.get("k_ls_bend"), b.get("k_bc_bend"), extra]);
-        b.values.insert("k_eq_bend", with_extra);
-        if let Some(last) = b.steps.last_mut() {
-            last.value = with_extra;
-            last.relative_difference = last.printed_value.map(|p| relative(with_extra, p));
-            last.note = Some(
-                "The two printed cylinders in series give 5.7573e5 N/m, not the printed 4.48786e5 N/m: the printed value does not follow from the printed inputs (28 % apart).".to_owned(),
-            );
-        }
+        b.note(
+            "The two printed cylinders in series give 5.7573e5 N/m, not the printed 4.48786e5 N/m: the printed value does not follow from the printed inputs (28 % apart).".to_owned(),
+        );
         b.input(
             "k_eq_comp",
             "k_eq,comp",

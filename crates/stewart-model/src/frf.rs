@@ -247,7 +247,7 @@ impl FrequencyResponse {
             for i in 0..3 {
                 x[i].push(r[i]);
             }
-            transmissibility.push(transmissibility_of(p, w, &r));
+            transmissibility.push(self::transmissibility(p, w, &r));
         }
         Ok(Self {
             frequency_hz,
@@ -270,10 +270,6 @@ impl FrequencyResponse {
     pub fn bode_transmissibility(&self) -> Bode {
         bode_of(&self.transmissibility)
     }
-}
-
-fn transmissibility_of(p: &Parameters, w: f64, r: &[Complex64; 3]) -> Complex64 {
-    transmissibility(p, w, r)
 }
 
 /// Magnitude, dB and phase unwrapped so consecutive samples differ by less than 180 deg.

@@ -276,6 +276,7 @@ fn emit(sink: &mut impl FnMut(&Sample), z: &Vec8, t: f64, dissipated: f64, work:
 pub struct Simulator {
     params: Parameters,
     input: InputSignal,
+    plan: Plan,
     initial: InitialConditions,
     settings: SimulationSettings,
     a_aug_poly: Mat8,
@@ -297,24 +298,26 @@ impl Simulator {
         initial.validate()?;
         settings.validate()?;
         let a_aug_poly = augmented_matrix(params, GeneratorKind::Poly);
-        let mut sim = Self {
-            params: *params,
-            input: input.clone(),
-            initial: *initial,
-            settings: *settings,
-            a_aug_poly,
-            full_ops: Vec::new(),
-            energy,
-        };
+        let plan = input.plan();
         let mut kinds = vec![GeneratorKind::Poly];
-        if let Plan::Exact(segments) = input.plan() {
-            for (_, g) in &segments {
+        if let Plan::Exact(segments) = &plan {
+            for (_, g) in segments {
                 let k = kind_of(g);
                 if !kinds.contains(&k) {
                     kinds.push(k);
                 }
             }
         }
+        let mut sim = Self {
+            params: *params,
+            input: input.clone(),
+            plan,
+            initial: *initial,
+            settings: *settings,
+            a_aug_poly,
+            full_ops: Vec::new(),
+            energy,
+        };
         for k in kinds {
             let op = sim.operator(k, settings.dt_s)?;
             sim.full_ops.push((k, op));
@@ -379,8 +382,8 @@ impl Simulator {
     pub fn run(&self, mut sink: impl FnMut(&Sample)) -> Result<(), ModelError> {
         let steps = self.settings.step_count();
         let dt = self.settings.dt_s;
-        let plan = self.input.plan();
-        let segments: &[(f64, Generator)] = match &plan {
+        let plan = &self.plan;
+        let segments: &[(f64, Generator)] = match plan {
             Plan::Exact(s) => s,
             Plan::Sampled => &[],
         };
@@ -423,11 +426,11 @@ impl Simulator {
             let t1 = self.settings.time_of(k + 1, steps);
             let h = t1 - t0;
             let full = (h - dt).abs() <= tol;
-            match &plan {
+            match plan {
                 Plan::Sampled => {
-                    let u0 = self.input.force_n(t0);
+                    // z[6] holds Fa at t0 (set at t = 0 and at the end of every step).
+                    let u0 = z[6];
                     let u1 = self.input.force_n(t1);
-                    z[6] = u0;
                     z[7] = (u1 - u0) / h;
                     if full && let Some(op) = self.full_op(GeneratorKind::Poly) {
                         apply(&mut z, op, &mut dissipated, &mut work);

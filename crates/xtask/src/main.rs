@@ -4,6 +4,15 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 const WASM_TARGET: &str = "wasm32-unknown-unknown";
+/// The wasm32 build of the engine, whichever toolchain runs it.
+const WASM_BUILD_ARGS: [&str; 6] = [
+    "build",
+    "-p",
+    "stewart-model",
+    "--release",
+    "--target",
+    WASM_TARGET,
+];
 /// Crates that must never appear in the model crate's dependency tree.
 const UI_CRATES: [&str; 6] = ["egui", "eframe", "wgpu", "winit", "web-sys", "egui_plot"];
 
@@ -147,14 +156,7 @@ fn wasm_check() -> Result<(), String> {
     let installed = output(Command::new("rustup").args(["target", "list", "--installed"]))
         .is_some_and(|t| t.lines().any(|l| l.trim() == WASM_TARGET));
     if installed || try_rustup_target() {
-        return build(cargo().args([
-            "build",
-            "-p",
-            "stewart-model",
-            "--release",
-            "--target",
-            WASM_TARGET,
-        ]));
+        return build(cargo().args(WASM_BUILD_ARGS));
     }
     ensure_debian_wasm_toolchain()?;
     let path = format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default());
@@ -167,14 +169,7 @@ fn wasm_check() -> Result<(), String> {
             .env("CARGO_UNSTABLE_BUILD_STD", "std,panic_abort")
             .env_remove("RUSTUP_TOOLCHAIN")
             .env_remove("CARGO")
-            .args([
-                "build",
-                "-p",
-                "stewart-model",
-                "--release",
-                "--target",
-                WASM_TARGET,
-            ]),
+            .args(WASM_BUILD_ARGS),
     )
 }
 
