@@ -40,7 +40,7 @@ def stewart(n, repeats):
     out = subprocess.run([STEWART, "timing", "--steps", str(n), "--repeats", str(repeats)],
                          check=True, capture_output=True, text=True).stdout
     v = json.loads(out)
-    return v["median_s"], v["median_streamed_s"]
+    return v["median_s"], v["median_reused_s"], v["median_streamed_s"]
 
 
 rows = []
@@ -52,13 +52,13 @@ for n in (10_000, 100_000, 1_000_000):
     t_scipy, (_, y_scipy, _) = median_time(lambda: scipy.signal.lsim(sys_ss, u, t), repeats)
     ctl = control.ss(A, B, Cm, D)
     t_ctl, resp = median_time(lambda: control.forced_response(ctl, T=t, U=u), repeats)
-    t_ours, t_stream = stewart(n, repeats)
-    rows.append((n, t_ours, t_stream, t_scipy, t_ctl))
+    t_ours, t_reused, t_stream = stewart(n, repeats)
+    rows.append((n, t_ours, t_reused, t_stream, t_scipy, t_ctl))
     # Sanity: same final x3 (python-control integrates with a ZOH/FOH discretisation too).
     y_ctl = np.asarray(resp.outputs)
     print(f"N={n}: final x3 scipy {y_scipy[-1][2]:.6e}, control {y_ctl[2][-1]:.6e}", file=sys.stderr)
 
-print("| steps | stewart stored (s) | stewart streamed (s) | scipy.signal.lsim (s) | lsim / stored | lsim / streamed | control.forced_response (s) | control / stored |")
-print("|---:|---:|---:|---:|---:|---:|---:|---:|")
-for n, ours, stream, sp, ct in rows:
-    print(f"| {n:,} | {ours:.4g} | {stream:.4g} | {sp:.4g} | {sp / ours:.0f}x | {sp / stream:.0f}x | {ct:.4g} | {ct / ours:.0f}x |")
+print("| steps | scipy.signal.lsim (s) | control.forced_response (s) | stewart streamed (s) | stewart stored, reused buffers (s) | stewart stored, fresh memory (s) | lsim / streamed | lsim / reused | lsim / fresh | control / fresh |")
+print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+for n, fresh, reused, stream, sp, ct in rows:
+    print(f"| {n:,} | {sp:.4g} | {ct:.4g} | {stream:.4g} | {reused:.4g} | {fresh:.4g} | {sp / stream:.0f}x | {sp / reused:.0f}x | {sp / fresh:.0f}x | {ct / fresh:.0f}x |")

@@ -478,7 +478,9 @@ fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
         amplitude_n: 1000.0,
     };
     let mut stored = Vec::with_capacity(repeats);
+    let mut reused = Vec::with_capacity(repeats);
     let mut streamed = Vec::with_capacity(repeats);
+    let mut buffers = stewart_model::simulation::TimeSeries::default();
     let mut checksum = 0.0;
     let p = &scenario.parameters;
     for _ in 0..repeats {
@@ -489,6 +491,12 @@ fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
         stored.push(start.elapsed().as_secs_f64());
         checksum += series.x_m[2].last().copied().unwrap_or(0.0);
         drop(series);
+        // Stored into buffers kept from the previous run (what the app does on every edit).
+        let start = std::time::Instant::now();
+        let sim = Simulator::new(p, &input, &scenario.initial, &settings, EnergyTracking::Off)?;
+        sim.run_into(&mut buffers)?;
+        reused.push(start.elapsed().as_secs_f64());
+        checksum += buffers.x_m[1].last().copied().unwrap_or(0.0);
         // Streamed: each sample handed to a consumer (as the CLI writes CSV), nothing stored.
         let start = std::time::Instant::now();
         let sim = Simulator::new(p, &input, &scenario.initial, &settings, EnergyTracking::Off)?;
@@ -498,10 +506,12 @@ fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {
         checksum += peak;
     }
     stored.sort_by(f64::total_cmp);
+    reused.sort_by(f64::total_cmp);
     streamed.sort_by(f64::total_cmp);
     print_json(&json!({
         "steps": steps,
         "median_s": stored[stored.len() / 2],
+        "median_reused_s": reused[reused.len() / 2],
         "median_streamed_s": streamed[streamed.len() / 2],
         "checksum": checksum,
     }))

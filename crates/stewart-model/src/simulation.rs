@@ -160,22 +160,21 @@ pub struct TimeSeries {
 }
 
 impl TimeSeries {
-    fn with_capacity(n: usize, energy: EnergyTracking) -> Self {
-        let v = || Vec::with_capacity(n);
-        let e = || {
+    /// Empties every column, keeping its memory, and makes room for `n` samples.
+    fn reset(&mut self, n: usize, energy: EnergyTracking) {
+        let columns = [&mut self.t_s, &mut self.fa_n]
+            .into_iter()
+            .chain(self.x_m.iter_mut())
+            .chain(self.v_m_per_s.iter_mut());
+        for column in columns {
+            column.clear();
+            column.reserve(n);
+        }
+        for column in [&mut self.dissipated_j, &mut self.work_j] {
+            column.clear();
             if energy == EnergyTracking::On {
-                Vec::with_capacity(n)
-            } else {
-                Vec::new()
+                column.reserve(n);
             }
-        };
-        Self {
-            t_s: v(),
-            x_m: [v(), v(), v()],
-            v_m_per_s: [v(), v(), v()],
-            fa_n: v(),
-            dissipated_j: e(),
-            work_j: e(),
         }
     }
 
@@ -231,7 +230,10 @@ pub enum EnergyTracking {
 /// The exact propagator of the augmented system over one interval, with its energy quadratic forms.
 #[derive(Debug, Clone, Copy)]
 struct Operator {
-    phi: Mat8,
+    /// Rows x1..v3 of exp(A_aug h): the state depends on the state and the generator.
+    phi_state: SMatrix<f64, 6, 8>,
+    /// The generator block: the generator evolves on its own.
+    phi_generator: nalgebra::Matrix2<f64>,
     dissipation: Mat8,
     work: Mat8,
 }
@@ -360,7 +362,8 @@ impl Simulator {
             .all(|v| v.is_finite())
         {
             Ok(Operator {
-                phi,
+                phi_state: phi.fixed_view::<6, 8>(0, 0).into_owned(),
+                phi_generator: phi.fixed_view::<2, 2>(6, 6).into_owned(),
                 dissipation,
                 work,
             })
@@ -419,7 +422,11 @@ impl Simulator {
                 *dissipated += z.dot(&(op.dissipation * *z));
                 *work += z.dot(&(op.work * *z));
             }
-            *z = op.phi * *z;
+            let state = op.phi_state * *z;
+            let generator = op.phi_generator * nalgebra::Vector2::new(z[6], z[7]);
+            z.fixed_rows_mut::<6>(0).copy_from(&state);
+            z[6] = generator[0];
+            z[7] = generator[1];
         };
         for k in 0..steps {
             let t0 = self.settings.time_of(k, steps);
@@ -486,10 +493,21 @@ impl Simulator {
 
     /// Runs the simulation and stores every sample.
     pub fn run_collect(&self) -> Result<TimeSeries, ModelError> {
-        let mut series = TimeSeries::with_capacity(self.sample_count(), self.energy);
-        let energy = self.energy == EnergyTracking::On;
-        self.run(|s| series.push(s, energy))?;
+        let mut series = TimeSeries::default();
+        self.run_into(&mut series)?;
         Ok(series)
+    }
+
+    /// Runs the simulation into `series`, replacing its contents but reusing its memory (the app
+    /// recomputes into the same buffers on every edit). On error `series` is left empty.
+    pub fn run_into(&self, series: &mut TimeSeries) -> Result<(), ModelError> {
+        series.reset(self.sample_count(), self.energy);
+        let energy = self.energy == EnergyTracking::On;
+        let result = self.run(|s| series.push(s, energy));
+        if result.is_err() {
+            series.reset(0, self.energy);
+        }
+        result
     }
 }
 

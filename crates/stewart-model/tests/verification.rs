@@ -759,3 +759,26 @@ fn sweep_over_k4_matches_pointwise_analyses() {
         }
     }
 }
+
+#[test]
+fn reused_buffers_give_the_same_series_as_fresh_ones() {
+    let p = Parameters::paper();
+    let long = SimulationSettings {
+        t_end_s: 0.5,
+        dt_s: 1e-4,
+    };
+    let short = SimulationSettings {
+        t_end_s: 0.1,
+        dt_s: 3e-4,
+    };
+    let input = InputSignal::Sine {
+        amplitude_n: 10.0,
+        frequency_hz: 200.0,
+    };
+    let ic = InitialConditions::default();
+    let mut buffers = simulate(&p, &InputSignal::Step { amplitude_n: 1.0 }, &ic, &long).unwrap();
+    let sim = Simulator::new(&p, &input, &ic, &short, EnergyTracking::On).unwrap();
+    sim.run_into(&mut buffers).unwrap();
+    assert_eq!(buffers, simulate(&p, &input, &ic, &short).unwrap());
+    assert_eq!(buffers.len(), short.step_count() + 1);
+}
