@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+mod web;
+
 const WASM_TARGET: &str = "wasm32-unknown-unknown";
 /// The wasm32 build of the engine, whichever toolchain runs it.
 const WASM_BUILD_ARGS: [&str; 6] = [
@@ -22,10 +24,10 @@ fn main() -> ExitCode {
         Some("test") => test(),
         Some("bench") => bench(args.iter().any(|a| a == "--quick")),
         Some("wasm") => wasm_check(),
-        Some("serve") => Err(
-            "the browser app is not built yet: it arrives with the app issue; `cargo xtask test` runs the engine's checks".to_owned(),
-        ),
-        _ => Err("usage: cargo xtask <test | bench [--quick] | wasm | serve>".to_owned()),
+        Some("serve") => web::serve(),
+        Some("web") => web::build_web().map(|_| ()),
+        Some("e2e") => web::browser_tests(),
+        _ => Err("usage: cargo xtask <test | serve | web | bench [--quick] | wasm>".to_owned()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -105,6 +107,8 @@ fn output(cmd: &mut Command) -> Option<String> {
 }
 
 fn test() -> Result<(), String> {
+    // The rendered UI snapshots need a Vulkan driver: lavapipe renders on the CPU.
+    web::ensure_apt(&["mesa-vulkan-drivers"], "the rendered UI snapshots")?;
     run(
         "cargo fmt --check",
         cargo().args(["fmt", "--all", "--", "--check"]),
@@ -124,6 +128,7 @@ fn test() -> Result<(), String> {
     run_tests()?;
     model_has_no_ui_dependency()?;
     wasm_check()?;
+    web::browser_tests()?;
     println!("xtask: all checks passed");
     Ok(())
 }
@@ -149,28 +154,37 @@ fn model_has_no_ui_dependency() -> Result<(), String> {
     Ok(())
 }
 
-/// Builds the model crate for wasm32: rustup's target if present or quickly installable, else
-/// Debian's rustc-web with the std built from source (see shared/docs/toolchain.md).
+/// Builds the model crate for wasm32 (it must stay buildable without the app).
 fn wasm_check() -> Result<(), String> {
-    let build = |cmd: &mut Command| run("build stewart-model for wasm32", cmd);
+    let toolchain = ensure_wasm_toolchain()?;
+    let mut cmd = match toolchain {
+        web::WasmToolchain::Rustup => cargo(),
+        web::WasmToolchain::Debian => {
+            let mut c = Command::new("/usr/bin/cargo");
+            c.current_dir(root());
+            c
+        }
+    };
+    toolchain.configure(&mut cmd);
+    run("build stewart-model for wasm32", cmd.args(WASM_BUILD_ARGS))
+}
+
+/// rustup's wasm32 target if present or quickly installable, else Debian's rustc-web with the std
+/// built from source (see shared/docs/toolchain.md), installed when missing.
+fn ensure_wasm_toolchain() -> Result<web::WasmToolchain, String> {
     let installed = output(Command::new("rustup").args(["target", "list", "--installed"]))
         .is_some_and(|t| t.lines().any(|l| l.trim() == WASM_TARGET));
-    if installed || try_rustup_target() {
-        return build(cargo().args(WASM_BUILD_ARGS));
+    if installed {
+        return Ok(web::WasmToolchain::Rustup);
+    }
+    if debian_toolchain_present() {
+        return Ok(web::WasmToolchain::Debian);
+    }
+    if try_rustup_target() {
+        return Ok(web::WasmToolchain::Rustup);
     }
     ensure_debian_wasm_toolchain()?;
-    let path = format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default());
-    build(
-        Command::new("/usr/bin/cargo")
-            .current_dir(root())
-            .env("PATH", path)
-            .env("RUSTC", "/usr/bin/rustc")
-            .env("RUSTC_BOOTSTRAP", "1")
-            .env("CARGO_UNSTABLE_BUILD_STD", "std,panic_abort")
-            .env_remove("RUSTUP_TOOLCHAIN")
-            .env_remove("CARGO")
-            .args(WASM_BUILD_ARGS),
-    )
+    Ok(web::WasmToolchain::Debian)
 }
 
 fn try_rustup_target() -> bool {
@@ -195,30 +209,15 @@ fn ensure_debian_wasm_toolchain() -> Result<(), String> {
     if debian_toolchain_present() {
         return Ok(());
     }
-    let is_root = output(Command::new("id").arg("-u")).is_some_and(|u| u.trim() == "0");
-    if !is_root || !Path::new("/usr/bin/apt-get").exists() {
-        return Err(format!(
-            "no wasm32 standard library: run `rustup target add {WASM_TARGET}`, or as root on Debian `apt-get install rustc-web cargo-web rust-web-src rust-web-llvm lld-22`"
-        ));
-    }
-    run(
-        "apt-get update",
-        Command::new("apt-get").args(["update", "-qq"]),
-    )?;
-    run(
-        "apt-get install the wasm32 toolchain",
-        Command::new("apt-get")
-            .env("DEBIAN_FRONTEND", "noninteractive")
-            .args([
-                "install",
-                "-y",
-                "-qq",
-                "rustc-web",
-                "cargo-web",
-                "rust-web-src",
-                "rust-web-llvm",
-                "lld-22",
-            ]),
+    web::ensure_apt(
+        &[
+            "rustc-web",
+            "cargo-web",
+            "rust-web-src",
+            "rust-web-llvm",
+            "lld-22",
+        ],
+        &format!("a wasm32 standard library (or `rustup target add {WASM_TARGET}`)"),
     )
 }
 

@@ -1,0 +1,14 @@
+//! Stewart Dock's app: a thin egui layer that draws what the engine (`stewart-model`) computes.
+
+pub mod app;
+pub mod params_panel;
+pub mod platform;
+pub mod stack_view;
+pub mod state;
+pub mod time_view;
+pub mod top_bar;
+pub mod units;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
+
+pub use app::StewartApp;

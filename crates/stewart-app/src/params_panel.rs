@@ -1,0 +1,246 @@
+//! The parameter panel: m1..m3, k1..k4, c1 as log sliders and typed fields (engineering notation),
+//! the paper's value marked on each slider, resets, presets and the units switch.
+
+use stewart_model::input::parse_number;
+use stewart_model::params::{ParamKind, ParamName, Parameters};
+use stewart_model::scenario::Scenario;
+
+use crate::app::StewartApp;
+use crate::units::{Quantity, Units, format_eng};
+
+/// The presets shipped in `assets/presets/`, compiled in so they work offline.
+pub const PRESETS: [(&str, &str); 7] = [
+    (
+        "paper_default",
+        include_str!("../../../assets/presets/paper_default.json"),
+    ),
+    (
+        "undamped",
+        include_str!("../../../assets/presets/undamped.json"),
+    ),
+    (
+        "soft_coil_spring",
+        include_str!("../../../assets/presets/soft_coil_spring.json"),
+    ),
+    (
+        "stiff_coil_spring",
+        include_str!("../../../assets/presets/stiff_coil_spring.json"),
+    ),
+    (
+        "heavier_payload",
+        include_str!("../../../assets/presets/heavier_payload.json"),
+    ),
+    (
+        "docking_impact",
+        include_str!("../../../assets/presets/docking_impact.json"),
+    ),
+    (
+        "resonance_470hz",
+        include_str!("../../../assets/presets/resonance_470hz.json"),
+    ),
+];
+
+/// The typed text of each parameter's field and the message for a rejected value.
+#[derive(Debug, Clone, Default)]
+pub struct Fields {
+    /// Text per parameter in [`ParamName::ALL`] order (display units).
+    pub text: [String; 8],
+    /// The error shown under a field whose text was rejected.
+    pub error: [Option<String>; 8],
+}
+
+impl Fields {
+    /// Fields showing the given parameters.
+    pub fn from_params(p: &Parameters, units: Units) -> Self {
+        let text =
+            ParamName::ALL.map(|n| format_eng(Quantity::of(n.kind()).to_display(units, p.get(n))));
+        Self {
+            text,
+            error: Default::default(),
+        }
+    }
+}
+
+/// The slider range of a parameter [SI].
+pub fn slider_range(name: ParamName) -> (f64, f64) {
+    let paper = name.paper_value();
+    match name.kind() {
+        ParamKind::Mass => (paper / 10.0, paper * 10.0),
+        ParamKind::Stiffness => (paper / 100.0, paper * 100.0),
+        ParamKind::Damping => (0.0, 1e7),
+    }
+}
+
+/// Loads a preset by name; the error names what is wrong.
+pub fn preset(name: &str) -> Result<Scenario, String> {
+    let (_, text) = PRESETS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| format!("no preset named {name}"))?;
+    Scenario::from_json(text).map_err(|e| e.to_string())
+}
+
+/// Applies the text typed into a field, like pressing Enter in it.
+pub fn commit_field(app: &mut StewartApp, index: usize) {
+    let name = ParamName::ALL[index];
+    let q = Quantity::of(name.kind());
+    let units = app.persisted.units;
+    let text = app.fields.text[index].clone();
+    let Some(display) = parse_number(&text) else {
+        app.fields.error[index] = Some(format!(
+            "'{}' is not a number: type e.g. 50787, 5.08e4 or 50.8k ({})",
+            text.trim(),
+            q.unit(units)
+        ));
+        return;
+    };
+    match app.set_parameter(name, q.to_si(units, display)) {
+        Ok(()) => app.fields.error[index] = None,
+        Err(e) => {
+            // Keep what the user typed so they can fix it; the model keeps the old value.
+            app.fields.text[index] = text;
+            app.fields.error[index] = Some(e);
+        }
+    }
+}
+
+/// Draws the panel.
+pub fn params_panel_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+    ui.heading("Parameters");
+    ui.horizontal(|ui| {
+        ui.label("Units:");
+        let mut units = app.persisted.units;
+        ui.selectable_value(&mut units, Units::Si, "SI");
+        ui.selectable_value(&mut units, Units::Us, "US customary");
+        if units != app.persisted.units {
+            app.set_units(units);
+        }
+    });
+    ui.horizontal(|ui| {
+        if ui
+            .button("Reset to paper")
+            .on_hover_text("k1..k4, m1..m3 from the paper; c1 = 1e4 N s/m (assumed)")
+            .clicked()
+        {
+            app.set_parameters(Parameters::paper());
+        }
+        ui.menu_button("Presets", |ui| {
+            for (name, text) in PRESETS {
+                let title = Scenario::from_json(text)
+                    .map(|s| s.name)
+                    .unwrap_or_else(|_| name.to_owned());
+                if ui.button(title).clicked() {
+                    match preset(name) {
+                        Ok(s) => app.set_scenario(s),
+                        Err(e) => app
+                            .notices
+                            .push(format!("Preset {name} could not be loaded: {e}")),
+                    }
+                    ui.close();
+                }
+            }
+        });
+    });
+    ui.separator();
+    for (index, name) in ParamName::ALL.into_iter().enumerate() {
+        parameter_ui(app, ui, index, name);
+        ui.add_space(4.0);
+    }
+    ui.separator();
+    ui.small("c1 is not given by the paper: it must be found by experiment. The default 1e4 N s/m is an assumption.");
+}
+
+fn parameter_ui(app: &mut StewartApp, ui: &mut egui::Ui, index: usize, name: ParamName) {
+    let units = app.persisted.units;
+    let q = Quantity::of(name.kind());
+    let p = app.persisted.scenario.parameters;
+    let value = p.get(name);
+    let paper = name.paper_value();
+    let mut label_id = None;
+    ui.horizontal(|ui| {
+        let label = if name == ParamName::C1 {
+            "c1 (assumed)".to_owned()
+        } else {
+            name.as_str().to_owned()
+        };
+        let label = ui
+            .label(egui::RichText::new(label).strong())
+            .on_hover_text(name.description());
+        label_id = Some(label.id);
+        let edit = ui.add(
+            egui::TextEdit::singleline(&mut app.fields.text[index])
+                .desired_width(96.0)
+                .id_salt(("field", index)),
+        );
+        let edit = edit
+            .labelled_by(label.id)
+            .on_hover_text(format!("{} Accepts 5.08e4 or 50.8k.", name.description()));
+        if edit.lost_focus() {
+            commit_field(app, index);
+        }
+        ui.label(q.unit(units));
+        let at_paper = (value - paper).abs() <= 1e-12 * paper.abs();
+        if ui
+            .add_enabled(!at_paper, egui::Button::new("reset").small())
+            .on_hover_text(format!(
+                "reset to the paper's {} {}",
+                format_eng(q.to_display(units, paper)),
+                q.unit(units)
+            ))
+            .clicked()
+        {
+            let _ = app.set_parameter(name, paper);
+        }
+    });
+    if let Some(e) = &app.fields.error[index] {
+        ui.colored_label(egui::Color32::from_rgb(220, 60, 60), e);
+    }
+    let (lo, hi) = slider_range(name);
+    let mut display = q.to_display(units, value);
+    let (dlo, dhi) = (q.to_display(units, lo), q.to_display(units, hi));
+    let slider = egui::Slider::new(&mut display, dlo..=dhi)
+        .logarithmic(true)
+        .smallest_positive(q.to_display(
+            units,
+            if name.kind() == ParamKind::Damping {
+                10.0
+            } else {
+                lo
+            },
+        ))
+        .show_value(false)
+        .clamping(egui::SliderClamping::Never);
+    let mut response = ui.add_sized([ui.available_width().min(300.0), 18.0], slider);
+    if let Some(id) = label_id {
+        response = response.labelled_by(id);
+    }
+    paper_marker(ui, &response, name, lo, hi);
+    if response.changed() {
+        let si = q.to_si(units, display);
+        if let Err(e) = app.set_parameter(name, si) {
+            app.fields.error[index] = Some(e);
+        } else {
+            app.fields.error[index] = None;
+        }
+    }
+}
+
+/// A yellow tick on the slider rail at the paper's value.
+fn paper_marker(ui: &egui::Ui, response: &egui::Response, name: ParamName, lo: f64, hi: f64) {
+    let paper = name.paper_value();
+    let (lo, paper) = if lo <= 0.0 {
+        (10.0, paper.max(10.0))
+    } else {
+        (lo, paper)
+    };
+    let frac = ((paper / lo).ln() / (hi / lo).ln()).clamp(0.0, 1.0);
+    let rect = response.rect;
+    let inset = rect.height() / 2.0;
+    #[allow(clippy::cast_possible_truncation)]
+    let x = rect.left() + inset + (rect.width() - 2.0 * inset) * frac as f32;
+    let color = egui::Color32::from_rgb(240, 190, 60);
+    ui.painter().line_segment(
+        [egui::pos2(x, rect.top()), egui::pos2(x, rect.top() + 5.0)],
+        egui::Stroke::new(2.0, color),
+    );
+}

@@ -1,0 +1,122 @@
+//! What differs between the browser and the desktop: downloads, the address bar's fragment.
+
+/// Saves a text file for the user: a browser download, or a file in the working directory.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn download(filename: &str, _mime: &str, text: &str) -> Result<String, String> {
+    std::fs::write(filename, text).map_err(|e| format!("{filename}: {e}"))?;
+    Ok(format!("Saved {filename} in the working directory."))
+}
+
+/// Saves a text file for the user: a browser download, or a file in the working directory.
+#[cfg(target_arch = "wasm32")]
+pub fn download(filename: &str, mime: &str, text: &str) -> Result<String, String> {
+    use wasm_bindgen::JsCast as _;
+    let fail = |e: wasm_bindgen::JsValue| format!("{e:?}");
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let parts = js_sys::Array::of1(&wasm_bindgen::JsValue::from_str(text));
+    let options = web_sys::BlobPropertyBag::new();
+    options.set_type(mime);
+    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &options).map_err(fail)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(fail)?;
+    let anchor: web_sys::HtmlAnchorElement = document
+        .create_element("a")
+        .map_err(fail)?
+        .dyn_into()
+        .map_err(|_| "not an anchor".to_owned())?;
+    anchor.set_href(&url);
+    anchor.set_download(filename);
+    anchor.click();
+    let _ = web_sys::Url::revoke_object_url(&url);
+    Ok(format!("Downloaded {filename}."))
+}
+
+/// The page's URL fragment (`#...`), if any.
+#[cfg(target_arch = "wasm32")]
+pub fn location_fragment() -> Option<String> {
+    web_sys::window()?
+        .location()
+        .hash()
+        .ok()
+        .filter(|h| !h.is_empty())
+}
+
+/// The page's URL fragment (`#...`), if any.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn location_fragment() -> Option<String> {
+    None
+}
+
+/// Puts a fragment in the address bar without reloading.
+#[cfg(target_arch = "wasm32")]
+pub fn set_location_fragment(fragment: &str) {
+    if let Some(history) = web_sys::window().and_then(|w| w.history().ok()) {
+        let _ = history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(fragment));
+    }
+}
+
+/// Puts a fragment in the address bar without reloading.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn set_location_fragment(_fragment: &str) {}
+
+/// The page's URL without its fragment (empty natively).
+#[cfg(target_arch = "wasm32")]
+pub fn page_url_without_fragment() -> String {
+    web_sys::window()
+        .and_then(|w| w.location().href().ok())
+        .map(|h| h.split('#').next().unwrap_or("").to_owned())
+        .unwrap_or_default()
+}
+
+/// The page's URL without its fragment (empty natively).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn page_url_without_fragment() -> String {
+    String::new()
+}
+
+fn file_name(file: &dyn egui::DroppedFile) -> String {
+    file.path().file_name().map_or_else(
+        || "the dropped file".to_owned(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// Texts of the files dropped on the window: `(name, text or error)`.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn dropped_texts(ctx: &egui::Context) -> Vec<(String, Result<String, String>)> {
+    let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+    dropped
+        .iter()
+        .map(|f| {
+            let text = f
+                .bytes()
+                .and_then(|b| String::from_utf8(b).map_err(|_| "not UTF-8 text".to_owned()));
+            (file_name(f.as_ref()), text)
+        })
+        .collect()
+}
+
+#[cfg(target_arch = "wasm32")]
+thread_local! {
+    static DROPPED: std::cell::RefCell<Vec<(String, Result<String, String>)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Texts of the files dropped on the window: `(name, text or error)`; read asynchronously in the
+/// browser, so a file shows up a frame or two after the drop.
+#[cfg(target_arch = "wasm32")]
+pub fn dropped_texts(ctx: &egui::Context) -> Vec<(String, Result<String, String>)> {
+    let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+    for f in dropped {
+        let ctx = ctx.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            let name = file_name(f.as_ref());
+            let text = f
+                .bytes_async()
+                .await
+                .and_then(|b| String::from_utf8(b).map_err(|_| "not UTF-8 text".to_owned()));
+            DROPPED.with(|d| d.borrow_mut().push((name, text)));
+            ctx.request_repaint();
+        });
+    }
+    DROPPED.with(|d| std::mem::take(&mut *d.borrow_mut()))
+}

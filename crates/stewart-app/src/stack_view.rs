@@ -1,0 +1,349 @@
+//! The animated 1-D stack: ground, k1 and c1, m1, k2, m2, k3, m3, k4 to the fixed frame, Fa as an
+//! arrow; exaggerated displacements, play/pause, slow motion and a timeline shared with the plots.
+
+use egui::{Color32, Pos2, Rect, Stroke, Vec2, pos2, vec2};
+
+use crate::app::StewartApp;
+use crate::units::Quantity;
+
+/// The state at time t from the stored series (nearest sample).
+fn state_at(app: &StewartApp, t: f64) -> Option<([f64; 3], f64)> {
+    let s = &app.results.series;
+    if s.is_empty() {
+        return None;
+    }
+    let dt = app.persisted.scenario.simulation.dt_s;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let k = ((t / dt).round().max(0.0) as usize).min(s.len() - 1);
+    Some(([s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]], s.fa_n[k]))
+}
+
+/// A 1-2-5 round number at or below `v`.
+fn round_125(v: f64) -> f64 {
+    if !(v.is_finite() && v > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(v.log10().floor());
+    let m = v / p;
+    let r = if m >= 5.0 {
+        5.0
+    } else if m >= 2.0 {
+        2.0
+    } else {
+        1.0
+    };
+    r * p
+}
+
+/// Draws the stack panel.
+pub fn stack_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+    ui.heading("The stack");
+    let t_end = app.persisted.scenario.simulation.t_end_s;
+    ui.horizontal(|ui| {
+        let label = if app.playback.playing {
+            "Pause"
+        } else {
+            "Play"
+        };
+        if ui.button(label).clicked() {
+            app.playback.playing = !app.playback.playing;
+        }
+        if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
+            app.playback.t_s = 0.0;
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("speed");
+        ui.add(
+            egui::Slider::new(&mut app.playback.speed, 1e-3..=1.0)
+                .logarithmic(true)
+                .text("× real time"),
+        );
+    });
+    ui.add(
+        egui::Slider::new(&mut app.playback.t_s, 0.0..=t_end)
+            .text("t [s]")
+            .max_decimals(5),
+    );
+    let max_disp = app
+        .results
+        .series
+        .x_m
+        .iter()
+        .flat_map(|v| v.iter())
+        .fold(0.0_f64, |a, b| a.max(b.abs()));
+    let height = ui.available_height().max(200.0);
+    // Auto exaggeration: the largest displacement moves 8 % of the panel height.
+    let px_per_m_auto = round_125(0.08 * f64::from(height) / max_disp.max(1e-12));
+    let mut exaggeration_px_per_m = app.playback.exaggeration.unwrap_or(px_per_m_auto);
+    ui.horizontal(|ui| {
+        let mut auto = app.playback.exaggeration.is_none();
+        ui.checkbox(&mut auto, "auto");
+        let label = ui.label("exaggeration");
+        let mut factor = exaggeration_px_per_m / 3780.0; // ~3780 px per m on a 96 dpi screen
+        let speed = factor * 0.01;
+        if ui
+            .add(
+                egui::DragValue::new(&mut factor)
+                    .speed(speed)
+                    .range(1e-3..=1e9),
+            )
+            .labelled_by(label.id)
+            .changed()
+        {
+            auto = false;
+            exaggeration_px_per_m = factor * 3780.0;
+        }
+        app.playback.exaggeration = if auto {
+            None
+        } else {
+            Some(exaggeration_px_per_m)
+        };
+    });
+    ui.label(format!(
+        "displacements shown ×{:.0}",
+        exaggeration_px_per_m / 3780.0
+    ));
+    let (response, painter) =
+        ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
+    let rect = response.rect;
+    let Some((x, fa)) = state_at(app, app.playback.t_s) else {
+        painter.text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "no response",
+            egui::FontId::default(),
+            Color32::GRAY,
+        );
+        return;
+    };
+    let max_fa = app
+        .results
+        .series
+        .fa_n
+        .iter()
+        .fold(0.0_f64, |a, b| a.max(b.abs()));
+    draw_stack(
+        &painter,
+        rect,
+        x,
+        fa,
+        max_fa,
+        exaggeration_px_per_m,
+        app.persisted.units,
+    );
+    if app.playback.playing {
+        ui.ctx().request_repaint();
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_stack(
+    painter: &egui::Painter,
+    rect: Rect,
+    x: [f64; 3],
+    fa: f64,
+    max_fa: f64,
+    px_per_m: f64,
+    units: crate::units::Units,
+) {
+    let ink = Color32::from_gray(200);
+    let stroke = Stroke::new(1.5, ink);
+    let cx = rect.center().x;
+    let w = rect.width().min(220.0) * 0.55;
+    let ground = rect.bottom() - 20.0;
+    let frame = rect.top() + 20.0;
+    let span = ground - frame;
+    // Rest positions (bottom edge of each block), spaced along the panel.
+    let heights = [span * 0.14, span * 0.10, span * 0.08];
+    let rest = [
+        ground - span * 0.22,
+        ground - span * 0.50,
+        ground - span * 0.74,
+    ];
+    #[allow(clippy::cast_possible_truncation)]
+    let shift = |i: usize| (x[i] * px_per_m) as f32;
+    let bottom = [0, 1, 2].map(|i| rest[i] - shift(i));
+    let top = [0, 1, 2].map(|i| bottom[i] - heights[i]);
+    hatch(
+        painter,
+        pos2(cx - w, ground),
+        pos2(cx + w, ground),
+        true,
+        stroke,
+    );
+    hatch(
+        painter,
+        pos2(cx - w * 0.5, frame),
+        pos2(cx + w * 0.5, frame),
+        false,
+        stroke,
+    );
+    // k1 and c1 side by side from the ground to m1.
+    zigzag(
+        painter,
+        pos2(cx - w * 0.35, ground),
+        pos2(cx - w * 0.35, bottom[0]),
+        8,
+        stroke,
+        "k1",
+    );
+    dashpot(
+        painter,
+        pos2(cx + w * 0.35, ground),
+        pos2(cx + w * 0.35, bottom[0]),
+        stroke,
+    );
+    zigzag(
+        painter,
+        pos2(cx, top[0]),
+        pos2(cx, bottom[1]),
+        6,
+        stroke,
+        "k2",
+    );
+    zigzag(
+        painter,
+        pos2(cx, top[1]),
+        pos2(cx, bottom[2]),
+        6,
+        stroke,
+        "k3",
+    );
+    zigzag(painter, pos2(cx, top[2]), pos2(cx, frame), 8, stroke, "k4");
+    let colors = [
+        Color32::from_rgb(70, 120, 200),
+        Color32::from_rgb(80, 170, 110),
+        Color32::from_rgb(200, 110, 70),
+    ];
+    let widths = [w, w * 0.8, w * 0.55];
+    let dq = Quantity::Displacement;
+    for i in 0..3 {
+        let r = Rect::from_min_max(
+            pos2(cx - widths[i] * 0.5, top[i]),
+            pos2(cx + widths[i] * 0.5, bottom[i]),
+        );
+        painter.rect_filled(r, 3.0, colors[i]);
+        painter.text(
+            r.center(),
+            egui::Align2::CENTER_CENTER,
+            format!("m{}", i + 1),
+            egui::FontId::proportional(12.0),
+            Color32::WHITE,
+        );
+        painter.text(
+            pos2(r.right() + 16.0, r.center().y),
+            egui::Align2::LEFT_CENTER,
+            format!("{:+.2} {}", dq.to_display(units, x[i]), dq.unit(units)),
+            egui::FontId::proportional(11.0),
+            ink,
+        );
+        // The rest position, for reference.
+        painter.line_segment(
+            [
+                pos2(cx + widths[i] * 0.5 + 4.0, rest[i]),
+                pos2(cx + widths[i] * 0.5 + 14.0, rest[i]),
+            ],
+            Stroke::new(1.0, Color32::from_gray(120)),
+        );
+    }
+    // Fa on m1, pointing up when positive, scaled by the largest |Fa|.
+    if max_fa > 0.0 {
+        #[allow(clippy::cast_possible_truncation)]
+        let len = (fa / max_fa) as f32 * span * 0.12;
+        let base = pos2(cx - w * 0.5 - 18.0, (top[0] + bottom[0]) * 0.5);
+        let tip = base - vec2(0.0, len);
+        let color = Color32::from_rgb(240, 190, 60);
+        painter.arrow(base, tip - base, Stroke::new(2.5, color));
+        let fq = Quantity::Force;
+        painter.text(
+            base + vec2(-4.0, 14.0),
+            egui::Align2::RIGHT_CENTER,
+            format!("Fa {:.0} {}", fq.to_display(units, fa), fq.unit(units)),
+            egui::FontId::proportional(11.0),
+            color,
+        );
+    }
+}
+
+fn hatch(painter: &egui::Painter, a: Pos2, b: Pos2, below: bool, stroke: Stroke) {
+    painter.line_segment([a, b], stroke);
+    let n = 10;
+    for i in 0..=n {
+        #[allow(clippy::cast_precision_loss)]
+        let p = a + (b - a) * (i as f32 / n as f32);
+        let d = if below {
+            vec2(-6.0, 8.0)
+        } else {
+            vec2(-6.0, -8.0)
+        };
+        painter.line_segment([p, p + d], Stroke::new(1.0, stroke.color));
+    }
+}
+
+fn zigzag(painter: &egui::Painter, a: Pos2, b: Pos2, turns: usize, stroke: Stroke, label: &str) {
+    let len = b - a;
+    let lead = 0.15;
+    let mut pts = vec![a, a + len * lead];
+    let normal = Vec2::new(-len.y, len.x).normalized() * 7.0;
+    for i in 0..turns {
+        #[allow(clippy::cast_precision_loss)]
+        let f = lead + (1.0 - 2.0 * lead) * (i as f32 + 0.5) / turns as f32;
+        let side = if i % 2 == 0 { 1.0 } else { -1.0 };
+        pts.push(a + len * f + normal * side);
+    }
+    pts.push(a + len * (1.0 - lead));
+    pts.push(b);
+    painter.add(egui::Shape::line(pts, stroke));
+    painter.text(
+        a + len * 0.5 + normal * 2.2,
+        egui::Align2::LEFT_CENTER,
+        label,
+        egui::FontId::proportional(11.0),
+        stroke.color,
+    );
+}
+
+fn dashpot(painter: &egui::Painter, a: Pos2, b: Pos2, stroke: Stroke) {
+    let mid = a + (b - a) * 0.5;
+    let cyl_w = 8.0;
+    let cyl_top = mid.y + 10.0;
+    // Rod from the ground to the cylinder, cylinder open at the top, piston from m1.
+    painter.line_segment([a, pos2(a.x, mid.y + 22.0)], stroke);
+    painter.line_segment(
+        [
+            pos2(a.x - cyl_w, mid.y + 22.0),
+            pos2(a.x + cyl_w, mid.y + 22.0),
+        ],
+        stroke,
+    );
+    painter.line_segment(
+        [
+            pos2(a.x - cyl_w, mid.y + 22.0),
+            pos2(a.x - cyl_w, cyl_top - 12.0),
+        ],
+        stroke,
+    );
+    painter.line_segment(
+        [
+            pos2(a.x + cyl_w, mid.y + 22.0),
+            pos2(a.x + cyl_w, cyl_top - 12.0),
+        ],
+        stroke,
+    );
+    painter.line_segment(
+        [
+            pos2(a.x - cyl_w + 2.0, mid.y + 4.0),
+            pos2(a.x + cyl_w - 2.0, mid.y + 4.0),
+        ],
+        Stroke::new(2.5, stroke.color),
+    );
+    painter.line_segment([pos2(a.x, mid.y + 4.0), b], stroke);
+    painter.text(
+        pos2(a.x + cyl_w + 3.0, mid.y + 12.0),
+        egui::Align2::LEFT_CENTER,
+        "c1",
+        egui::FontId::proportional(11.0),
+        stroke.color,
+    );
+}

@@ -1,0 +1,159 @@
+//! The web entry point, the panic hook that shows the message on the page, and `window.stewartApp`,
+//! the handle the browser tests drive the app through.
+
+use wasm_bindgen::JsCast as _;
+use wasm_bindgen::prelude::*;
+
+use crate::app::StewartApp;
+use crate::state::View;
+
+/// The handle exported to JavaScript as `window.stewartApp`.
+#[wasm_bindgen]
+pub struct WebHandle {
+    runner: eframe::WebRunner,
+}
+
+#[wasm_bindgen]
+impl WebHandle {
+    /// True once the first frame has been drawn with computed results.
+    pub fn ready(&self) -> bool {
+        self.runner.app_mut::<StewartApp>().is_some_and(|a| a.ready)
+    }
+
+    /// The panic message, or null.
+    pub fn panic_message(&self) -> Option<String> {
+        self.runner.panic_summary().map(|s| s.message())
+    }
+
+    /// The current scenario as JSON text (the CLI's `--scenario` document).
+    pub fn scenario(&self) -> Option<String> {
+        self.runner
+            .app_mut::<StewartApp>()
+            .map(|a| a.scenario().to_json())
+    }
+
+    /// Applies a parameter edit like a user's; null, or the error message.
+    pub fn set_parameter(&self, name: &str, value: f64) -> Option<String> {
+        let Some(mut app) = self.runner.app_mut::<StewartApp>() else {
+            return Some("the app is not running".to_owned());
+        };
+        let result = stewart_model::ParamName::parse(name)
+            .map_err(|e| e.to_string())
+            .and_then(|n| app.set_parameter(n, value));
+        app.recompute_if_needed();
+        drop(app);
+        self.request_repaint();
+        result.err()
+    }
+
+    /// The open view's name.
+    pub fn view(&self) -> Option<String> {
+        self.runner
+            .app_mut::<StewartApp>()
+            .map(|a| a.persisted.view.name().to_owned())
+    }
+
+    /// Opens a view by name; null, or the error message.
+    pub fn set_view(&self, name: &str) -> Option<String> {
+        let Some(view) = View::parse(name) else {
+            return Some(format!("unknown view '{name}'"));
+        };
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
+            app.set_view(view);
+        }
+        self.request_repaint();
+        None
+    }
+
+    /// Wall time of the last full recompute of everything the views show [ms].
+    pub fn last_recompute_ms(&self) -> f64 {
+        self.runner
+            .app_mut::<StewartApp>()
+            .map_or(f64::NAN, |a| a.results.recompute_ms)
+    }
+
+    /// The notices shown to the user, newline separated.
+    pub fn notices(&self) -> String {
+        self.runner
+            .app_mut::<StewartApp>()
+            .map(|a| a.notices.join("\n"))
+            .unwrap_or_default()
+    }
+
+    fn request_repaint(&self) {
+        if let Some(app) = self.runner.app_mut::<StewartApp>() {
+            drop(app);
+        }
+    }
+}
+
+fn show_error_on_page(message: &str) {
+    let Some(document) = web_sys::window().and_then(|w| w.document()) else {
+        return;
+    };
+    if let Some(el) = document.get_element_by_id("loading_text") {
+        el.set_inner_html("");
+        let _ = el.set_attribute("style", "display:block");
+        el.set_text_content(Some(&format!("Stewart Dock stopped: {message}")));
+    }
+}
+
+/// Starts the app in `#the_canvas_id` and exports `window.stewartApp`.
+pub fn start() {
+    eframe::WebLogger::init(log::LevelFilter::Warn).ok();
+    let runner = eframe::WebRunner::new();
+    let handle = WebHandle {
+        runner: runner.clone(),
+    };
+    if let Some(window) = web_sys::window() {
+        let _ = js_sys::Reflect::set(
+            &window,
+            &JsValue::from_str("stewartApp"),
+            &JsValue::from(handle),
+        );
+    }
+    let fragment = crate::platform::location_fragment();
+    wasm_bindgen_futures::spawn_local(async move {
+        let Some(document) = web_sys::window().and_then(|w| w.document()) else {
+            return;
+        };
+        let Some(canvas) = document
+            .get_element_by_id("the_canvas_id")
+            .and_then(|c| c.dyn_into::<web_sys::HtmlCanvasElement>().ok())
+        else {
+            show_error_on_page("the page has no canvas #the_canvas_id");
+            return;
+        };
+        let result = runner
+            .start(
+                canvas,
+                eframe::WebOptions::default(),
+                Box::new(move |cc| Ok(Box::new(StewartApp::from_creation(cc, fragment)))),
+            )
+            .await;
+        match result {
+            Ok(()) => {
+                if let Some(el) = document.get_element_by_id("loading_text") {
+                    el.remove();
+                }
+            }
+            Err(e) => show_error_on_page(&format!(
+                "{e:?} (this browser may lack WebAssembly or WebGL)"
+            )),
+        }
+        // Show a later panic on the page, too.
+        let watcher = runner.clone();
+        let closure = Closure::<dyn FnMut()>::new(move || {
+            if let Some(summary) = watcher.panic_summary() {
+                show_error_on_page(&summary.message());
+            }
+        });
+        if let Some(window) = web_sys::window() {
+            let _ = window.set_interval_with_callback_and_timeout_and_arguments_0(
+                closure.as_ref().unchecked_ref(),
+                500,
+            );
+        }
+        closure.forget();
+    });
+}

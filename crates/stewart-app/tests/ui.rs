@@ -1,0 +1,141 @@
+//! The app driven as a user would, natively (egui_kittest): typing, rejecting, resetting, presets,
+//! units, play/pause; and rendered snapshots (CPU Vulkan).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use stewart_app::StewartApp;
+use stewart_app::state::Persisted;
+use stewart_model::modal::ModalAnalysis;
+use stewart_model::{ParamName, Parameters};
+
+fn harness() -> Harness<'static, StewartApp> {
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .build_eframe(|cc| StewartApp::from_creation(cc, None))
+}
+
+#[test]
+fn typing_a_value_applies_it_and_recomputes() {
+    let mut h = harness();
+    h.run_steps(2);
+    field_replace(&mut h, "k4", "60k");
+    let p = h.state().persisted.scenario.parameters;
+    assert_eq!(p.k4_n_per_m, 60_000.0);
+    // The modal analysis shown follows the engine's for the same parameters.
+    let expected = ModalAnalysis::new(&p).unwrap().natural_frequencies_hz;
+    assert_eq!(
+        h.state()
+            .results
+            .modal
+            .as_ref()
+            .unwrap()
+            .natural_frequencies_hz,
+        expected
+    );
+}
+
+/// Types `new` into the field labelled `label` (select all, type, Enter), as a user would.
+fn field_replace(h: &mut Harness<'static, StewartApp>, label: &str, new: &str) {
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, label)
+        .click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run_steps(1);
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, label)
+        .type_text(new);
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+}
+
+#[test]
+fn an_invalid_value_is_rejected_with_its_message_and_not_applied() {
+    let mut h = harness();
+    h.run_steps(2);
+    field_replace(&mut h, "m1", "-5");
+    assert_eq!(
+        h.state().persisted.scenario.parameters.m1_kg,
+        Parameters::paper().m1_kg
+    );
+    let msg = h.state().fields.error[0].clone().unwrap_or_default();
+    assert!(msg.contains("m1") && msg.contains("kg"), "{msg}");
+    h.get_by_label_contains("is out of range");
+    field_replace(&mut h, "m1", "abc");
+    assert!(
+        h.state().fields.error[0]
+            .clone()
+            .unwrap_or_default()
+            .contains("not a number")
+    );
+}
+
+#[test]
+fn reset_preset_and_units() {
+    let mut h = harness();
+    h.run_steps(2);
+    h.state_mut().set_parameter(ParamName::K4, 1e5).unwrap();
+    h.run_steps(1);
+    h.get_by_label("Reset to paper").click();
+    h.run_steps(2);
+    assert_eq!(h.state().persisted.scenario.parameters, Parameters::paper());
+    h.get_by_label("Presets").click();
+    h.run_steps(2);
+    h.get_by_label("Stiff coil spring").click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().persisted.scenario.parameters.k4_n_per_m,
+        507_870.0
+    );
+    h.get_by_label("US customary").click();
+    h.run_steps(2);
+    // m1 = 2167.079 kg = 4777.6 lb (0.45359237 kg per lb, computed here independently).
+    let lb = format!("{:.1}", 2167.079 / 0.453_592_37);
+    let shown = h.state().fields.text[0].clone();
+    assert!(shown.starts_with(&lb[..5]), "{shown} vs {lb}");
+    assert!(
+        h.get_all_by_label_contains("lbf/in").count() >= 4,
+        "k1..k4 fields show lbf/in"
+    );
+}
+
+#[test]
+fn play_and_pause_move_the_cursor() {
+    let mut h = harness();
+    h.run_steps(2);
+    let t0 = h.state().playback.t_s;
+    h.run_steps(5);
+    assert!(h.state().playback.t_s > t0, "playing advances time");
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+    let t1 = h.state().playback.t_s;
+    h.run_steps(5);
+    assert_eq!(h.state().playback.t_s, t1, "paused holds time");
+    h.get_by_label("Play").click();
+    h.run_steps(3);
+    assert!(h.state().playback.t_s > t1);
+}
+
+#[test]
+fn a_bad_fragment_keeps_a_working_app() {
+    let mut app = StewartApp::new(Persisted::default());
+    app.open_fragment("#scenario=%%%garbage");
+    assert_eq!(app.notices.len(), 1);
+    assert_eq!(app.scenario().parameters, Parameters::paper());
+    let link = {
+        let mut s = app.scenario().clone();
+        s.parameters.k4_n_per_m = 12_345.0;
+        s.to_fragment(Some("time"))
+    };
+    app.open_fragment(&link);
+    assert_eq!(app.scenario().parameters.k4_n_per_m, 12_345.0);
+    assert!(Persisted::from_storage_text("{not json").is_err());
+}
+
+#[test]
+fn snapshot_time_view() {
+    let mut h = harness();
+    h.state_mut().playback.playing = false;
+    h.run_steps(3);
+    h.snapshot("time_view");
+}

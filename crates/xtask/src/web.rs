@@ -1,0 +1,321 @@
+//! The browser app's toolchain, release build (Trunk, the CSP hash), a static file
+//! server on 127.0.0.1, and the headless-Chromium end-to-end tests.
+
+use std::io::{BufRead as _, BufReader, Read as _, Write as _};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use base64::Engine as _;
+use sha2::Digest as _;
+
+use crate::{cargo, output, root, run};
+
+const TRUNK_VERSION: &str = "0.21.14";
+const WASM_BINDGEN_VERSION: &str = "0.2.130";
+
+/// Which compiler builds wasm32.
+pub enum WasmToolchain {
+    /// rustup's, with the wasm32 target installed.
+    Rustup,
+    /// Debian's rustc-web, with the std built from source.
+    Debian,
+}
+
+impl WasmToolchain {
+    /// Sets the environment a wasm32 build needs on `cmd`.
+    pub fn configure(&self, cmd: &mut Command) {
+        if let Self::Debian = self {
+            let path = format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default());
+            cmd.env("PATH", path)
+                .env("RUSTC", "/usr/bin/rustc")
+                .env("RUSTC_BOOTSTRAP", "1")
+                .env("CARGO_UNSTABLE_BUILD_STD", "std,panic_abort")
+                .env_remove("RUSTUP_TOOLCHAIN")
+                .env_remove("CARGO");
+        }
+    }
+}
+
+fn cargo_bin(name: &str) -> PathBuf {
+    let home = std::env::var("CARGO_HOME")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| {
+            PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cargo")
+        });
+    home.join("bin").join(name)
+}
+
+fn has_version(program: &Path, version: &str) -> bool {
+    output(Command::new(program).arg("--version")).is_some_and(|v| v.contains(version))
+}
+
+fn is_root() -> bool {
+    output(Command::new("id").arg("-u")).is_some_and(|u| u.trim() == "0")
+}
+
+/// Installs Debian packages that are missing (as root); a clear error otherwise.
+pub fn ensure_apt(packages: &[&str], why: &str) -> Result<(), String> {
+    let missing: Vec<&str> = packages
+        .iter()
+        .copied()
+        .filter(|p| {
+            !output(Command::new("dpkg-query").args(["-W", "-f=${Status}", p]))
+                .is_some_and(|s| s.contains("install ok installed"))
+        })
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    if !is_root() || !Path::new("/usr/bin/apt-get").exists() {
+        return Err(format!(
+            "{why} needs the Debian packages {} (apt-get install them)",
+            missing.join(" ")
+        ));
+    }
+    run(
+        "apt-get update",
+        Command::new("apt-get").args(["update", "-qq"]),
+    )?;
+    run(
+        &format!("apt-get install {}", missing.join(" ")),
+        Command::new("apt-get")
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .args(["install", "-y", "-qq"])
+            .args(&missing),
+    )
+}
+
+/// Trunk and wasm-bindgen-cli at the versions the lock file needs, installed once.
+fn ensure_web_tools() -> Result<(PathBuf, PathBuf), String> {
+    let trunk = cargo_bin("trunk");
+    if !has_version(&trunk, TRUNK_VERSION) {
+        run(
+            &format!("cargo install trunk {TRUNK_VERSION} (about 8 minutes, once)"),
+            Command::new("cargo").args([
+                "install",
+                "trunk",
+                "--version",
+                TRUNK_VERSION,
+                "--locked",
+            ]),
+        )?;
+    }
+    let bindgen = cargo_bin("wasm-bindgen");
+    if !has_version(&bindgen, WASM_BINDGEN_VERSION) {
+        // Without --locked: its lock file names a dependency version the registry does not have.
+        run(
+            &format!(
+                "cargo install wasm-bindgen-cli {WASM_BINDGEN_VERSION} (about 3 minutes, once)"
+            ),
+            Command::new("cargo").args([
+                "install",
+                "wasm-bindgen-cli",
+                "--version",
+                WASM_BINDGEN_VERSION,
+            ]),
+        )?;
+    }
+    Ok((trunk, bindgen))
+}
+
+/// Builds the release web app into dist/ with Trunk, then puts the loader's hash into the CSP.
+pub fn build_web() -> Result<PathBuf, String> {
+    let toolchain = crate::ensure_wasm_toolchain()?;
+    let (trunk, _) = ensure_web_tools()?;
+    let mut cmd = Command::new(&trunk);
+    cmd.current_dir(root()).args(["build", "--release"]);
+    toolchain.configure(&mut cmd);
+    run("trunk build --release", &mut cmd)?;
+    let dist = root().join("dist");
+    let wasm = find_wasm(&dist)?;
+    // No wasm-opt: Debian's binaryen 108 rewrites this module (reference types) into one Chromium
+    // rejects, and the size profile (opt-level z, fat LTO, stripped) already meets the budget.
+    let raw = std::fs::metadata(&wasm).map(|m| m.len()).unwrap_or(0);
+    let gz = gzip_size(&wasm);
+    println!(
+        "xtask: wasm {:.2} MB raw, {} gzipped",
+        mb(raw),
+        gz.map_or_else(|| "?".to_owned(), |g| format!("{:.2} MB", mb(g)))
+    );
+    let sizes = format!(
+        "{{\"wasm_bytes\": {raw}, \"wasm_gzip_bytes\": {}}}\n",
+        gz.unwrap_or(0)
+    );
+    let _ = std::fs::create_dir_all(root().join("target/e2e"));
+    let _ = std::fs::write(root().join("target/e2e/wasm-size.json"), sizes);
+    insert_csp_hash(&dist.join("index.html"))?;
+    Ok(dist)
+}
+
+#[allow(clippy::cast_precision_loss)]
+fn mb(bytes: u64) -> f64 {
+    bytes as f64 / 1e6
+}
+
+fn gzip_size(path: &Path) -> Option<u64> {
+    let out = Command::new("gzip")
+        .args(["-9", "-c"])
+        .arg(path)
+        .output()
+        .ok()?;
+    out.status.success().then_some(out.stdout.len() as u64)
+}
+
+fn find_wasm(dist: &Path) -> Result<PathBuf, String> {
+    std::fs::read_dir(dist)
+        .map_err(|e| format!("{}: {e}", dist.display()))?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "wasm"))
+        .ok_or_else(|| "trunk produced no .wasm in dist/".to_owned())
+}
+
+/// Replaces CSP_SCRIPT_HASH in the page's Content-Security-Policy with the sha256 of every inline
+/// script Trunk wrote, so the policy allows exactly those and nothing else inline.
+fn insert_csp_hash(index: &Path) -> Result<(), String> {
+    let html = std::fs::read_to_string(index).map_err(|e| format!("{}: {e}", index.display()))?;
+    let mut hashes = Vec::new();
+    let mut rest = html.as_str();
+    while let Some(start) = rest.find("<script") {
+        let tag_end = rest[start..]
+            .find('>')
+            .map(|i| start + i + 1)
+            .ok_or("unclosed <script")?;
+        let tag = &rest[start..tag_end];
+        let close = rest[tag_end..]
+            .find("</script>")
+            .map(|i| tag_end + i)
+            .ok_or("no </script>")?;
+        if !tag.contains("src=") {
+            let body = &rest[tag_end..close];
+            let digest = sha2::Sha256::digest(body.as_bytes());
+            hashes.push(format!(
+                "'sha256-{}'",
+                base64::engine::general_purpose::STANDARD.encode(digest)
+            ));
+        }
+        rest = &rest[close..];
+    }
+    let html = html.replace("CSP_SCRIPT_HASH", &hashes.join(" "));
+    std::fs::write(index, html).map_err(|e| format!("{}: {e}", index.display()))
+}
+
+fn content_type(path: &Path) -> &'static str {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") => "text/javascript; charset=utf-8",
+        Some("wasm") => "application/wasm",
+        Some("json") => "application/json",
+        Some("svg") => "image/svg+xml",
+        Some("png") => "image/png",
+        Some("css") => "text/css",
+        _ => "application/octet-stream",
+    }
+}
+
+fn handle(mut stream: TcpStream, dist: &Path) {
+    let mut reader = BufReader::new(match stream.try_clone() {
+        Ok(s) => s,
+        Err(_) => return,
+    });
+    let mut request_line = String::new();
+    if reader.read_line(&mut request_line).is_err() {
+        return;
+    }
+    // Drain the headers.
+    let mut line = String::new();
+    while reader.read_line(&mut line).is_ok_and(|n| n > 2) {
+        line.clear();
+    }
+    let path = request_line.split_whitespace().nth(1).unwrap_or("/");
+    let path = path.split(['?', '#']).next().unwrap_or("/");
+    let relative = path.trim_start_matches('/');
+    let file = if relative.is_empty() {
+        dist.join("index.html")
+    } else {
+        dist.join(relative)
+    };
+    let safe = !relative.split('/').any(|c| c == "..");
+    let (status, body, ctype) = match (safe, std::fs::File::open(&file)) {
+        (true, Ok(mut f)) => {
+            let mut body = Vec::new();
+            if f.read_to_end(&mut body).is_ok() {
+                ("200 OK", body, content_type(&file))
+            } else {
+                (
+                    "500 Internal Server Error",
+                    b"read error".to_vec(),
+                    "text/plain",
+                )
+            }
+        }
+        _ => ("404 Not Found", b"not found".to_vec(), "text/plain"),
+    };
+    let header = format!(
+        "HTTP/1.1 {status}\r\nContent-Type: {ctype}\r\nContent-Length: {}\r\nCache-Control: no-cache\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    let _ = stream.write_all(header.as_bytes());
+    let _ = stream.write_all(&body);
+}
+
+/// Serves `dist` on 127.0.0.1:`port` (0 picks a free port) in a background thread; returns the port.
+pub fn spawn_server(dist: PathBuf, port: u16) -> Result<u16, String> {
+    let listener = TcpListener::bind(("127.0.0.1", port))
+        .map_err(|e| format!("cannot listen on 127.0.0.1:{port}: {e}"))?;
+    let port = listener.local_addr().map_err(|e| e.to_string())?.port();
+    std::thread::spawn(move || {
+        for stream in listener.incoming().flatten() {
+            let dist = dist.clone();
+            std::thread::spawn(move || handle(stream, &dist));
+        }
+    });
+    Ok(port)
+}
+
+/// `cargo xtask serve`: build and serve on http://127.0.0.1:8080/ until interrupted.
+pub fn serve() -> Result<(), String> {
+    let dist = build_web()?;
+    let port = spawn_server(dist, 8080)?;
+    println!("xtask: Stewart Dock is served at http://127.0.0.1:{port}/ (Ctrl-C to stop)");
+    loop {
+        std::thread::park();
+    }
+}
+
+/// The browser tests: build, serve on a free port, run the Playwright script in headless Chromium.
+pub fn browser_tests() -> Result<(), String> {
+    ensure_apt(&["chromium"], "the browser tests")?;
+    let dist = build_web()?;
+    let port = spawn_server(dist, 0)?;
+    let e2e = root().join("tests/e2e");
+    if !e2e.join("node_modules/playwright-core").exists() {
+        run(
+            "npm ci (playwright-core)",
+            Command::new("npm")
+                .current_dir(&e2e)
+                .args(["ci", "--no-audit", "--no-fund"]),
+        )?;
+    }
+    run(
+        "build the stewart CLI (release)",
+        cargo().args(["build", "--release", "-p", "stewart-cli"]),
+    )?;
+    let link = output(Command::new(root().join("target/release/stewart")).args([
+        "link", "--set", "k4=12345", "--set", "m3=9.5", "--view", "time",
+    ]))
+    .ok_or("stewart link failed")?;
+    let out_dir = root().join("target/e2e");
+    let _ = std::fs::create_dir_all(&out_dir);
+    run(
+        "browser tests (headless Chromium, Playwright)",
+        Command::new("node")
+            .current_dir(&e2e)
+            .arg("run.mjs")
+            .env("APP_URL", format!("http://127.0.0.1:{port}/"))
+            .env("CLI_LINK", link.trim())
+            .env("OUT_DIR", &out_dir)
+            .env("CHROMIUM", "/usr/bin/chromium"),
+    )
+}
