@@ -89,7 +89,6 @@ pub struct PlotToggles {
     pub energies: bool,
 }
 
-
 /// Everything saved in the browser's storage on every change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

@@ -113,8 +113,15 @@ pub fn format_eng(v: f64) -> String {
     }
     let a = v.abs();
     if (1e-3..1e6).contains(&a) {
-        let s = format!("{v:.6}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
+        // Seven significant digits, trailing zeros dropped.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let decimals = (6 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &s
+        };
         s.to_owned()
     } else {
         format!("{v:.5e}")
@@ -133,5 +140,8 @@ mod tests {
         assert!((back - 2167.079).abs() < 1e-9);
         assert_eq!(format_eng(50_787.0), "50787");
         assert_eq!(format_eng(3.6e8), "3.60000e8");
+        assert_eq!(format_eng(428_472.312_05), "428472.3");
+        assert_eq!(format_eng(9.023_637_933), "9.023638");
+        assert_eq!(format_eng(2167.079), "2167.079");
     }
 }

@@ -139,3 +139,37 @@ fn snapshot_time_view() {
     h.run_steps(3);
     h.snapshot("time_view");
 }
+
+#[test]
+fn snapshot_us_units_with_every_plot() {
+    let mut h = harness();
+    h.state_mut().playback.playing = false;
+    h.state_mut().set_units(stewart_app::units::Units::Us);
+    let t = &mut h.state_mut().persisted.toggles;
+    t.velocities = true;
+    t.accelerations = true;
+    t.forces = true;
+    t.energies = true;
+    h.state_mut().mark_changed();
+    h.run_steps(3);
+    // The energy balance the plot shows holds (work = kinetic + potential + dissipated).
+    let residual = &h.state().results.plot.energy[4].points;
+    let work = &h.state().results.plot.energy[3].points;
+    let scale = work.iter().map(|p| p[1].abs()).fold(0.0, f64::max);
+    assert!(
+        residual.iter().all(|p| p[1].abs() <= 1e-9 * scale),
+        "energy balance residual"
+    );
+    h.snapshot("time_view_us_all_plots");
+}
+
+#[test]
+fn snapshot_impact_preset_in_the_stack() {
+    let mut h = harness();
+    let s = stewart_app::params_panel::preset("docking_impact").unwrap();
+    h.state_mut().set_scenario(s);
+    h.state_mut().playback.playing = false;
+    h.state_mut().playback.t_s = 0.012;
+    h.run_steps(3);
+    h.snapshot("docking_impact");
+}
