@@ -83,6 +83,14 @@ try {
     `k4 = ${s.parameters.k4}, m3 = ${s.parameters.m3}`);
   check("stewart link opens its view", (await app(page, () => window.stewartApp.view())) === "time");
   check("linked page has no errors", linked.problems.length === 0, linked.problems.join(" | "));
+  // The numbers the app shows agree with the CLI's for the same scenario (wasm vs native build).
+  const shown = JSON.parse(await app(page, () => window.stewartApp.modal_summary()));
+  const cli = JSON.parse(process.env.CLI_MODAL || "{}");
+  const close = (a, b) => a.length === b.length && a.every((v, i) => Math.abs(v - b[i]) <= 1e-12 * Math.max(Math.abs(b[i]), 1e-300));
+  check("app's modal numbers equal the CLI's",
+    close(shown.natural_frequencies_hz, cli.natural_frequencies_hz) && close(shown.damping_ratios, cli.damping_ratios)
+      && close(shown.static_deflection_m_per_n, cli.static_deflection_m_per_n),
+    `app ${JSON.stringify(shown.natural_frequencies_hz)} vs CLI ${JSON.stringify(cli.natural_frequencies_hz)}`);
   await page.close();
 
   // 6. A malformed fragment leaves a working page with a notice.

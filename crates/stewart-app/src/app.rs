@@ -17,12 +17,37 @@ pub struct Results {
     pub series: TimeSeries,
     /// The time view's channels, derived and decimated.
     pub plot: crate::time_view::PlotData,
+    /// Every analysis the views show.
+    pub analysis: Option<crate::analysis::Analysis>,
     /// Why the last recompute failed, if it did.
     pub error: Option<String>,
     /// Wall time of the last full recompute [ms].
     pub recompute_ms: f64,
     /// How many recomputes have run.
     pub count: u64,
+}
+
+/// What the stack animates.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum StackMotion {
+    /// The time response at the cursor.
+    #[default]
+    Time,
+    /// Damped mode i (0-based), slowed to a watchable rate.
+    Mode(usize),
+    /// The operating deflection shape at a frequency [Hz], slowed likewise.
+    Frequency(f64),
+}
+
+/// A frozen baseline A: its scenario and analyses, overlaid on the live B.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    /// The scenario frozen.
+    pub scenario: Scenario,
+    /// Its analyses.
+    pub analysis: crate::analysis::Analysis,
+    /// Its displacement channels, for the time plot.
+    pub displacement: Vec<crate::time_view::Channel>,
 }
 
 /// The animation of the stack and the shared time cursor.
@@ -36,6 +61,10 @@ pub struct Playback {
     pub t_s: f64,
     /// Displacement exaggeration; None picks one so the largest motion is clearly visible.
     pub exaggeration: Option<f64>,
+    /// What the stack shows.
+    pub motion: StackMotion,
+    /// Phase of a mode or frequency animation [rad].
+    pub phase_rad: f64,
 }
 
 impl Default for Playback {
@@ -45,6 +74,8 @@ impl Default for Playback {
             speed: 0.01,
             t_s: 0.0,
             exaggeration: None,
+            motion: StackMotion::Time,
+            phase_rad: 0.0,
         }
     }
 }
@@ -69,6 +100,14 @@ pub struct StewartApp {
     pub ready: bool,
     /// Text area for pasting a CSV force history or a scenario JSON.
     pub paste_buffer: String,
+    /// The frozen baseline A, if any.
+    pub baseline: Option<Baseline>,
+    /// Parameters before each "apply to model", for undo.
+    pub undo: Vec<Parameters>,
+    /// Hide wall-clock figures (rendered snapshots must not depend on timing).
+    pub hide_timing: bool,
+    /// The damped poles (Re [1/s], Im/2pi [Hz]) of recent parameter sets, oldest first.
+    pub pole_trail: std::collections::VecDeque<[[f64; 2]; 3]>,
 }
 
 impl Default for StewartApp {
@@ -93,6 +132,10 @@ impl StewartApp {
             unsaved: false,
             ready: false,
             paste_buffer: String::new(),
+            baseline: None,
+            undo: Vec::new(),
+            pole_trail: std::collections::VecDeque::new(),
+            hide_timing: false,
         };
         app.recompute();
         app
@@ -248,6 +291,28 @@ impl StewartApp {
                 self.results.plot = crate::time_view::PlotData::default();
             }
         }
+        let s = &self.persisted.scenario;
+        match crate::analysis::Analysis::new(s, &self.results.series, &self.persisted.whatif) {
+            Ok(a) => {
+                let poles = a.modal.damped.map(|d| {
+                    [
+                        d.eigenvalue.re,
+                        d.eigenvalue.im / (2.0 * std::f64::consts::PI),
+                    ]
+                });
+                if self.pole_trail.back() != Some(&poles) {
+                    self.pole_trail.push_back(poles);
+                    if self.pole_trail.len() > 300 {
+                        self.pole_trail.pop_front();
+                    }
+                }
+                self.results.analysis = Some(a);
+            }
+            Err(e) => {
+                self.results.analysis = None;
+                self.results.error.get_or_insert(e);
+            }
+        }
         self.results.recompute_ms = start.elapsed().as_secs_f64() * 1e3;
         self.results.count += 1;
         self.dirty = false;
@@ -292,6 +357,10 @@ impl StewartApp {
             self.notices_ui(ui);
             match self.persisted.view {
                 View::Time => crate::time_view::time_view_ui(self, ui),
+                View::Modes => crate::modes_view::modes_view_ui(self, ui),
+                View::Frf => crate::frf_view::frf_view_ui(self, ui),
+                View::Whatif => crate::whatif_view::whatif_view_ui(self, ui),
+                View::Derive => crate::derive_view::derive_view_ui(self, ui),
                 other => crate::top_bar::not_yet_ui(other, ui),
             }
         });
@@ -322,9 +391,56 @@ impl StewartApp {
         }
     }
 
+    /// Freezes the current scenario as baseline A.
+    pub fn freeze_baseline(&mut self) {
+        let Some(analysis) = self.results.analysis.clone() else {
+            self.notices
+                .push("Nothing to freeze: the current scenario cannot be analysed.".to_owned());
+            return;
+        };
+        self.baseline = Some(Baseline {
+            scenario: self.persisted.scenario.clone(),
+            analysis,
+            displacement: self.results.plot.displacement.clone(),
+        });
+    }
+
+    /// Pushes the derivation's k1..k4 and m1..m3 into the parameters (c1 kept); undoable.
+    pub fn apply_derivation(&mut self) -> Result<(), String> {
+        let Some(Ok(d)) = self.results.analysis.as_ref().map(|a| a.derivation.clone()) else {
+            return Err("the derivation has no result to apply".to_owned());
+        };
+        let mut p = d.parameters;
+        p.c1_n_s_per_m = self.persisted.scenario.parameters.c1_n_s_per_m;
+        p.validate().map_err(|e| e.to_string())?;
+        self.undo.push(self.persisted.scenario.parameters);
+        self.set_parameters(p);
+        Ok(())
+    }
+
+    /// Undoes the last "apply to model".
+    pub fn undo_apply(&mut self) {
+        if let Some(p) = self.undo.pop() {
+            self.set_parameters(p);
+        }
+    }
+
+    /// Sets the what-if settings (validated by the sweep itself when it runs).
+    pub fn set_whatif(&mut self, w: crate::state::WhatIf) {
+        self.persisted.whatif = w;
+        self.mark_changed();
+    }
+
     fn advance_playback(&mut self, ctx: &egui::Context) {
         let t_end = self.persisted.scenario.simulation.t_end_s;
-        if self.playback.playing {
+        if self.playback.playing && self.playback.motion != StackMotion::Time {
+            // Any mode or frequency is shown at 0.7 cycles per second, so 470 Hz is watchable.
+            let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
+            self.playback.phase_rad = (self.playback.phase_rad
+                + dt * 2.0 * std::f64::consts::PI * 0.7)
+                % (2.0 * std::f64::consts::PI);
+            ctx.request_repaint();
+        } else if self.playback.playing {
             let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
             self.playback.t_s += dt * self.playback.speed;
             if self.playback.t_s > t_end {

@@ -1,6 +1,10 @@
 //! Stewart Dock's app: a thin egui layer that draws what the engine (`stewart-model`) computes.
 
+pub mod analysis;
 pub mod app;
+pub mod derive_view;
+pub mod frf_view;
+pub mod modes_view;
 pub mod params_panel;
 pub mod platform;
 pub mod stack_view;
@@ -10,5 +14,6 @@ pub mod top_bar;
 pub mod units;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
+pub mod whatif_view;
 
 pub use app::StewartApp;

@@ -18,6 +18,32 @@ fn state_at(app: &StewartApp, t: f64) -> Option<([f64; 3], f64)> {
     Some(([s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]], s.fa_n[k]))
 }
 
+/// For a mode or frequency animation: a caption and the displacements (unit amplitude) now.
+fn shape_motion(app: &StewartApp) -> Option<(String, [f64; 3])> {
+    let a = app.results.analysis.as_ref()?;
+    let (caption, shape) = match app.playback.motion {
+        crate::app::StackMotion::Time => return None,
+        crate::app::StackMotion::Mode(i) => {
+            let d = a.modal.damped.get(i)?;
+            (
+                format!(
+                    "mode {}: {:.2} Hz (zeta {:.1e}), shown at 0.7 Hz; complex shape, each mass with its own phase",
+                    i + 1,
+                    d.natural_frequency_hz,
+                    d.damping_ratio
+                ),
+                d.shape.map(|c| num_complex::Complex64::new(c.re, c.im)),
+            )
+        }
+        crate::app::StackMotion::Frequency(f) => (
+            format!("operating deflection shape at {f:.3} Hz, shown at 0.7 Hz"),
+            crate::analysis::Analysis::ods(&app.persisted.scenario.parameters, f),
+        ),
+    };
+    let rotor = num_complex::Complex64::from_polar(1.0, app.playback.phase_rad);
+    Some((caption, shape.map(|u| (u * rotor).re)))
+}
+
 /// A 1-2-5 round number at or below `v`.
 fn round_125(v: f64) -> f64 {
     if !(v.is_finite() && v > 0.0) {
@@ -104,6 +130,22 @@ pub fn stack_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         "displacements shown ×{:.0}",
         exaggeration_px_per_m / 3780.0
     ));
+    if let Some((label, x)) = shape_motion(app) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(label);
+            if ui.small_button("back to the time response").clicked() {
+                app.playback.motion = crate::app::StackMotion::Time;
+            }
+        });
+        let (response, painter) = ui.allocate_painter(ui.available_size(), egui::Sense::hover());
+        // Unit amplitude moves 10 % of the panel; Fa is not drawn (the shape is per unit force).
+        let px_per_unit = f64::from(response.rect.height()) * 0.10;
+        draw_stack(&painter, response.rect, x, 0.0, 0.0, px_per_unit, None);
+        if app.playback.playing {
+            ui.ctx().request_repaint();
+        }
+        return;
+    }
     let (response, painter) =
         ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
     let rect = response.rect;
@@ -130,7 +172,7 @@ pub fn stack_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         fa,
         max_fa,
         exaggeration_px_per_m,
-        app.persisted.units,
+        Some(app.persisted.units),
     );
     if app.playback.playing {
         ui.ctx().request_repaint();
@@ -145,7 +187,7 @@ fn draw_stack(
     fa: f64,
     max_fa: f64,
     px_per_m: f64,
-    units: crate::units::Units,
+    units: Option<crate::units::Units>,
 ) {
     let ink = Color32::from_gray(200);
     let stroke = Stroke::new(1.5, ink);
@@ -231,10 +273,14 @@ fn draw_stack(
             egui::FontId::proportional(12.0),
             Color32::WHITE,
         );
+        let value = match units {
+            Some(u) => format!("{:+.2} {}", dq.to_display(u, x[i]), dq.unit(u)),
+            None => format!("{:+.3}", x[i]),
+        };
         painter.text(
             pos2(r.right() + 16.0, r.center().y),
             egui::Align2::LEFT_CENTER,
-            format!("{:+.2} {}", dq.to_display(units, x[i]), dq.unit(units)),
+            value,
             egui::FontId::proportional(11.0),
             ink,
         );
@@ -259,7 +305,11 @@ fn draw_stack(
         painter.text(
             base + vec2(-4.0, 14.0),
             egui::Align2::RIGHT_CENTER,
-            format!("Fa {:.0} {}", fq.to_display(units, fa), fq.unit(units)),
+            format!(
+                "Fa {:.0} {}",
+                fq.to_display(units.unwrap_or_default(), fa),
+                fq.unit(units.unwrap_or_default())
+            ),
             egui::FontId::proportional(11.0),
             color,
         );

@@ -71,7 +71,7 @@ impl View {
 
     /// Whether the view is built yet.
     pub fn available(self) -> bool {
-        matches!(self, Self::Time)
+        !matches!(self, Self::Motor | Self::Sysid)
     }
 }
 
@@ -89,6 +89,31 @@ pub struct PlotToggles {
     pub energies: bool,
 }
 
+/// The what-if sweep's settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct WhatIf {
+    /// The parameter swept (k4 by default: the coil spring is the adjustable component).
+    pub parameter: stewart_model::ParamName,
+    /// First value [SI].
+    pub from: f64,
+    /// Last value [SI].
+    pub to: f64,
+    /// Number of values (log spaced).
+    pub points: usize,
+}
+
+impl Default for WhatIf {
+    fn default() -> Self {
+        Self {
+            parameter: stewart_model::ParamName::K4,
+            from: 1e3,
+            to: 1e7,
+            points: 40,
+        }
+    }
+}
+
 /// Everything saved in the browser's storage on every change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -101,6 +126,10 @@ pub struct Persisted {
     pub units: Units,
     /// Extra time plots.
     pub toggles: PlotToggles,
+    /// The what-if sweep.
+    pub whatif: WhatIf,
+    /// Frequency response magnitudes in dB rather than m/N.
+    pub frf_db: bool,
 }
 
 impl Default for Persisted {
@@ -110,6 +139,8 @@ impl Default for Persisted {
             view: View::Time,
             units: Units::Si,
             toggles: PlotToggles::default(),
+            whatif: WhatIf::default(),
+            frf_db: false,
         }
     }
 }

@@ -180,6 +180,7 @@ fn plot_ui(
     ui: &mut egui::Ui,
     id: &str,
     channels: &[Channel],
+    baseline: &[Channel],
     units: Units,
     height: f32,
     cursor_t: f64,
@@ -199,6 +200,14 @@ fn plot_ui(
                 let f = c.quantity.factor(units);
                 let pts: Vec<[f64; 2]> = c.points.iter().map(|p| [p[0], p[1] / f]).collect();
                 plot_ui.line(Line::new(c.name, PlotPoints::from(pts)));
+            }
+            for c in baseline {
+                let f = c.quantity.factor(units);
+                let pts: Vec<[f64; 2]> = c.points.iter().map(|p| [p[0], p[1] / f]).collect();
+                plot_ui.line(
+                    Line::new(format!("A: {}", c.name), PlotPoints::from(pts))
+                        .style(egui_plot::LineStyle::dashed_loose()),
+                );
             }
             plot_ui.vline(VLine::new("", cursor_t).color(egui::Color32::from_rgb(240, 190, 60)));
             plot_ui.pointer_coordinate()
@@ -227,6 +236,7 @@ pub fn time_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         }
     });
     help_ui(ui);
+    load_path_ui(app, ui);
     let units = app.persisted.units;
     let toggles = app.persisted.toggles;
     let data = &app.results.plot;
@@ -247,11 +257,17 @@ pub fn time_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
     #[allow(clippy::cast_precision_loss)]
     let height = ((ui.available_height() - 10.0) / groups.len() as f32 - 8.0).max(120.0);
     let cursor = app.playback.t_s;
+    let baseline: Vec<Channel> = app
+        .baseline
+        .as_ref()
+        .map(|b| b.displacement.clone())
+        .unwrap_or_default();
     let mut new_cursor = None;
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (i, (id, channels)) in groups.iter().enumerate() {
             let h = if i == 1 { height * 0.6 } else { height };
-            if let Some(t) = plot_ui(ui, id, channels, units, h, cursor) {
+            let base: &[Channel] = if i == 0 { &baseline } else { &[] };
+            if let Some(t) = plot_ui(ui, id, channels, base, units, h, cursor) {
                 new_cursor = Some(t);
             }
         }
@@ -260,6 +276,39 @@ pub fn time_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         app.playback.t_s = t;
         app.playback.playing = false;
     }
+}
+
+/// The load path: the peak force in each spring, the damper and the base reaction, ranked.
+fn load_path_ui(app: &StewartApp, ui: &mut egui::Ui) {
+    let Some(a) = &app.results.analysis else {
+        return;
+    };
+    let units = app.persisted.units;
+    let fq = Quantity::Force;
+    egui::CollapsingHeader::new("Load path: peak forces, ranked").show(ui, |ui| {
+        let p = &a.time_peaks;
+        let mut rows: Vec<(&str, (f64, f64))> = vec![
+            ("k1 (actuators)", p.element_n[0]),
+            ("k2 (force sensors)", p.element_n[1]),
+            ("k3 (crossbeam)", p.element_n[2]),
+            ("k4 (coil spring)", p.element_n[3]),
+            ("c1 (joints, lead screw)", p.element_n[4]),
+            ("base reaction", p.base_reaction_n),
+        ];
+        rows.sort_by(|x, y| y.1.0.abs().total_cmp(&x.1.0.abs()));
+        egui::Grid::new("load_path").striped(true).show(ui, |ui| {
+            ui.strong("element");
+            ui.strong(format!("peak |force| [{}]", fq.unit(units)));
+            ui.strong("at t [s]");
+            ui.end_row();
+            for (name, (f, t)) in rows {
+                ui.label(name);
+                ui.label(crate::units::format_eng(fq.to_display(units, f.abs())));
+                ui.label(format!("{t:.5}"));
+                ui.end_row();
+            }
+        });
+    });
 }
 
 fn help_ui(ui: &mut egui::Ui) {

@@ -63,9 +63,11 @@ pub fn top_bar_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 ui.close();
             }
         });
-        ui.separator();
-        ui.label(format!("recompute {:.2} ms", app.results.recompute_ms))
-            .on_hover_text("wall time of the last full recompute of everything the views show");
+        if !app.hide_timing {
+            ui.separator();
+            ui.label(format!("recompute {:.2} ms", app.results.recompute_ms))
+                .on_hover_text("wall time of the last full recompute of everything the views show");
+        }
     });
 }
 

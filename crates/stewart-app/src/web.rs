@@ -72,6 +72,18 @@ impl WebHandle {
             .map_or(f64::NAN, |a| a.results.recompute_ms)
     }
 
+    /// What the modes view shows, as JSON: natural frequencies, damping ratios, static deflection.
+    pub fn modal_summary(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let m = &app.results.analysis.as_ref()?.modal;
+        let value = serde_json::json!({
+            "natural_frequencies_hz": m.natural_frequencies_hz,
+            "damping_ratios": m.damping_ratios,
+            "static_deflection_m_per_n": m.static_deflection_m_per_n,
+        });
+        Some(value.to_string())
+    }
+
     /// The notices shown to the user, newline separated.
     pub fn notices(&self) -> String {
         self.runner

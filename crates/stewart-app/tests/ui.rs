@@ -12,7 +12,11 @@ use stewart_model::{ParamName, Parameters};
 fn harness() -> Harness<'static, StewartApp> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
-        .build_eframe(|cc| StewartApp::from_creation(cc, None))
+        .build_eframe(|cc| {
+            let mut app = StewartApp::from_creation(cc, None);
+            app.hide_timing = true;
+            app
+        })
 }
 
 #[test]

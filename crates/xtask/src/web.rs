@@ -306,6 +306,11 @@ pub fn browser_tests() -> Result<(), String> {
         "link", "--set", "k4=12345", "--set", "m3=9.5", "--view", "time",
     ]))
     .ok_or("stewart link failed")?;
+    let modal = output(
+        Command::new(root().join("target/release/stewart"))
+            .args(["modal", "--json", "--set", "k4=12345", "--set", "m3=9.5"]),
+    )
+    .ok_or("stewart modal failed")?;
     let out_dir = root().join("target/e2e");
     let _ = std::fs::create_dir_all(&out_dir);
     run(
@@ -315,6 +320,7 @@ pub fn browser_tests() -> Result<(), String> {
             .arg("run.mjs")
             .env("APP_URL", format!("http://127.0.0.1:{port}/"))
             .env("CLI_LINK", link.trim())
+            .env("CLI_MODAL", modal.trim())
             .env("OUT_DIR", &out_dir)
             .env("CHROMIUM", "/usr/bin/chromium"),
     )

@@ -1,0 +1,197 @@
+//! The derivation view: the paper's Sections III-IV as a worked calculation with editable inputs,
+//! each formula, the recomputed value beside the printed one, the discrepancies flagged, the
+//! alternative actuator projection, and "apply to model" (undoable).
+
+use stewart_model::derivation::{Agreement, DerivationInputs, Projection};
+
+use crate::app::StewartApp;
+use crate::units::format_eng;
+
+/// The input field of the derivation behind a step key, if the step is an editable input.
+pub fn input_mut<'a>(inputs: &'a mut DerivationInputs, key: &str) -> Option<&'a mut f64> {
+    Some(match key {
+        "e_steel" => &mut inputs.steel_modulus_pa,
+        "d_ls" => &mut inputs.lead_screw_diameter_m,
+        "l_ls" => &mut inputs.lead_screw_length_m,
+        "d_bc" => &mut inputs.bottom_cylinder_diameter_m,
+        "l_bc" => &mut inputs.bottom_cylinder_length_m,
+        "k_extra" => inputs.extra_bending_stiffness_n_per_m.as_mut()?,
+        "k_eq_comp" => &mut inputs.actuator_compression_n_per_m,
+        "theta" => &mut inputs.actuator_angle_deg,
+        "n_act" => &mut inputs.actuator_count,
+        "k_sensor" => &mut inputs.sensor_stiffness_n_per_m,
+        "n_sensor" => &mut inputs.sensor_count,
+        "e_al" => &mut inputs.aluminium_modulus_pa,
+        "b1" => &mut inputs.flange_width_in,
+        "h1" => &mut inputs.flange_thickness_in,
+        "b2" => &mut inputs.web_thickness_in,
+        "h2" => &mut inputs.web_height_in,
+        "l_beam" => &mut inputs.crossbeam_length_m,
+        "k4" => &mut inputs.coil_spring_stiffness_n_per_m,
+        "m_crossbeam" => &mut inputs.crossbeam_mass_kg,
+        "m_spring" => &mut inputs.coil_spring_mass_kg,
+        "spring_fraction" => &mut inputs.spring_mass_fraction,
+        "m_long" => &mut inputs.long_ibeam_mass_kg,
+        "m_short" => &mut inputs.short_ibeam_mass_kg,
+        "m_ring" => &mut inputs.load_ring_mass_kg,
+        "m_ati" => &mut inputs.sensors_mass_kg,
+        "m_platform" => &mut inputs.platform_mass_kg,
+        "m_actuators" => &mut inputs.actuators_mass_kg,
+        _ => return None,
+    })
+}
+
+/// Applies edited derivation inputs if they are valid; a notice otherwise (the old inputs stay).
+pub fn set_inputs(app: &mut StewartApp, inputs: DerivationInputs) {
+    match inputs.validate() {
+        Ok(()) => {
+            app.persisted.scenario.derivation = inputs;
+            app.mark_changed();
+        }
+        Err(e) => {
+            let msg = format!("Derivation input not applied: {e}");
+            if app.notices.last() != Some(&msg) {
+                app.notices.push(msg);
+            }
+        }
+    }
+}
+
+/// Draws the derivation view.
+pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+    ui.heading("Derivation of the stiffnesses and masses (Sections III-IV)");
+    let Some(analysis) = app.results.analysis.clone() else {
+        ui.label("The derivation cannot run on these inputs.");
+        return;
+    };
+    let derivation = match analysis.derivation {
+        Ok(d) => d,
+        Err(e) => {
+            ui.colored_label(egui::Color32::from_rgb(220, 60, 60), e);
+            return;
+        }
+    };
+    let mut inputs = app.persisted.scenario.derivation;
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Actuator projection:");
+        ui.selectable_value(
+            &mut inputs.projection,
+            Projection::Paper,
+            "the paper's (k sin, k cos, in series)",
+        );
+        ui.selectable_value(
+            &mut inputs.projection,
+            Projection::InclinedStrut,
+            "inclined strut (k sin^2 + k cos^2, parallel)",
+        );
+        let mut extra = inputs.extra_bending_stiffness_n_per_m.is_some();
+        if ui
+            .checkbox(&mut extra, "inferred third bending element")
+            .on_hover_text("reproduces the printed k_eq,bend; not printed by the paper")
+            .changed()
+        {
+            inputs.extra_bending_stiffness_n_per_m =
+                extra.then(stewart_model::derivation::inferred_extra_bending_n_per_m);
+        }
+        if ui.button("Reset inputs to the paper's").clicked() {
+            inputs = DerivationInputs::paper();
+        }
+    });
+    let p = derivation.parameters;
+    ui.horizontal_wrapped(|ui| {
+        ui.label(format!(
+            "Result: k1 {} k2 {} k3 {} k4 {} N/m, m1 {} m2 {} m3 {} kg",
+            format_eng(p.k1_n_per_m),
+            format_eng(p.k2_n_per_m),
+            format_eng(p.k3_n_per_m),
+            format_eng(p.k4_n_per_m),
+            format_eng(p.m1_kg),
+            format_eng(p.m2_kg),
+            format_eng(p.m3_kg)
+        ));
+        if ui
+            .button("Apply to model")
+            .on_hover_text("push k1..k4 and m1..m3 into the parameters (c1 is kept)")
+            .clicked()
+            && let Err(e) = app.apply_derivation()
+        {
+            app.notices.push(e);
+        }
+        if ui
+            .add_enabled(!app.undo.is_empty(), egui::Button::new("Undo apply"))
+            .clicked()
+        {
+            app.undo_apply();
+        }
+    });
+    for d in &derivation.discrepancies {
+        ui.colored_label(egui::Color32::from_rgb(230, 160, 40), format!("! {d}"));
+    }
+    egui::ScrollArea::both().show(ui, |ui| {
+        egui::Grid::new("derivation")
+            .striped(true)
+            .num_columns(6)
+            .show(ui, |ui| {
+                for h in [
+                    "symbol",
+                    "formula",
+                    "value",
+                    "unit",
+                    "paper prints",
+                    "verdict",
+                ] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for step in &derivation.steps {
+                    let label = ui.label(&step.symbol);
+                    let label_id = label.id;
+                    if let Some(n) = &step.note {
+                        label.on_hover_text(n);
+                    }
+                    ui.label(&step.formula);
+                    let mut edited = inputs;
+                    if let Some(v) = input_mut(&mut edited, &step.key) {
+                        let speed = v.abs() * 0.001 + 1e-12;
+                        let r = ui
+                            .add(
+                                egui::DragValue::new(v)
+                                    .speed(speed)
+                                    .custom_formatter(|x, _| format_eng(x)),
+                            )
+                            .labelled_by(label_id);
+                        if r.changed() {
+                            inputs = edited;
+                        }
+                    } else {
+                        ui.label(format_eng(step.value));
+                    }
+                    ui.label(&step.unit);
+                    ui.label(step.printed.clone().unwrap_or_default());
+                    let (text, color) = match step.agreement {
+                        Agreement::Agrees => {
+                            ("agrees".to_owned(), egui::Color32::from_rgb(90, 180, 100))
+                        }
+                        Agreement::LastDigit => (
+                            "last digit off".to_owned(),
+                            egui::Color32::from_rgb(230, 160, 40),
+                        ),
+                        Agreement::Disagrees => (
+                            format!(
+                                "DOES NOT FOLLOW ({:+.3} %)",
+                                100.0 * step.line_relative_error.unwrap_or(0.0)
+                            ),
+                            egui::Color32::from_rgb(220, 60, 60),
+                        ),
+                        Agreement::Input => ("input".to_owned(), egui::Color32::GRAY),
+                        Agreement::NotPrinted => (String::new(), egui::Color32::GRAY),
+                    };
+                    ui.colored_label(color, text);
+                    ui.end_row();
+                }
+            });
+    });
+    if inputs != app.persisted.scenario.derivation {
+        set_inputs(app, inputs);
+    }
+}

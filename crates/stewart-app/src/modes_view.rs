@@ -1,0 +1,137 @@
+//! The modes view: natural and damped frequencies, damping ratios, mode shapes over the three
+//! masses (with the complex modes' phases), plain-words descriptions, and the stack in each mode.
+
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+
+use crate::app::{StackMotion, StewartApp};
+
+/// One color per mode, shared by its line and its points.
+const MODE_COLORS: [egui::Color32; 3] = [
+    egui::Color32::from_rgb(90, 150, 230),
+    egui::Color32::from_rgb(90, 190, 120),
+    egui::Color32::from_rgb(230, 130, 80),
+];
+
+/// Draws the modes view.
+pub fn modes_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+    ui.heading("Modes");
+    egui::CollapsingHeader::new("About this view").show(ui, |ui| {
+        ui.label("Undamped modes solve K phi = w^2 M phi; damped ones det(lambda^2 M + lambda C + K) = 0, with f_d = Im(lambda)/2pi and zeta = -Re(lambda)/|lambda|. With c1 only at m1 the damping is not proportional, so the damped mode shapes are complex: each mass has its own phase, shown in the table and in the stack's animation.");
+    });
+    let Some(a) = app.results.analysis.clone() else {
+        ui.label("No modes: the parameters cannot be analysed.");
+        return;
+    };
+    let m = &a.modal;
+    let base = app.baseline.as_ref().map(|b| b.analysis.modal.clone());
+    egui::Grid::new("modes_table")
+        .striped(true)
+        .num_columns(6)
+        .show(ui, |ui| {
+            for h in ["mode", "", "f_n [Hz]", "f_d [Hz]", "zeta", "what it is"] {
+                ui.strong(h);
+            }
+            if base.is_some() {
+                ui.strong("baseline A f_n [Hz]");
+            }
+            ui.end_row();
+            for i in 0..3 {
+                ui.label(format!("{}", i + 1));
+                let animating = app.playback.motion == StackMotion::Mode(i);
+                if ui
+                    .selectable_label(animating, format!("animate mode {}", i + 1))
+                    .clicked()
+                {
+                    app.playback.motion = if animating {
+                        StackMotion::Time
+                    } else {
+                        StackMotion::Mode(i)
+                    };
+                    app.playback.playing = true;
+                }
+                ui.label(format!("{:.4}", m.natural_frequencies_hz[i]));
+                ui.label(format!("{:.4}", m.damped_frequencies_hz[i]));
+                ui.label(format!("{:.3e}", m.damping_ratios[i]));
+                ui.label(m.describe(i));
+                if let Some(b) = &base {
+                    let d = m.natural_frequencies_hz[i] - b.natural_frequencies_hz[i];
+                    ui.label(format!(
+                        "{:.4} ({:+.4}, {:+.3} %)",
+                        b.natural_frequencies_hz[i],
+                        d,
+                        100.0 * d / b.natural_frequencies_hz[i]
+                    ));
+                }
+                ui.end_row();
+            }
+        });
+    ui.add_space(4.0);
+    egui::Grid::new("shapes_table")
+        .striped(true)
+        .num_columns(4)
+        .show(ui, |ui| {
+            for h in ["mode", "x1", "x2", "x3"] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for i in 0..3 {
+                ui.label(format!("{} undamped", i + 1));
+                for v in m.mode_shapes[i] {
+                    ui.label(format!("{v:+.5}"));
+                }
+                ui.end_row();
+                ui.label(format!("{} damped |u|, phase", i + 1));
+                for c in m.damped[i].shape {
+                    ui.label(format!(
+                        "{:.5} at {:+.3} deg",
+                        (c.re * c.re + c.im * c.im).sqrt(),
+                        c.im.atan2(c.re).to_degrees()
+                    ));
+                }
+                ui.end_row();
+            }
+        });
+    ui.add_space(6.0);
+    ui.label("Mode shapes over the masses (largest entry +1):");
+    let height = (ui.available_height() - 20.0).max(160.0);
+    Plot::new("mode_shapes")
+        .height(height)
+        .legend(Legend::default())
+        .x_axis_label("mass (1 = m1, 2 = m2, 3 = m3)")
+        .y_axis_label("relative displacement")
+        .include_x(0.8)
+        .include_x(3.2)
+        .include_y(-1.1)
+        .include_y(1.1)
+        .show(ui, |plot_ui| {
+            for i in 0..3 {
+                let s = m.mode_shapes[i];
+                #[allow(clippy::cast_precision_loss)]
+                let pts: Vec<[f64; 2]> = (0..3).map(|k| [(k + 1) as f64, s[k]]).collect();
+                let name = format!("mode {} ({:.2} Hz)", i + 1, m.natural_frequencies_hz[i]);
+                let color = MODE_COLORS[i];
+                plot_ui.line(
+                    Line::new(name.clone(), PlotPoints::from(pts.clone()))
+                        .width(2.0)
+                        .color(color),
+                );
+                plot_ui.points(
+                    Points::new(name, PlotPoints::from(pts))
+                        .radius(4.0)
+                        .color(color),
+                );
+            }
+            if let Some(b) = &base {
+                for i in 0..3 {
+                    let s = b.mode_shapes[i];
+                    #[allow(clippy::cast_precision_loss)]
+                    let pts: Vec<[f64; 2]> = (0..3).map(|k| [(k + 1) as f64, s[k]]).collect();
+                    plot_ui.line(
+                        Line::new(format!("A: mode {}", i + 1), PlotPoints::from(pts))
+                            .color(MODE_COLORS[i])
+                            .style(egui_plot::LineStyle::dashed_loose()),
+                    );
+                }
+            }
+        });
+}

@@ -1,0 +1,325 @@
+//! The what-if view: sweep one parameter (k4 by default) and see the natural frequencies, damping
+//! ratios, static deflection and peak response against it; freeze a baseline A and compare it with
+//! the live B in a difference table; the poles in the s-plane, trailing as a slider moves.
+
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
+use stewart_model::ParamName;
+
+use crate::app::StewartApp;
+use crate::units::{Quantity, format_eng};
+
+/// One row of the A/B difference table: name, A, B (display units), unit.
+pub fn difference_rows(app: &StewartApp) -> Vec<(String, f64, f64, &'static str)> {
+    let (Some(b), Some(a)) = (
+        app.results.analysis.as_ref(),
+        app.baseline.as_ref().map(|x| &x.analysis),
+    ) else {
+        return Vec::new();
+    };
+    let units = app.persisted.units;
+    let dq = Quantity::Displacement;
+    let fq = Quantity::Force;
+    let mut rows = Vec::new();
+    for i in 0..3 {
+        rows.push((
+            format!("f{} [Hz]", i + 1),
+            a.modal.natural_frequencies_hz[i],
+            b.modal.natural_frequencies_hz[i],
+            "Hz",
+        ));
+    }
+    for i in 0..3 {
+        rows.push((
+            format!("zeta{}", i + 1),
+            a.modal.damping_ratios[i],
+            b.modal.damping_ratios[i],
+            "",
+        ));
+    }
+    let per_kn = 1e3;
+    for i in 0..3 {
+        rows.push((
+            format!("static x{} per kN", i + 1),
+            dq.to_display(units, a.modal.static_deflection_m_per_n[i] * per_kn),
+            dq.to_display(units, b.modal.static_deflection_m_per_n[i] * per_kn),
+            dq.unit(units),
+        ));
+    }
+    rows.push((
+        "peak |x3| (time)".to_owned(),
+        dq.to_display(units, a.time_peaks.x3_m.0.abs()),
+        dq.to_display(units, b.time_peaks.x3_m.0.abs()),
+        dq.unit(units),
+    ));
+    rows.push((
+        "peak |base reaction| (time)".to_owned(),
+        fq.to_display(units, a.time_peaks.base_reaction_n.0.abs()),
+        fq.to_display(units, b.time_peaks.base_reaction_n.0.abs()),
+        fq.unit(units),
+    ));
+    rows
+}
+
+/// Draws the what-if view.
+pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+    ui.heading("What-if");
+    egui::CollapsingHeader::new("About this view").show(ui, |ui| {
+        ui.label("Each point of the sweep is a full modal analysis of the model with one parameter changed: the natural frequencies, damping ratios, the static deflection K^-1 F and the largest |X/Fa| at the resonances. The yellow line is the current value: drag on a plot to move it. Freeze a baseline to compare every view against it.");
+    });
+    let mut w = app.persisted.whatif;
+    let units = app.persisted.units;
+    ui.horizontal_wrapped(|ui| {
+        egui::ComboBox::new("whatif_param", "swept parameter")
+            .selected_text(w.parameter.as_str())
+            .show_ui(ui, |ui| {
+                for n in ParamName::ALL {
+                    if ui.selectable_label(w.parameter == n, n.as_str()).clicked()
+                        && w.parameter != n
+                    {
+                        w.parameter = n;
+                        let (lo, hi) = crate::analysis::default_range(
+                            n,
+                            app.persisted.scenario.parameters.get(n),
+                        );
+                        w.from = lo;
+                        w.to = hi;
+                    }
+                }
+            });
+        let q = Quantity::of(w.parameter.kind());
+        for (label, v) in [("from", &mut w.from), ("to", &mut w.to)] {
+            let mut d = q.to_display(units, *v);
+            let l = ui.label(label);
+            let speed = d.abs() * 0.01 + 1e-9;
+            if ui
+                .add(
+                    egui::DragValue::new(&mut d)
+                        .speed(speed)
+                        .suffix(format!(" {}", q.unit(units))),
+                )
+                .labelled_by(l.id)
+                .changed()
+            {
+                *v = q.to_si(units, d);
+            }
+        }
+        let l = ui.label("points");
+        ui.add(egui::DragValue::new(&mut w.points).range(2..=400))
+            .labelled_by(l.id);
+    });
+    if w != app.persisted.whatif {
+        app.set_whatif(w);
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Freeze baseline")
+            .on_hover_text("keep the current scenario as A; every view overlays it")
+            .clicked()
+        {
+            app.freeze_baseline();
+        }
+        if app.baseline.is_some() && ui.button("Clear baseline").clicked() {
+            app.baseline = None;
+        }
+    });
+    if let Some(e) = app
+        .results
+        .analysis
+        .as_ref()
+        .and_then(|a| a.sweep_error.clone())
+    {
+        ui.colored_label(egui::Color32::from_rgb(220, 60, 60), format!("Sweep: {e}"));
+    }
+    let rows = difference_rows(app);
+    if !rows.is_empty() {
+        egui::Grid::new("ab_table")
+            .striped(true)
+            .num_columns(5)
+            .show(ui, |ui| {
+                for h in ["quantity", "A (baseline)", "B (live)", "B - A", "%"] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for (name, a, b, unit) in &rows {
+                    ui.label(name);
+                    ui.label(format!("{} {unit}", format_eng(*a)));
+                    ui.label(format!("{} {unit}", format_eng(*b)));
+                    ui.label(format!("{:+.4e}", b - a));
+                    ui.label(if *a != 0.0 {
+                        format!("{:+.3} %", 100.0 * (b - a) / a)
+                    } else {
+                        "-".to_owned()
+                    });
+                    ui.end_row();
+                }
+            });
+    }
+    let Some(sweep) = app.results.analysis.as_ref().and_then(|a| a.sweep.clone()) else {
+        return;
+    };
+    let q = Quantity::of(sweep.parameter.kind());
+    let current = q
+        .to_display(
+            units,
+            app.persisted.scenario.parameters.get(sweep.parameter),
+        )
+        .max(1e-300)
+        .log10();
+    let x: Vec<f64> = sweep
+        .values
+        .iter()
+        .map(|v| q.to_display(units, *v).log10())
+        .collect();
+    let x_label = format!("log10 {} [{}]", sweep.parameter.as_str(), q.unit(units));
+    let h = ((ui.available_height() - 30.0) / 2.0).max(140.0);
+    let plot_w = (ui.available_width() / 2.0 - 8.0).max(200.0);
+    let mut dragged_to = None;
+    let link = egui::Id::unique("whatif_plots");
+    let series_plot = |ui: &mut egui::Ui,
+                       id: &str,
+                       y_label: &str,
+                       lines: Vec<(String, Vec<f64>)>,
+                       log_y: bool| {
+        let r = Plot::new(id)
+            .height(h)
+            .width(plot_w)
+            .legend(Legend::default())
+            .link_axis(link, [true, false])
+            .x_axis_label(x_label.clone())
+            .y_axis_label(y_label)
+            .allow_drag(false)
+            .show(ui, |plot_ui| {
+                for (name, ys) in lines {
+                    let pts: Vec<[f64; 2]> = x
+                        .iter()
+                        .zip(ys)
+                        .map(|(a, b)| [*a, if log_y { b.max(1e-300).log10() } else { b }])
+                        .collect();
+                    plot_ui.line(Line::new(name, PlotPoints::from(pts)));
+                }
+                plot_ui.vline(
+                    VLine::new("", current)
+                        .color(egui::Color32::from_rgb(240, 190, 60))
+                        .width(2.0),
+                );
+                plot_ui.pointer_coordinate()
+            });
+        if r.response.dragged() || r.response.clicked() {
+            r.inner.map(|p| p.x)
+        } else {
+            None
+        }
+    };
+    let f: Vec<(String, Vec<f64>)> = (0..3)
+        .map(|i| {
+            (
+                format!("f{} [Hz]", i + 1),
+                sweep.natural_frequencies_hz.iter().map(|v| v[i]).collect(),
+            )
+        })
+        .collect();
+    let z: Vec<(String, Vec<f64>)> = (0..3)
+        .map(|i| {
+            (
+                format!("log10 zeta{}", i + 1),
+                sweep.damping_ratios.iter().map(|v| v[i]).collect(),
+            )
+        })
+        .collect();
+    let dq = Quantity::Displacement;
+    let sd: Vec<(String, Vec<f64>)> = (0..3)
+        .map(|i| {
+            (
+                format!("x{} per kN [{}]", i + 1, dq.unit(units)),
+                sweep
+                    .static_deflection_m_per_n
+                    .iter()
+                    .map(|v| dq.to_display(units, v[i] * 1e3))
+                    .collect(),
+            )
+        })
+        .collect();
+    let pk: Vec<(String, Vec<f64>)> = (0..3)
+        .map(|i| {
+            (
+                format!("log10 peak |X{}/Fa| [m/N]", i + 1),
+                sweep.peak_receptance_m_per_n.iter().map(|v| v[i]).collect(),
+            )
+        })
+        .collect();
+    ui.horizontal(|ui| {
+        dragged_to = dragged_to.or(series_plot(
+            ui,
+            "whatif_f",
+            "natural frequency [Hz]",
+            f,
+            false,
+        ));
+        dragged_to = dragged_to.or(series_plot(
+            ui,
+            "whatif_zeta",
+            "log10 damping ratio",
+            z,
+            true,
+        ));
+    });
+    ui.horizontal(|ui| {
+        dragged_to = dragged_to.or(series_plot(
+            ui,
+            "whatif_static",
+            "static deflection per kN",
+            sd,
+            false,
+        ));
+        dragged_to = dragged_to.or(series_plot(
+            ui,
+            "whatif_peak",
+            "log10 peak receptance",
+            pk,
+            true,
+        ));
+    });
+    pole_map_ui(app, ui);
+    if let Some(lx) = dragged_to {
+        let v = q.to_si(units, 10f64.powf(lx));
+        if let Err(e) = app.set_parameter(sweep.parameter, v) {
+            app.notices.push(e);
+        }
+    }
+}
+
+fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+    ui.label("Poles in the s-plane (Re [1/s], Im / 2pi [Hz]); the trail shows where they were as parameters changed:");
+    let trail = app.pole_trail.clone();
+    let current = app.results.analysis.as_ref().map(|a| a.modal.damped);
+    Plot::new("pole_map")
+        .height(ui.available_height().max(160.0))
+        .legend(Legend::default())
+        .x_axis_label("Re(lambda) [1/s]")
+        .y_axis_label("Im(lambda) / 2pi [Hz]")
+        .show(ui, |plot_ui| {
+            for mode in 0..3 {
+                let pts: Vec<[f64; 2]> = trail.iter().map(|p| [p[mode][0], p[mode][1]]).collect();
+                plot_ui.points(
+                    Points::new(format!("trail mode {}", mode + 1), PlotPoints::from(pts))
+                        .radius(1.5),
+                );
+            }
+            if let Some(d) = current {
+                let pts: Vec<[f64; 2]> = d
+                    .iter()
+                    .map(|m| {
+                        [
+                            m.eigenvalue.re,
+                            m.eigenvalue.im / (2.0 * std::f64::consts::PI),
+                        ]
+                    })
+                    .collect();
+                plot_ui.points(
+                    Points::new("poles now", PlotPoints::from(pts))
+                        .radius(5.0)
+                        .shape(egui_plot::MarkerShape::Cross),
+                );
+            }
+        });
+}

@@ -1,0 +1,98 @@
+//! The analysis views driven natively: baseline and difference table, "apply to model", mode and
+//! frequency animations, and a rendered snapshot of each view.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use stewart_app::StewartApp;
+use stewart_app::app::StackMotion;
+use stewart_app::state::View;
+use stewart_model::modal::ModalAnalysis;
+use stewart_model::{ParamName, Parameters};
+
+fn harness(view: View) -> Harness<'static, StewartApp> {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .build_eframe(|cc| {
+            let mut app = StewartApp::from_creation(cc, None);
+            app.hide_timing = true;
+            app
+        });
+    h.state_mut().set_view(view);
+    h.state_mut().playback.playing = false;
+    h.run_steps(2);
+    h
+}
+
+#[test]
+fn freeze_baseline_then_change_k4_shows_the_engines_difference() {
+    let mut h = harness(View::Whatif);
+    h.get_by_label("Freeze baseline").click();
+    h.run_steps(2);
+    h.state_mut().set_parameter(ParamName::K4, 2e5).unwrap();
+    h.run_steps(2);
+    let rows = stewart_app::whatif_view::difference_rows(h.state());
+    let (name, a, b, _) = &rows[0];
+    assert_eq!(name, "f1 [Hz]");
+    let fa = ModalAnalysis::new(&Parameters::paper())
+        .unwrap()
+        .natural_frequencies_hz[0];
+    let fb = ModalAnalysis::new(&Parameters::paper().with(ParamName::K4, 2e5).unwrap())
+        .unwrap()
+        .natural_frequencies_hz[0];
+    assert_eq!((*a, *b), (fa, fb));
+    // The table is on screen with the change in percent.
+    let pct = format!("{:+.3} %", 100.0 * (fb - fa) / fa);
+    h.get_by_label(&pct);
+    h.snapshot("whatif_with_baseline");
+}
+
+#[test]
+fn apply_to_model_changes_k3_when_the_ibeam_length_changes_and_undo_restores() {
+    let mut h = harness(View::Derive);
+    let mut s = h.state().scenario().clone();
+    s.derivation.crossbeam_length_m = 1.5;
+    h.state_mut().set_scenario(s);
+    h.run_steps(2);
+    h.get_by_label("Apply to model").click();
+    h.run_steps(2);
+    // 192 E I / l^3 with the I-beam's inertia by parallel axes, computed here from the inputs.
+    let (b1, h1, b2, h2) = (3.332_f64, 0.359_f64, 0.232_f64, 5.282_f64);
+    let d = h1 / 2.0 + h2 / 2.0;
+    let i_in4 = 2.0 * (b1 * h1.powi(3) / 12.0 + b1 * h1 * d * d) + b2 * h2.powi(3) / 12.0;
+    let k3 = 192.0 * 69e9 * i_in4 * 0.0254_f64.powi(4) / 1.5_f64.powi(3);
+    let got = h.state().scenario().parameters.k3_n_per_m;
+    assert!((got - k3).abs() <= 1e-9 * k3, "{got} vs {k3}");
+    h.get_by_label("Undo apply").click();
+    h.run_steps(2);
+    assert_eq!(h.state().scenario().parameters, Parameters::paper());
+    h.snapshot("derive_view");
+}
+
+#[test]
+fn modes_view_animates_a_mode() {
+    let mut h = harness(View::Modes);
+    h.get_by_label("animate mode 3").click();
+    h.run_steps(3);
+    assert_eq!(h.state().playback.motion, StackMotion::Mode(2));
+    h.state_mut().playback.playing = false;
+    h.state_mut().playback.phase_rad = 0.6;
+    h.run_steps(2);
+    h.snapshot("modes_view");
+}
+
+#[test]
+fn frf_view_snapshot() {
+    let mut h = harness(View::Frf);
+    h.run_steps(2);
+    h.snapshot("frf_view");
+}
+
+#[test]
+fn every_view_draws_without_panicking() {
+    for view in View::ALL {
+        let mut h = harness(view);
+        h.run_steps(3);
+        assert_eq!(h.state().persisted.view, view);
+    }
+}
