@@ -98,15 +98,18 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             }
             if let Some(b) = &baseline {
                 let bx: Vec<f64> = b.frf.frequency_hz.iter().map(|v| v.log10()).collect();
-                let pts: Vec<[f64; 2]> = bx
-                    .iter()
-                    .zip(&b.bode[2].magnitude)
-                    .map(|(x, m)| [*x, to_y(*m, rec)])
-                    .collect();
-                plot_ui.line(
-                    Line::new("A: X3/Fa", PlotPoints::from(pts))
-                        .style(egui_plot::LineStyle::dashed_loose()),
-                );
+                for (i, name) in names.iter().enumerate() {
+                    let scale = if i < 3 { rec } else { 1.0 };
+                    let pts: Vec<[f64; 2]> = bx
+                        .iter()
+                        .zip(&b.bode[i].magnitude)
+                        .map(|(x, m)| [*x, to_y(*m, scale)])
+                        .collect();
+                    plot_ui.line(
+                        Line::new(format!("A: {name}"), PlotPoints::from(pts))
+                            .style(egui_plot::LineStyle::dashed_loose()),
+                    );
+                }
             }
             for (mode, d) in a.modal.damped.iter().enumerate() {
                 let (fp, m3) = a.peaks[mode][2];
@@ -145,6 +148,20 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                     .map(|(x, p)| [*x, *p])
                     .collect();
                 plot_ui.line(Line::new(*name, PlotPoints::from(pts)));
+            }
+            if let Some(b) = &baseline {
+                let bx: Vec<f64> = b.frf.frequency_hz.iter().map(|v| v.log10()).collect();
+                for (i, name) in names.iter().enumerate() {
+                    let pts: Vec<[f64; 2]> = bx
+                        .iter()
+                        .zip(&b.bode[i].phase_deg)
+                        .map(|(x, p)| [*x, *p])
+                        .collect();
+                    plot_ui.line(
+                        Line::new(format!("A: {name}"), PlotPoints::from(pts))
+                            .style(egui_plot::LineStyle::dashed_loose()),
+                    );
+                }
             }
             if let Some(x) = marker {
                 plot_ui.vline(VLine::new("", x).color(egui::Color32::from_rgb(240, 190, 60)));

@@ -41,6 +41,8 @@ pub struct PlotData {
     pub forces: Vec<Channel>,
     /// kinetic, potential, dissipated, input work, balance residual.
     pub energy: Vec<Channel>,
+    /// Kinetic energy per mass and potential energy per spring.
+    pub energy_elements: Vec<Channel>,
 }
 
 fn decimate(t: &[f64], y: &[f64]) -> Vec<[f64; 2]> {
@@ -104,7 +106,7 @@ impl PlotData {
             return out;
         }
         let n = s.len();
-        let mut cols: Vec<Vec<f64>> = (0..14).map(|_| Vec::with_capacity(n)).collect();
+        let mut cols: Vec<Vec<f64>> = (0..21).map(|_| Vec::with_capacity(n)).collect();
         let e0 = if n > 0 {
             let d = DerivedOutputs::new(
                 p,
@@ -141,6 +143,13 @@ impl PlotData {
                 diss,
                 work,
                 work - (ke + pe - e0) - diss,
+                d.kinetic_j[0],
+                d.kinetic_j[1],
+                d.kinetic_j[2],
+                d.potential_j[0],
+                d.potential_j[1],
+                d.potential_j[2],
+                d.potential_j[3],
             ];
             for (c, v) in cols.iter_mut().zip(values) {
                 c.push(v);
@@ -170,6 +179,15 @@ impl PlotData {
                 ch("dissipated by c1", Quantity::Energy, &cols[11]),
                 ch("work by Fa", Quantity::Energy, &cols[12]),
                 ch("balance residual", Quantity::Energy, &cols[13]),
+            ];
+            out.energy_elements = vec![
+                ch("kinetic m1", Quantity::Energy, &cols[14]),
+                ch("kinetic m2", Quantity::Energy, &cols[15]),
+                ch("kinetic m3", Quantity::Energy, &cols[16]),
+                ch("potential k1", Quantity::Energy, &cols[17]),
+                ch("potential k2", Quantity::Energy, &cols[18]),
+                ch("potential k3", Quantity::Energy, &cols[19]),
+                ch("potential k4", Quantity::Energy, &cols[20]),
             ];
         }
         out
@@ -253,6 +271,7 @@ pub fn time_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
     }
     if toggles.energies {
         groups.push(("energy", &data.energy));
+        groups.push(("energy_elements", &data.energy_elements));
     }
     #[allow(clippy::cast_precision_loss)]
     let height = ((ui.available_height() - 10.0) / groups.len() as f32 - 8.0).max(120.0);
