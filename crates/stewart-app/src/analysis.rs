@@ -9,7 +9,6 @@ use stewart_model::modal::ModalAnalysis;
 use stewart_model::scenario::Scenario;
 use stewart_model::simulation::TimeSeries;
 use stewart_model::sweep::{Spacing, Sweep};
-use stewart_model::system::DerivedOutputs;
 
 use crate::state::WhatIf;
 
@@ -28,7 +27,7 @@ pub struct TimePeaks {
 }
 
 impl TimePeaks {
-    /// Scans a simulated history.
+    /// Scans a simulated history (the element forces directly, not every derived output).
     pub fn new(p: &stewart_model::Parameters, s: &TimeSeries) -> Self {
         let mut out = Self::default();
         let bigger = |slot: &mut (f64, f64), v: f64, t: f64| {
@@ -36,15 +35,22 @@ impl TimePeaks {
                 *slot = (v, t);
             }
         };
+        let (k1, k2, k3, k4, c1) = (
+            p.k1_n_per_m,
+            p.k2_n_per_m,
+            p.k3_n_per_m,
+            p.k4_n_per_m,
+            p.c1_n_s_per_m,
+        );
         for k in 0..s.len() {
-            let x = [s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]];
-            let v = [s.v_m_per_s[0][k], s.v_m_per_s[1][k], s.v_m_per_s[2][k]];
-            let d = DerivedOutputs::new(p, &x, &v, s.fa_n[k]);
+            let (x1, x2, x3, v1) = (s.x_m[0][k], s.x_m[1][k], s.x_m[2][k], s.v_m_per_s[0][k]);
             let t = s.t_s[k];
-            bigger(&mut out.x3_m, x[2], t);
-            bigger(&mut out.base_reaction_n, d.base_reaction_n, t);
-            for (slot, f) in out.element_n.iter_mut().zip(d.forces.as_array()) {
-                bigger(slot, f, t);
+            let f = [k1 * x1, k2 * (x1 - x2), k3 * (x2 - x3), k4 * x3, c1 * v1];
+            bigger(&mut out.x3_m, x3, t);
+            // Base reaction: k1 x1 + c1 v1 + k4 x3 (as in the engine's DerivedOutputs).
+            bigger(&mut out.base_reaction_n, f[0] + f[4] + f[3], t);
+            for (slot, v) in out.element_n.iter_mut().zip(f) {
+                bigger(slot, v, t);
             }
         }
         out

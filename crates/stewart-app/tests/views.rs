@@ -96,3 +96,28 @@ fn every_view_draws_without_panicking() {
         assert_eq!(h.state().persisted.view, view);
     }
 }
+
+#[test]
+fn time_peaks_match_the_engines_derived_outputs() {
+    use stewart_model::system::DerivedOutputs;
+    let s = stewart_model::scenario::Scenario::default();
+    let series =
+        stewart_model::simulation::simulate(&s.parameters, &s.input, &s.initial, &s.simulation)
+            .unwrap();
+    let peaks = stewart_app::analysis::TimePeaks::new(&s.parameters, &series);
+    let mut base = 0.0_f64;
+    for k in 0..series.len() {
+        let d = DerivedOutputs::new(
+            &s.parameters,
+            &[series.x_m[0][k], series.x_m[1][k], series.x_m[2][k]],
+            &[
+                series.v_m_per_s[0][k],
+                series.v_m_per_s[1][k],
+                series.v_m_per_s[2][k],
+            ],
+            series.fa_n[k],
+        );
+        base = base.max(d.base_reaction_n.abs());
+    }
+    assert!((peaks.base_reaction_n.0.abs() - base).abs() <= 1e-12 * base);
+}

@@ -339,7 +339,8 @@ fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
             d = a + g * (b - a);
             fd = f(d);
         }
-        if (b - a).abs() <= 1e-13 * b.abs() {
+        // 1e-10 of the frequency: far below any half-power bandwidth this model can have.
+        if (b - a).abs() <= 1e-10 * b.abs() {
             break;
         }
     }
