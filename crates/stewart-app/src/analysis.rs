@@ -81,6 +81,17 @@ pub struct Analysis {
 impl Analysis {
     /// Runs every analysis the views need (not the time simulation, which the caller owns).
     pub fn new(s: &Scenario, series: &TimeSeries, whatif: &WhatIf) -> Result<Self, String> {
+        Self::with_derivation(s, series, whatif, None)
+    }
+
+    /// The same, reusing a derivation already computed for these derivation inputs and c1
+    /// (it depends on nothing else, so a slider move on k1..m3 need not redo it).
+    pub fn with_derivation(
+        s: &Scenario,
+        series: &TimeSeries,
+        whatif: &WhatIf,
+        previous: Option<&Self>,
+    ) -> Result<Self, String> {
         let p = &s.parameters;
         let modal = ModalAnalysis::new(p).map_err(|e| e.to_string())?;
         let grid = FrequencyGrid::Refined {
@@ -116,7 +127,14 @@ impl Analysis {
             sweep,
             sweep_error,
             time_peaks: TimePeaks::new(p, series),
-            derivation: Derivation::new(&s.derivation, p.c1_n_s_per_m).map_err(|e| e.to_string()),
+            derivation: match previous.map(|a| &a.derivation) {
+                Some(Ok(d))
+                    if d.inputs == s.derivation && d.parameters.c1_n_s_per_m == p.c1_n_s_per_m =>
+                {
+                    Ok(d.clone())
+                }
+                _ => Derivation::new(&s.derivation, p.c1_n_s_per_m).map_err(|e| e.to_string()),
+            },
         })
     }
 

@@ -46,8 +46,8 @@ pub struct Baseline {
     pub scenario: Scenario,
     /// Its analyses.
     pub analysis: crate::analysis::Analysis,
-    /// Its displacement channels, for the time plot.
-    pub displacement: Vec<crate::time_view::Channel>,
+    /// Every time-plot channel of A (simulated with energies), for the overlays.
+    pub plot: crate::time_view::PlotData,
 }
 
 /// The animation of the stack and the shared time cursor.
@@ -292,7 +292,12 @@ impl StewartApp {
             }
         }
         let s = &self.persisted.scenario;
-        match crate::analysis::Analysis::new(s, &self.results.series, &self.persisted.whatif) {
+        match crate::analysis::Analysis::with_derivation(
+            s,
+            &self.results.series,
+            &self.persisted.whatif,
+            self.results.analysis.as_ref(),
+        ) {
             Ok(a) => {
                 let poles = a.modal.damped.map(|d| {
                     [
@@ -401,7 +406,7 @@ impl StewartApp {
         self.baseline = Some(Baseline {
             scenario: self.persisted.scenario.clone(),
             analysis,
-            displacement: self.results.plot.displacement.clone(),
+            plot: baseline_plot(&self.persisted.scenario),
         });
     }
 
@@ -450,6 +455,26 @@ impl StewartApp {
         }
         self.playback.t_s = self.playback.t_s.clamp(0.0, t_end);
     }
+}
+
+/// Every time-plot channel of a scenario (energies included), computed once when it is frozen.
+fn baseline_plot(s: &Scenario) -> crate::time_view::PlotData {
+    let all = crate::state::PlotToggles {
+        velocities: true,
+        accelerations: true,
+        forces: true,
+        energies: true,
+    };
+    Simulator::new(
+        &s.parameters,
+        &s.input,
+        &s.initial,
+        &s.simulation,
+        EnergyTracking::On,
+    )
+    .and_then(|sim| sim.run_collect())
+    .map(|series| crate::time_view::PlotData::new(&s.parameters, &series, all))
+    .unwrap_or_default()
 }
 
 impl eframe::App for StewartApp {

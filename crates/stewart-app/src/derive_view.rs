@@ -134,11 +134,11 @@ pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             .show(ui, |ui| {
                 for h in [
                     "symbol",
-                    "formula",
                     "value",
                     "unit",
                     "paper prints",
                     "verdict",
+                    "formula",
                 ] {
                     ui.strong(h);
                 }
@@ -149,7 +149,6 @@ pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                     if let Some(n) = &step.note {
                         label.on_hover_text(n);
                     }
-                    ui.label(&step.formula);
                     let mut edited = inputs;
                     if let Some(v) = input_mut(&mut edited, &step.key) {
                         let speed = v.abs() * 0.001 + 1e-12;
@@ -187,6 +186,7 @@ pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                         Agreement::NotPrinted => (String::new(), egui::Color32::GRAY),
                     };
                     ui.colored_label(color, text);
+                    ui.label(&step.formula);
                     ui.end_row();
                 }
             });

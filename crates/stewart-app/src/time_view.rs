@@ -78,6 +78,20 @@ fn decimate(t: &[f64], y: &[f64]) -> Vec<[f64; 2]> {
 }
 
 impl PlotData {
+    /// The channels of one plot by its id (`x`, `fa`, `v`, `a`, `forces`, `energy`, `energy_elements`).
+    pub fn group(&self, id: &str) -> &[Channel] {
+        match id {
+            "x" => &self.displacement,
+            "fa" => &self.force_input,
+            "v" => &self.velocity,
+            "a" => &self.acceleration,
+            "forces" => &self.forces,
+            "energy" => &self.energy,
+            "energy_elements" => &self.energy_elements,
+            _ => &[],
+        }
+    }
+
     /// Derives and decimates the channels the toggles ask for from a simulated history.
     pub fn new(p: &Parameters, s: &TimeSeries, toggles: PlotToggles) -> Self {
         let t = &s.t_s;
@@ -258,34 +272,31 @@ pub fn time_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
     let units = app.persisted.units;
     let toggles = app.persisted.toggles;
     let data = &app.results.plot;
-    let mut groups: Vec<(&str, &[Channel])> =
-        vec![("x", &data.displacement), ("fa", &data.force_input)];
+    let mut ids = vec!["x", "fa"];
     if toggles.velocities {
-        groups.push(("v", &data.velocity));
+        ids.push("v");
     }
     if toggles.accelerations {
-        groups.push(("a", &data.acceleration));
+        ids.push("a");
     }
     if toggles.forces {
-        groups.push(("forces", &data.forces));
+        ids.push("forces");
     }
     if toggles.energies {
-        groups.push(("energy", &data.energy));
-        groups.push(("energy_elements", &data.energy_elements));
+        ids.push("energy");
+        ids.push("energy_elements");
     }
+    let groups: Vec<(&str, &[Channel])> = ids.iter().map(|id| (*id, data.group(id))).collect();
     #[allow(clippy::cast_precision_loss)]
     let height = ((ui.available_height() - 10.0) / groups.len() as f32 - 8.0).max(120.0);
     let cursor = app.playback.t_s;
-    let baseline: Vec<Channel> = app
-        .baseline
-        .as_ref()
-        .map(|b| b.displacement.clone())
-        .unwrap_or_default();
+    let empty = PlotData::default();
+    let baseline = app.baseline.as_ref().map_or(&empty, |b| &b.plot);
     let mut new_cursor = None;
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (i, (id, channels)) in groups.iter().enumerate() {
             let h = if i == 1 { height * 0.6 } else { height };
-            let base: &[Channel] = if i == 0 { &baseline } else { &[] };
+            let base: &[Channel] = baseline.group(id);
             if let Some(t) = plot_ui(ui, id, channels, base, units, h, cursor) {
                 new_cursor = Some(t);
             }

@@ -4,6 +4,7 @@
 
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 use stewart_model::ParamName;
+use stewart_model::sweep::Sweep;
 
 use crate::app::StewartApp;
 use crate::units::{Quantity, format_eng};
@@ -58,6 +59,43 @@ pub fn difference_rows(app: &StewartApp) -> Vec<(String, f64, f64, &'static str)
         fq.unit(units),
     ));
     rows
+}
+
+/// The lines of the four sweep plots: natural frequencies, damping ratios, static deflection per
+/// kN (display units) and peak receptance, each as (name, values).
+fn sweep_lines(sweep: &Sweep, units: crate::units::Units) -> [Vec<(String, Vec<f64>)>; 4] {
+    let dq = Quantity::Displacement;
+    let per = |f: &dyn Fn(usize) -> (String, Vec<f64>)| (0..3).map(f).collect::<Vec<_>>();
+    [
+        per(&|i| {
+            (
+                format!("f{} [Hz]", i + 1),
+                sweep.natural_frequencies_hz.iter().map(|v| v[i]).collect(),
+            )
+        }),
+        per(&|i| {
+            (
+                format!("log10 zeta{}", i + 1),
+                sweep.damping_ratios.iter().map(|v| v[i]).collect(),
+            )
+        }),
+        per(&|i| {
+            (
+                format!("x{} per kN [{}]", i + 1, dq.unit(units)),
+                sweep
+                    .static_deflection_m_per_n
+                    .iter()
+                    .map(|v| dq.to_display(units, v[i] * 1e3))
+                    .collect(),
+            )
+        }),
+        per(&|i| {
+            (
+                format!("log10 peak |X{}/Fa| [m/N]", i + 1),
+                sweep.peak_receptance_m_per_n.iter().map(|v| v[i]).collect(),
+            )
+        }),
+    ]
 }
 
 /// Draws the what-if view.
@@ -165,21 +203,29 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         )
         .max(1e-300)
         .log10();
-    let x: Vec<f64> = sweep
-        .values
-        .iter()
-        .map(|v| q.to_display(units, *v).log10())
-        .collect();
+    let xs = |sw: &Sweep| -> Vec<f64> {
+        sw.values
+            .iter()
+            .map(|v| q.to_display(units, *v).log10())
+            .collect()
+    };
+    let x = xs(&sweep);
+    // A's sweep, when it swept the same parameter: drawn dashed under B's.
+    let base_sweep = app
+        .baseline
+        .as_ref()
+        .and_then(|b| b.analysis.sweep.clone())
+        .filter(|b| b.parameter == sweep.parameter);
+    let base_x = base_sweep.as_ref().map(xs).unwrap_or_default();
+    let base_lines = base_sweep.as_ref().map(|b| sweep_lines(b, units));
     let x_label = format!("log10 {} [{}]", sweep.parameter.as_str(), q.unit(units));
     let h = ((ui.available_height() - 30.0) / 2.0).max(140.0);
     let plot_w = (ui.available_width() / 2.0 - 8.0).max(200.0);
     let mut dragged_to = None;
     let link = egui::Id::unique("whatif_plots");
-    let series_plot = |ui: &mut egui::Ui,
-                       id: &str,
-                       y_label: &str,
-                       lines: Vec<(String, Vec<f64>)>,
-                       log_y: bool| {
+    let to_y = |v: f64, log_y: bool| if log_y { v.max(1e-300).log10() } else { v };
+    let series_plot = |ui: &mut egui::Ui, id: &str, y_label: &str, k: usize, log_y: bool| {
+        let lines = &sweep_lines(&sweep, units)[k];
         let r = Plot::new(id)
             .height(h)
             .width(plot_w)
@@ -193,9 +239,22 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                     let pts: Vec<[f64; 2]> = x
                         .iter()
                         .zip(ys)
-                        .map(|(a, b)| [*a, if log_y { b.max(1e-300).log10() } else { b }])
+                        .map(|(a, b)| [*a, to_y(*b, log_y)])
                         .collect();
-                    plot_ui.line(Line::new(name, PlotPoints::from(pts)));
+                    plot_ui.line(Line::new(name.clone(), PlotPoints::from(pts)));
+                }
+                if let Some(base) = &base_lines {
+                    for (name, ys) in &base[k] {
+                        let pts: Vec<[f64; 2]> = base_x
+                            .iter()
+                            .zip(ys)
+                            .map(|(a, b)| [*a, to_y(*b, log_y)])
+                            .collect();
+                        plot_ui.line(
+                            Line::new(format!("A: {name}"), PlotPoints::from(pts))
+                                .style(egui_plot::LineStyle::dashed_loose()),
+                        );
+                    }
                 }
                 plot_ui.vline(
                     VLine::new("", current)
@@ -210,56 +269,19 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             None
         }
     };
-    let f: Vec<(String, Vec<f64>)> = (0..3)
-        .map(|i| {
-            (
-                format!("f{} [Hz]", i + 1),
-                sweep.natural_frequencies_hz.iter().map(|v| v[i]).collect(),
-            )
-        })
-        .collect();
-    let z: Vec<(String, Vec<f64>)> = (0..3)
-        .map(|i| {
-            (
-                format!("log10 zeta{}", i + 1),
-                sweep.damping_ratios.iter().map(|v| v[i]).collect(),
-            )
-        })
-        .collect();
-    let dq = Quantity::Displacement;
-    let sd: Vec<(String, Vec<f64>)> = (0..3)
-        .map(|i| {
-            (
-                format!("x{} per kN [{}]", i + 1, dq.unit(units)),
-                sweep
-                    .static_deflection_m_per_n
-                    .iter()
-                    .map(|v| dq.to_display(units, v[i] * 1e3))
-                    .collect(),
-            )
-        })
-        .collect();
-    let pk: Vec<(String, Vec<f64>)> = (0..3)
-        .map(|i| {
-            (
-                format!("log10 peak |X{}/Fa| [m/N]", i + 1),
-                sweep.peak_receptance_m_per_n.iter().map(|v| v[i]).collect(),
-            )
-        })
-        .collect();
     ui.horizontal(|ui| {
         dragged_to = dragged_to.or(series_plot(
             ui,
             "whatif_f",
             "natural frequency [Hz]",
-            f,
+            0,
             false,
         ));
         dragged_to = dragged_to.or(series_plot(
             ui,
             "whatif_zeta",
             "log10 damping ratio",
-            z,
+            1,
             true,
         ));
     });
@@ -268,14 +290,14 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             ui,
             "whatif_static",
             "static deflection per kN",
-            sd,
+            2,
             false,
         ));
         dragged_to = dragged_to.or(series_plot(
             ui,
             "whatif_peak",
             "log10 peak receptance",
-            pk,
+            3,
             true,
         ));
     });
@@ -292,6 +314,7 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
     ui.label("Poles in the s-plane (Re [1/s], Im / 2pi [Hz]); the trail shows where they were as parameters changed:");
     let trail = app.pole_trail.clone();
     let current = app.results.analysis.as_ref().map(|a| a.modal.damped);
+    let base = app.baseline.as_ref().map(|b| b.analysis.modal.damped);
     Plot::new("pole_map")
         .height(ui.available_height().max(160.0))
         .legend(Legend::default())
@@ -319,6 +342,23 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                     Points::new("poles now", PlotPoints::from(pts))
                         .radius(5.0)
                         .shape(egui_plot::MarkerShape::Cross),
+                );
+            }
+            if let Some(d) = base {
+                let pts: Vec<[f64; 2]> = d
+                    .iter()
+                    .map(|m| {
+                        [
+                            m.eigenvalue.re,
+                            m.eigenvalue.im / (2.0 * std::f64::consts::PI),
+                        ]
+                    })
+                    .collect();
+                plot_ui.points(
+                    Points::new("A: poles", PlotPoints::from(pts))
+                        .radius(5.0)
+                        .shape(egui_plot::MarkerShape::Circle)
+                        .filled(false),
                 );
             }
         });
