@@ -109,7 +109,7 @@ impl Default for WhatIf {
             parameter: stewart_model::ParamName::K4,
             from: 1e3,
             to: 1e7,
-            points: 30,
+            points: 16,
         }
     }
 }

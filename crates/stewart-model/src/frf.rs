@@ -322,6 +322,9 @@ pub fn resonance_peaks(p: &Parameters, modal: &ModalAnalysis) -> [[(f64, f64); 3
 /// Golden-section search for the maximum of a unimodal function on [a, b]: `(x, f(x))`.
 fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
     let g = 0.5 * (5.0_f64.sqrt() - 1.0);
+    // The window is a few half-power bandwidths wide: 1e-5 of it puts the peak's magnitude within
+    // about 1e-9 relative (|X| is flat to second order there).
+    let stop = 1e-5 * (b - a);
     let mut c = b - g * (b - a);
     let mut d = a + g * (b - a);
     let (mut fc, mut fd) = (f(c), f(d));
@@ -339,8 +342,7 @@ fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
             d = a + g * (b - a);
             fd = f(d);
         }
-        // 1e-10 of the frequency: far below any half-power bandwidth this model can have.
-        if (b - a).abs() <= 1e-10 * b.abs() {
+        if (b - a).abs() <= stop {
             break;
         }
     }
