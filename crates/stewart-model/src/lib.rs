@@ -6,6 +6,7 @@
 //!
 //! Pure Rust numerics (nalgebra, serde): no UI dependency; builds natively and for wasm32.
 
+pub mod chirp;
 pub mod derivation;
 pub mod error;
 pub mod frf;
@@ -16,7 +17,10 @@ pub mod params;
 pub mod scenario;
 pub mod simulation;
 pub mod sweep;
+pub mod sysid;
 pub mod system;
+pub mod vectfit;
+pub mod welch;
 
 pub use error::ModelError;
 pub use input::InputSignal;

@@ -209,6 +209,27 @@ impl StateSpace {
     /// Exact response to an input sampled every `dt` and held linearly between samples
     /// (first-order hold), from a zero state. One output per input sample.
     pub fn simulate_foh(&self, u: &[f64], dt_s: f64) -> Result<Vec<f64>, ModelError> {
+        if let Some(k) = u.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::out_of_range(
+                format!("input sample {}", k + 1),
+                u[k],
+                "a finite number",
+            ));
+        }
+        self.simulate_oversampled(|k| u[k], u.len(), dt_s, 1)
+    }
+
+    /// Exact response to the input `u(t)` sampled `substeps` times per output interval `dt` and
+    /// held linearly between those sub-samples, from a zero state: the output at each of the
+    /// `samples` instants `k dt`. With many substeps this approaches the response to the
+    /// continuous input (the hold's error falls as `(pi f dt / substeps)^2 / 3`).
+    pub fn simulate_oversampled(
+        &self,
+        input_at_substep: impl Fn(usize) -> f64,
+        samples: usize,
+        dt_s: f64,
+        substeps: usize,
+    ) -> Result<Vec<f64>, ModelError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(ModelError::out_of_range(
                 "dt",
@@ -216,14 +237,17 @@ impl StateSpace {
                 "a time greater than 0 s",
             ));
         }
+        let m = substeps.max(1);
+        #[allow(clippy::cast_precision_loss)]
+        let h = dt_s / m as f64;
         let n = self.order();
-        // exp([[A, B, 0], [0, 0, 1/dt], [0, 0, 0]] dt) = [[Phi, G0, G1], ...]:
+        // exp([[A, B, 0], [0, 0, 1/h], [0, 0, 0]] h) = [[Phi, G0, G1], ...]:
         // x+ = Phi x + G0 u_k + G1 (u_k+1 - u_k).
         let mut big = DMatrix::zeros(n + 2, n + 2);
-        big.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt_s));
-        big.view_mut((0, n), (n, 1)).copy_from(&(&self.b * dt_s));
+        big.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
+        big.view_mut((0, n), (n, 1)).copy_from(&(&self.b * h));
         big[(n, n + 1)] = 1.0;
-        crate::simulation::check_exponent_norm(big.norm(), dt_s)?;
+        crate::simulation::check_exponent_norm(big.norm(), h)?;
         let e = big.exp();
         let phi = e.view((0, 0), (n, n)).into_owned();
         let g0 = e.view((0, n), (n, 1)).column(0).into_owned();
@@ -240,21 +264,30 @@ impl StateSpace {
         }
         let mut x = DVector::zeros(n);
         let mut next = DVector::zeros(n);
-        let mut y = Vec::with_capacity(u.len());
-        for k in 0..u.len() {
-            if !u[k].is_finite() {
+        let mut y = Vec::with_capacity(samples);
+        let mut u_now = if samples > 0 {
+            input_at_substep(0)
+        } else {
+            0.0
+        };
+        for k in 0..samples {
+            if !u_now.is_finite() {
                 return Err(ModelError::out_of_range(
-                    format!("input sample {}", k + 1),
-                    u[k],
+                    format!("input at sample {}", k + 1),
+                    u_now,
                     "a finite number",
                 ));
             }
-            y.push(self.c.dot(&x) + self.d * u[k]);
-            if k + 1 < u.len() {
-                next.gemv(1.0, &phi, &x, 0.0);
-                next.axpy(u[k], &g0, 1.0);
-                next.axpy(u[k + 1] - u[k], &g1, 1.0);
-                std::mem::swap(&mut x, &mut next);
+            y.push(self.c.dot(&x) + self.d * u_now);
+            if k + 1 < samples {
+                for j in 0..m {
+                    let u_next = input_at_substep(k * m + j + 1);
+                    next.gemv(1.0, &phi, &x, 0.0);
+                    next.axpy(u_now, &g0, 1.0);
+                    next.axpy(u_next - u_now, &g1, 1.0);
+                    std::mem::swap(&mut x, &mut next);
+                    u_now = u_next;
+                }
             }
         }
         Ok(y)
