@@ -302,7 +302,7 @@ def main():
     ap.add_argument("stewart")
     ap.add_argument("--skrf-only", action="store_true", help="do not run `stewart fit` (skrf side alone)")
     ap.add_argument("--repeats", type=int, default=5, help="runs per tool and data set; best time is reported")
-    ap.add_argument("--motor-origin", default="fitted,none",
+    ap.add_argument("--motor-origin", default="fitted,prescribed",
                     help="comma-separated --origin-pole modes for our fit of the motor data (one row each)")
     ap.add_argument("--init-spacing", default="log", choices=["log", "lin"], help="skrf initial pole spacing")
     ap.add_argument("--keep-csv", metavar="DIR", help="write the CSVs to DIR instead of a temp directory")

@@ -103,7 +103,44 @@ try {
   await page.screenshot({ path: join(OUT_DIR, "bad-fragment.png") });
   await page.close();
 
-  // 7. Every view's deep link.
+  // 7. The motor and system identification views: the chirp test runs in the browser and its
+  // fit lands near the Table III poles (computed here from the printed coefficients).
+  page = await context.newPage();
+  const sys = await open(page, APP_URL + "#view=sysid");
+  await page.waitForFunction(() => window.stewartApp.sysid_summary() != null, null, { timeout: 120000, polling: 200 });
+  const summary = JSON.parse(await app(page, () => window.stewartApp.sysid_summary()));
+  const cubic = (b2, b1, b0) => {
+    // Real roots of s^3 + b2 s^2 + b1 s + b0 by bisection on sign changes over a log grid.
+    const p = (s) => ((s + b2) * s + b1) * s + b0;
+    const roots = [];
+    let prev = -1e-3, fp = p(prev);
+    for (let x = -1e-3; x > -1e5; x *= 1.01) {
+      const fx = p(x);
+      if (fp * fx <= 0) {
+        let a = prev, b = x;
+        for (let i = 0; i < 200; i++) { const m = (a + b) / 2; if (p(a) * p(m) <= 0) b = m; else a = m; }
+        roots.push((a + b) / 2);
+      }
+      prev = x; fp = fx;
+    }
+    return roots;
+  };
+  const truth = cubic(788.3805, 3.34462e4, 4.17849e4).concat([0]);
+  const fitted = summary.poles.map((p) => [p.re, p.im]);
+  const worst = Math.max(...truth.map((t) => Math.min(...fitted.map(([re, im]) => Math.hypot(re - t, im))) / Math.max(Math.abs(t), 1)));
+  metrics.sysid_worst_pole_error = worst;
+  metrics.sysid_simulate_ms = summary.simulate_ms;
+  metrics.sysid_estimate_ms = summary.estimate_ms;
+  metrics.sysid_fit_ms = summary.fit_ms;
+  check("sysid: the chirp -> H1 -> fit chain lands near the Table III poles", truth.length === 4 && worst < 2e-3, `worst relative pole error ${worst.toExponential(2)}, ${summary.samples} samples`);
+  check("sysid: no console errors", sys.problems.length === 0, sys.problems.join(" | "));
+  await page.screenshot({ path: join(OUT_DIR, "sysid.png") });
+  const motor = JSON.parse(await app(page, () => window.stewartApp.motor_summary()));
+  check("motor: two right-half-plane zeros", motor.right_half_plane_zeros.length === 2 && motor.right_half_plane_zeros.every((z) => z.re > 0), JSON.stringify(motor.right_half_plane_zeros));
+  check("sysid: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
+  await page.close();
+
+  // 8. Every view's deep link.
   for (const view of ["time", "modes", "frf", "whatif", "derive", "motor", "sysid"]) {
     page = await context.newPage();
     await open(page, APP_URL + "#view=" + view);

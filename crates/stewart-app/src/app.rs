@@ -108,6 +108,10 @@ pub struct StewartApp {
     pub hide_timing: bool,
     /// The damped poles (Re [1/s], Im/2pi [Hz]) of recent parameter sets, oldest first.
     pub pole_trail: std::collections::VecDeque<[[f64; 2]; 3]>,
+    /// The motor view's data (Table III), computed when first shown.
+    pub motor: Option<Result<crate::motor_view::MotorData, String>>,
+    /// The system identification view's runs (on demand, never in the recompute).
+    pub sysid: crate::sysid_view::SysidPanel,
 }
 
 impl Default for StewartApp {
@@ -136,6 +140,8 @@ impl StewartApp {
             undo: Vec::new(),
             pole_trail: std::collections::VecDeque::new(),
             hide_timing: false,
+            motor: None,
+            sysid: crate::sysid_view::SysidPanel::default(),
         };
         app.recompute();
         app
@@ -366,7 +372,8 @@ impl StewartApp {
                 View::Frf => crate::frf_view::frf_view_ui(self, ui),
                 View::Whatif => crate::whatif_view::whatif_view_ui(self, ui),
                 View::Derive => crate::derive_view::derive_view_ui(self, ui),
-                other => crate::top_bar::not_yet_ui(other, ui),
+                View::Motor => crate::motor_view::motor_view_ui(self, ui),
+                View::Sysid => crate::sysid_view::sysid_view_ui(self, ui),
             }
         });
         self.ready = self.results.count > 0;

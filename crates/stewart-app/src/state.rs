@@ -68,11 +68,6 @@ impl View {
     pub fn parse(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|v| v.name() == name)
     }
-
-    /// Whether the view is built yet.
-    pub fn available(self) -> bool {
-        !matches!(self, Self::Motor | Self::Sysid)
-    }
 }
 
 /// Which extra plots the time view shows.
@@ -130,6 +125,8 @@ pub struct Persisted {
     pub whatif: WhatIf,
     /// Frequency response magnitudes in dB rather than m/N.
     pub frf_db: bool,
+    /// The system identification settings (chirp test, estimate, fit).
+    pub sysid: stewart_model::sysid::SysidSettings,
 }
 
 impl Default for Persisted {
@@ -141,6 +138,7 @@ impl Default for Persisted {
             toggles: PlotToggles::default(),
             whatif: WhatIf::default(),
             frf_db: false,
+            sysid: stewart_model::sysid::SysidSettings::default(),
         }
     }
 }

@@ -539,7 +539,22 @@ fn default_input(kind: &str, current: &InputSignal) -> InputSignal {
 /// Loads a dropped or pasted text: a scenario JSON or a `t,Fa` CSV force history.
 pub fn load_text(app: &mut StewartApp, what: &str, text: &str) {
     let trimmed = text.trim_start();
-    if trimmed.starts_with('{') {
+    let header = trimmed
+        .lines()
+        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if header.starts_with("frequency") || header.contains("output") {
+        // Records or response data for system identification.
+        let settings = app.persisted.sysid.clone();
+        match app.sysid.load_text(text, &settings) {
+            Ok(msg) => {
+                app.notices.push(format!("{msg} (from {what})"));
+                app.set_view(crate::state::View::Sysid);
+            }
+            Err(e) => app.notices.push(format!("{what} was not loaded: {e}")),
+        }
+    } else if trimmed.starts_with('{') {
         match Scenario::from_json(text) {
             Ok(s) => {
                 app.set_scenario(s);

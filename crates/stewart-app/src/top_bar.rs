@@ -1,4 +1,4 @@
-//! The top bar: view tabs, sharing (copy link), downloads and uploads, and the views not built yet.
+//! The top bar: view tabs, sharing (copy link), downloads and uploads.
 
 use crate::app::StewartApp;
 use crate::state::View;
@@ -10,12 +10,7 @@ pub fn top_bar_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         ui.separator();
         for view in View::ALL {
             let selected = app.persisted.view == view;
-            let text = if view.available() {
-                view.title().to_owned()
-            } else {
-                format!("{} (soon)", view.title())
-            };
-            if ui.selectable_label(selected, text).clicked() {
+            if ui.selectable_label(selected, view.title()).clicked() {
                 app.set_view(view);
             }
         }
@@ -76,21 +71,4 @@ fn report(app: &mut StewartApp, result: Result<String, String>) {
         Ok(msg) => app.notices.push(msg),
         Err(e) => app.notices.push(format!("Download failed: {e}")),
     }
-}
-
-/// The placeholder of a view that is not built yet.
-pub fn not_yet_ui(view: View, ui: &mut egui::Ui) {
-    ui.heading(view.title());
-    ui.label(format!(
-        "The {} view is not built yet: it is planned (the engine already computes it; see `stewart {}` on the command line).",
-        view.title(),
-        match view {
-            View::Modes => "modal",
-            View::Frf => "frf",
-            View::Whatif => "sweep k4 ...",
-            View::Derive => "derive",
-            View::Motor => "motor",
-            View::Sysid | View::Time => "--help",
-        }
-    ));
 }

@@ -84,6 +84,48 @@ impl WebHandle {
         Some(value.to_string())
     }
 
+    /// The system identification view's last fit, as JSON: poles [rad/s], rms error, samples,
+    /// the worst pole error against Table III, and the wall times [ms]; None before a run.
+    pub fn sysid_summary(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let Some(Ok(o)) = &app.sysid.outcome else {
+            return None;
+        };
+        let Some(Ok(f)) = &o.fit else {
+            return None;
+        };
+        let value = serde_json::json!({
+            "poles": f.result.model.poles,
+            "rms_error": f.result.rms_error,
+            "samples": f.data.frequency_hz.len(),
+            "worst_pole_error": f.worst_pole_error,
+            "simulate_ms": o.simulate_ms,
+            "estimate_ms": o.estimate_ms,
+            "fit_ms": f.fit_ms,
+        });
+        Some(value.to_string())
+    }
+
+    /// Runs the chirp test, estimate and fit with the current settings; returns the error, if any.
+    pub fn sysid_run(&self) -> Option<String> {
+        let mut app = self.runner.app_mut::<StewartApp>()?;
+        let settings = app.persisted.sysid.clone();
+        app.sysid.run_simulated(&settings);
+        match &app.sysid.outcome {
+            Some(Err(e)) => Some(e.clone()),
+            _ => None,
+        }
+    }
+
+    /// The motor view's poles, zeros and right-half-plane zeros (Table III), as JSON.
+    pub fn motor_summary(&self) -> Option<String> {
+        let report = stewart_model::motor::MotorReport::new(
+            &stewart_model::motor::TransferFunction::table_iii(),
+        )
+        .ok()?;
+        serde_json::to_string(&report).ok()
+    }
+
     /// The notices shown to the user, newline separated.
     pub fn notices(&self) -> String {
         self.runner

@@ -6,14 +6,24 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde_json::json;
+use stewart_model::chirp::{ChirpTest, Records};
 use stewart_model::derivation::Derivation;
 use stewart_model::frf::{FrequencyGrid, FrequencyResponse};
+use stewart_model::input::ChirpSweep;
 use stewart_model::modal::{ComplexValue, ModalAnalysis};
 use stewart_model::motor::{MotorReport, TransferFunction};
 use stewart_model::scenario::Scenario;
 use stewart_model::simulation::{EnergyTracking, Sample, SimulationSettings, Simulator};
 use stewart_model::sweep::{Spacing, Sweep};
 use stewart_model::system::DerivedOutputs;
+use stewart_model::vectfit::{
+    FitData, FitResult, FitSettings, OrderPoint, OriginPole, StartingPoles, Weighting, fit,
+    order_scan,
+};
+use stewart_model::welch::{
+    Detrend, Selection, WelchSettings, Window, coherence_weights, estimate_h1,
+    frequency_data_from_csv,
+};
 use stewart_model::{InputSignal, ModelError, ParamName};
 
 /// Largest input file read [bytes].
@@ -137,6 +147,78 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The motor's chirp test (Table III model): writes `t,input,output` CSV (torque [N m], encoder).
+    Chirp {
+        #[command(flatten)]
+        chirp: ChirpArgs,
+        /// Write to this file instead of standard output.
+        #[arg(long, value_name = "PATH")]
+        output: Option<PathBuf>,
+    },
+    /// H1 frequency response estimate (Welch) from `t,input,output` records: writes
+    /// `frequency_hz,re,im,coherence` CSV.
+    Estimate {
+        /// Records CSV (`t,input,output`).
+        #[arg(long, value_name = "FILE.csv")]
+        input: PathBuf,
+        #[command(flatten)]
+        welch: WelchArgs,
+        /// Write to this file instead of standard output.
+        #[arg(long, value_name = "PATH")]
+        output: Option<PathBuf>,
+    },
+    /// Vector fitting of a rational model to frequency response data (`frequency_hz,re,im` or
+    /// `frequency_hz,magnitude,phase_deg`) or to records (`t,input,output`, estimated first).
+    Fit {
+        /// The CSV file.
+        #[arg(long, value_name = "FILE.csv")]
+        input: PathBuf,
+        /// Number of poles in all (conjugates and a prescribed origin pole included).
+        #[arg(long, value_name = "N")]
+        poles: usize,
+        /// relative (1/|H|, default for response data), uniform, sqrt (1/sqrt|H|), coherence
+        /// (records only, their default), user (a fourth CSV column `weight`).
+        #[arg(long, value_enum)]
+        weight: Option<WeightArg>,
+        /// The pole at s = 0: fitted like the others (default; `none` is the same) or prescribed.
+        #[arg(long = "origin-pole", value_enum, default_value = "fitted")]
+        origin_pole: OriginArg,
+        /// Starting poles.
+        #[arg(long, value_enum, default_value = "complex-log")]
+        starting: StartingArg,
+        /// Do not fit the constant term d.
+        #[arg(long)]
+        no_constant: bool,
+        /// Fit the proportional term e (s e).
+        #[arg(long)]
+        proportional: bool,
+        /// Keep unstable poles (no reflection into the left half plane).
+        #[arg(long)]
+        allow_unstable: bool,
+        /// Most pole-relocation iterations.
+        #[arg(long, default_value_t = 100)]
+        max_iterations: usize,
+        /// Convergence: largest relative pole move.
+        #[arg(long, default_value_t = 1e-10)]
+        tolerance: f64,
+        /// Keep samples from this frequency [Hz].
+        #[arg(long = "f-min", value_name = "HZ", allow_negative_numbers = true)]
+        f_min: Option<f64>,
+        /// Keep samples up to this frequency [Hz].
+        #[arg(long = "f-max", value_name = "HZ")]
+        f_max: Option<f64>,
+        /// Records only: drop estimate samples below this coherence.
+        #[arg(long, default_value_t = 0.9)]
+        min_coherence: f64,
+        #[command(flatten)]
+        welch: WelchArgs,
+        /// Also fit 1..=MAX poles and print the error against the order (the model-order aid).
+        #[arg(long, value_name = "MAX")]
+        scan: Option<usize>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// A URL fragment that opens the browser app on this scenario.
     Link {
         #[command(flatten)]
@@ -155,6 +237,145 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+}
+
+#[derive(Debug, Args, Clone)]
+struct ChirpArgs {
+    /// linear or log frequency rise.
+    #[arg(long, value_enum, default_value = "log")]
+    sweep: SweepArg,
+    /// Torque amplitude [N m].
+    #[arg(
+        long = "amplitude-nm",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
+    amplitude_nm: f64,
+    /// Start frequency [Hz].
+    #[arg(long = "f0-hz", default_value_t = 0.05, allow_negative_numbers = true)]
+    f0_hz: f64,
+    /// End frequency [Hz].
+    #[arg(long = "f1-hz", default_value_t = 200.0, allow_negative_numbers = true)]
+    f1_hz: f64,
+    /// Duration [s].
+    #[arg(
+        long = "duration-s",
+        default_value_t = 120.0,
+        allow_negative_numbers = true
+    )]
+    duration_s: f64,
+    /// Sample rate [Hz].
+    #[arg(
+        long = "sample-rate-hz",
+        default_value_t = 2000.0,
+        allow_negative_numbers = true
+    )]
+    sample_rate_hz: f64,
+    /// Standard deviation of Gaussian noise on the encoder output (output units).
+    #[arg(
+        long = "noise-std",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    noise_std: f64,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+#[derive(Debug, Args, Clone)]
+struct WelchArgs {
+    /// Samples per Welch segment (default: the largest power of two at most half the record).
+    #[arg(long = "segment-len", value_name = "N")]
+    segment_len: Option<usize>,
+    /// Segment overlap, a fraction.
+    #[arg(long, default_value_t = 0.75, allow_negative_numbers = true)]
+    overlap: f64,
+    /// hann or rectangular.
+    #[arg(long, value_enum, default_value = "hann")]
+    window: WindowArg,
+    /// none, mean or linear.
+    #[arg(long, value_enum, default_value = "linear")]
+    detrend: DetrendArg,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum SweepArg {
+    Linear,
+    Log,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum WeightArg {
+    Relative,
+    Uniform,
+    Sqrt,
+    Coherence,
+    User,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum OriginArg {
+    Fitted,
+    #[value(alias = "free")]
+    None,
+    Prescribed,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum StartingArg {
+    ComplexLog,
+    ComplexLinear,
+    RealLog,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum WindowArg {
+    Hann,
+    Rectangular,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum DetrendArg {
+    None,
+    Mean,
+    Linear,
+}
+
+impl ChirpArgs {
+    fn test(&self) -> ChirpTest {
+        ChirpTest {
+            sweep: match self.sweep {
+                SweepArg::Linear => ChirpSweep::Linear,
+                SweepArg::Log => ChirpSweep::Logarithmic,
+            },
+            amplitude_nm: self.amplitude_nm,
+            f0_hz: self.f0_hz,
+            f1_hz: self.f1_hz,
+            duration_s: self.duration_s,
+            sample_rate_hz: self.sample_rate_hz,
+            noise_std: self.noise_std,
+            seed: self.seed,
+        }
+    }
+}
+
+impl WelchArgs {
+    fn settings(&self) -> WelchSettings {
+        WelchSettings {
+            segment_len: self.segment_len.unwrap_or(0),
+            overlap: self.overlap,
+            window: match self.window {
+                WindowArg::Hann => Window::Hann,
+                WindowArg::Rectangular => Window::Rectangular,
+            },
+            detrend: match self.detrend {
+                DetrendArg::None => Detrend::None,
+                DetrendArg::Mean => Detrend::Mean,
+                DetrendArg::Linear => Detrend::Linear,
+            },
+        }
+    }
 }
 
 /// The one error type of the CLI: printed as one line, exit status 2.
@@ -459,7 +680,300 @@ fn run(command: Command) -> Result<(), CliError> {
             Ok(())
         }
         Command::Timing { steps, repeats } => timing(steps, repeats),
+        Command::Chirp { chirp, output } => {
+            let records = chirp.test().run(&TransferFunction::table_iii())?;
+            write_text(&records.to_csv(), output.as_deref())
+        }
+        Command::Estimate {
+            input,
+            welch,
+            output,
+        } => {
+            let records = Records::from_csv(&read_file(&input)?)
+                .map_err(|e| CliError::Io(format!("{}: {e}", input.display())))?;
+            let est = estimate_h1(&records, &welch.settings())?;
+            let mut text = String::from("frequency_hz,re,im,coherence\n");
+            for k in 0..est.frequency_hz.len() {
+                let h = est.h1[k];
+                text.push_str(&format!(
+                    "{},{},{},{}\n",
+                    est.frequency_hz[k], h.re, h.im, est.coherence[k]
+                ));
+            }
+            write_text(&text, output.as_deref())
+        }
+        Command::Fit {
+            input,
+            poles,
+            weight,
+            origin_pole,
+            starting,
+            no_constant,
+            proportional,
+            allow_unstable,
+            max_iterations,
+            tolerance,
+            f_min,
+            f_max,
+            min_coherence,
+            welch,
+            scan,
+            json,
+        } => {
+            let settings = FitSettings {
+                poles,
+                weighting: Weighting::Relative,
+                origin: match origin_pole {
+                    OriginArg::Fitted | OriginArg::None => OriginPole::Fitted,
+                    OriginArg::Prescribed => OriginPole::Prescribed,
+                },
+                starting: match starting {
+                    StartingArg::ComplexLog => StartingPoles::ComplexLog,
+                    StartingArg::ComplexLinear => StartingPoles::ComplexLinear,
+                    StartingArg::RealLog => StartingPoles::RealLog,
+                },
+                fit_constant: !no_constant,
+                fit_proportional: proportional,
+                enforce_stability: !allow_unstable,
+                max_iterations,
+                tolerance,
+            };
+            settings.validate()?;
+            let text = read_file(&input)?;
+            let in_file = |e: ModelError| CliError::Io(format!("{}: {e}", input.display()));
+            let band = (f_min.unwrap_or(0.0), f_max.unwrap_or(f64::INFINITY));
+            let (data, weighting, kind) = fit_input(&text, weight, band, min_coherence, &welch)
+                .map_err(|e| match e {
+                    CliError::Model(m) => in_file(m),
+                    other => other,
+                })?;
+            let settings = FitSettings {
+                weighting,
+                ..settings
+            };
+            let started = std::time::Instant::now();
+            let result = fit(&data, &settings)?;
+            let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+            let scan = scan.map(|max| order_scan(&data, &settings, max));
+            fit_report(
+                &result,
+                &data,
+                &settings,
+                kind,
+                elapsed_ms,
+                scan.as_deref(),
+                json,
+            )
+        }
     }
+}
+
+fn write_text(text: &str, output: Option<&Path>) -> Result<(), CliError> {
+    match output {
+        Some(path) => std::fs::write(path, text)
+            .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display()))),
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            lock.write_all(text.as_bytes())
+                .map_err(|e| CliError::Io(e.to_string()))
+        }
+    }
+}
+
+/// Reads the fit's input: response data, or records (told apart by a `t`/`time` first header).
+fn fit_input(
+    text: &str,
+    weight: Option<WeightArg>,
+    band: (f64, f64),
+    min_coherence: f64,
+    welch: &WelchArgs,
+) -> Result<(FitData, Weighting, &'static str), CliError> {
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .unwrap_or("");
+    let head = first
+        .split(',')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    let is_records = head == "t" || head.starts_with("time");
+    if is_records {
+        let records = Records::from_csv(text)?;
+        let est = estimate_h1(&records, &welch.settings())?;
+        let fs = 1.0 / (records.time_s[1] - records.time_s[0]);
+        #[allow(clippy::cast_precision_loss)]
+        let lowest = 4.0 * fs / est.segment_len as f64;
+        let data = est.select(&Selection {
+            f_min_hz: band.0.max(lowest),
+            f_max_hz: band.1,
+            min_coherence,
+            max_points: 400,
+        })?;
+        let weighting = match weight.unwrap_or(WeightArg::Coherence) {
+            WeightArg::Coherence => Weighting::User(coherence_weights(&data, &est)),
+            WeightArg::Relative => Weighting::Relative,
+            WeightArg::Uniform => Weighting::Uniform,
+            WeightArg::Sqrt => Weighting::RelativeSqrt,
+            WeightArg::User => {
+                return Err(CliError::Io(
+                    "--weight user needs response data with a fourth column `weight`, not records"
+                        .to_owned(),
+                ));
+            }
+        };
+        return Ok((data, weighting, "records"));
+    }
+    let (mut data, _) = frequency_data_from_csv(text)?;
+    let user = if weight == Some(WeightArg::User) {
+        Some(user_weights(text, data.frequency_hz.len())?)
+    } else {
+        None
+    };
+    // Band selection.
+    let keep: Vec<bool> = data
+        .frequency_hz
+        .iter()
+        .map(|f| *f >= band.0 && *f <= band.1)
+        .collect();
+    if keep.iter().any(|k| !k) {
+        let mut i = 0;
+        data.frequency_hz.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        let mut i = 0;
+        data.response.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+    }
+    let weighting = match weight.unwrap_or(WeightArg::Relative) {
+        WeightArg::Relative => Weighting::Relative,
+        WeightArg::Uniform => Weighting::Uniform,
+        WeightArg::Sqrt => Weighting::RelativeSqrt,
+        WeightArg::User => {
+            let w = user.unwrap_or_default();
+            Weighting::User(
+                w.into_iter()
+                    .zip(&keep)
+                    .filter(|(_, k)| **k)
+                    .map(|(w, _)| w)
+                    .collect(),
+            )
+        }
+        WeightArg::Coherence => {
+            return Err(CliError::Io(
+                "--weight coherence needs records (t,input,output), not response data".to_owned(),
+            ));
+        }
+    };
+    Ok((data, weighting, "response"))
+}
+
+/// The fourth column `weight` of a response CSV.
+fn user_weights(text: &str, rows: usize) -> Result<Vec<f64>, CliError> {
+    let mut out = Vec::with_capacity(rows);
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if stewart_model::input::parse_number(fields[0]).is_none() {
+            continue; // header
+        }
+        let w = fields
+            .get(3)
+            .and_then(|f| stewart_model::input::parse_number(f))
+            .ok_or_else(|| {
+                CliError::Io(format!(
+                    "CSV line {}: --weight user needs a fourth column `weight` with a number",
+                    n + 1
+                ))
+            })?;
+        out.push(w);
+    }
+    Ok(out)
+}
+
+fn fit_report(
+    result: &FitResult,
+    data: &FitData,
+    settings: &FitSettings,
+    kind: &str,
+    elapsed_ms: f64,
+    scan: Option<&[OrderPoint]>,
+    json: bool,
+) -> Result<(), CliError> {
+    let weight = match &settings.weighting {
+        Weighting::Uniform => "uniform",
+        Weighting::Relative => "relative",
+        Weighting::RelativeSqrt => "sqrt",
+        Weighting::User(_) => "user",
+    };
+    let layout = result.model.table_layout();
+    if json {
+        let v = json!({
+            "poles": result.model.poles,
+            "residues": result.model.residues,
+            "d": result.model.d,
+            "e": result.model.e,
+            "rms_error": result.rms_error,
+            "weighted_rms_error": result.weighted_rms_error,
+            "iterations": result.iterations,
+            "converged": result.converged,
+            "error_history": result.error_history,
+            "elapsed_ms": elapsed_ms,
+            "samples": data.frequency_hz.len(),
+            "input": kind,
+            "weight": weight,
+            "origin_pole": match settings.origin {
+                OriginPole::Fitted => "fitted",
+                OriginPole::Prescribed => "prescribed",
+            },
+            "state_space": result.model.state_space(),
+            "transfer_function": result.model.transfer_function(),
+            "table_iii_layout": layout,
+            "order_scan": scan,
+        });
+        return print_json(&v);
+    }
+    println!(
+        "{} poles fitted to {} samples ({kind}, {weight} weighting) in {} iterations{}",
+        result.model.poles.len(),
+        data.frequency_hz.len(),
+        result.iterations,
+        if result.converged {
+            ""
+        } else {
+            " (not converged)"
+        }
+    );
+    println!("relative RMS error: {:.3e}", result.rms_error);
+    println!("pole [rad/s]                          residue");
+    for (p, r) in result.model.poles.iter().zip(&result.model.residues) {
+        println!(
+            "{:>16.9e} {:+.9e}j   {:>16.9e} {:+.9e}j",
+            p.re, p.im, r.re, r.im
+        );
+    }
+    println!("d = {:.9e}, e = {:.9e}", result.model.d, result.model.e);
+    let den = if layout.origin_factor { ") s" } else { ")" };
+    println!(
+        "Table III layout: num a0.. = {:?}; den (b0.. = {:?}{den}",
+        layout.a, layout.b
+    );
+    if let Some(scan) = scan {
+        println!("poles  relative RMS error");
+        for p in scan {
+            println!("{:>5}  {:.3e}", p.poles, p.rms_error);
+        }
+    }
+    Ok(())
 }
 
 fn timing(steps: usize, repeats: usize) -> Result<(), CliError> {

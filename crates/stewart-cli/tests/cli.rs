@@ -254,3 +254,187 @@ fn bad_input_exits_2_with_one_line() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Roots of a monic cubic by Durand-Kerner (independent of the model crate's root finder).
+fn cubic_roots(b2: f64, b1: f64, b0: f64) -> Vec<(f64, f64)> {
+    use num::Complex;
+    let p = |z: Complex<f64>| ((z + b2) * z + b1) * z + b0;
+    let mut r = [
+        Complex::new(0.4, 0.9),
+        Complex::new(0.4, 0.9).powu(2) * 3.0,
+        Complex::new(0.4, 0.9).powu(3) * 9.0,
+    ];
+    for _ in 0..500 {
+        for i in 0..3 {
+            let mut den = Complex::new(1.0, 0.0);
+            for j in 0..3 {
+                if i != j {
+                    den *= r[i] - r[j];
+                }
+            }
+            r[i] -= p(r[i]) / den;
+        }
+    }
+    r.iter().map(|z| (z.re, z.im)).collect()
+}
+
+mod num {
+    pub use num_complex::Complex;
+}
+
+const A: [f64; 4] = [3.789479e5, 8.5989e3, -17.6187, 1.87467e-2];
+const B: [f64; 3] = [4.17849e4, 3.34462e4, 788.3805];
+
+/// Table III sampled at log-spaced frequencies, by direct evaluation, as `frequency_hz,re,im`.
+fn table_iii_csv(points: usize, polar: bool) -> String {
+    use num::Complex;
+    let mut out = if polar {
+        String::from("frequency_hz,magnitude,phase_deg\n")
+    } else {
+        String::from("frequency_hz,re,im\n")
+    };
+    for i in 0..points {
+        let f = 10f64.powf(-2.0 + 5.0 * i as f64 / (points - 1) as f64);
+        let s = Complex::new(0.0, 2.0 * std::f64::consts::PI * f);
+        let num = ((s * A[3] + A[2]) * s + A[1]) * s + A[0];
+        let den = (((s + B[2]) * s + B[1]) * s + B[0]) * s;
+        let h = num / den;
+        if polar {
+            out.push_str(&format!("{f},{},{}\n", h.norm(), h.arg().to_degrees()));
+        } else {
+            out.push_str(&format!("{f},{},{}\n", h.re, h.im));
+        }
+    }
+    out
+}
+
+fn temp_file(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+fn poles_of(v: &serde_json::Value) -> Vec<(f64, f64)> {
+    v["poles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["re"].as_f64().unwrap(), p["im"].as_f64().unwrap()))
+        .collect()
+}
+
+fn worst_error(truth: &[(f64, f64)], fitted: &[(f64, f64)]) -> f64 {
+    truth
+        .iter()
+        .map(|t| {
+            let d = fitted
+                .iter()
+                .map(|p| ((p.0 - t.0).powi(2) + (p.1 - t.1).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            d / (t.0 * t.0 + t.1 * t.1).sqrt().max(1.0)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn fit_json_contract_recovers_table_iii_with_its_defaults() {
+    let mut truth = cubic_roots(B[2], B[1], B[0]);
+    truth.push((0.0, 0.0));
+    for polar in [false, true] {
+        let path = temp_file(
+            if polar { "t3-polar.csv" } else { "t3.csv" },
+            &table_iii_csv(300, polar),
+        );
+        let v = json(&["fit", "--input", &path, "--poles", "4", "--json"]);
+        let poles = poles_of(&v);
+        assert_eq!(poles.len(), 4);
+        assert_eq!(v["residues"].as_array().unwrap().len(), 4);
+        assert!(v["d"].as_f64().unwrap().abs() < 1e-9);
+        let err = worst_error(&truth, &poles);
+        assert!(err < 1e-8, "polar {polar}: pole error {err:e}");
+        let rms = v["rms_error"].as_f64().unwrap();
+        assert!(rms < 1e-9, "rms {rms:e}");
+        // The table layout reproduces the printed coefficients.
+        let a = floats(&v["table_iii_layout"]["a"]);
+        for i in 0..4 {
+            assert!((a[i] - A[i]).abs() / A[i].abs() < 1e-6, "a{i} = {}", a[i]);
+        }
+        // Uniform weighting on 8 decades of magnitude: still an answer, with its own error.
+        let u = json(&[
+            "fit", "--input", &path, "--poles", "4", "--weight", "uniform", "--json",
+        ]);
+        assert!(u["rms_error"].as_f64().unwrap().is_finite());
+    }
+}
+
+#[test]
+fn chirp_then_fit_of_the_records_lands_near_the_table_iii_poles() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-chirp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("rec.csv");
+    let rec = rec.to_string_lossy();
+    let (code, _, err) = stewart(&["chirp", "--duration-s", "120", "--output", &rec]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&*rec).unwrap();
+    assert!(text.starts_with("t,input,output\n"));
+    let v = json(&[
+        "fit",
+        "--input",
+        &rec,
+        "--poles",
+        "4",
+        "--origin-pole",
+        "prescribed",
+        "--json",
+    ]);
+    let mut truth = cubic_roots(B[2], B[1], B[0]);
+    truth.push((0.0, 0.0));
+    let err = worst_error(&truth, &poles_of(&v));
+    assert!(err < 0.02, "chain pole error {err}");
+    assert_eq!(v["input"], "records");
+}
+
+#[test]
+fn fit_refuses_bad_input_with_one_line_and_status_2() {
+    let good = temp_file("good.csv", &table_iii_csv(50, false));
+    let few = temp_file("few.csv", "frequency_hz,re,im\n1,1,0\n2,0.5,0\n");
+    let broken = temp_file("broken.csv", "frequency_hz,re,im\n1,1,0\n2,zz,0\n");
+    let nan = temp_file("nan.csv", "frequency_hz,re,im\n1,1,0\n2,NaN,0\n3,1,1\n");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["fit", "--input", &few, "--poles", "4"], "samples"),
+        (vec!["fit", "--input", &broken, "--poles", "2"], "line 3"),
+        (vec!["fit", "--input", &nan, "--poles", "2"], "line 3"),
+        (vec!["fit", "--input", &good, "--poles", "0"], "poles"),
+        (vec!["fit", "--input", &good, "--poles", "61"], "poles"),
+        (
+            vec!["fit", "--input", &good, "--poles", "x"],
+            "invalid value",
+        ),
+        (
+            vec!["fit", "--input", "/nonexistent.csv", "--poles", "2"],
+            "cannot read",
+        ),
+        (
+            vec![
+                "fit",
+                "--input",
+                &good,
+                "--poles",
+                "4",
+                "--weight",
+                "coherence",
+            ],
+            "records",
+        ),
+        (vec!["chirp", "--f1-hz", "5000"], "half the sample rate"),
+        (vec!["chirp", "--noise-std", "-1"], "noise_std"),
+    ];
+    for (args, needle) in cases {
+        let (code, out, err) = stewart(&args);
+        assert_eq!(code, 2, "{args:?}: {out}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
+    }
+}

@@ -664,8 +664,8 @@ pub fn fit(data: &FitData, settings: &FitSettings) -> Result<FitResult, ModelErr
         fixed,
     };
     let free = settings.poles - problem.fixed.len();
-    let (mut poles, mut kinds) =
-        canonical(&starting_poles(free, data.band_rad_s(), settings.starting))?;
+    let band = data.band_rad_s();
+    let (mut poles, mut kinds) = canonical(&starting_poles(free, band, settings.starting))?;
     let mut history = Vec::new();
     let mut converged = free == 0;
     let mut iterations = 0;
@@ -683,7 +683,7 @@ pub fn fit(data: &FitData, settings: &FitSettings) -> Result<FitResult, ModelErr
             }
         }
         let (next, next_kinds) = canonical(&next)?;
-        let moved = pole_move(&poles, &next);
+        let moved = pole_move(&poles, &next, band.0);
         poles = next;
         kinds = next_kinds;
         let (residues, d, e) = problem.residues(&poles, &kinds)?;
@@ -724,15 +724,13 @@ fn order_key(p: Complex64) -> (u8, f64, f64, f64) {
 }
 
 /// The largest relative move between two canonical pole sets (infinite if their structure differs).
-fn pole_move(old: &[Complex64], new: &[Complex64]) -> f64 {
+/// A pole smaller than the lowest data frequency `floor_rad_s` moves relative to that frequency:
+/// below it the data cannot tell it from s = 0.
+fn pole_move(old: &[Complex64], new: &[Complex64], floor_rad_s: f64) -> f64 {
     if old.len() != new.len() {
         return f64::INFINITY;
     }
-    let scale = new
-        .iter()
-        .map(|p| p.norm())
-        .fold(0.0_f64, f64::max)
-        .max(1e-300);
+    let scale = floor_rad_s.max(1e-300);
     let mut used = vec![false; new.len()];
     let mut worst = 0.0_f64;
     for p in old {
@@ -749,7 +747,7 @@ fn pole_move(old: &[Complex64], new: &[Complex64]) -> f64 {
             return f64::INFINITY;
         }
         used[best.1] = true;
-        let denom = p.norm().max(1e-9 * scale);
+        let denom = p.norm().max(scale);
         worst = worst.max(best.0 / denom);
     }
     worst
