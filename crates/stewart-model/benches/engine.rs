@@ -1,6 +1,7 @@
 //! criterion benchmarks: simulation (1e4, 1e5, 1e6 steps), modal analysis, FRF (1e3, 1e5 frequencies),
-//! a 1000-point k4 sweep, and what the app recomputes on each slider move.
-#![allow(clippy::unwrap_used, missing_docs)]
+//! a 1000-point k4 sweep, what the app recomputes on each slider move, and the identification
+//! pipeline (chirp test, Welch H1, vector fit).
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};
 use stewart_model::frf::{FrequencyGrid, FrequencyResponse};
@@ -123,5 +124,33 @@ fn slider_move(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, simulation, modal, frf, sweep, slider_move);
+fn sysid(c: &mut Criterion) {
+    use stewart_model::chirp::ChirpTest;
+    use stewart_model::motor::TransferFunction;
+    use stewart_model::vectfit::{FitData, FitSettings, fit};
+    use stewart_model::welch::{WelchSettings, estimate_h1};
+    let plant = TransferFunction::table_iii();
+    let f: Vec<f64> = (0..400)
+        .map(|i| 10f64.powf(-2.0 + 5.0 * f64::from(i) / 399.0))
+        .collect();
+    let data = FitData {
+        response: plant.frequency_response(&f),
+        frequency_hz: f,
+    };
+    let mut g = c.benchmark_group("sysid");
+    g.sample_size(10);
+    g.bench_function("vector_fit_table_iii_400_samples_4_poles", |b| {
+        b.iter(|| fit(black_box(&data), &FitSettings::default()))
+    });
+    let records = ChirpTest::default().run(&plant).expect("chirp");
+    g.bench_function("chirp_test_240k_samples", |b| {
+        b.iter(|| ChirpTest::default().run(black_box(&plant)))
+    });
+    g.bench_function("welch_h1_240k_samples", |b| {
+        b.iter(|| estimate_h1(black_box(&records), &WelchSettings::default()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, simulation, modal, frf, sweep, slider_move, sysid);
 criterion_main!(benches);

@@ -3,7 +3,10 @@
 //! `|S_uy|^2 / (S_uu S_yy)`; frequency response data read from CSV; selecting samples for a fit.
 
 use num_complex::Complex64;
-use rustfft::FftPlanner;
+use std::sync::Arc;
+
+use rustfft::algorithm::{BluesteinsAlgorithm, Radix4};
+use rustfft::{Fft, FftDirection};
 use serde::{Deserialize, Serialize};
 
 use crate::chirp::{Records, read_numeric_rows};
@@ -113,6 +116,21 @@ fn detrend(x: &mut [f64], how: Detrend) {
     }
 }
 
+/// A forward FFT of any length: radix-4 for powers of two, else Bluestein's algorithm on a
+/// radix-4 inner transform. (Built directly rather than by rustfft's planner, which links every
+/// algorithm and would add about 100 kB to the browser build.)
+fn plan_fft(len: usize) -> Arc<dyn Fft<f64>> {
+    if len.is_power_of_two() {
+        Arc::new(Radix4::new(len, FftDirection::Forward))
+    } else {
+        let inner = (2 * len - 1).next_power_of_two();
+        Arc::new(BluesteinsAlgorithm::new(
+            len,
+            Arc::new(Radix4::new(inner, FftDirection::Forward)),
+        ))
+    }
+}
+
 /// The H1 estimate of the records' frequency response.
 pub fn estimate_h1(records: &Records, settings: &WelchSettings) -> Result<FrfEstimate, ModelError> {
     let dt = records.validate()?;
@@ -166,7 +184,7 @@ pub fn estimate_h1(records: &Records, settings: &WelchSettings) -> Result<FrfEst
             .collect(),
     };
     let window_power: f64 = window.iter().map(|w| w * w).sum();
-    let fft = FftPlanner::<f64>::new().plan_fft_forward(len);
+    let fft = plan_fft(len);
     let bins = len / 2 + 1;
     let mut suu = vec![0.0; bins];
     let mut syy = vec![0.0; bins];

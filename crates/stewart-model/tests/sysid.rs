@@ -600,9 +600,16 @@ fn h1_of_a_known_filter_matches_its_closed_form_and_coherence_follows_the_noise(
 
 #[test]
 fn the_fft_path_equals_a_direct_dft_of_the_windowed_detrended_segments() -> R {
+    // A power of two (radix 4) and a length that is not (Bluestein).
+    for len in [32, 30] {
+        fft_matches_dft(len)?;
+    }
+    Ok(())
+}
+
+fn fft_matches_dft(len: usize) -> R {
     let fs = 100.0;
-    let n = 96;
-    let len = 32;
+    let n = 3 * len;
     let rec = Records {
         time_s: (0..n).map(|k| k as f64 / fs).collect(),
         input: (0..n)

@@ -237,5 +237,11 @@ fn bench(quick: bool) -> Result<(), String> {
         Command::new("bash")
             .current_dir(root())
             .arg("scripts/bench_python.sh"),
+    )?;
+    run(
+        "compare the vector fit with scikit-rf's VectorFitting",
+        Command::new("bash")
+            .current_dir(root())
+            .arg("scripts/vf_compare.sh"),
     )
 }
