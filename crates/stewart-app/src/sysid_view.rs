@@ -16,6 +16,9 @@ use web_time::Instant;
 
 use crate::app::StewartApp;
 
+/// The most chirp samples the view simulates (duration x rate).
+pub const BROWSER_MAX_SAMPLES: f64 = 1_000_000.0;
+
 /// Where the data came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Source {
@@ -328,18 +331,37 @@ fn finish(outcome: &mut Outcome, settings: &SysidSettings) {
 }
 
 impl SysidPanel {
-    /// Runs the simulated chirp test and everything after it.
-    pub fn run_simulated(&mut self, settings: &SysidSettings) {
+    /// Runs the simulated chirp test and everything after it. On an error the previous run is
+    /// kept (if there is one) and the error returned.
+    pub fn run_simulated(&mut self, settings: &SysidSettings) -> Result<(), String> {
+        let result = Self::simulate(settings);
+        match result {
+            Ok(outcome) => {
+                self.outcome = Some(Ok(outcome));
+                self.scan = None;
+                Ok(())
+            }
+            Err(e) => {
+                if self.outcome.is_none() {
+                    self.outcome = Some(Err(e.clone()));
+                }
+                Err(e)
+            }
+        }
+    }
+
+    fn simulate(settings: &SysidSettings) -> Result<Outcome, String> {
+        let samples = settings.chirp.duration_s * settings.chirp.sample_rate_hz;
+        if samples.is_nan() || samples > BROWSER_MAX_SAMPLES {
+            return Err(format!(
+                "duration x rate = {samples:.0} samples is more than the {BROWSER_MAX_SAMPLES:.0} this view runs (the page would stall); shorten the test or lower the rate, or use `stewart chirp` for longer tests"
+            ));
+        }
         let plant = TransferFunction::table_iii();
         let start = Instant::now();
-        self.scan = None;
-        self.outcome = Some(match settings.chirp.run(&plant) {
-            Ok(records) => {
-                let ms = start.elapsed().as_secs_f64() * 1e3;
-                from_records(records, Source::Simulated, Some(plant), settings, ms)
-            }
-            Err(e) => Err(e.to_string()),
-        });
+        let records = settings.chirp.run(&plant).map_err(|e| e.to_string())?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        from_records(records, Source::Simulated, Some(plant), settings, ms)
     }
 
     /// Fits again with the current settings (same data).
@@ -349,14 +371,15 @@ impl SysidPanel {
         }
     }
 
-    /// Re-estimates (new Welch settings) and fits.
-    pub fn reestimate(&mut self, settings: &SysidSettings) {
+    /// Re-estimates (new Welch settings) and fits; on an error the previous run is kept.
+    pub fn reestimate(&mut self, settings: &SysidSettings) -> Result<(), String> {
         if let Some(Ok(o)) = &self.outcome
             && let Some(records) = o.records.clone()
         {
             let (source, truth, ms) = (o.source, o.truth.clone(), o.simulate_ms);
-            self.outcome = Some(from_records(records, source, truth, settings, ms));
+            self.outcome = Some(Ok(from_records(records, source, truth, settings, ms)?));
         }
+        Ok(())
     }
 
     /// Loads pasted or dropped CSV: records (`t,input,output`) or response data. On error the
@@ -624,9 +647,14 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
     let (rerun, reestimate, refit) = settings_ui(app, ui);
     let settings = app.persisted.sysid.clone();
     if rerun || app.sysid.outcome.is_none() {
-        app.sysid.run_simulated(&settings);
-    } else if reestimate {
-        app.sysid.reestimate(&settings);
+        if let Err(e) = app.sysid.run_simulated(&settings)
+            && rerun
+        {
+            app.notices.push(format!("The chirp test did not run: {e}"));
+        }
+    } else if reestimate && let Err(e) = app.sysid.reestimate(&settings) {
+        app.notices
+            .push(format!("The estimate was not redone: {e}"));
     } else if refit {
         app.sysid.refit(&settings);
     }

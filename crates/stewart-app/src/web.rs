@@ -110,11 +110,7 @@ impl WebHandle {
     pub fn sysid_run(&self) -> Option<String> {
         let mut app = self.runner.app_mut::<StewartApp>()?;
         let settings = app.persisted.sysid.clone();
-        app.sysid.run_simulated(&settings);
-        match &app.sysid.outcome {
-            Some(Err(e)) => Some(e.clone()),
-            _ => None,
-        }
+        app.sysid.run_simulated(&settings).err()
     }
 
     /// The motor view's poles, zeros and right-half-plane zeros (Table III), as JSON.

@@ -169,6 +169,19 @@ fn a_broken_csv_keeps_the_run_and_names_its_line_and_response_data_are_fitted() 
         .unwrap()
         .source;
     assert_eq!(src, Source::Simulated);
+    // A test too long for the page is refused with a sentence; the run shown stays.
+    let mut long = h.state().persisted.sysid.clone();
+    long.chirp.duration_s = 600.0;
+    long.chirp.sample_rate_hz = 20_000.0;
+    let e = h.state_mut().sysid.run_simulated(&long).unwrap_err();
+    assert!(e.contains("samples"), "{e}");
+    assert!(h.state().sysid.outcome.as_ref().unwrap().is_ok());
+    // So is an aliasing chirp (f1 above half the rate), with the model's message.
+    let mut alias = h.state().persisted.sysid.clone();
+    alias.chirp.f1_hz = 1500.0;
+    let e = h.state_mut().sysid.run_simulated(&alias).unwrap_err();
+    assert!(e.contains("f1_hz"), "{e}");
+    assert!(h.state().sysid.outcome.as_ref().unwrap().is_ok());
     // Table III sampled directly, as frequency_hz,re,im: fitted to the printed poles.
     let mut csv = String::from("frequency_hz,re,im\n");
     for i in 0..300 {

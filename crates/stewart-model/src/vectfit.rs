@@ -20,6 +20,8 @@ use crate::motor::TransferFunction;
 pub const MAX_POLES: usize = 60;
 /// The largest number of frequency samples accepted.
 pub const MAX_SAMPLES: usize = 200_000;
+/// The largest least-squares matrix built (entries; 128 MB of f64).
+pub const MAX_MATRIX_ELEMENTS: usize = 16_000_000;
 
 /// How each frequency sample is weighted in the least-squares problems.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -202,6 +204,15 @@ impl FitData {
         let unknowns = settings.poles
             + usize::from(settings.fit_constant)
             + usize::from(settings.fit_proportional);
+        // The pole-identification matrix has 2 n rows and about 2 unknowns columns.
+        let elements = 2 * n * (2 * unknowns + 2);
+        if elements > MAX_MATRIX_ELEMENTS {
+            return Err(ModelError::TooLarge {
+                what: "samples x poles (least-squares matrix entries)".to_owned(),
+                requested: elements.to_string(),
+                limit: format!("{MAX_MATRIX_ELEMENTS}; thin the samples or lower the order"),
+            });
+        }
         // Each complex sample gives two real equations (one if it is at 0 Hz).
         if 2 * n < unknowns + 1 {
             return Err(ModelError::OutOfRange {
