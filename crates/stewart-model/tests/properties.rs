@@ -84,6 +84,34 @@ proptest! {
         let _ = Scenario::from_json(&s);
         let _ = InputSignal::parse_spec(&s);
         let _ = InputSignal::from_csv(&s);
+        let _ = stewart_model::chirp::Records::from_csv(&s);
+        let _ = stewart_model::welch::frequency_data_from_csv(&s);
+    }
+
+    /// Vector fitting on arbitrary finite samples and settings returns a result or an error.
+    #[test]
+    fn vector_fitting_never_panics_on_random_samples(
+        samples in proptest::collection::vec((0.0f64..1e4, -1e6f64..1e6, -1e6f64..1e6), 0..40),
+        poles in 0usize..12,
+        prescribed in proptest::bool::ANY,
+        uniform in proptest::bool::ANY,
+    ) {
+        use stewart_model::vectfit::{FitData, FitSettings, OriginPole, Weighting, fit};
+        let data = FitData {
+            frequency_hz: samples.iter().map(|s| s.0).collect(),
+            response: samples.iter().map(|s| num_complex::Complex64::new(s.1, s.2)).collect(),
+        };
+        let settings = FitSettings {
+            poles,
+            origin: if prescribed { OriginPole::Prescribed } else { OriginPole::Fitted },
+            weighting: if uniform { Weighting::Uniform } else { Weighting::Relative },
+            max_iterations: 20,
+            ..FitSettings::default()
+        };
+        if let Ok(r) = fit(&data, &settings) {
+            prop_assert_eq!(r.model.poles.len(), poles);
+            prop_assert!(r.model.poles.iter().all(|p| p.re <= 0.0));
+        }
     }
 }
 
