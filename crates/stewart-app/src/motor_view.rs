@@ -39,21 +39,7 @@ impl MotorData {
             })
             .collect();
         let h = tf.frequency_response(&f);
-        let mut phase_deg = Vec::with_capacity(n);
-        let mut last = 0.0_f64;
-        for (i, v) in h.iter().enumerate() {
-            let mut p = v.arg().to_degrees();
-            if i > 0 {
-                while p - last > 180.0 {
-                    p -= 360.0;
-                }
-                while p - last < -180.0 {
-                    p += 360.0;
-                }
-            }
-            phase_deg.push(p);
-            last = p;
-        }
+        let bode = stewart_model::frf::bode_of(&h);
         let dt = 4e-4;
         let steps = 25_000;
         let ss = tf.state_space().map_err(|e| e.to_string())?;
@@ -79,8 +65,8 @@ impl MotorData {
         Ok(Self {
             report,
             log_f: f.iter().map(|v| v.log10()).collect(),
-            magnitude: h.iter().map(|v| v.norm()).collect(),
-            phase_deg,
+            magnitude: bode.magnitude,
+            phase_deg: bode.phase_deg,
             step: pick(&y),
             step_velocity: pick(&v),
         })

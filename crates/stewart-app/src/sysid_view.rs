@@ -115,22 +115,7 @@ fn envelope(t: &[f64], y: &[f64], buckets: usize) -> Vec<[f64; 2]> {
 }
 
 fn unwrap_deg(h: &[Complex64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(h.len());
-    let mut last = 0.0_f64;
-    for (i, v) in h.iter().enumerate() {
-        let mut p = v.arg().to_degrees();
-        if i > 0 {
-            while p - last > 180.0 {
-                p -= 360.0;
-            }
-            while p - last < -180.0 {
-                p += 360.0;
-            }
-        }
-        out.push(p);
-        last = p;
-    }
-    out
+    stewart_model::frf::bode_of(h).phase_deg
 }
 
 fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -385,18 +370,7 @@ impl SysidPanel {
     /// Loads pasted or dropped CSV: records (`t,input,output`) or response data. On error the
     /// current outcome is kept and the error returned.
     pub fn load_text(&mut self, text: &str, settings: &SysidSettings) -> Result<String, String> {
-        let first = text
-            .lines()
-            .map(str::trim)
-            .find(|l| !l.is_empty() && !l.starts_with('#'))
-            .unwrap_or("");
-        let head = first
-            .split(',')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .to_ascii_lowercase();
-        if head == "t" || head.starts_with("time") {
+        if stewart_model::chirp::is_records_csv(text) {
             let records = Records::from_csv(text).map_err(|e| e.to_string())?;
             let n = records.time_s.len();
             let outcome = from_records(records, Source::Records, None, settings, 0.0)?;

@@ -789,19 +789,7 @@ fn fit_input(
     min_coherence: f64,
     welch: &WelchArgs,
 ) -> Result<(FitData, Weighting, &'static str), CliError> {
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .unwrap_or("");
-    let head = first
-        .split(',')
-        .next()
-        .unwrap_or("")
-        .trim()
-        .to_ascii_lowercase();
-    let is_records = head == "t" || head.starts_with("time");
-    if is_records {
+    if stewart_model::chirp::is_records_csv(text) {
         let records = Records::from_csv(text)?;
         let est = estimate_h1(&records, &welch.settings())?;
         let fs = 1.0 / (records.time_s[1] - records.time_s[0]);

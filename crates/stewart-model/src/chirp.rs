@@ -259,6 +259,23 @@ impl Records {
     }
 }
 
+/// Whether a CSV text holds records: its first line (not a comment) starts with a `t` or `time...`
+/// column. Anything else is read as frequency response data.
+pub fn is_records_csv(text: &str) -> bool {
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .unwrap_or("");
+    let head = first
+        .split(',')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    head == "t" || head.starts_with("time")
+}
+
 /// Numeric CSV rows and the header line's names, if there was one.
 pub(crate) struct NumericRows {
     pub header: Option<Vec<String>>,
