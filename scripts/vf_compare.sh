@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 venv=target/vf-venv
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
-  "$venv/bin/pip" install -q numpy scikit-rf
+  "$venv/bin/pip" install -q numpy scikit-rf==2.2.0
 fi
 skrf_only=0
 for a in "$@"; do [ "$a" = "--skrf-only" ] && skrf_only=1; done

@@ -370,7 +370,7 @@ impl SysidPanel {
     /// Loads pasted or dropped CSV: records (`t,input,output`) or response data. On error the
     /// current outcome is kept and the error returned.
     pub fn load_text(&mut self, text: &str, settings: &SysidSettings) -> Result<String, String> {
-        if stewart_model::chirp::is_records_csv(text) {
+        if stewart_model::chirp::csv_kind(text) == stewart_model::chirp::CsvKind::Records {
             let records = Records::from_csv(text).map_err(|e| e.to_string())?;
             let n = records.time_s.len();
             let outcome = from_records(records, Source::Records, None, settings, 0.0)?;
@@ -579,7 +579,7 @@ fn settings_ui(app: &mut StewartApp, ui: &mut egui::Ui) -> (bool, bool, bool) {
             refit = true;
         }
         let mut auto_band = s.selection.is_none();
-        if ui.checkbox(&mut auto_band, "automatic band").on_hover_text("simulated: 5 f0 to 0.9 f1, coherence at least 0.9").changed() {
+        if ui.checkbox(&mut auto_band, "automatic band").on_hover_text("simulated: 5 f0 to 0.75 f1, coherence at least 0.9").changed() {
             s.selection = if auto_band {
                 None
             } else {

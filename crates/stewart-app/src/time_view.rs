@@ -539,12 +539,7 @@ fn default_input(kind: &str, current: &InputSignal) -> InputSignal {
 /// Loads a dropped or pasted text: a scenario JSON or a `t,Fa` CSV force history.
 pub fn load_text(app: &mut StewartApp, what: &str, text: &str) {
     let trimmed = text.trim_start();
-    let header = trimmed
-        .lines()
-        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if header.starts_with("frequency") || header.contains("output") {
+    if stewart_model::chirp::csv_kind(text) != stewart_model::chirp::CsvKind::Other {
         // Records or response data for system identification.
         let settings = app.persisted.sysid.clone();
         match app.sysid.load_text(text, &settings) {

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde_json::json;
-use stewart_model::chirp::{ChirpTest, Records};
+use stewart_model::chirp::{ChirpTest, CsvKind, Records};
 use stewart_model::derivation::Derivation;
 use stewart_model::frf::{FrequencyGrid, FrequencyResponse};
 use stewart_model::input::ChirpSweep;
@@ -173,6 +173,10 @@ enum Command {
         /// The CSV file.
         #[arg(long, value_name = "FILE.csv")]
         input: PathBuf,
+        /// What the file holds: auto (by its header: `t,input,output` is records, `frequency_hz,...`
+        /// response data; a file without a header is read as response data), records or response.
+        #[arg(long = "input-kind", value_enum, default_value = "auto")]
+        input_kind: InputKind,
         /// Number of poles in all (conjugates and a prescribed origin pole included).
         #[arg(long, value_name = "N")]
         poles: usize,
@@ -297,6 +301,13 @@ struct WelchArgs {
     /// none, mean or linear.
     #[arg(long, value_enum, default_value = "linear")]
     detrend: DetrendArg,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum InputKind {
+    Auto,
+    Records,
+    Response,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -695,6 +706,10 @@ fn run(command: Command) -> Result<(), CliError> {
             let mut text = String::from("frequency_hz,re,im,coherence\n");
             for k in 0..est.frequency_hz.len() {
                 let h = est.h1[k];
+                // Bins without input power have no estimate: left out, so `fit` can read the file.
+                if !(h.re.is_finite() && h.im.is_finite() && est.coherence[k].is_finite()) {
+                    continue;
+                }
                 text.push_str(&format!(
                     "{},{},{},{}\n",
                     est.frequency_hz[k], h.re, h.im, est.coherence[k]
@@ -704,6 +719,7 @@ fn run(command: Command) -> Result<(), CliError> {
         }
         Command::Fit {
             input,
+            input_kind,
             poles,
             weight,
             origin_pole,
@@ -742,10 +758,12 @@ fn run(command: Command) -> Result<(), CliError> {
             let text = read_file(&input)?;
             let in_file = |e: ModelError| CliError::Io(format!("{}: {e}", input.display()));
             let band = (f_min.unwrap_or(0.0), f_max.unwrap_or(f64::INFINITY));
-            let (data, weighting, kind) = fit_input(&text, weight, band, min_coherence, &welch)
-                .map_err(|e| match e {
-                    CliError::Model(m) => in_file(m),
-                    other => other,
+            let (data, weighting, kind) =
+                fit_input(&text, input_kind, weight, band, min_coherence, &welch).map_err(|e| {
+                    match e {
+                        CliError::Model(m) => in_file(m),
+                        other => other,
+                    }
                 })?;
             let settings = FitSettings {
                 weighting,
@@ -784,12 +802,18 @@ fn write_text(text: &str, output: Option<&Path>) -> Result<(), CliError> {
 /// Reads the fit's input: response data, or records (told apart by a `t`/`time` first header).
 fn fit_input(
     text: &str,
+    kind: InputKind,
     weight: Option<WeightArg>,
     band: (f64, f64),
     min_coherence: f64,
     welch: &WelchArgs,
 ) -> Result<(FitData, Weighting, &'static str), CliError> {
-    if stewart_model::chirp::is_records_csv(text) {
+    let records = match kind {
+        InputKind::Records => true,
+        InputKind::Response => false,
+        InputKind::Auto => stewart_model::chirp::csv_kind(text) == CsvKind::Records,
+    };
+    if records {
         let records = Records::from_csv(text)?;
         let est = estimate_h1(&records, &welch.settings())?;
         let fs = 1.0 / (records.time_s[1] - records.time_s[0]);
@@ -799,7 +823,7 @@ fn fit_input(
             f_min_hz: band.0.max(lowest),
             f_max_hz: band.1,
             min_coherence,
-            max_points: 400,
+            max_points: Selection::default().max_points,
         })?;
         let weighting = match weight.unwrap_or(WeightArg::Coherence) {
             WeightArg::Coherence => Weighting::User(coherence_weights(&data, &est)),
@@ -862,30 +886,16 @@ fn fit_input(
     Ok((data, weighting, "response"))
 }
 
-/// The fourth column `weight` of a response CSV.
+/// The fourth column `weight` of a response CSV, one per data row.
 fn user_weights(text: &str, rows: usize) -> Result<Vec<f64>, CliError> {
-    let mut out = Vec::with_capacity(rows);
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if stewart_model::input::parse_number(fields[0]).is_none() {
-            continue; // header
-        }
-        let w = fields
-            .get(3)
-            .and_then(|f| stewart_model::input::parse_number(f))
-            .ok_or_else(|| {
-                CliError::Io(format!(
-                    "CSV line {}: --weight user needs a fourth column `weight` with a number",
-                    n + 1
-                ))
-            })?;
-        out.push(w);
+    let w = stewart_model::welch::column_of_csv(text, 3, "frequency_hz,re,im,weight")?;
+    if w.len() != rows {
+        return Err(CliError::Io(format!(
+            "--weight user: {} weights for {rows} data rows",
+            w.len()
+        )));
     }
-    Ok(out)
+    Ok(w)
 }
 
 fn fit_report(

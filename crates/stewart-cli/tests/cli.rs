@@ -438,3 +438,86 @@ fn fit_refuses_bad_input_with_one_line_and_status_2() {
         assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
     }
 }
+
+#[test]
+fn estimate_output_feeds_fit_and_user_weights_and_headerless_records_work() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-est-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("rec.csv").to_string_lossy().into_owned();
+    let est = dir.join("est.csv").to_string_lossy().into_owned();
+    let (code, _, err) = stewart(&["chirp", "--output", &rec]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = stewart(&["estimate", "--input", &rec, "--output", &est]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&est).unwrap();
+    assert!(text.starts_with("frequency_hz,re,im,coherence\n"));
+    assert!(!text.contains("NaN"));
+    // The estimate, fitted in the chirp's band: close to Table III.
+    let v = json(&[
+        "fit",
+        "--input",
+        &est,
+        "--poles",
+        "4",
+        "--origin-pole",
+        "prescribed",
+        "--f-min",
+        "0.25",
+        "--f-max",
+        "180",
+        "--json",
+    ]);
+    let mut truth = cubic_roots(B[2], B[1], B[0]);
+    truth.push((0.0, 0.0));
+    let err = worst_error(&truth, &poles_of(&v));
+    assert!(err < 0.05, "estimate -> fit pole error {err}");
+    // Headerless records are response data unless told otherwise.
+    let full = std::fs::read_to_string(&rec).unwrap();
+    let body = &full[full.find('\n').unwrap() + 1..];
+    let bare = temp_file("bare.csv", body);
+    let v = json(&[
+        "fit",
+        "--input",
+        &bare,
+        "--input-kind",
+        "records",
+        "--poles",
+        "4",
+        "--origin-pole",
+        "prescribed",
+        "--json",
+    ]);
+    assert_eq!(v["input"], "records");
+    // User weights: a fourth column; zero weight hides corrupted rows.
+    let mut weighted = String::from("frequency_hz,re,im,weight\n");
+    for (i, line) in table_iii_csv(200, false).lines().skip(1).enumerate() {
+        let mut f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let w = if i % 17 == 5 {
+            f[1] *= -4.0;
+            0.0
+        } else {
+            1.0 / f[1].hypot(f[2])
+        };
+        weighted.push_str(&format!("{},{},{},{w}\n", f[0], f[1], f[2]));
+    }
+    let path = temp_file("weighted.csv", &weighted);
+    let v = json(&[
+        "fit", "--input", &path, "--poles", "4", "--weight", "user", "--json",
+    ]);
+    let err = worst_error(&truth, &poles_of(&v));
+    assert!(err < 1e-8, "user weights: pole error {err:e}");
+    let (code, _, err) = stewart(&[
+        "fit",
+        "--input",
+        &temp_file("t3only.csv", &table_iii_csv(20, false)),
+        "--poles",
+        "2",
+        "--weight",
+        "user",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("CSV line 2") && err.contains("4 columns"),
+        "{err}"
+    );
+}

@@ -259,21 +259,36 @@ impl Records {
     }
 }
 
-/// Whether a CSV text holds records: its first line (not a comment) starts with a `t` or `time...`
-/// column. Anything else is read as frequency response data.
-pub fn is_records_csv(text: &str) -> bool {
+/// What a CSV text holds, told by its header line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CsvKind {
+    /// `t,input,output` (first column `t` or `time...`, at least three columns).
+    Records,
+    /// Frequency response data (first column `f...`, e.g. `frequency_hz`).
+    Response,
+    /// No header, or another one (such as a `t,Fa` force history).
+    Other,
+}
+
+/// Tells records from response data by the first line that is not blank or a `#` comment.
+pub fn csv_kind(text: &str) -> CsvKind {
     let first = text
         .lines()
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with('#'))
         .unwrap_or("");
-    let head = first
+    let fields: Vec<String> = first
         .split(',')
-        .next()
-        .unwrap_or("")
-        .trim()
-        .to_ascii_lowercase();
-    head == "t" || head.starts_with("time")
+        .map(|f| f.trim().trim_matches('"').to_ascii_lowercase())
+        .collect();
+    let head = fields.first().map_or("", String::as_str);
+    if (head == "t" || head.starts_with("time")) && fields.len() >= 3 {
+        CsvKind::Records
+    } else if head.starts_with('f') {
+        CsvKind::Response
+    } else {
+        CsvKind::Other
+    }
 }
 
 /// Numeric CSV rows and the header line's names, if there was one.

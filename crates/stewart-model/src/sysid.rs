@@ -30,7 +30,7 @@ pub struct SysidSettings {
     pub chirp: ChirpTest,
     /// Welch averaging.
     pub welch: WelchSettings,
-    /// Band and coherence threshold; the band defaults to [5 f0, 0.9 f1] of the chirp.
+    /// Band and coherence threshold; the band defaults to [5 f0, 0.75 f1] of the chirp.
     pub selection: Option<Selection>,
     /// Weighting of the estimate's samples.
     pub weighting: EstimateWeighting,
@@ -55,11 +55,11 @@ impl Default for SysidSettings {
 }
 
 /// The default selection for a chirp: from 5 f0 (below it the estimate is biased by the
-/// segments' resolution) to 0.9 f1 (the chirp's last instants fall on a segment's edge).
+/// segments' resolution) to 0.75 f1 (the chirp's last seconds fall on the last segment's taper).
 pub fn default_selection(chirp: &ChirpTest) -> Selection {
     Selection {
         f_min_hz: 5.0 * chirp.f0_hz,
-        f_max_hz: 0.9 * chirp.f1_hz,
+        f_max_hz: 0.75 * chirp.f1_hz,
         ..Selection::default()
     }
 }

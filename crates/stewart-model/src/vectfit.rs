@@ -220,7 +220,7 @@ impl FitData {
                 value: n.to_string(),
                 allowed: format!(
                     "at least {} samples for {} poles (the fit has {} real unknowns)",
-                    unknowns.div_ceil(2).max(1) + 1,
+                    (unknowns + 1).div_ceil(2),
                     settings.poles,
                     unknowns
                 ),
@@ -452,7 +452,9 @@ fn least_squares(mut a: DMatrix<f64>, mut b: DVector<f64>) -> Result<DVector<f64
     } else {
         (a, b)
     };
-    let svd = r.svd(true, true);
+    let svd = nalgebra::SVD::try_new(r, true, true, f64::EPSILON, 10_000).ok_or_else(|| {
+        ModelError::Numerical("the least-squares SVD did not converge".to_owned())
+    })?;
     let max_sv = svd.singular_values.iter().copied().fold(0.0_f64, f64::max);
     let mut x = svd
         .solve(&qtb, max_sv * 1e-15)

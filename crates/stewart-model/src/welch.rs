@@ -13,6 +13,9 @@ use crate::chirp::{Records, read_numeric_rows};
 use crate::error::ModelError;
 use crate::vectfit::FitData;
 
+/// The longest Welch segment [samples] (FFT buffers stay below about 200 MB).
+pub const MAX_SEGMENT_LEN: usize = 1 << 22;
+
 /// The window applied to each segment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -151,12 +154,15 @@ pub fn estimate_h1(records: &Records, settings: &WelchSettings) -> Result<FrfEst
     } else {
         settings.segment_len
     };
-    if len < 16 || len > n {
+    if len < 16 || len > n || len > MAX_SEGMENT_LEN {
         #[allow(clippy::cast_precision_loss)]
         return Err(ModelError::out_of_range(
             "segment_len",
             len as f64,
-            format!("a whole number of samples from 16 to the record's {n}"),
+            format!(
+                "a whole number of samples from 16 to the record's {} (at most {MAX_SEGMENT_LEN})",
+                n.min(MAX_SEGMENT_LEN)
+            ),
         ));
     }
     #[allow(
@@ -172,7 +178,9 @@ pub fn estimate_h1(records: &Records, settings: &WelchSettings) -> Result<FrfEst
         if segments == 1 {
             0
         } else {
-            (s * (n - len) + (segments - 1) / 2) / (segments - 1)
+            // In u64: on wasm32 the product can exceed usize.
+            let (s, span, m) = (s as u64, (n - len) as u64, (segments - 1) as u64);
+            usize::try_from((s * span + m / 2) / m).unwrap_or(0)
         }
     };
     #[allow(clippy::cast_precision_loss)]
@@ -267,7 +275,7 @@ impl Default for Selection {
             f_min_hz: 0.0,
             f_max_hz: f64::INFINITY,
             min_coherence: 0.9,
-            max_points: 400,
+            max_points: 800,
         }
     }
 }
@@ -333,16 +341,13 @@ pub fn coherence_weights(data: &FitData, estimate: &FrfEstimate) -> Vec<f64> {
         .collect()
 }
 
-/// Keeps samples (sorted by frequency, all above 0 Hz) so consecutive kept ones are at least
-/// 1/count of the band's decades apart: every sample where they are sparse, fewer where dense.
+/// Keeps at most `count` samples (sorted by frequency, all above 0 Hz), consecutive kept ones at
+/// least a gap apart in log frequency: every sample where they are sparse (low frequencies of a
+/// linear FFT grid), fewer where dense. The gap is the smallest that keeps the count (bisection),
+/// so the kept samples run to the top of the band.
 fn thin_log(samples: &[(f64, Complex64)], count: usize) -> Vec<(f64, Complex64)> {
-    let lo = samples[0].0.ln();
-    let hi = samples[samples.len() - 1].0.ln();
-    #[allow(clippy::cast_precision_loss)]
-    let mut gap = (hi - lo) / count as f64;
-    // Shrink the gap until the count is reached (sparse low frequencies keep every sample).
-    for _ in 0..40 {
-        let mut out = Vec::with_capacity(count);
+    let pick = |gap: f64| -> Vec<(f64, Complex64)> {
+        let mut out = Vec::new();
         let mut last = f64::NEG_INFINITY;
         for s in samples {
             let l = s.0.ln();
@@ -351,13 +356,28 @@ fn thin_log(samples: &[(f64, Complex64)], count: usize) -> Vec<(f64, Complex64)>
                 last = l;
             }
         }
-        if out.len() >= count || gap < 1e-12 {
-            out.truncate(count.max(1));
-            return out;
+        // Always end on the band's last sample.
+        if let (Some(end), Some(kept)) = (samples.last(), out.last().copied())
+            && kept.0 < end.0
+        {
+            if out.len() > 1 && end.0.ln() - kept.0.ln() < 0.5 * gap {
+                out.pop();
+            }
+            out.push(*end);
         }
-        gap *= 0.8;
+        out
+    };
+    let span = samples[samples.len() - 1].0.ln() - samples[0].0.ln();
+    let (mut lo, mut hi) = (0.0, span.max(0.0) + 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if pick(mid).len() > count {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
     }
-    samples.to_vec()
+    pick(hi)
 }
 
 /// The layout of a frequency response CSV.
@@ -439,6 +459,13 @@ pub fn frequency_data_from_csv(text: &str) -> Result<(FitData, FrdLayout), Model
         data.response.push(h);
     }
     Ok((data, layout))
+}
+
+/// One column (0-based) of a numeric CSV with at least `column + 1` columns, one value per data row
+/// (a header line and `#` comments allowed).
+pub fn column_of_csv(text: &str, column: usize, layout: &str) -> Result<Vec<f64>, ModelError> {
+    let rows = read_numeric_rows(text, column + 1, layout)?;
+    Ok(rows.rows.iter().map(|r| r[column]).collect())
 }
 
 /// Writes `frequency_hz,re,im` with a header.

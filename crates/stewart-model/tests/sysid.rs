@@ -150,7 +150,16 @@ fn table_iii_noiseless_with_every_pole_free_finds_the_integrator() -> R {
         "the near-zero pole is shown as the factor s"
     );
     for i in 0..4 {
-        assert!(rel(layout.a[i], TABLE_III_A[i]) < 1e-6, "a{i}");
+        assert!(
+            rel(layout.a[i], TABLE_III_A[i]) < 1e-8,
+            "a{i}: {}",
+            layout.a[i]
+        );
+        assert!(
+            rel(layout.b[i], TABLE_III_B[i]) < 1e-8,
+            "b{i}: {}",
+            layout.b[i]
+        );
     }
     Ok(())
 }
@@ -271,26 +280,47 @@ fn relative_weighting_fits_every_decade_where_uniform_weighting_fits_only_the_la
 }
 
 #[test]
-fn user_weights_equal_to_the_inverse_magnitude_give_the_relative_fit() -> R {
-    let data = table_iii_data(&log_space(0.01, 1000.0, 200));
-    let weights: Vec<f64> = data.response.iter().map(|h| 1.0 / h.norm()).collect();
-    let a = fit(
-        &data,
-        &FitSettings {
-            poles: 3,
-            weighting: Weighting::Relative,
-            ..FitSettings::default()
-        },
-    )?;
-    let b = fit(
-        &data,
-        &FitSettings {
-            poles: 3,
-            weighting: Weighting::User(weights),
-            ..FitSettings::default()
-        },
-    )?;
-    assert!(rel(b.rms_error, a.rms_error) < 1e-9);
+fn user_weights_favouring_a_band_lower_the_error_there() -> R {
+    // Three poles cannot fit Table III: ten times the weight below 1 Hz must buy a smaller error
+    // there than plain relative weighting gives, and a larger one elsewhere.
+    let data = table_iii_data(&log_space(0.01, 1000.0, 300));
+    let base: Vec<f64> = data.response.iter().map(|h| 1.0 / h.norm()).collect();
+    let favoured: Vec<f64> = base
+        .iter()
+        .zip(&data.frequency_hz)
+        .map(|(w, f)| if *f < 1.0 { 10.0 * w } else { *w })
+        .collect();
+    let band_errors = |w: Vec<f64>| -> Result<(f64, f64), Box<dyn std::error::Error>> {
+        let r = fit(
+            &data,
+            &FitSettings {
+                poles: 3,
+                weighting: Weighting::User(w),
+                ..FitSettings::default()
+            },
+        )?;
+        let fit = r.model.frequency_response(&data.frequency_hz);
+        let (mut low, mut high) = (0.0, 0.0);
+        for ((f, a), b) in data.frequency_hz.iter().zip(&fit).zip(&data.response) {
+            let e = (a - b).norm_sqr() / b.norm_sqr();
+            if *f < 1.0 {
+                low += e;
+            } else {
+                high += e;
+            }
+        }
+        Ok((low, high))
+    };
+    let (low_base, high_base) = band_errors(base)?;
+    let (low_fav, high_fav) = band_errors(favoured)?;
+    assert!(
+        low_fav < 0.5 * low_base,
+        "below 1 Hz: {low_fav} vs {low_base}"
+    );
+    assert!(
+        high_fav > high_base,
+        "above 1 Hz: {high_fav} vs {high_base}"
+    );
     Ok(())
 }
 
@@ -686,7 +716,7 @@ fn the_chirp_torque_stays_within_its_amplitude_and_rises_in_frequency() -> R {
     assert_eq!(rec.time_s.len(), 240_001);
     assert!(rec.input.iter().all(|u| u.abs() <= 10.0 + 1e-12));
     assert!(rec.input.iter().any(|u| u.abs() > 9.99));
-    // Zero crossings per second early and late: about 2 f (log chirp from 0.1 to 200 Hz).
+    // Zero crossings per second: about 2 f, with f = f0 (f1 / f0)^(t / T) computed here.
     let crossings = |a: usize, b: usize| {
         rec.input[a..b]
             .windows(2)
@@ -694,8 +724,16 @@ fn the_chirp_torque_stays_within_its_amplitude_and_rises_in_frequency() -> R {
             .count() as f64
             / ((b - a) as f64 / 2000.0)
     };
+    let f_at = |t: f64| 0.05 * (200.0f64 / 0.05).powf(t / 120.0);
+    // 40 to 50 s (about 1.6 Hz, some 33 crossings) and the last second (about 195 Hz).
+    let early = crossings(80_000, 100_000);
+    let f_early = 0.5 * (f_at(40.0) + f_at(50.0));
+    assert!(
+        rel(early, 2.0 * f_early) < 0.1,
+        "{early} crossings/s near {f_early} Hz"
+    );
     let late = crossings(238_000, 240_000);
-    let f_late = test.frequency_at_hz(119.5);
+    let f_late = f_at(119.5);
     assert!(
         rel(late, 2.0 * f_late) < 0.05,
         "{late} crossings/s at {f_late} Hz"
@@ -773,6 +811,29 @@ fn the_chain_chirp_estimate_fit_lands_near_the_table_iii_poles() -> R {
             err < tolerance,
             "noise {noise}, {origin:?}: pole error {err}"
         );
+    }
+    Ok(())
+}
+
+#[test]
+fn the_fit_samples_span_the_whole_band_and_keep_to_the_count() -> R {
+    let rec = ChirpTest::default().run(&TransferFunction::table_iii())?;
+    let est = estimate_h1(&rec, &WelchSettings::default())?;
+    for max_points in [50, 400, 1000] {
+        let data = est.select(&stewart_model::welch::Selection {
+            f_min_hz: 0.25,
+            f_max_hz: 180.0,
+            max_points,
+            ..Default::default()
+        })?;
+        let n = data.frequency_hz.len();
+        assert!(
+            n <= max_points && n >= max_points * 9 / 10,
+            "{n} of {max_points}"
+        );
+        let top = data.frequency_hz[n - 1];
+        assert!(top >= 0.95 * 180.0, "{max_points} points end at {top} Hz");
+        assert!(data.frequency_hz[0] <= 0.25 * 1.1);
     }
     Ok(())
 }
