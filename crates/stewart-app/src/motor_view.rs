@@ -202,7 +202,7 @@ fn motor_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
                 * 1.25;
             Plot::new("motor_pz")
                 .height(h / 2.0 - 4.0)
-                .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+                .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
                 .include_x(-extent)
                 .include_x(extent)
                 .include_y(-extent)

@@ -704,18 +704,25 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
     };
     summary_ui(app, &outcome, ui);
     let avail = ui.available_height();
-    let h = ((avail - 20.0) / 2.0).max(150.0);
-    let w = (ui.available_width() / 2.0 - 8.0).max(220.0);
-    ui.horizontal(|ui| {
-        ui.vertical(|ui| {
-            ui.set_width(w);
-            records_ui(&outcome, ui, h);
+    if ui.available_width() >= 820.0 {
+        // Two columns: records and coherence beside the Bode plots.
+        let h = ((avail - 20.0) / 2.0).max(150.0);
+        let w = ui.available_width() / 2.0 - 8.0;
+        ui.horizontal(|ui| {
+            ui.vertical(|ui| {
+                ui.set_width(w);
+                records_ui(&outcome, ui, h);
+            });
+            ui.vertical(|ui| {
+                ui.set_width(w);
+                frf_ui(&outcome, ui, h);
+            });
         });
-        ui.vertical(|ui| {
-            ui.set_width(w);
-            frf_ui(&outcome, ui, h);
-        });
-    });
+    } else {
+        // One column (the page scrolls): every plot keeps a readable height.
+        frf_ui(&outcome, ui, 300.0);
+        records_ui(&outcome, ui, 360.0);
+    }
     pole_table_ui(&outcome, ui);
     if let Some(scan) = &app.sysid.scan {
         Plot::new("sysid_scan")
@@ -908,7 +915,8 @@ fn pole_table_ui(o: &Outcome, ui: &mut egui::Ui) {
     egui::CollapsingHeader::new("Poles, residues and coefficients")
         .default_open(true)
         .show(ui, |ui| {
-            ui.horizontal_top(|ui| {
+            let top_wrapped = egui::Layout::left_to_right(egui::Align::Min).with_main_wrap(true);
+            ui.with_layout(top_wrapped, |ui| {
                 egui::Grid::new("sysid_poles").striped(true).show(ui, |ui| {
                     ui.strong("pole [rad/s]");
                     ui.strong("residue");
