@@ -305,12 +305,7 @@ impl StewartApp {
             self.results.analysis.as_ref(),
         ) {
             Ok(a) => {
-                let poles = a.modal.damped.map(|d| {
-                    [
-                        d.eigenvalue.re,
-                        d.eigenvalue.im / (2.0 * std::f64::consts::PI),
-                    ]
-                });
+                let poles = crate::whatif_view::pole_points(&a.modal.damped);
                 if self.pole_trail.back() != Some(&poles) {
                     self.pole_trail.push_back(poles);
                     if self.pole_trail.len() > 300 {

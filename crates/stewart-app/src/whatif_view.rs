@@ -329,15 +329,7 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 );
             }
             if let Some(d) = current {
-                let pts: Vec<[f64; 2]> = d
-                    .iter()
-                    .map(|m| {
-                        [
-                            m.eigenvalue.re,
-                            m.eigenvalue.im / (2.0 * std::f64::consts::PI),
-                        ]
-                    })
-                    .collect();
+                let pts: Vec<[f64; 2]> = pole_points(&d).to_vec();
                 plot_ui.points(
                     Points::new("poles now", PlotPoints::from(pts))
                         .radius(5.0)
@@ -345,15 +337,7 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 );
             }
             if let Some(d) = base {
-                let pts: Vec<[f64; 2]> = d
-                    .iter()
-                    .map(|m| {
-                        [
-                            m.eigenvalue.re,
-                            m.eigenvalue.im / (2.0 * std::f64::consts::PI),
-                        ]
-                    })
-                    .collect();
+                let pts: Vec<[f64; 2]> = pole_points(&d).to_vec();
                 plot_ui.points(
                     Points::new("A: poles", PlotPoints::from(pts))
                         .radius(5.0)
@@ -362,4 +346,14 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 );
             }
         });
+}
+
+/// The damped poles as pole-map points: (Re [1/s], Im / 2 pi [Hz]).
+pub fn pole_points(damped: &[stewart_model::modal::DampedMode; 3]) -> [[f64; 2]; 3] {
+    damped.map(|m| {
+        [
+            m.eigenvalue.re,
+            m.eigenvalue.im / (2.0 * std::f64::consts::PI),
+        ]
+    })
 }
