@@ -138,6 +138,40 @@ impl ChirpTest {
             * chirp_phase_rad(self.f0_hz, self.f1_hz, self.duration_s, self.sweep, t_s).sin()
     }
 
+    /// The torque at sub-steps j = 0, 1, 2, ... of length h [s], asked for in order: equal to
+    /// `torque_nm(j h)`, but the log chirp's exponential advances by one multiplication per
+    /// sub-step (recomputed exactly at every SUBSTEPS-th), which halves the chirp test's time.
+    pub fn torque_sequence(&self, h: f64) -> impl FnMut(usize) -> f64 + '_ {
+        let ratio = self.f1_hz / self.f0_hz;
+        let log = self.sweep == ChirpSweep::Logarithmic && (ratio - 1.0).abs() >= 1e-12;
+        let rate = if log {
+            ratio.ln() / self.duration_s
+        } else {
+            0.0
+        };
+        let scale = if log {
+            2.0 * std::f64::consts::PI * self.f0_hz / rate
+        } else {
+            0.0
+        };
+        let factor = (rate * h).exp();
+        let mut last: Option<usize> = None;
+        let mut growth = 1.0;
+        move |j: usize| {
+            #[allow(clippy::cast_precision_loss)]
+            let t = j as f64 * h;
+            if !log {
+                return self.torque_nm(t);
+            }
+            growth = match last {
+                Some(prev) if prev + 1 == j && !j.is_multiple_of(SUBSTEPS) => growth * factor,
+                _ => (rate * t).exp(),
+            };
+            last = Some(j);
+            self.amplitude_nm * (scale * (growth - 1.0)).sin()
+        }
+    }
+
     /// The instantaneous chirp frequency at time t [Hz].
     pub fn frequency_at_hz(&self, t_s: f64) -> f64 {
         match self.sweep {
@@ -163,12 +197,10 @@ impl ChirpTest {
         #[allow(clippy::cast_precision_loss)]
         let h = dt / SUBSTEPS as f64;
         #[allow(clippy::cast_precision_loss)]
-        let mut output = plant.state_space()?.simulate_oversampled(
-            |j| self.torque_nm(j as f64 * h),
-            n,
-            dt,
-            SUBSTEPS,
-        )?;
+        let mut output =
+            plant
+                .state_space()?
+                .simulate_oversampled(self.torque_sequence(h), n, dt, SUBSTEPS)?;
         if self.noise_std > 0.0 {
             let normal = Normal::new(0.0, self.noise_std).map_err(|e| {
                 ModelError::out_of_range("noise_std", self.noise_std, e.to_string())

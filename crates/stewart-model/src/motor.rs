@@ -222,10 +222,11 @@ impl StateSpace {
     /// Exact response to the input `u(t)` sampled `substeps` times per output interval `dt` and
     /// held linearly between those sub-samples, from a zero state: the output at each of the
     /// `samples` instants `k dt`. With many substeps this approaches the response to the
-    /// continuous input (the hold's error falls as `(pi f dt / substeps)^2 / 3`).
+    /// continuous input (the hold's error falls as `(pi f dt / substeps)^2 / 3`). The input is
+    /// asked for sub-steps 0, 1, 2, ... in order, once each.
     pub fn simulate_oversampled(
         &self,
-        input_at_substep: impl Fn(usize) -> f64,
+        mut input_at_substep: impl FnMut(usize) -> f64,
         samples: usize,
         dt_s: f64,
         substeps: usize,
@@ -262,8 +263,17 @@ impl StateSpace {
                 "the discretised motor model is not finite".to_owned(),
             ));
         }
-        let mut x = DVector::zeros(n);
-        let mut next = DVector::zeros(n);
+        // Flat row-major copies: the step loop runs millions of times for a chirp test, and
+        // plain slices are several times faster than dynamic-matrix calls at this size.
+        let phi_rows: Vec<f64> = (0..n)
+            .flat_map(|r| (0..n).map(move |c| (r, c)))
+            .map(|(r, c)| phi[(r, c)])
+            .collect();
+        let g0: Vec<f64> = g0.iter().copied().collect();
+        let g1: Vec<f64> = g1.iter().copied().collect();
+        let c_out: Vec<f64> = self.c.iter().copied().collect();
+        let mut x = vec![0.0; n];
+        let mut next = vec![0.0; n];
         let mut y = Vec::with_capacity(samples);
         let mut u_now = if samples > 0 {
             input_at_substep(0)
@@ -278,13 +288,17 @@ impl StateSpace {
                     "a finite number",
                 ));
             }
-            y.push(self.c.dot(&x) + self.d * u_now);
+            y.push(c_out.iter().zip(&x).map(|(c, v)| c * v).sum::<f64>() + self.d * u_now);
             if k + 1 < samples {
                 for j in 0..m {
                     let u_next = input_at_substep(k * m + j + 1);
-                    next.gemv(1.0, &phi, &x, 0.0);
-                    next.axpy(u_now, &g0, 1.0);
-                    next.axpy(u_next - u_now, &g1, 1.0);
+                    let du = u_next - u_now;
+                    for (r, out) in next.iter_mut().enumerate() {
+                        let row = &phi_rows[r * n..(r + 1) * n];
+                        *out = row.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>()
+                            + g0[r] * u_now
+                            + g1[r] * du;
+                    }
                     std::mem::swap(&mut x, &mut next);
                     u_now = u_next;
                 }

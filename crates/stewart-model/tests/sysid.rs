@@ -742,6 +742,34 @@ fn the_chirp_torque_stays_within_its_amplitude_and_rises_in_frequency() -> R {
 }
 
 #[test]
+fn the_sub_step_torque_sequence_equals_the_chirp_formula() {
+    for sweep in [ChirpSweep::Logarithmic, ChirpSweep::Linear] {
+        let test = ChirpTest {
+            sweep,
+            ..ChirpTest::default()
+        };
+        let h = 1.0 / 2000.0 / 16.0;
+        let mut seq = test.torque_sequence(h);
+        let mut worst = 0.0_f64;
+        for j in 0..240_001 * 16 {
+            let t = j as f64 * h;
+            // The formula written out here: 10 sin(phase(t)).
+            let phase = match sweep {
+                ChirpSweep::Logarithmic => {
+                    let k = (200.0f64 / 0.05).ln() / 120.0;
+                    2.0 * std::f64::consts::PI * 0.05 / k * ((k * t).exp() - 1.0)
+                }
+                ChirpSweep::Linear => {
+                    2.0 * std::f64::consts::PI * (0.05 * t + 0.5 * (200.0 - 0.05) * t * t / 120.0)
+                }
+            };
+            worst = worst.max((seq(j) - 10.0 * phase.sin()).abs());
+        }
+        assert!(worst < 1e-6, "{sweep:?}: torque off by {worst:e} N m");
+    }
+}
+
+#[test]
 fn the_chirp_noise_is_seeded_and_has_its_standard_deviation() -> R {
     let base = ChirpTest {
         duration_s: 5.0,
