@@ -91,7 +91,7 @@ fn motor_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
         app.motor = Some(MotorData::new());
     }
     let data = match &app.motor {
-        Some(Ok(d)) => d.clone(),
+        Some(Ok(d)) => d,
         Some(Err(e)) => {
             ui.colored_label(egui::Color32::from_rgb(220, 60, 60), e);
             return;

@@ -9,9 +9,9 @@ use stewart_model::input::ChirpSweep;
 use stewart_model::motor::{TABLE_III_A, TABLE_III_B, TransferFunction};
 use stewart_model::sysid::{EstimateWeighting, SysidSettings, default_selection};
 use stewart_model::vectfit::{
-    FitData, FitResult, FitSettings, OrderPoint, OriginPole, Weighting, fit, order_scan,
+    FitData, FitResult, FitSettings, OrderPoint, OriginPole, fit, order_scan,
 };
-use stewart_model::welch::{FrfEstimate, Selection, coherence_weights, estimate_h1};
+use stewart_model::welch::{FrfEstimate, Selection, estimate_h1};
 use web_time::Instant;
 
 use crate::app::StewartApp;
@@ -138,10 +138,10 @@ fn curve(f: &[f64], h: &[Complex64]) -> Vec<[f64; 3]> {
 
 impl Outcome {
     fn band(&self) -> (f64, f64) {
-        let f: Vec<f64> = match (&self.estimate, &self.response) {
-            (_, Some(d)) => d.frequency_hz.clone(),
-            (Some(e), None) => e.frequency_hz.clone(),
-            _ => vec![1.0, 10.0],
+        let f: &[f64] = match (&self.estimate, &self.response) {
+            (_, Some(d)) => &d.frequency_hz,
+            (Some(e), None) => &e.frequency_hz,
+            _ => &[1.0, 10.0],
         };
         let lo = f
             .iter()
@@ -166,7 +166,7 @@ fn selection_for(settings: &SysidSettings, source: Source, estimate: &FrfEstimat
     match source {
         Source::Simulated => default_selection(&settings.chirp),
         Source::Records | Source::Response => Selection {
-            f_min_hz: estimate.frequency_hz.get(4).copied().unwrap_or(0.0),
+            f_min_hz: estimate.lowest_resolved_hz(),
             ..Selection::default()
         },
     }
@@ -174,39 +174,22 @@ fn selection_for(settings: &SysidSettings, source: Source, estimate: &FrfEstimat
 
 /// Fits the outcome's data with the settings.
 pub fn fit_outcome(outcome: &Outcome, settings: &SysidSettings) -> Result<FitView, String> {
-    let (data, weights) = match (&outcome.estimate, &outcome.response) {
-        (Some(est), _) => {
-            let data = est
-                .select(&selection_for(settings, outcome.source, est))
-                .map_err(|e| e.to_string())?;
-            let w = match settings.weighting {
-                EstimateWeighting::Coherence => Weighting::User(coherence_weights(&data, est)),
-                EstimateWeighting::Relative => Weighting::Relative,
-                EstimateWeighting::Uniform => Weighting::Uniform,
-            };
-            (data, w)
-        }
+    let data = match (&outcome.estimate, &outcome.response) {
+        (Some(est), _) => est
+            .select(&selection_for(settings, outcome.source, est))
+            .map_err(|e| e.to_string())?,
         (None, Some(d)) => {
             let mut data = d.clone();
             if let Some(s) = settings.selection {
-                let keep: Vec<bool> = data
-                    .frequency_hz
-                    .iter()
-                    .map(|f| *f >= s.f_min_hz && *f <= s.f_max_hz)
-                    .collect();
-                let mut it = keep.iter();
-                data.frequency_hz.retain(|_| *it.next().unwrap_or(&false));
-                let mut it = keep.iter();
-                data.response.retain(|_| *it.next().unwrap_or(&false));
+                data.retain_band(s.f_min_hz, s.f_max_hz);
             }
-            let w = match settings.weighting {
-                EstimateWeighting::Uniform => Weighting::Uniform,
-                _ => Weighting::Relative,
-            };
-            (data, w)
+            data
         }
         (None, None) => return Err("there are no data to fit".to_owned()),
     };
+    let weights = settings
+        .weighting
+        .weighting(&data, outcome.estimate.as_ref());
     let fit_settings = FitSettings {
         weighting: weights,
         ..settings.fit.clone()
@@ -637,15 +620,8 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
             && let Some(Ok(o)) = &app.sysid.outcome
             && let Some(Ok(f)) = &o.fit
         {
-            let w = match (&o.estimate, settings.weighting) {
-                (Some(est), EstimateWeighting::Coherence) => {
-                    Weighting::User(coherence_weights(&f.data, est))
-                }
-                (_, EstimateWeighting::Uniform) => Weighting::Uniform,
-                _ => Weighting::Relative,
-            };
             let fs = FitSettings {
-                weighting: w,
+                weighting: settings.weighting.weighting(&f.data, o.estimate.as_ref()),
                 ..settings.fit.clone()
             };
             app.sysid.scan = Some(order_scan(&f.data, &fs, 8));
@@ -691,8 +667,10 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
             }
         });
     });
+    // Borrowed, not cloned: the records and the estimate are megabytes, drawn every frame.
+    let hide_timing = app.hide_timing;
     let outcome = match &app.sysid.outcome {
-        Some(Ok(o)) => o.clone(),
+        Some(Ok(o)) => o,
         Some(Err(e)) => {
             ui.colored_label(
                 egui::Color32::from_rgb(220, 60, 60),
@@ -702,7 +680,7 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
         }
         None => return,
     };
-    summary_ui(app, &outcome, ui);
+    summary_ui(hide_timing, outcome, ui);
     let avail = ui.available_height();
     if ui.available_width() >= 820.0 {
         // Two columns: records and coherence beside the Bode plots.
@@ -711,19 +689,19 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             ui.vertical(|ui| {
                 ui.set_width(w);
-                records_ui(&outcome, ui, h);
+                records_ui(outcome, ui, h);
             });
             ui.vertical(|ui| {
                 ui.set_width(w);
-                frf_ui(&outcome, ui, h);
+                frf_ui(outcome, ui, h);
             });
         });
     } else {
         // One column (the page scrolls): every plot keeps a readable height.
-        frf_ui(&outcome, ui, 300.0);
-        records_ui(&outcome, ui, 360.0);
+        frf_ui(outcome, ui, 300.0);
+        records_ui(outcome, ui, 360.0);
     }
-    pole_table_ui(&outcome, ui);
+    pole_table_ui(outcome, ui);
     if let Some(scan) = &app.sysid.scan {
         Plot::new("sysid_scan")
             .height(140.0)
@@ -741,7 +719,7 @@ fn sysid_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
     }
 }
 
-fn summary_ui(app: &StewartApp, o: &Outcome, ui: &mut egui::Ui) {
+fn summary_ui(hide_timing: bool, o: &Outcome, ui: &mut egui::Ui) {
     let source = match o.source {
         Source::Simulated => "simulated chirp test on Table III",
         Source::Records => "loaded records",
@@ -757,7 +735,7 @@ fn summary_ui(app: &StewartApp, o: &Outcome, ui: &mut egui::Ui) {
             e.segments, e.segment_len
         ));
     }
-    if !app.hide_timing {
+    if !hide_timing {
         line.push_str(&format!(
             "; simulate {:.0} ms, estimate {:.0} ms",
             o.simulate_ms, o.estimate_ms
@@ -781,7 +759,7 @@ fn summary_ui(app: &StewartApp, o: &Outcome, ui: &mut egui::Ui) {
             if let Some(w) = f.worst_pole_error {
                 text.push_str(&format!("; worst pole error against Table III {:.2e}", w));
             }
-            if !app.hide_timing {
+            if !hide_timing {
                 text.push_str(&format!("; fit {:.1} ms", f.fit_ms));
             }
             ui.label(text);

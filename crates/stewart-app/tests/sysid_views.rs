@@ -2,6 +2,8 @@
 //! the Table III poles, bad CSV keeps what was there, loaded data are fitted, rendered snapshots.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use num_complex::Complex64;
@@ -10,17 +12,7 @@ use stewart_app::state::View;
 use stewart_app::sysid_view::Source;
 
 fn harness(view: View) -> Harness<'static, StewartApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1500.0, 1000.0))
-        .build_eframe(|cc| {
-            let mut app = StewartApp::from_creation(cc, None);
-            app.hide_timing = true;
-            app
-        });
-    h.state_mut().set_view(view);
-    h.state_mut().playback.playing = false;
-    h.run_steps(2);
-    h
+    common::view_harness(view, 1500.0, 1000.0)
 }
 
 /// Roots of a polynomial (descending coefficients) by Durand-Kerner, independent of the model.

@@ -2,6 +2,8 @@
 //! units, play/pause; and rendered snapshots (CPU Vulkan).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use stewart_app::StewartApp;
@@ -10,13 +12,7 @@ use stewart_model::modal::ModalAnalysis;
 use stewart_model::{ParamName, Parameters};
 
 fn harness() -> Harness<'static, StewartApp> {
-    Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_eframe(|cc| {
-            let mut app = StewartApp::from_creation(cc, None);
-            app.hide_timing = true;
-            app
-        })
+    common::app_harness(1280.0, 800.0)
 }
 
 #[test]

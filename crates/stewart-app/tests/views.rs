@@ -2,6 +2,8 @@
 //! frequency animations, and a rendered snapshot of each view.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use stewart_app::StewartApp;
@@ -11,17 +13,7 @@ use stewart_model::modal::ModalAnalysis;
 use stewart_model::{ParamName, Parameters};
 
 fn harness(view: View) -> Harness<'static, StewartApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .build_eframe(|cc| {
-            let mut app = StewartApp::from_creation(cc, None);
-            app.hide_timing = true;
-            app
-        });
-    h.state_mut().set_view(view);
-    h.state_mut().playback.playing = false;
-    h.run_steps(2);
-    h
+    common::view_harness(view, 1400.0, 900.0)
 }
 
 #[test]

@@ -816,11 +816,8 @@ fn fit_input(
     if records {
         let records = Records::from_csv(text)?;
         let est = estimate_h1(&records, &welch.settings())?;
-        let fs = 1.0 / (records.time_s[1] - records.time_s[0]);
-        #[allow(clippy::cast_precision_loss)]
-        let lowest = 4.0 * fs / est.segment_len as f64;
         let data = est.select(&Selection {
-            f_min_hz: band.0.max(lowest),
+            f_min_hz: band.0.max(est.lowest_resolved_hz()),
             f_max_hz: band.1,
             min_coherence,
             max_points: Selection::default().max_points,
@@ -845,24 +842,7 @@ fn fit_input(
     } else {
         None
     };
-    // Band selection.
-    let keep: Vec<bool> = data
-        .frequency_hz
-        .iter()
-        .map(|f| *f >= band.0 && *f <= band.1)
-        .collect();
-    if keep.iter().any(|k| !k) {
-        let mut i = 0;
-        data.frequency_hz.retain(|_| {
-            i += 1;
-            keep[i - 1]
-        });
-        let mut i = 0;
-        data.response.retain(|_| {
-            i += 1;
-            keep[i - 1]
-        });
-    }
+    let keep = data.retain_band(band.0, band.1);
     let weighting = match weight.unwrap_or(WeightArg::Relative) {
         WeightArg::Relative => Weighting::Relative,
         WeightArg::Uniform => Weighting::Uniform,

@@ -22,6 +22,18 @@ pub enum EstimateWeighting {
     Uniform,
 }
 
+impl EstimateWeighting {
+    /// The fit's weighting for these samples; without an estimate (response data loaded as
+    /// they are) there is no coherence, and `Coherence` falls back to `1 / |H|`.
+    pub fn weighting(self, data: &FitData, estimate: Option<&FrfEstimate>) -> Weighting {
+        match (self, estimate) {
+            (Self::Coherence, Some(est)) => Weighting::User(coherence_weights(data, est)),
+            (Self::Coherence | Self::Relative, _) => Weighting::Relative,
+            (Self::Uniform, _) => Weighting::Uniform,
+        }
+    }
+}
+
 /// Everything the pipeline needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -71,8 +83,8 @@ pub struct Identification {
     pub estimate: FrfEstimate,
     /// The samples fitted.
     pub data: FitData,
-    /// Their weights.
-    pub weights: Vec<f64>,
+    /// Their weighting.
+    pub weighting: Weighting,
     /// The fit.
     pub fit: FitResult,
 }
@@ -92,20 +104,16 @@ pub fn identify(records: &Records, settings: &SysidSettings) -> Result<Identific
         .selection
         .unwrap_or_else(|| default_selection(&settings.chirp));
     let data = estimate.select(&selection)?;
-    let weights = match settings.weighting {
-        EstimateWeighting::Coherence => coherence_weights(&data, &estimate),
-        EstimateWeighting::Relative => data.response.iter().map(|h| 1.0 / h.norm()).collect(),
-        EstimateWeighting::Uniform => vec![1.0; data.response.len()],
-    };
+    let weighting = settings.weighting.weighting(&data, Some(&estimate));
     let fit_settings = FitSettings {
-        weighting: Weighting::User(weights.clone()),
+        weighting: weighting.clone(),
         ..settings.fit.clone()
     };
     let fit = fit(&data, &fit_settings)?;
     Ok(Identification {
         estimate,
         data,
-        weights,
+        weighting,
         fit,
     })
 }

@@ -229,6 +229,20 @@ impl FitData {
         Ok(())
     }
 
+    /// Keeps the samples with `f_min_hz <= f <= f_max_hz`; returns which were kept, in order.
+    pub fn retain_band(&mut self, f_min_hz: f64, f_max_hz: f64) -> Vec<bool> {
+        let keep: Vec<bool> = self
+            .frequency_hz
+            .iter()
+            .map(|f| *f >= f_min_hz && *f <= f_max_hz)
+            .collect();
+        let mut it = keep.iter();
+        self.frequency_hz.retain(|_| *it.next().unwrap_or(&false));
+        let mut it = keep.iter();
+        self.response.retain(|_| *it.next().unwrap_or(&false));
+        keep
+    }
+
     /// The band [Hz] covered: (lowest positive frequency or the lowest, highest).
     fn band_rad_s(&self) -> (f64, f64) {
         let two_pi = 2.0 * std::f64::consts::PI;
@@ -683,6 +697,7 @@ pub fn fit(data: &FitData, settings: &FitSettings) -> Result<FitResult, ModelErr
     let mut converged = free == 0;
     let mut iterations = 0;
     let mut reflected = 0;
+    let mut last = None;
     while !converged && iterations < settings.max_iterations {
         iterations += 1;
         let mut next = problem.relocate(&poles, &kinds)?;
@@ -699,12 +714,21 @@ pub fn fit(data: &FitData, settings: &FitSettings) -> Result<FitResult, ModelErr
         let moved = pole_move(&poles, &next, band.0);
         poles = next;
         kinds = next_kinds;
-        let (residues, d, e) = problem.residues(&poles, &kinds)?;
-        history.push(errors(&problem, &poles, &residues, d, e).0);
+        let identified = problem.residues(&poles, &kinds)?;
+        let errs = errors(&problem, &poles, &identified.0, identified.1, identified.2);
+        history.push(errs.0);
+        last = Some((identified, errs));
         converged = moved <= settings.tolerance;
     }
-    let (residues, d, e) = problem.residues(&poles, &kinds)?;
-    let (rms_error, weighted_rms_error) = errors(&problem, &poles, &residues, d, e);
+    // The last iteration identified the residues of the final poles already.
+    let ((residues, d, e), (rms_error, weighted_rms_error)) = match last {
+        Some(done) => done,
+        None => {
+            let identified = problem.residues(&poles, &kinds)?;
+            let errs = errors(&problem, &poles, &identified.0, identified.1, identified.2);
+            (identified, errs)
+        }
+    };
     let mut all_poles = poles;
     all_poles.extend(problem.fixed.iter().copied());
     // Report in canonical order with the residues alongside.

@@ -281,6 +281,12 @@ impl Default for Selection {
 }
 
 impl FrfEstimate {
+    /// The lowest frequency worth fitting by default [Hz]: four bins up (below, the Hann window's
+    /// main lobe reaches 0 Hz).
+    pub fn lowest_resolved_hz(&self) -> f64 {
+        self.frequency_hz.get(4).copied().unwrap_or(0.0)
+    }
+
     /// The samples for a fit: inside the band, above 0 Hz, finite, coherent enough, log-thinned.
     pub fn select(&self, selection: &Selection) -> Result<FitData, ModelError> {
         let mut kept: Vec<(f64, Complex64)> = self
