@@ -22,8 +22,10 @@ pub const SUBSTEPS: usize = 16;
 pub struct ChirpTest {
     /// Linear or logarithmic frequency rise.
     pub sweep: ChirpSweep,
-    /// Torque amplitude [N m] (the paper: within +/-10 N m).
-    pub amplitude_nm: f64,
+    /// Torque amplitude [N m] (the paper: within +/-10 N m). Saved states and scenarios of
+    /// earlier versions name it `amplitude_nm`.
+    #[serde(alias = "amplitude_nm")]
+    pub amplitude_n_m: f64,
     /// Start frequency [Hz].
     pub f0_hz: f64,
     /// End frequency [Hz].
@@ -42,7 +44,7 @@ impl Default for ChirpTest {
     fn default() -> Self {
         Self {
             sweep: ChirpSweep::Logarithmic,
-            amplitude_nm: 10.0,
+            amplitude_n_m: 10.0,
             f0_hz: 0.05,
             f1_hz: 200.0,
             duration_s: 120.0,
@@ -75,8 +77,8 @@ impl ChirpTest {
             }
         };
         positive(
-            "amplitude_nm",
-            self.amplitude_nm,
+            "amplitude_n_m",
+            self.amplitude_n_m,
             "a torque greater than 0 N m",
         )?;
         positive("f0_hz", self.f0_hz, "a frequency greater than 0 Hz")?;
@@ -134,7 +136,7 @@ impl ChirpTest {
 
     /// The commanded torque at time t [N m].
     pub fn torque_nm(&self, t_s: f64) -> f64 {
-        self.amplitude_nm
+        self.amplitude_n_m
             * chirp_phase_rad(self.f0_hz, self.f1_hz, self.duration_s, self.sweep, t_s).sin()
     }
 
@@ -168,7 +170,7 @@ impl ChirpTest {
                 _ => (rate * t).exp(),
             };
             last = Some(j);
-            self.amplitude_nm * (scale * (growth - 1.0)).sin()
+            self.amplitude_n_m * (scale * (growth - 1.0)).sin()
         }
     }
 
@@ -298,6 +300,9 @@ pub enum CsvKind {
     Records,
     /// Frequency response data (first column `f...`, e.g. `frequency_hz`).
     Response,
+    /// A simulated time series (`t_s,x1_m,...,fa_n,...`, or an earlier version's `t,x1,...,fa`):
+    /// see [`crate::series_csv`].
+    TimeSeries,
     /// No header, or another one (such as a `t,Fa` force history).
     Other,
 }
@@ -314,7 +319,9 @@ pub fn csv_kind(text: &str) -> CsvKind {
         .map(|f| f.trim().trim_matches('"').to_ascii_lowercase())
         .collect();
     let head = fields.first().map_or("", String::as_str);
-    if (head == "t" || head.starts_with("time")) && fields.len() >= 3 {
+    if crate::series_csv::is_series_header(&fields) {
+        CsvKind::TimeSeries
+    } else if (head == "t" || head.starts_with("time")) && fields.len() >= 3 {
         CsvKind::Records
     } else if head.starts_with('f') {
         CsvKind::Response

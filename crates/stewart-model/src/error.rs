@@ -70,14 +70,17 @@ impl ModelError {
     }
 }
 
-/// Formats a number for an error message (`NaN`, `inf` and plain values alike).
+/// Formats a number for an error message: plain between 1e-3 and 1e6 in magnitude, scientific
+/// outside (`1e300`, not a 301-digit number), and `NaN`, `inf`, `-inf` as such.
 pub fn format_value(value: f64) -> String {
     if value.is_nan() {
         "NaN".to_owned()
     } else if value.is_infinite() {
         if value > 0.0 { "inf" } else { "-inf" }.to_owned()
-    } else {
+    } else if value == 0.0 || (1e-3..1e6).contains(&value.abs()) {
         format!("{value}")
+    } else {
+        format!("{value:e}")
     }
 }
 
@@ -117,5 +120,27 @@ pub fn check_positive(field: &str, value: f64, max: f64, unit: &str) -> Result<f
                 format_value(max)
             ),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn very_large_and_very_small_values_print_in_scientific_notation() {
+        // Regression: 1e300 used to print as a 301-digit number in the message the page shows.
+        assert_eq!(format_value(1e300), "1e300");
+        assert_eq!(format_value(-2.5e-9), "-2.5e-9");
+        assert_eq!(format_value(1e13), "1e13");
+        assert_eq!(format_value(50_787.0), "50787");
+        assert_eq!(format_value(0.5), "0.5");
+        assert_eq!(format_value(0.0), "0");
+        assert_eq!(format_value(f64::NAN), "NaN");
+        let e = check_range("k4", 1e300, 0.0, 1e13, "N/m")
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 120, "{e}");
+        assert!(e.contains("k4 = 1e300") && e.contains("to 1e13 N/m"), "{e}");
     }
 }

@@ -218,13 +218,74 @@ impl TimeSeries {
     }
 }
 
-/// Whether to integrate the dissipated energy and the input work (three 8x8 products a step instead of one).
+/// Whether and how to integrate the energy dissipated by c1 and the work done by Fa.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EnergyTracking {
-    /// Integrate dissipated energy and input work exactly.
+    /// At every sample, exactly: two quadratic forms a step (three 8x8 products instead of one).
     On,
-    /// Leave `dissipated_j` and `work_j` at 0 (faster).
+    /// Only the totals at t_end, exactly: the quadratic forms are applied once to the sum of
+    /// z z' over the steps (one rank-one update a step); samples carry 0 for both energies.
+    Totals,
+    /// Leave `dissipated_j` and `work_j` at 0 (fastest).
     Off,
+}
+
+/// The energy totals of a run [J].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnergyTotals {
+    /// Dissipated by c1 from 0 to t_end.
+    pub dissipated_j: f64,
+    /// Done by Fa from 0 to t_end (an impulse at t = 0 included).
+    pub work_j: f64,
+}
+
+/// Integrates the energies as the steps go, per [`EnergyTracking`].
+struct EnergyAccumulator {
+    mode: EnergyTracking,
+    dissipated_j: f64,
+    work_j: f64,
+    /// Sum of z z' over the full steps of `sum_kind` not yet folded into the totals.
+    sum: Mat8,
+    sum_kind: Option<GeneratorKind>,
+}
+
+impl EnergyAccumulator {
+    /// Before a step from `z` by `op`; `full` names the precomputed operator used, if it is one.
+    #[inline(always)]
+    fn step(&mut self, z: &Vec8, op: &Operator, full: Option<GeneratorKind>, sim: &Simulator) {
+        match (self.mode, full) {
+            (EnergyTracking::Off, _) => {}
+            (EnergyTracking::Totals, Some(kind)) => {
+                if self.sum_kind != Some(kind) {
+                    self.fold(sim);
+                    self.sum_kind = Some(kind);
+                }
+                self.sum.ger(1.0, z, z, 1.0);
+            }
+            (EnergyTracking::On | EnergyTracking::Totals, _) => {
+                self.dissipated_j += z.dot(&(op.dissipation * *z));
+                self.work_j += z.dot(&(op.work * *z));
+            }
+        }
+    }
+
+    /// Folds the pending sum into the totals: sum_k z_k' W z_k = <W, sum_k z_k z_k'>.
+    fn fold(&mut self, sim: &Simulator) {
+        if let Some(op) = self.sum_kind.and_then(|k| sim.full_op(k)) {
+            self.dissipated_j += op.dissipation.component_mul(&self.sum).sum();
+            self.work_j += op.work.component_mul(&self.sum).sum();
+        }
+        self.sum.fill(0.0);
+        self.sum_kind = None;
+    }
+
+    /// The energies a sample carries (0 unless they are tracked at every sample).
+    fn sample_values(&self) -> (f64, f64) {
+        match self.mode {
+            EnergyTracking::On => (self.dissipated_j, self.work_j),
+            EnergyTracking::Totals | EnergyTracking::Off => (0.0, 0.0),
+        }
+    }
 }
 
 /// The exact propagator of the augmented system over one interval, with its energy quadratic forms.
@@ -345,7 +406,7 @@ impl Simulator {
         check_exponent_norm(a.norm() * h, h)?;
         let phi = (a * h).exp();
         let (dissipation, work) = match self.energy {
-            EnergyTracking::On => {
+            EnergyTracking::On | EnergyTracking::Totals => {
                 let mut q_diss = Mat8::zeros();
                 q_diss[(3, 3)] = self.params.c1_n_s_per_m;
                 let mut q_work = Mat8::zeros();
@@ -382,7 +443,16 @@ impl Simulator {
     }
 
     /// Runs the simulation and calls `sink` for every sample, t = 0 first. No allocation per step.
-    pub fn run(&self, mut sink: impl FnMut(&Sample)) -> Result<(), ModelError> {
+    pub fn run(&self, sink: impl FnMut(&Sample)) -> Result<(), ModelError> {
+        self.run_with_totals(sink).map(|_| ())
+    }
+
+    /// Runs the simulation, calls `sink` for every sample, and returns the energy totals at t_end
+    /// (zeros when energy tracking is off).
+    pub fn run_with_totals(
+        &self,
+        mut sink: impl FnMut(&Sample),
+    ) -> Result<EnergyTotals, ModelError> {
         let steps = self.settings.step_count();
         let dt = self.settings.dt_s;
         let plan = &self.plan;
@@ -399,8 +469,17 @@ impl Simulator {
         let impulse = self.input.impulse_n_s();
         let v_before = z[3];
         z[3] += impulse / self.params.m1_kg;
-        let mut work = impulse * 0.5 * (v_before + z[3]);
-        let mut dissipated = 0.0;
+        let mut energy = EnergyAccumulator {
+            mode: self.energy,
+            dissipated_j: 0.0,
+            work_j: if self.energy == EnergyTracking::Off {
+                0.0
+            } else {
+                impulse * 0.5 * (v_before + z[3])
+            },
+            sum: Mat8::zeros(),
+            sum_kind: None,
+        };
         let mut segment = 0;
         let mut generator = segments.first().map(|s| s.1);
         let set_generator = |z: &mut Vec8, g: &Generator| {
@@ -413,15 +492,15 @@ impl Simulator {
         } else {
             z[6] = self.input.force_n(0.0);
         }
-        emit(&mut sink, &z, 0.0, dissipated, work);
-        let energy = self.energy == EnergyTracking::On;
+        let (d0, w0) = energy.sample_values();
+        emit(&mut sink, &z, 0.0, d0, w0);
         // Sample times are k dt rounded: steps within this of dt use the precomputed propagator.
         let tol = 1e-6 * dt;
-        let apply = |z: &mut Vec8, op: &Operator, dissipated: &mut f64, work: &mut f64| {
-            if energy {
-                *dissipated += z.dot(&(op.dissipation * *z));
-                *work += z.dot(&(op.work * *z));
-            }
+        let apply = |z: &mut Vec8,
+                     op: &Operator,
+                     full: Option<GeneratorKind>,
+                     energy: &mut EnergyAccumulator| {
+            energy.step(z, op, full, self);
             let state = op.phi_state * *z;
             let generator = op.phi_generator * nalgebra::Vector2::new(z[6], z[7]);
             z.fixed_rows_mut::<6>(0).copy_from(&state);
@@ -440,10 +519,10 @@ impl Simulator {
                     let u1 = self.input.force_n(t1);
                     z[7] = (u1 - u0) / h;
                     if full && let Some(op) = self.full_op(GeneratorKind::Poly) {
-                        apply(&mut z, op, &mut dissipated, &mut work);
+                        apply(&mut z, op, Some(GeneratorKind::Poly), &mut energy);
                     } else {
                         let op = self.operator(GeneratorKind::Poly, h)?;
-                        apply(&mut z, &op, &mut dissipated, &mut work);
+                        apply(&mut z, &op, None, &mut energy);
                     }
                     z[6] = u1;
                 }
@@ -459,7 +538,7 @@ impl Simulator {
                             && let Some(g) = &generator
                         {
                             let op = self.operator(kind_of(g), tau)?;
-                            apply(&mut z, &op, &mut dissipated, &mut work);
+                            apply(&mut z, &op, None, &mut energy);
                         }
                         t = t_switch.max(t);
                         segment += 1;
@@ -478,17 +557,22 @@ impl Simulator {
                             && full
                             && let Some(op) = self.full_op(kind)
                         {
-                            apply(&mut z, op, &mut dissipated, &mut work);
+                            apply(&mut z, op, Some(kind), &mut energy);
                         } else {
                             let op = self.operator(kind, rest)?;
-                            apply(&mut z, &op, &mut dissipated, &mut work);
+                            apply(&mut z, &op, None, &mut energy);
                         }
                     }
                 }
             }
-            emit(&mut sink, &z, t1, dissipated, work);
+            let (d, w) = energy.sample_values();
+            emit(&mut sink, &z, t1, d, w);
         }
-        Ok(())
+        energy.fold(self);
+        Ok(EnergyTotals {
+            dissipated_j: energy.dissipated_j,
+            work_j: energy.work_j,
+        })
     }
 
     /// Runs the simulation and stores every sample.

@@ -61,8 +61,10 @@ pub enum StartingPoles {
     RealLog,
 }
 
-/// The settings of one fit.
+/// The settings of one fit (persisted by the app: a field missing from a saved state takes its
+/// default, so adding a field never resets a user's settings).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct FitSettings {
     /// Number of poles in all, conjugates and a prescribed origin pole included.
     pub poles: usize,

@@ -11,7 +11,7 @@ use rand_distr::{Distribution, Normal};
 use stewart_model::chirp::{ChirpTest, Records};
 use stewart_model::input::ChirpSweep;
 use stewart_model::motor::{TABLE_III_A, TABLE_III_B, TransferFunction, roots};
-use stewart_model::sysid::{SysidSettings, identify, run_chirp};
+use stewart_model::sysid::{Session, SysidSettings};
 use stewart_model::vectfit::{
     FitData, FitSettings, OriginPole, StartingPoles, Weighting, fit, order_scan,
 };
@@ -804,7 +804,6 @@ fn the_chirp_noise_is_seeded_and_has_its_standard_deviation() -> R {
 
 #[test]
 fn the_chain_chirp_estimate_fit_lands_near_the_table_iii_poles() -> R {
-    let plant = TransferFunction::table_iii();
     let mut truth = roots(&[1.0, TABLE_III_B[2], TABLE_III_B[1], TABLE_III_B[0]])?;
     truth.push(Complex64::new(0.0, 0.0));
     // (noise std, origin, tolerance on the worst relative pole error); the README quotes these.
@@ -827,12 +826,11 @@ fn the_chain_chirp_estimate_fit_lands_near_the_table_iii_poles() -> R {
             },
             ..SysidSettings::default()
         };
-        let rec = run_chirp(&settings, &plant)?;
-        let id = identify(&rec, &settings)?;
-        let err = worst_pole_error(&truth, &fitted_poles(&id.fit), 1.0);
+        let id = Session::simulate(&settings)?.fit(&settings)?;
+        let err = worst_pole_error(&truth, &fitted_poles(&id.result), 1.0);
         eprintln!(
             "chain noise {noise} {origin:?}: worst pole error {err:.2e}, rms {:.2e}, {} samples",
-            id.fit.rms_error,
+            id.result.rms_error,
             id.data.frequency_hz.len()
         );
         assert!(
@@ -949,10 +947,10 @@ fn broken_csv_is_refused_with_its_line() {
         ),
         (
             ChirpTest {
-                amplitude_nm: f64::NAN,
+                amplitude_n_m: f64::NAN,
                 ..ChirpTest::default()
             },
-            "amplitude_nm",
+            "amplitude_n_m",
         ),
         (
             ChirpTest {
