@@ -71,7 +71,7 @@ fn simulate_csv_contract() {
     ]);
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
-    assert!(lines[0].starts_with("t,x1,x2,x3,v1,v2,v3"));
+    assert!(lines[0].starts_with("t_s,x1_m,x2_m,x3_m,v1_m_per_s,v2_m_per_s,v3_m_per_s,fa_n"));
     assert_eq!(lines.len(), 1 + 11, "t = 0 to t_end inclusive");
     let last: Vec<f64> = lines[11].split(',').map(|c| c.parse().unwrap()).collect();
     assert!((last[0] - 0.01).abs() < 1e-15);
@@ -113,8 +113,7 @@ fn simulate_summary_and_csv_file_input() {
     let k = 1.667e6 + 1.0 / (1.0 / 3.6e8 + 1.0 / 7.5037e7 + 1.0 / 50787.0);
     assert!((x1 - 1000.0 / k).abs() / (1000.0 / k) < 1e-3, "{x1}");
     assert!(
-        v["max_energy_balance_error_j"].as_f64().unwrap()
-            < 1e-9 * v["work_j"].as_f64().unwrap().abs()
+        v["energy_balance_error_j"].as_f64().unwrap() < 1e-9 * v["work_j"].as_f64().unwrap().abs()
     );
     let out = dir.join("out.csv");
     let (code, _, err) = stewart(&[

@@ -1,0 +1,234 @@
+//! Everything the commands print: JSON, CSV and the plain-text tables, in one place.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use serde::Serialize;
+use serde_json::json;
+use stewart_model::ParamName;
+use stewart_model::derivation::{Agreement, Derivation};
+use stewart_model::frf::{Bode, FrequencyResponse};
+use stewart_model::modal::{ComplexValue, ModalAnalysis};
+use stewart_model::motor::MotorReport;
+use stewart_model::sweep::Sweep;
+use stewart_model::sysid::FitReport;
+use stewart_model::welch::FrfEstimate;
+
+use crate::error::CliError;
+
+/// A writer error as the CLI's error.
+pub fn io(e: std::io::Error) -> CliError {
+    CliError::Io(e.to_string())
+}
+
+/// Pretty JSON of a serialisable value on standard output (keys in alphabetical order).
+pub fn print_json(value: &impl Serialize) -> Result<(), CliError> {
+    let value = serde_json::to_value(value).map_err(|e| CliError::Io(e.to_string()))?;
+    let text = serde_json::to_string_pretty(&value).map_err(|e| CliError::Io(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// A buffered writer to the file, or to standard output.
+pub fn writer(output: Option<&Path>) -> Result<BufWriter<Box<dyn Write>>, CliError> {
+    let sink: Box<dyn Write> = match output {
+        Some(path) => Box::new(
+            std::fs::File::create(path)
+                .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))?,
+        ),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    Ok(BufWriter::new(sink))
+}
+
+/// Writes a whole text to the file, or to standard output.
+pub fn write_text(text: &str, output: Option<&Path>) -> Result<(), CliError> {
+    match output {
+        Some(path) => std::fs::write(path, text)
+            .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display()))),
+        None => std::io::stdout()
+            .lock()
+            .write_all(text.as_bytes())
+            .map_err(io),
+    }
+}
+
+/// `stewart derive`: one line per step, then the discrepancies.
+pub fn derivation_table(d: &Derivation) {
+    for s in &d.steps {
+        let printed = s.printed.clone().unwrap_or_else(|| "-".to_owned());
+        let verdict = match s.agreement {
+            Agreement::Agrees => "agrees",
+            Agreement::Disagrees => "DISAGREES",
+            Agreement::LastDigit => "last digit off",
+            Agreement::Input => "input",
+            Agreement::NotPrinted => "",
+        };
+        println!(
+            "{:<28} {:>14.6e} {:<6} printed {:<12} {verdict}",
+            s.symbol, s.value, s.unit, printed
+        );
+    }
+    println!();
+    for line in &d.discrepancies {
+        println!("! {line}");
+    }
+}
+
+/// `stewart modal --json`: the analysis with the sensitivity order and the descriptions.
+pub fn modal_json(m: &ModalAnalysis) -> Result<serde_json::Value, CliError> {
+    let mut v = serde_json::to_value(m).map_err(|e| CliError::Io(e.to_string()))?;
+    v["parameters_sensitivity_order"] = json!(ParamName::ALL.map(ParamName::as_str));
+    v["descriptions"] = json!((0..3).map(|i| m.describe(i)).collect::<Vec<_>>());
+    v["c1_is_assumed"] = json!(true);
+    Ok(v)
+}
+
+/// `stewart modal`: one line per mode and the static deflection.
+pub fn modal_table(m: &ModalAnalysis) {
+    println!("mode  f_n [Hz]      f_d [Hz]      zeta          shape (x1, x2, x3)");
+    for i in 0..3 {
+        let s = m.mode_shapes[i];
+        println!(
+            "{}     {:<13.6} {:<13.6} {:<13.6e} ({:+.4}, {:+.4}, {:+.4})  {}",
+            i + 1,
+            m.natural_frequencies_hz[i],
+            m.damped_frequencies_hz[i],
+            m.damping_ratios[i],
+            s[0],
+            s[1],
+            s[2],
+            m.describe(i)
+        );
+    }
+    let x = m.static_deflection_m_per_n;
+    println!(
+        "static deflection per N at m1: x1 {:.6e}, x2 {:.6e}, x3 {:.6e} m/N",
+        x[0], x[1], x[2]
+    );
+}
+
+/// `stewart frf --json`.
+pub fn frf_json(r: &FrequencyResponse) -> serde_json::Value {
+    let part = |b: Bode, unit_key: &str| {
+        let mut o = serde_json::Map::new();
+        o.insert(unit_key.to_owned(), json!(b.magnitude));
+        o.insert("magnitude_db".to_owned(), json!(b.magnitude_db));
+        o.insert("phase_deg".to_owned(), json!(b.phase_deg));
+        serde_json::Value::Object(o)
+    };
+    json!({
+        "frequency_hz": r.frequency_hz,
+        "x1": part(r.bode(0), "magnitude_m_per_n"),
+        "x2": part(r.bode(1), "magnitude_m_per_n"),
+        "x3": part(r.bode(2), "magnitude_m_per_n"),
+        "transmissibility": part(r.bode_transmissibility(), "magnitude"),
+    })
+}
+
+/// `stewart frf`: CSV of magnitude and phase of X1..X3 per Fa and of the transmissibility.
+pub fn frf_csv(r: &FrequencyResponse) -> Result<(), CliError> {
+    let b = [r.bode(0), r.bode(1), r.bode(2), r.bode_transmissibility()];
+    let mut out = BufWriter::new(std::io::stdout().lock());
+    writeln!(out, "frequency_hz,x1_m_per_n,x1_phase_deg,x2_m_per_n,x2_phase_deg,x3_m_per_n,x3_phase_deg,transmissibility,transmissibility_phase_deg").map_err(io)?;
+    for k in 0..r.frequency_hz.len() {
+        write!(out, "{}", r.frequency_hz[k]).map_err(io)?;
+        for bi in &b {
+            write!(out, ",{},{}", bi.magnitude[k], bi.phase_deg[k]).map_err(io)?;
+        }
+        writeln!(out).map_err(io)?;
+    }
+    out.flush().map_err(io)
+}
+
+/// `stewart sweep`: CSV of the frequencies, damping ratios, static and peak receptance.
+pub fn sweep_csv(name: ParamName, s: &Sweep) {
+    println!(
+        "{},f1_hz,f2_hz,f3_hz,zeta1,zeta2,zeta3,x1_static_m_per_n,x3_peak_m_per_n",
+        name.as_str()
+    );
+    for k in 0..s.values.len() {
+        let f = s.natural_frequencies_hz[k];
+        let z = s.damping_ratios[k];
+        println!(
+            "{},{},{},{},{},{},{},{},{}",
+            s.values[k],
+            f[0],
+            f[1],
+            f[2],
+            z[0],
+            z[1],
+            z[2],
+            s.static_deflection_m_per_n[k][0],
+            s.peak_receptance_m_per_n[k][2]
+        );
+    }
+}
+
+/// `stewart motor`: poles, zeros, right-half-plane zeros and the note on the typo.
+pub fn motor_text(report: &MotorReport) {
+    let show = |v: &[ComplexValue]| {
+        v.iter()
+            .map(|c| format!("{:.6} {:+.6}j", c.re, c.im))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!("poles [rad/s]: {}", show(&report.poles));
+    println!("zeros [rad/s]: {}", show(&report.zeros));
+    println!(
+        "right-half-plane zeros: {}",
+        show(&report.right_half_plane_zeros)
+    );
+    println!("{}", report.note);
+}
+
+/// `stewart estimate`: `frequency_hz,re,im,coherence`, leaving out bins without input power.
+pub fn estimate_csv(est: &FrfEstimate) -> String {
+    let mut text = String::from("frequency_hz,re,im,coherence\n");
+    for k in 0..est.frequency_hz.len() {
+        let h = est.h1[k];
+        // Bins without input power have no estimate: left out, so `fit` can read the file.
+        if !(h.re.is_finite() && h.im.is_finite() && est.coherence[k].is_finite()) {
+            continue;
+        }
+        text.push_str(&format!(
+            "{},{},{},{}\n",
+            est.frequency_hz[k], h.re, h.im, est.coherence[k]
+        ));
+    }
+    text
+}
+
+/// `stewart fit`: the poles, residues, error, Table III layout and the order scan, as text.
+pub fn fit_text(r: &FitReport) {
+    println!(
+        "{} poles fitted to {} samples ({}, {} weighting) in {} iterations{}",
+        r.poles.len(),
+        r.samples,
+        r.input,
+        r.weight,
+        r.iterations,
+        if r.converged { "" } else { " (not converged)" }
+    );
+    println!("relative RMS error: {:.3e}", r.rms_error);
+    println!("pole [rad/s]                          residue");
+    for (p, res) in r.poles.iter().zip(&r.residues) {
+        println!(
+            "{:>16.9e} {:+.9e}j   {:>16.9e} {:+.9e}j",
+            p.re, p.im, res.re, res.im
+        );
+    }
+    println!("d = {:.9e}, e = {:.9e}", r.d, r.e);
+    let layout = &r.table_iii_layout;
+    let den = if layout.origin_factor { ") s" } else { ")" };
+    println!(
+        "Table III layout: num a0.. = {:?}; den (b0.. = {:?}{den}",
+        layout.a, layout.b
+    );
+    if let Some(scan) = &r.order_scan {
+        println!("poles  relative RMS error");
+        for p in scan {
+            println!("{:>5}  {:.3e}", p.poles, p.rms_error);
+        }
+    }
+}
