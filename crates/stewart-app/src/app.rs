@@ -1,117 +1,48 @@
-//! The app shell: state, recomputation on every edit, the layout of panels and views.
+//! The app shell. Each frame: the views draw from a read-only `ViewCtx` and queue commands; the
+//! app applies them (the only writer of the persisted state, and the only place that marks it
+//! changed or to be saved); recomputes what changed; and, if anything did, has egui redraw the
+//! frame at once, so no frame shows results older than its edits.
 
-use stewart_model::modal::ModalAnalysis;
+use stewart_model::Parameters;
+use stewart_model::chirp::{CsvKind, csv_kind};
 use stewart_model::scenario::{Scenario, parse_fragment};
-use stewart_model::simulation::{EnergyTracking, Simulator, TimeSeries};
-use stewart_model::{ParamName, Parameters};
+use stewart_model::series_csv::SeriesTable;
+use stewart_model::sysid::{InputKind, Session};
+use stewart_model::{InputSignal, ParamName};
 
+use crate::command::{AppCommand, Playback, StackMotion, SysidCommand};
+use crate::context::ViewCtx;
+use crate::results::motor::MotorData;
+use crate::results::sysid::{SysidRun, check_browser_size};
+use crate::results::{Baseline, Results};
 use crate::state::{Persisted, STORAGE_KEY, View};
-use crate::units::Units;
-
-/// Everything computed from the scenario, recomputed on every edit.
-#[derive(Debug, Default)]
-pub struct Results {
-    /// Modal analysis of the current parameters.
-    pub modal: Option<ModalAnalysis>,
-    /// The time response.
-    pub series: TimeSeries,
-    /// The time view's channels, derived and decimated.
-    pub plot: crate::time_view::PlotData,
-    /// Every analysis the views show.
-    pub analysis: Option<crate::analysis::Analysis>,
-    /// Why the last recompute failed, if it did.
-    pub error: Option<String>,
-    /// Wall time of the last full recompute [ms].
-    pub recompute_ms: f64,
-    /// How many recomputes have run.
-    pub count: u64,
-}
-
-/// What the stack animates.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum StackMotion {
-    /// The time response at the cursor.
-    #[default]
-    Time,
-    /// Damped mode i (0-based), slowed to a watchable rate.
-    Mode(usize),
-    /// The operating deflection shape at a frequency [Hz], slowed likewise.
-    Frequency(f64),
-}
-
-/// A frozen baseline A: its scenario and analyses, overlaid on the live B.
-#[derive(Debug, Clone)]
-pub struct Baseline {
-    /// The scenario frozen.
-    pub scenario: Scenario,
-    /// Its analyses.
-    pub analysis: crate::analysis::Analysis,
-    /// Every time-plot channel of A (simulated with energies), for the overlays.
-    pub plot: crate::time_view::PlotData,
-}
-
-/// The animation of the stack and the shared time cursor.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Playback {
-    /// Playing or paused.
-    pub playing: bool,
-    /// Simulated seconds per real second.
-    pub speed: f64,
-    /// The time cursor shared by the stack and the plots [s].
-    pub t_s: f64,
-    /// Displacement exaggeration; None picks one so the largest motion is clearly visible.
-    pub exaggeration: Option<f64>,
-    /// What the stack shows.
-    pub motion: StackMotion,
-    /// Phase of a mode or frequency animation [rad].
-    pub phase_rad: f64,
-}
-
-impl Default for Playback {
-    fn default() -> Self {
-        Self {
-            playing: true,
-            speed: 0.01,
-            t_s: 0.0,
-            exaggeration: None,
-            motion: StackMotion::Time,
-            phase_rad: 0.0,
-        }
-    }
-}
+use crate::views::Views;
 
 /// The app.
 pub struct StewartApp {
-    /// What is saved and shared.
-    pub persisted: Persisted,
+    /// What is saved and shared (written only by [`Self::apply`]).
+    persisted: Persisted,
     /// What is computed from it.
     pub results: Results,
     /// Animation state.
-    pub playback: Playback,
-    /// Text typed into each parameter's field (display units), and its error.
-    pub fields: crate::params_panel::Fields,
+    playback: Playback,
+    /// Each view's own UI state.
+    pub views: Views,
     /// One-line notices for the user (bad link, corrupt storage, rejected upload ...).
-    pub notices: Vec<String>,
-    /// Set when the scenario changed and results are stale.
+    notices: Vec<String>,
+    /// Set when the persisted state changed and results are stale.
     dirty: bool,
     /// Set when the persisted state changed and must be saved.
     unsaved: bool,
     /// True once a frame with computed results has been drawn.
     pub ready: bool,
-    /// Text area for pasting a CSV force history or a scenario JSON.
-    pub paste_buffer: String,
-    /// The frozen baseline A, if any.
-    pub baseline: Option<Baseline>,
     /// Parameters before each "apply to model", for undo.
-    pub undo: Vec<Parameters>,
+    undo: Vec<Parameters>,
     /// Hide wall-clock figures (rendered snapshots must not depend on timing).
     pub hide_timing: bool,
-    /// The damped poles (Re [1/s], Im/2pi [Hz]) of recent parameter sets, oldest first.
-    pub pole_trail: std::collections::VecDeque<[[f64; 2]; 3]>,
-    /// The motor view's data (Table III), computed when first shown.
-    pub motor: Option<Result<crate::motor_view::MotorData, String>>,
-    /// The system identification view's runs (on demand, never in the recompute).
-    pub sysid: crate::sysid_view::SysidPanel,
+    /// egui's context, to ask for a frame when something outside egui (the web handle)
+    /// changed the state.
+    egui_ctx: Option<egui::Context>,
 }
 
 impl Default for StewartApp {
@@ -121,29 +52,22 @@ impl Default for StewartApp {
 }
 
 impl StewartApp {
-    /// An app on the given state.
+    /// An app on the given state, its results computed.
     pub fn new(persisted: Persisted) -> Self {
         let mut app = Self {
-            fields: crate::params_panel::Fields::from_params(
-                &persisted.scenario.parameters,
-                persisted.units,
-            ),
             persisted,
             results: Results::default(),
             playback: Playback::default(),
+            views: Views::default(),
             notices: Vec::new(),
             dirty: true,
             unsaved: false,
             ready: false,
-            paste_buffer: String::new(),
-            baseline: None,
             undo: Vec::new(),
-            pole_trail: std::collections::VecDeque::new(),
             hide_timing: false,
-            motor: None,
-            sysid: crate::sysid_view::SysidPanel::default(),
+            egui_ctx: None,
         };
-        app.recompute();
+        app.recompute_if_needed();
         app
     }
 
@@ -163,10 +87,43 @@ impl StewartApp {
         }
         let mut app = Self::new(persisted);
         app.notices = notices;
+        app.egui_ctx = Some(cc.egui_ctx.clone());
         if let Some(fragment) = fragment {
             app.open_fragment(&fragment);
         }
         app
+    }
+
+    /// What is saved and shared.
+    pub fn persisted(&self) -> &Persisted {
+        &self.persisted
+    }
+
+    /// The current scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.persisted.scenario
+    }
+
+    /// The animation and time cursor.
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+
+    /// The notices shown.
+    pub fn notices(&self) -> &[String] {
+        &self.notices
+    }
+
+    /// Asks egui for a new frame (after a change made outside a frame, e.g. by the web handle).
+    pub fn request_repaint(&self) {
+        if let Some(ctx) = &self.egui_ctx {
+            ctx.request_repaint();
+        }
+    }
+
+    /// True when an "apply to model" can be undone.
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
     }
 
     /// Applies a URL fragment (`#scenario=...&view=...`); a bad one leaves the state and adds a notice.
@@ -177,37 +134,170 @@ impl StewartApp {
         }
         match parse_fragment(trimmed) {
             Ok(f) => {
+                let mut commands = Vec::new();
                 if let Some(s) = f.scenario {
-                    self.set_scenario(s);
+                    commands.push(AppCommand::SetScenario(Box::new(s)));
                 }
                 if let Some(v) = f.view {
                     match View::parse(&v) {
-                        Some(view) => self.set_view(view),
-                        None => self.notices.push(format!(
+                        Some(view) => commands.push(AppCommand::SetView(view)),
+                        None => commands.push(AppCommand::Notice(format!(
                             "The link asks for a view '{v}' that does not exist: expected one of {}.",
                             View::ALL.map(View::name).join(", ")
-                        )),
+                        ))),
                     }
                 }
+                self.apply(commands);
             }
             Err(e) => self.notices.push(format!(
                 "The link could not be opened ({e}); showing the current scenario."
             )),
         }
+        self.recompute_if_needed();
     }
 
-    /// The current scenario.
-    pub fn scenario(&self) -> &Scenario {
-        &self.persisted.scenario
+    /// Applies commands as if a view had sent them this frame, then recomputes (for tests and
+    /// the web handle).
+    pub fn run_commands(&mut self, commands: impl IntoIterator<Item = AppCommand>) {
+        self.apply(commands);
+        self.recompute_if_needed();
     }
 
-    /// Replaces the scenario (already validated).
-    pub fn set_scenario(&mut self, scenario: Scenario) {
+    /// Applies a parameter edit like a user's; returns the error message if it is rejected.
+    pub fn set_parameter(&mut self, name: ParamName, value_si: f64) -> Result<(), String> {
+        self.persisted
+            .scenario
+            .parameters
+            .with(name, value_si)
+            .map_err(|e| e.to_string())?;
+        self.run_commands([AppCommand::SetParameter(name, value_si)]);
+        Ok(())
+    }
+
+    /// The link that reopens the app on this scenario and view.
+    pub fn link_fragment(&self) -> String {
+        self.persisted
+            .scenario
+            .to_fragment(Some(self.persisted.view.name()))
+    }
+
+    /// The command handler: the only writer of the persisted state. Returns whether anything
+    /// the views show changed.
+    fn apply(&mut self, commands: impl IntoIterator<Item = AppCommand>) -> bool {
+        let mut changed = false;
+        for command in commands {
+            changed |= self.apply_one(command);
+        }
+        changed
+    }
+
+    /// Marks the scenario changed: recomputed before the frame is drawn again, saved after it.
+    fn mark_changed(&mut self) {
+        self.dirty = true;
+        self.unsaved = true;
+    }
+
+    fn notice(&mut self, text: String) {
+        if self.notices.last() != Some(&text) {
+            self.notices.push(text);
+        }
+    }
+
+    fn apply_one(&mut self, command: AppCommand) -> bool {
+        match command {
+            AppCommand::SetParameter(name, value) => {
+                match self.persisted.scenario.parameters.with(name, value) {
+                    Ok(p) => self.set_parameters(p),
+                    Err(e) => self.notice(format!("Not applied: {e}")),
+                }
+            }
+            AppCommand::SetParameters(p) => match p.validate() {
+                Ok(()) => self.set_parameters(p),
+                Err(e) => self.notice(format!("Not applied: {e}")),
+            },
+            AppCommand::SetScenario(s) => match s.validate() {
+                Ok(()) => self.set_scenario(*s),
+                Err(e) => self.notice(format!("Not applied: {e}")),
+            },
+            AppCommand::SetDerivationInputs(inputs) => match inputs.validate() {
+                Ok(()) => {
+                    self.persisted.scenario.derivation = inputs;
+                    self.mark_changed();
+                }
+                Err(e) => self.notice(format!("Derivation input not applied: {e}")),
+            },
+            AppCommand::SetView(view) => {
+                self.persisted.view = view;
+                self.unsaved = true;
+            }
+            AppCommand::SetUnits(units) => {
+                self.persisted.units = units;
+                self.unsaved = true;
+            }
+            AppCommand::SetToggles(t) => {
+                self.persisted.toggles = t;
+                self.mark_changed();
+            }
+            AppCommand::SetWhatIf(w) => {
+                self.persisted.whatif = w;
+                self.mark_changed();
+            }
+            AppCommand::SetFrfDb(db) => {
+                self.persisted.frf_db = db;
+                self.unsaved = true;
+            }
+            AppCommand::SetSysidSettings(s) => {
+                self.persisted.sysid = *s;
+                self.unsaved = true;
+            }
+            AppCommand::Sysid(c) => self.sysid(c),
+            AppCommand::SetPlayback(p) => {
+                let t_end = self.persisted.scenario.simulation.t_end_s;
+                self.playback = p;
+                self.playback.t_s = self.playback.t_s.clamp(0.0, t_end);
+            }
+            AppCommand::FreezeBaseline => match &self.results.analysis {
+                Some(a) => {
+                    self.results.baseline = Some(Baseline::freeze(&self.persisted.scenario, a));
+                }
+                None => self.notice(
+                    "Nothing to freeze: the current scenario cannot be analysed.".to_owned(),
+                ),
+            },
+            AppCommand::ClearBaseline => self.results.baseline = None,
+            AppCommand::ApplyDerivation => self.apply_derivation(),
+            AppCommand::UndoApply => {
+                if let Some(p) = self.undo.pop() {
+                    self.set_parameters(p);
+                }
+            }
+            AppCommand::LoadText { name, text } => self.load_text(&name, &text),
+            AppCommand::Download {
+                filename,
+                mime,
+                text,
+            } => {
+                let msg = crate::platform::download(&filename, mime, &text)
+                    .unwrap_or_else(|e| format!("Download failed: {e}"));
+                self.notices.push(msg);
+            }
+            AppCommand::Notice(text) => self.notice(text),
+            AppCommand::DismissNotice(i) => {
+                if i < self.notices.len() {
+                    self.notices.remove(i);
+                }
+            }
+        }
+        true
+    }
+
+    fn set_parameters(&mut self, p: Parameters) {
+        self.persisted.scenario.parameters = p;
+        self.mark_changed();
+    }
+
+    fn set_scenario(&mut self, scenario: Scenario) {
         self.persisted.scenario = scenario;
-        self.fields = crate::params_panel::Fields::from_params(
-            &self.persisted.scenario.parameters,
-            self.persisted.units,
-        );
         self.playback.t_s = self
             .playback
             .t_s
@@ -215,113 +305,140 @@ impl StewartApp {
         self.mark_changed();
     }
 
-    /// Applies a parameter edit like a user's; returns the error message if it is rejected.
-    pub fn set_parameter(&mut self, name: ParamName, value_si: f64) -> Result<(), String> {
-        let next = self
-            .persisted
-            .scenario
-            .parameters
-            .with(name, value_si)
-            .map_err(|e| e.to_string())?;
-        self.set_parameters(next);
-        Ok(())
-    }
-
-    /// Replaces all parameters (already validated).
-    pub fn set_parameters(&mut self, p: Parameters) {
-        self.persisted.scenario.parameters = p;
-        self.fields = crate::params_panel::Fields::from_params(&p, self.persisted.units);
-        self.mark_changed();
-    }
-
-    /// Switches units and refreshes the fields.
-    pub fn set_units(&mut self, units: Units) {
-        self.persisted.units = units;
-        self.fields =
-            crate::params_panel::Fields::from_params(&self.persisted.scenario.parameters, units);
-        self.unsaved = true;
-    }
-
-    /// Marks the persisted state changed (saved after this frame).
-    pub fn touch(&mut self) {
-        self.unsaved = true;
-    }
-
-    /// Opens a view.
-    pub fn set_view(&mut self, view: View) {
-        self.persisted.view = view;
-        self.unsaved = true;
-    }
-
-    /// Marks the scenario changed: results are recomputed before the next frame is drawn.
-    pub fn mark_changed(&mut self) {
-        self.dirty = true;
-        self.unsaved = true;
-    }
-
-    /// Recomputes everything the views show, if anything changed.
-    pub fn recompute_if_needed(&mut self) {
-        if self.dirty {
-            self.recompute();
-        }
-    }
-
-    fn recompute(&mut self) {
-        let start = web_time::Instant::now();
-        let s = &self.persisted.scenario;
-        self.results.error = None;
-        match ModalAnalysis::new(&s.parameters) {
-            Ok(m) => self.results.modal = Some(m),
-            Err(e) => {
-                self.results.modal = None;
-                self.results.error = Some(e.to_string());
-            }
-        }
-        // The exact energy integrals cost two block exponentials and two products a step: only
-        // when the energies are shown.
-        let toggles = self.persisted.toggles;
-        let energy = if toggles.energies {
-            EnergyTracking::On
-        } else {
-            EnergyTracking::Off
+    /// Pushes the derivation's k1..k4 and m1..m3 into the parameters (c1 kept); undoable.
+    fn apply_derivation(&mut self) {
+        let Some(Ok(d)) = self.results.analysis.as_ref().map(|a| &a.derivation) else {
+            self.notice("The derivation has no result to apply.".to_owned());
+            return;
         };
-        match Simulator::new(&s.parameters, &s.input, &s.initial, &s.simulation, energy)
-            .and_then(|sim| sim.run_into(&mut self.results.series))
-        {
-            Ok(()) => {
-                self.results.plot =
-                    crate::time_view::PlotData::new(&s.parameters, &self.results.series, toggles)
-            }
-            Err(e) => {
-                self.results.error = Some(e.to_string());
-                self.results.plot = crate::time_view::PlotData::default();
-            }
+        let mut p = d.parameters;
+        p.c1_n_s_per_m = self.persisted.scenario.parameters.c1_n_s_per_m;
+        if let Err(e) = p.validate() {
+            self.notice(format!("Not applied: {e}"));
+            return;
         }
-        let s = &self.persisted.scenario;
-        match crate::analysis::Analysis::with_derivation(
-            s,
-            &self.results.series,
-            &self.persisted.whatif,
-            self.results.analysis.as_ref(),
-        ) {
-            Ok(a) => {
-                let poles = crate::whatif_view::pole_points(&a.modal.damped);
-                if self.pole_trail.back() != Some(&poles) {
-                    self.pole_trail.push_back(poles);
-                    if self.pole_trail.len() > 300 {
-                        self.pole_trail.pop_front();
+        self.undo.push(self.persisted.scenario.parameters);
+        self.set_parameters(p);
+    }
+
+    /// Runs an identification action; a failed one keeps the run shown (if any) and says why.
+    fn sysid(&mut self, command: SysidCommand) {
+        let settings = &self.persisted.sysid;
+        match command {
+            SysidCommand::Run => {
+                let run = check_browser_size(settings)
+                    .and_then(|()| Session::simulate(settings).map_err(|e| e.to_string()))
+                    .map(|s| SysidRun::new(s, settings));
+                match run {
+                    Ok(r) => self.results.sysid = Some(Ok(r)),
+                    Err(e) => {
+                        if self.results.sysid.is_none() {
+                            self.results.sysid = Some(Err(e.clone()));
+                        }
+                        self.notice(format!("The chirp test did not run: {e}"));
                     }
                 }
-                self.results.analysis = Some(a);
             }
-            Err(e) => {
-                self.results.analysis = None;
-                self.results.error.get_or_insert(e);
+            SysidCommand::Reestimate => {
+                if let Some(Ok(run)) = &self.results.sysid {
+                    match run.reestimate(settings) {
+                        Ok(r) => self.results.sysid = Some(Ok(r)),
+                        Err(e) => self.notice(format!("The estimate was not redone: {e}")),
+                    }
+                }
+            }
+            SysidCommand::Refit => {
+                if let Some(Ok(run)) = &mut self.results.sysid {
+                    run.refit(settings);
+                }
+            }
+            SysidCommand::OrderScan => {
+                if let Some(Ok(run)) = &mut self.results.sysid
+                    && let Some(fit) = run.fitted()
+                {
+                    run.scan = Some(Session::order_scan(fit, 8));
+                }
             }
         }
-        self.results.recompute_ms = start.elapsed().as_secs_f64() * 1e3;
-        self.results.count += 1;
-        self.dirty = false;
+    }
+
+    /// Loads a dropped or pasted text: identification data, a time series or force history, or a
+    /// scenario JSON; a bad one keeps what there was and says why, naming the line.
+    fn load_text(&mut self, what: &str, text: &str) {
+        match csv_kind(text) {
+            CsvKind::Records | CsvKind::Response => {
+                let settings = &self.persisted.sysid;
+                match Session::from_csv(text, InputKind::Auto, &settings.welch, false) {
+                    Ok(session) => {
+                        let msg = match &session.records {
+                            Some(r) => {
+                                format!("Loaded {} records (t,input,output)", r.time_s.len())
+                            }
+                            None => format!(
+                                "Loaded {} frequency response samples",
+                                session
+                                    .response
+                                    .as_ref()
+                                    .map_or(0, |d| d.frequency_hz.len())
+                            ),
+                        };
+                        self.results.sysid = Some(Ok(SysidRun::new(session, settings)));
+                        self.notice(format!("{msg} (from {what})."));
+                        self.persisted.view = View::Sysid;
+                        self.unsaved = true;
+                    }
+                    Err(e) => self.notice(format!("{what} was not loaded: {e}")),
+                }
+            }
+            CsvKind::TimeSeries => {
+                match SeriesTable::from_csv(text).and_then(|t| t.force_history()) {
+                    Ok(input) => {
+                        self.load_input(what, input, "the force history of the time series")
+                    }
+                    Err(e) => self.notice(format!("{what} was not loaded: {e}")),
+                }
+            }
+            CsvKind::Other if text.trim_start().starts_with('{') => match Scenario::from_json(text)
+            {
+                Ok(s) => {
+                    self.set_scenario(s);
+                    self.notice(format!("Loaded the scenario from {what}."));
+                }
+                Err(e) => self.notice(format!("{what} was not loaded: {e}")),
+            },
+            CsvKind::Other => match InputSignal::from_csv(text) {
+                Ok(input) => self.load_input(what, input, "the force history"),
+                Err(e) => self.notice(format!("{what} was not loaded: {e}")),
+            },
+        }
+    }
+
+    fn load_input(&mut self, what: &str, input: InputSignal, described: &str) {
+        let mut s = self.persisted.scenario.clone();
+        s.input = input;
+        match s.validate() {
+            Ok(()) => {
+                self.set_scenario(s);
+                self.notice(format!("Loaded {described} from {what}."));
+            }
+            Err(e) => self.notice(format!("Not applied: {e}")),
+        }
+    }
+
+    /// Recomputes everything the views show, if anything changed; computes the motor and
+    /// identification data the first time their view is open.
+    pub fn recompute_if_needed(&mut self) {
+        if self.dirty {
+            self.results.recompute(&self.persisted);
+            self.dirty = false;
+        }
+        match self.persisted.view {
+            View::Motor if self.results.motor.is_none() => {
+                self.results.motor = Some(MotorData::new());
+            }
+            View::Sysid if self.results.sysid.is_none() => self.sysid(SysidCommand::Run),
+            _ => {}
+        }
     }
 
     /// Saves to storage if the state changed.
@@ -336,147 +453,58 @@ impl StewartApp {
         self.unsaved = false;
     }
 
-    /// The link that reopens the app on this scenario and view.
-    pub fn link_fragment(&self) -> String {
-        self.persisted
-            .scenario
-            .to_fragment(Some(self.persisted.view.name()))
-    }
-
-    /// Draws the whole app.
+    /// Draws the whole app: views draw and queue commands, the app applies them and recomputes,
+    /// and a frame whose commands changed anything is drawn again at once with the new results.
     pub fn ui_all(&mut self, ui: &mut egui::Ui) {
         self.recompute_if_needed();
         self.advance_playback(ui.ctx());
-        egui::Panel::top("top_bar").show(ui, |ui| crate::top_bar::top_bar_ui(self, ui));
-        egui::Panel::left("parameters")
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .show(ui, |ui| crate::params_panel::params_panel_ui(self, ui));
-            });
-        egui::Panel::right("stack")
-            .resizable(true)
-            .default_size(260.0)
-            .show(ui, |ui| crate::stack_view::stack_view_ui(self, ui));
-        egui::CentralPanel::default().show(ui, |ui| {
-            self.notices_ui(ui);
-            match self.persisted.view {
-                View::Time => crate::time_view::time_view_ui(self, ui),
-                View::Modes => crate::modes_view::modes_view_ui(self, ui),
-                View::Frf => crate::frf_view::frf_view_ui(self, ui),
-                View::Whatif => crate::whatif_view::whatif_view_ui(self, ui),
-                View::Derive => crate::derive_view::derive_view_ui(self, ui),
-                View::Motor => crate::motor_view::motor_view_ui(self, ui),
-                View::Sysid => crate::sysid_view::sysid_view_ui(self, ui),
-            }
-        });
-        self.ready = self.results.count > 0;
-    }
-
-    fn notices_ui(&mut self, ui: &mut egui::Ui) {
-        let mut dismiss = None;
-        for (i, n) in self.notices.iter().enumerate() {
-            ui.horizontal_wrapped(|ui| {
-                ui.colored_label(
-                    egui::Color32::from_rgb(230, 160, 40),
-                    format!("Notice: {n}"),
-                );
-                if ui.small_button("dismiss").clicked() {
-                    dismiss = Some(i);
-                }
-            });
-        }
-        if let Some(i) = dismiss {
-            self.notices.remove(i);
-        }
-        if let Some(e) = &self.results.error {
-            ui.colored_label(
-                egui::Color32::from_rgb(220, 60, 60),
-                format!("Cannot compute: {e}"),
+        let mut commands: Vec<AppCommand> = crate::platform::dropped_texts(ui.ctx())
+            .into_iter()
+            .map(|(name, text)| match text {
+                Ok(text) => AppCommand::LoadText { name, text },
+                Err(e) => AppCommand::Notice(format!("{name} could not be read as text: {e}")),
+            })
+            .collect();
+        {
+            let mut ctx = ViewCtx::new(
+                &self.persisted,
+                &self.results,
+                &self.playback,
+                &self.notices,
+                &mut commands,
             );
+            ctx.can_undo = !self.undo.is_empty();
+            ctx.hide_timing = self.hide_timing;
+            self.views.ui(&mut ctx, ui);
         }
-    }
-
-    /// Freezes the current scenario as baseline A.
-    pub fn freeze_baseline(&mut self) {
-        let Some(analysis) = self.results.analysis.clone() else {
-            self.notices
-                .push("Nothing to freeze: the current scenario cannot be analysed.".to_owned());
-            return;
-        };
-        self.baseline = Some(Baseline {
-            scenario: self.persisted.scenario.clone(),
-            analysis,
-            plot: baseline_plot(&self.persisted.scenario),
-        });
-    }
-
-    /// Pushes the derivation's k1..k4 and m1..m3 into the parameters (c1 kept); undoable.
-    pub fn apply_derivation(&mut self) -> Result<(), String> {
-        let Some(Ok(d)) = self.results.analysis.as_ref().map(|a| a.derivation.clone()) else {
-            return Err("the derivation has no result to apply".to_owned());
-        };
-        let mut p = d.parameters;
-        p.c1_n_s_per_m = self.persisted.scenario.parameters.c1_n_s_per_m;
-        p.validate().map_err(|e| e.to_string())?;
-        self.undo.push(self.persisted.scenario.parameters);
-        self.set_parameters(p);
-        Ok(())
-    }
-
-    /// Undoes the last "apply to model".
-    pub fn undo_apply(&mut self) {
-        if let Some(p) = self.undo.pop() {
-            self.set_parameters(p);
+        if self.apply(commands) {
+            self.recompute_if_needed();
+            // Draw this frame again with the new state, so no frame shows stale results.
+            ui.ctx().request_discard("a view changed the state");
+            ui.ctx().request_repaint();
         }
-    }
-
-    /// Sets the what-if settings (validated by the sweep itself when it runs).
-    pub fn set_whatif(&mut self, w: crate::state::WhatIf) {
-        self.persisted.whatif = w;
-        self.mark_changed();
+        self.ready = self.results.count > 0;
     }
 
     fn advance_playback(&mut self, ctx: &egui::Context) {
         let t_end = self.persisted.scenario.simulation.t_end_s;
-        if self.playback.playing && self.playback.motion != StackMotion::Time {
+        let p = &mut self.playback;
+        if p.playing && p.motion != StackMotion::Time {
             // Any mode or frequency is shown at 0.7 cycles per second, so 470 Hz is watchable.
             let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
-            self.playback.phase_rad = (self.playback.phase_rad
-                + dt * 2.0 * std::f64::consts::PI * 0.7)
+            p.phase_rad = (p.phase_rad + dt * 2.0 * std::f64::consts::PI * 0.7)
                 % (2.0 * std::f64::consts::PI);
             ctx.request_repaint();
-        } else if self.playback.playing {
+        } else if p.playing {
             let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
-            self.playback.t_s += dt * self.playback.speed;
-            if self.playback.t_s > t_end {
-                self.playback.t_s = 0.0;
+            p.t_s += dt * p.speed;
+            if p.t_s > t_end {
+                p.t_s = 0.0;
             }
             ctx.request_repaint();
         }
-        self.playback.t_s = self.playback.t_s.clamp(0.0, t_end);
+        p.t_s = p.t_s.clamp(0.0, t_end);
     }
-}
-
-/// Every time-plot channel of a scenario (energies included), computed once when it is frozen.
-fn baseline_plot(s: &Scenario) -> crate::time_view::PlotData {
-    let all = crate::state::PlotToggles {
-        velocities: true,
-        accelerations: true,
-        forces: true,
-        energies: true,
-    };
-    Simulator::new(
-        &s.parameters,
-        &s.input,
-        &s.initial,
-        &s.simulation,
-        EnergyTracking::On,
-    )
-    .and_then(|sim| sim.run_collect())
-    .map(|series| crate::time_view::PlotData::new(&s.parameters, &series, all))
-    .unwrap_or_default()
 }
 
 impl eframe::App for StewartApp {

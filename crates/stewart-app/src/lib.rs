@@ -1,22 +1,19 @@
 //! Stewart Dock's app: a thin egui layer that draws what the engine (`stewart-model`) computes.
+//!
+//! Data flow, one way: a view draws from a read-only [`context::ViewCtx`] and sends
+//! [`command::AppCommand`]s -> the app applies them (the only writer of the persisted state) ->
+//! [`results::Results`] are recomputed -> the frame is drawn again with them.
 
-pub mod analysis;
 pub mod app;
-pub mod derive_view;
-pub mod frf_view;
-pub mod modes_view;
-pub mod motor_view;
-pub mod params_panel;
+pub mod command;
+pub mod context;
 pub mod platform;
 pub mod plot_axes;
-pub mod stack_view;
+pub mod results;
 pub mod state;
-pub mod sysid_view;
-pub mod time_view;
-pub mod top_bar;
 pub mod units;
+pub mod views;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
-pub mod whatif_view;
 
 pub use app::StewartApp;

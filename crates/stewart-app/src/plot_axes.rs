@@ -2,7 +2,8 @@
 
 use egui_plot::{AxisHints, GridMark};
 
-fn decade_label(mark: GridMark) -> String {
+/// The label of a log10 grid mark: `1e-2` at every decade, nothing between.
+pub fn decade_label(mark: GridMark) -> String {
     if (mark.value - mark.value.round()).abs() < 1e-9 {
         format!("{:.0e}", 10f64.powf(mark.value))
     } else {

@@ -5,6 +5,7 @@ use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
 use crate::app::StewartApp;
+use crate::command::{AppCommand, SysidCommand};
 use crate::state::View;
 
 /// The handle exported to JavaScript as `window.stewartApp`.
@@ -40,7 +41,6 @@ impl WebHandle {
         let result = stewart_model::ParamName::parse(name)
             .map_err(|e| e.to_string())
             .and_then(|n| app.set_parameter(n, value));
-        app.recompute_if_needed();
         drop(app);
         self.request_repaint();
         result.err()
@@ -50,7 +50,7 @@ impl WebHandle {
     pub fn view(&self) -> Option<String> {
         self.runner
             .app_mut::<StewartApp>()
-            .map(|a| a.persisted.view.name().to_owned())
+            .map(|a| a.persisted().view.name().to_owned())
     }
 
     /// Opens a view by name; null, or the error message.
@@ -59,7 +59,7 @@ impl WebHandle {
             return Some(format!("unknown view '{name}'"));
         };
         if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
-            app.set_view(view);
+            app.run_commands([AppCommand::SetView(view)]);
         }
         self.request_repaint();
         None
@@ -88,19 +88,17 @@ impl WebHandle {
     /// the worst pole error against Table III, and the wall times [ms]; None before a run.
     pub fn sysid_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let Some(Ok(o)) = &app.sysid.outcome else {
+        let Some(Ok(run)) = &app.results.sysid else {
             return None;
         };
-        let Some(Ok(f)) = &o.fit else {
-            return None;
-        };
+        let f = run.fitted()?;
         let value = serde_json::json!({
             "poles": f.result.model.poles,
             "rms_error": f.result.rms_error,
             "samples": f.data.frequency_hz.len(),
             "worst_pole_error": f.worst_pole_error,
-            "simulate_ms": o.simulate_ms,
-            "estimate_ms": o.estimate_ms,
+            "simulate_ms": run.session.simulate_ms,
+            "estimate_ms": run.session.estimate_ms,
             "fit_ms": f.fit_ms,
         });
         Some(value.to_string())
@@ -109,8 +107,14 @@ impl WebHandle {
     /// Runs the chirp test, estimate and fit with the current settings; returns the error, if any.
     pub fn sysid_run(&self) -> Option<String> {
         let mut app = self.runner.app_mut::<StewartApp>()?;
-        let settings = app.persisted.sysid.clone();
-        app.sysid.run_simulated(&settings).err()
+        let before = app.notices().len();
+        app.run_commands([AppCommand::Sysid(SysidCommand::Run)]);
+        let error = (app.notices().len() > before)
+            .then(|| app.notices().last().cloned())
+            .flatten();
+        drop(app);
+        self.request_repaint();
+        error
     }
 
     /// The motor view's poles, zeros and right-half-plane zeros (Table III), as JSON.
@@ -126,13 +130,14 @@ impl WebHandle {
     pub fn notices(&self) -> String {
         self.runner
             .app_mut::<StewartApp>()
-            .map(|a| a.notices.join("\n"))
+            .map(|a| a.notices().join("\n"))
             .unwrap_or_default()
     }
 
+    /// Asks eframe for a new frame, so a change made through the handle is drawn.
     fn request_repaint(&self) {
         if let Some(app) = self.runner.app_mut::<StewartApp>() {
-            drop(app);
+            app.request_repaint();
         }
     }
 }

@@ -8,8 +8,10 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use num_complex::Complex64;
 use stewart_app::StewartApp;
+use stewart_app::command::{AppCommand, SysidCommand};
+use stewart_app::results::sysid::SysidRun;
 use stewart_app::state::View;
-use stewart_app::sysid_view::Source;
+use stewart_model::sysid::DataSource;
 
 fn harness(view: View) -> Harness<'static, StewartApp> {
     common::view_harness(view, 1500.0, 1000.0)
@@ -76,7 +78,7 @@ fn motor_view_points_out_the_right_half_plane_zeros() {
     let zeros = durand_kerner(&[A[3], A[2], A[1], A[0]]);
     let rhp: Vec<Complex64> = zeros.into_iter().filter(|z| z.re > 0.0).collect();
     assert_eq!(rhp.len(), 2);
-    let data = h.state().motor.clone().unwrap().unwrap();
+    let data = h.state().results.motor.clone().unwrap().unwrap();
     for z in &data.report.right_half_plane_zeros {
         let z = Complex64::new(z.re, z.im);
         let d = rhp
@@ -108,10 +110,9 @@ fn sysid_view_runs_the_chirp_test_and_fits_near_the_table_iii_poles() {
     let mut h = harness(View::Sysid);
     h.run_steps(2);
     let fitted = {
-        let app = h.state();
-        let outcome = app.sysid.outcome.as_ref().unwrap().as_ref().unwrap();
-        assert_eq!(outcome.source, Source::Simulated);
-        let fit = outcome.fit.as_ref().unwrap().as_ref().unwrap();
+        let run = sysid_run(&h);
+        assert_eq!(run.session.source, DataSource::Simulated);
+        let fit = run.fitted().unwrap();
         fit.result
             .model
             .poles
@@ -125,55 +126,72 @@ fn sysid_view_runs_the_chirp_test_and_fits_near_the_table_iii_poles() {
     h.snapshot("sysid_view");
     // Three poles cannot follow the data: the error reported grows.
     let rms4 = fit_rms(&h);
-    h.state_mut().persisted.sysid.fit.poles = 3;
-    let settings = h.state().persisted.sysid.clone();
-    h.state_mut().sysid.refit(&settings);
+    let mut settings = h.state().persisted().sysid.clone();
+    settings.fit.poles = 3;
+    h.state_mut().run_commands([
+        AppCommand::SetSysidSettings(Box::new(settings)),
+        AppCommand::Sysid(SysidCommand::Refit),
+    ]);
     assert!(fit_rms(&h) > 10.0 * rms4);
     // The exported JSON carries the poles.
     let json: serde_json::Value =
-        serde_json::from_str(&h.state().sysid.fit_json().unwrap()).unwrap();
+        serde_json::from_str(&sysid_run(&h).report().unwrap().to_json()).unwrap();
     assert_eq!(json["poles"].as_array().unwrap().len(), 3);
 }
 
+fn sysid_run<'a>(h: &'a Harness<'static, StewartApp>) -> &'a SysidRun {
+    h.state().results.sysid.as_ref().unwrap().as_ref().unwrap()
+}
+
 fn fit_rms(h: &Harness<'static, StewartApp>) -> f64 {
-    let o = h.state().sysid.outcome.as_ref().unwrap().as_ref().unwrap();
-    o.fit.as_ref().unwrap().as_ref().unwrap().result.rms_error
+    sysid_run(h).fitted().unwrap().result.rms_error
+}
+
+fn load(h: &mut Harness<'static, StewartApp>, name: &str, text: &str) {
+    h.state_mut().run_commands([AppCommand::LoadText {
+        name: name.to_owned(),
+        text: text.to_owned(),
+    }]);
+}
+
+/// Runs the chirp test with these settings, as the view's button does; the notice it left, if any.
+fn run_with(
+    h: &mut Harness<'static, StewartApp>,
+    settings: stewart_model::sysid::SysidSettings,
+) -> Option<String> {
+    let before = h.state().notices().len();
+    h.state_mut().run_commands([
+        AppCommand::SetSysidSettings(Box::new(settings)),
+        AppCommand::Sysid(SysidCommand::Run),
+    ]);
+    (h.state().notices().len() > before)
+        .then(|| h.state().notices().last().cloned().unwrap_or_default())
 }
 
 #[test]
 fn a_broken_csv_keeps_the_run_and_names_its_line_and_response_data_are_fitted() {
     let mut h = harness(View::Sysid);
     h.run_steps(1);
-    stewart_app::time_view::load_text(
-        h.state_mut(),
-        "pasted text",
-        "t,input,output\n0,1,2\n0.001,x,3\n",
-    );
-    let notice = h.state().notices.last().cloned().unwrap_or_default();
+    load(&mut h, "pasted text", "t,input,output\n0,1,2\n0.001,x,3\n");
+    let notice = h.state().notices().last().cloned().unwrap_or_default();
     assert!(notice.contains("line 3"), "{notice}");
-    let src = h
-        .state()
-        .sysid
-        .outcome
-        .as_ref()
-        .unwrap()
-        .as_ref()
-        .unwrap()
-        .source;
-    assert_eq!(src, Source::Simulated);
+    assert_eq!(sysid_run(&h).session.source, DataSource::Simulated);
     // A test too long for the page is refused with a sentence; the run shown stays.
-    let mut long = h.state().persisted.sysid.clone();
+    let good = h.state().persisted().sysid.clone();
+    let mut long = good.clone();
     long.chirp.duration_s = 600.0;
     long.chirp.sample_rate_hz = 20_000.0;
-    let e = h.state_mut().sysid.run_simulated(&long).unwrap_err();
+    let e = run_with(&mut h, long).unwrap();
     assert!(e.contains("samples"), "{e}");
-    assert!(h.state().sysid.outcome.as_ref().unwrap().is_ok());
+    assert_eq!(sysid_run(&h).session.source, DataSource::Simulated);
     // So is an aliasing chirp (f1 above half the rate), with the model's message.
-    let mut alias = h.state().persisted.sysid.clone();
+    let mut alias = good.clone();
     alias.chirp.f1_hz = 1500.0;
-    let e = h.state_mut().sysid.run_simulated(&alias).unwrap_err();
+    let e = run_with(&mut h, alias).unwrap();
     assert!(e.contains("f1_hz"), "{e}");
-    assert!(h.state().sysid.outcome.as_ref().unwrap().is_ok());
+    assert_eq!(sysid_run(&h).session.source, DataSource::Simulated);
+    h.state_mut()
+        .run_commands([AppCommand::SetSysidSettings(Box::new(good))]);
     // Table III sampled directly, as frequency_hz,re,im: fitted to the printed poles.
     let mut csv = String::from("frequency_hz,re,im\n");
     for i in 0..300 {
@@ -183,13 +201,12 @@ fn a_broken_csv_keeps_the_run_and_names_its_line_and_response_data_are_fitted() 
             / ((((s + B[2]) * s + B[1]) * s + B[0]) * s);
         csv.push_str(&format!("{f},{},{}\n", hval.re, hval.im));
     }
-    stewart_app::time_view::load_text(h.state_mut(), "dropped t3.csv", &csv);
+    load(&mut h, "dropped t3.csv", &csv);
     h.run_steps(2);
-    let app = h.state();
-    assert_eq!(app.persisted.view, View::Sysid);
-    let o = app.sysid.outcome.as_ref().unwrap().as_ref().unwrap();
-    assert_eq!(o.source, Source::Response);
-    let fit = o.fit.as_ref().unwrap().as_ref().unwrap();
+    assert_eq!(h.state().persisted().view, View::Sysid);
+    let run = sysid_run(&h);
+    assert_eq!(run.session.source, DataSource::Response);
+    let fit = run.fitted().unwrap();
     let fitted: Vec<Complex64> = fit
         .result
         .model

@@ -7,6 +7,7 @@ mod common;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use stewart_app::StewartApp;
+use stewart_app::command::AppCommand;
 use stewart_app::state::Persisted;
 use stewart_model::modal::ModalAnalysis;
 use stewart_model::{ParamName, Parameters};
@@ -20,16 +21,17 @@ fn typing_a_value_applies_it_and_recomputes() {
     let mut h = harness();
     h.run_steps(2);
     field_replace(&mut h, "k4", "60k");
-    let p = h.state().persisted.scenario.parameters;
+    let p = h.state().scenario().parameters;
     assert_eq!(p.k4_n_per_m, 60_000.0);
     // The modal analysis shown follows the engine's for the same parameters.
     let expected = ModalAnalysis::new(&p).unwrap().natural_frequencies_hz;
     assert_eq!(
         h.state()
             .results
-            .modal
+            .analysis
             .as_ref()
             .unwrap()
+            .modal
             .natural_frequencies_hz,
         expected
     );
@@ -55,15 +57,17 @@ fn an_invalid_value_is_rejected_with_its_message_and_not_applied() {
     h.run_steps(2);
     field_replace(&mut h, "m1", "-5");
     assert_eq!(
-        h.state().persisted.scenario.parameters.m1_kg,
+        h.state().scenario().parameters.m1_kg,
         Parameters::paper().m1_kg
     );
-    let msg = h.state().fields.error[0].clone().unwrap_or_default();
+    let msg = h.state().views.params.fields.error[0]
+        .clone()
+        .unwrap_or_default();
     assert!(msg.contains("m1") && msg.contains("kg"), "{msg}");
     h.get_by_label_contains("is out of range");
     field_replace(&mut h, "m1", "abc");
     assert!(
-        h.state().fields.error[0]
+        h.state().views.params.fields.error[0]
             .clone()
             .unwrap_or_default()
             .contains("not a number")
@@ -78,20 +82,17 @@ fn reset_preset_and_units() {
     h.run_steps(1);
     h.get_by_label("Reset to paper").click();
     h.run_steps(2);
-    assert_eq!(h.state().persisted.scenario.parameters, Parameters::paper());
+    assert_eq!(h.state().scenario().parameters, Parameters::paper());
     h.get_by_label("Presets").click();
     h.run_steps(2);
     h.get_by_label("Stiff coil spring").click();
     h.run_steps(2);
-    assert_eq!(
-        h.state().persisted.scenario.parameters.k4_n_per_m,
-        507_870.0
-    );
+    assert_eq!(h.state().scenario().parameters.k4_n_per_m, 507_870.0);
     h.get_by_label("US customary").click();
     h.run_steps(2);
     // m1 = 2167.079 kg = 4777.6 lb (0.45359237 kg per lb, computed here independently).
     let lb = format!("{:.1}", 2167.079 / 0.453_592_37);
-    let shown = h.state().fields.text[0].clone();
+    let shown = h.state().views.params.fields.text[0].clone();
     assert!(shown.starts_with(&lb[..5]), "{shown} vs {lb}");
     assert!(
         h.get_all_by_label_contains("lbf/in").count() >= 4,
@@ -103,24 +104,24 @@ fn reset_preset_and_units() {
 fn play_and_pause_move_the_cursor() {
     let mut h = harness();
     h.run_steps(2);
-    let t0 = h.state().playback.t_s;
+    let t0 = h.state().playback().t_s;
     h.run_steps(5);
-    assert!(h.state().playback.t_s > t0, "playing advances time");
+    assert!(h.state().playback().t_s > t0, "playing advances time");
     h.get_by_label("Pause").click();
     h.run_steps(2);
-    let t1 = h.state().playback.t_s;
+    let t1 = h.state().playback().t_s;
     h.run_steps(5);
-    assert_eq!(h.state().playback.t_s, t1, "paused holds time");
+    assert_eq!(h.state().playback().t_s, t1, "paused holds time");
     h.get_by_label("Play").click();
     h.run_steps(3);
-    assert!(h.state().playback.t_s > t1);
+    assert!(h.state().playback().t_s > t1);
 }
 
 #[test]
 fn a_bad_fragment_keeps_a_working_app() {
     let mut app = StewartApp::new(Persisted::default());
     app.open_fragment("#scenario=%%%garbage");
-    assert_eq!(app.notices.len(), 1);
+    assert_eq!(app.notices().len(), 1);
     assert_eq!(app.scenario().parameters, Parameters::paper());
     let link = {
         let mut s = app.scenario().clone();
@@ -135,7 +136,7 @@ fn a_bad_fragment_keeps_a_working_app() {
 #[test]
 fn snapshot_time_view() {
     let mut h = harness();
-    h.state_mut().playback.playing = false;
+    common::pause(&mut h);
     h.run_steps(3);
     h.snapshot("time_view");
 }
@@ -143,14 +144,16 @@ fn snapshot_time_view() {
 #[test]
 fn snapshot_us_units_with_every_plot() {
     let mut h = harness();
-    h.state_mut().playback.playing = false;
-    h.state_mut().set_units(stewart_app::units::Units::Us);
-    let t = &mut h.state_mut().persisted.toggles;
+    common::pause(&mut h);
+    let mut t = h.state().persisted().toggles;
     t.velocities = true;
     t.accelerations = true;
     t.forces = true;
     t.energies = true;
-    h.state_mut().mark_changed();
+    h.state_mut().run_commands([
+        AppCommand::SetUnits(stewart_app::units::Units::Us),
+        AppCommand::SetToggles(t),
+    ]);
     h.run_steps(3);
     // The energy balance the plot shows holds (work = kinetic + potential + dissipated).
     let residual = &h.state().results.plot.energy[4].points;
@@ -166,10 +169,52 @@ fn snapshot_us_units_with_every_plot() {
 #[test]
 fn snapshot_impact_preset_in_the_stack() {
     let mut h = harness();
-    let s = stewart_app::params_panel::preset("docking_impact").unwrap();
-    h.state_mut().set_scenario(s);
-    h.state_mut().playback.playing = false;
-    h.state_mut().playback.t_s = 0.012;
+    let s = stewart_app::views::params::preset("docking_impact").unwrap();
+    h.state_mut()
+        .run_commands([AppCommand::SetScenario(Box::new(s))]);
+    common::edit_playback(&mut h, |p| {
+        p.playing = false;
+        p.t_s = 0.012;
+    });
     h.run_steps(3);
     h.snapshot("docking_impact");
+}
+
+#[test]
+fn the_frame_that_makes_an_edit_draws_its_results() {
+    // Regression: an edit marked the results dirty, and the frame that made it drew the old ones
+    // (the parameter panel is drawn before the view). Now the app redraws that frame at once.
+    let mut h = common::view_harness(stewart_app::state::View::Modes, 1400.0, 900.0);
+    let f1 = |k4: f64| {
+        let p = Parameters::paper().with(ParamName::K4, k4).unwrap();
+        format!(
+            "{:.4}",
+            ModalAnalysis::new(&p).unwrap().natural_frequencies_hz[0]
+        )
+    };
+    let (edited, paper) = (f1(60_000.0), f1(50_787.0));
+    assert_ne!(edited, paper);
+    h.state_mut()
+        .set_parameter(ParamName::K4, 60_000.0)
+        .unwrap();
+    h.run_steps(2);
+    h.get_by_label(&edited);
+    h.get_by_label("Reset to paper").click();
+    h.step(); // exactly one frame: the one in which the edit is made
+    assert_eq!(h.state().scenario().parameters, Parameters::paper());
+    h.get_by_label(&paper);
+    assert!(
+        h.query_by_label(&edited).is_none(),
+        "the old f1 is still drawn"
+    );
+}
+
+#[test]
+fn a_change_from_outside_a_frame_asks_for_one() {
+    // Regression: the web handle's request_repaint borrowed the app and repainted nothing.
+    let mut h = common::view_harness(stewart_app::state::View::Modes, 800.0, 600.0);
+    h.run_steps(3);
+    assert!(!h.ctx.has_requested_repaint(), "paused and idle");
+    h.state().request_repaint();
+    assert!(h.ctx.has_requested_repaint());
 }

@@ -7,7 +7,7 @@ mod common;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use stewart_app::StewartApp;
-use stewart_app::app::StackMotion;
+use stewart_app::command::{AppCommand, StackMotion};
 use stewart_app::state::View;
 use stewart_model::modal::ModalAnalysis;
 use stewart_model::{ParamName, Parameters};
@@ -23,7 +23,12 @@ fn freeze_baseline_then_change_k4_shows_the_engines_difference() {
     h.run_steps(2);
     h.state_mut().set_parameter(ParamName::K4, 2e5).unwrap();
     h.run_steps(2);
-    let rows = stewart_app::whatif_view::difference_rows(h.state());
+    let app = h.state();
+    let rows = stewart_app::views::whatif::difference_rows(
+        app.results.analysis.as_ref(),
+        app.results.baseline.as_ref(),
+        app.persisted().units,
+    );
     let (name, a, b, _) = &rows[0];
     assert_eq!(name, "f1 [Hz]");
     let fa = ModalAnalysis::new(&Parameters::paper())
@@ -44,7 +49,8 @@ fn apply_to_model_changes_k3_when_the_ibeam_length_changes_and_undo_restores() {
     let mut h = harness(View::Derive);
     let mut s = h.state().scenario().clone();
     s.derivation.crossbeam_length_m = 1.5;
-    h.state_mut().set_scenario(s);
+    h.state_mut()
+        .run_commands([AppCommand::SetScenario(Box::new(s))]);
     h.run_steps(2);
     h.get_by_label("Apply to model").click();
     h.run_steps(2);
@@ -66,9 +72,11 @@ fn modes_view_animates_a_mode() {
     let mut h = harness(View::Modes);
     h.get_by_label("animate mode 3").click();
     h.run_steps(3);
-    assert_eq!(h.state().playback.motion, StackMotion::Mode(2));
-    h.state_mut().playback.playing = false;
-    h.state_mut().playback.phase_rad = 0.6;
+    assert_eq!(h.state().playback().motion, StackMotion::Mode(2));
+    common::edit_playback(&mut h, |p| {
+        p.playing = false;
+        p.phase_rad = 0.6;
+    });
     h.run_steps(2);
     h.snapshot("modes_view");
 }
@@ -85,7 +93,7 @@ fn every_view_draws_without_panicking() {
     for view in View::ALL {
         let mut h = harness(view);
         h.run_steps(3);
-        assert_eq!(h.state().persisted.view, view);
+        assert_eq!(h.state().persisted().view, view);
     }
 }
 
@@ -96,7 +104,7 @@ fn time_peaks_match_the_engines_derived_outputs() {
     let series =
         stewart_model::simulation::simulate(&s.parameters, &s.input, &s.initial, &s.simulation)
             .unwrap();
-    let peaks = stewart_app::analysis::TimePeaks::new(&s.parameters, &series);
+    let peaks = stewart_model::peaks::ResponsePeaks::of_series(&s.parameters, &series);
     let mut base = 0.0_f64;
     for k in 0..series.len() {
         let d = DerivedOutputs::new(
@@ -111,5 +119,5 @@ fn time_peaks_match_the_engines_derived_outputs() {
         );
         base = base.max(d.base_reaction_n.abs());
     }
-    assert!((peaks.base_reaction_n.0.abs() - base).abs() <= 1e-12 * base);
+    assert!((peaks.base_reaction_n.value.abs() - base).abs() <= 1e-12 * base);
 }

@@ -1,11 +1,13 @@
-//! Everything the views show about one scenario, computed by the engine in one pass (for the live
-//! scenario B on every edit, and once for a frozen baseline A).
+//! The analyses of one scenario, computed by the engine in one pass (for the live scenario B on
+//! every edit, and once for a frozen baseline A): modes, FRF, resonance peaks, the what-if sweep,
+//! the time response's peaks and the derivation.
 
 use num_complex::Complex64;
 use stewart_model::ParamName;
 use stewart_model::derivation::Derivation;
 use stewart_model::frf::{Bode, FrequencyGrid, FrequencyResponse, resonance_peaks};
 use stewart_model::modal::ModalAnalysis;
+use stewart_model::peaks::ResponsePeaks;
 use stewart_model::scenario::Scenario;
 use stewart_model::simulation::TimeSeries;
 use stewart_model::sweep::{Spacing, Sweep};
@@ -14,48 +16,6 @@ use crate::state::WhatIf;
 
 /// The frequency band of the FRF view [Hz].
 pub const FRF_BAND_HZ: (f64, f64) = (0.5, 2000.0);
-
-/// Peaks of the time response: `(value, t)`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TimePeaks {
-    /// Largest |x3| [m].
-    pub x3_m: (f64, f64),
-    /// Largest |base reaction| [N].
-    pub base_reaction_n: (f64, f64),
-    /// Largest |force| in k1, k2, k3, k4, c1 [N].
-    pub element_n: [(f64, f64); 5],
-}
-
-impl TimePeaks {
-    /// Scans a simulated history (the element forces directly, not every derived output).
-    pub fn new(p: &stewart_model::Parameters, s: &TimeSeries) -> Self {
-        let mut out = Self::default();
-        let bigger = |slot: &mut (f64, f64), v: f64, t: f64| {
-            if v.abs() > slot.0.abs() {
-                *slot = (v, t);
-            }
-        };
-        let (k1, k2, k3, k4, c1) = (
-            p.k1_n_per_m,
-            p.k2_n_per_m,
-            p.k3_n_per_m,
-            p.k4_n_per_m,
-            p.c1_n_s_per_m,
-        );
-        for k in 0..s.len() {
-            let (x1, x2, x3, v1) = (s.x_m[0][k], s.x_m[1][k], s.x_m[2][k], s.v_m_per_s[0][k]);
-            let t = s.t_s[k];
-            let f = [k1 * x1, k2 * (x1 - x2), k3 * (x2 - x3), k4 * x3, c1 * v1];
-            bigger(&mut out.x3_m, x3, t);
-            // Base reaction: k1 x1 + c1 v1 + k4 x3 (as in the engine's DerivedOutputs).
-            bigger(&mut out.base_reaction_n, f[0] + f[4] + f[3], t);
-            for (slot, v) in out.element_n.iter_mut().zip(f) {
-                bigger(slot, v, t);
-            }
-        }
-        out
-    }
-}
 
 /// The analyses of one scenario.
 #[derive(Debug, Clone)]
@@ -73,7 +33,7 @@ pub struct Analysis {
     /// Why the sweep failed, if it did.
     pub sweep_error: Option<String>,
     /// Peaks of the time response.
-    pub time_peaks: TimePeaks,
+    pub time_peaks: ResponsePeaks,
     /// The paper's derivation from the scenario's inputs.
     pub derivation: Result<Derivation, String>,
 }
@@ -126,7 +86,7 @@ impl Analysis {
             peaks,
             sweep,
             sweep_error,
-            time_peaks: TimePeaks::new(p, series),
+            time_peaks: ResponsePeaks::of_series(p, series),
             derivation: match previous.map(|a| &a.derivation) {
                 Some(Ok(d))
                     if d.inputs == s.derivation && d.parameters.c1_n_s_per_m == p.c1_n_s_per_m =>

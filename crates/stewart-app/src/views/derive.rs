@@ -4,7 +4,8 @@
 
 use stewart_model::derivation::{Agreement, DerivationInputs, Projection};
 
-use crate::app::StewartApp;
+use crate::command::AppCommand;
+use crate::context::ViewCtx;
 use crate::units::format_eng;
 
 /// The input field of the derivation behind a step key, if the step is an editable input.
@@ -41,37 +42,31 @@ pub fn input_mut<'a>(inputs: &'a mut DerivationInputs, key: &str) -> Option<&'a 
     })
 }
 
-/// Applies edited derivation inputs if they are valid; a notice otherwise (the old inputs stay).
-pub fn set_inputs(app: &mut StewartApp, inputs: DerivationInputs) {
-    match inputs.validate() {
-        Ok(()) => {
-            app.persisted.scenario.derivation = inputs;
-            app.mark_changed();
-        }
-        Err(e) => {
-            let msg = format!("Derivation input not applied: {e}");
-            if app.notices.last() != Some(&msg) {
-                app.notices.push(msg);
-            }
-        }
+/// The derivation view (no state of its own).
+#[derive(Debug, Default)]
+pub struct DeriveView;
+
+impl DeriveView {
+    /// Draws the derivation view.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        derive_view_ui(ctx, ui);
     }
 }
 
-/// Draws the derivation view.
-pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Derivation of the stiffnesses and masses (Sections III-IV)");
-    let Some(analysis) = app.results.analysis.clone() else {
+    let Some(analysis) = ctx.results.analysis.as_ref() else {
         ui.label("The derivation cannot run on these inputs.");
         return;
     };
-    let derivation = match analysis.derivation {
+    let derivation = match &analysis.derivation {
         Ok(d) => d,
         Err(e) => {
-            ui.colored_label(egui::Color32::from_rgb(220, 60, 60), e);
+            ui.colored_label(super::ERROR_COLOR, e);
             return;
         }
     };
-    let mut inputs = app.persisted.scenario.derivation;
+    let mut inputs = ctx.scenario().derivation;
     ui.horizontal_wrapped(|ui| {
         ui.label("Actuator projection:");
         ui.selectable_value(
@@ -113,19 +108,18 @@ pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             .button("Apply to model")
             .on_hover_text("push k1..k4 and m1..m3 into the parameters (c1 is kept)")
             .clicked()
-            && let Err(e) = app.apply_derivation()
         {
-            app.notices.push(e);
+            ctx.send(AppCommand::ApplyDerivation);
         }
         if ui
-            .add_enabled(!app.undo.is_empty(), egui::Button::new("Undo apply"))
+            .add_enabled(ctx.can_undo, egui::Button::new("Undo apply"))
             .clicked()
         {
-            app.undo_apply();
+            ctx.send(AppCommand::UndoApply);
         }
     });
     for d in &derivation.discrepancies {
-        ui.colored_label(egui::Color32::from_rgb(230, 160, 40), format!("! {d}"));
+        ui.colored_label(super::NOTICE_COLOR, format!("! {d}"));
     }
     egui::ScrollArea::both().show(ui, |ui| {
         egui::Grid::new("derivation")
@@ -166,7 +160,7 @@ pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                         ui.label(format_eng(step.value));
                     }
                     ui.label(&step.unit);
-                    ui.label(step.printed.clone().unwrap_or_default());
+                    ui.label(step.printed.as_deref().unwrap_or_default());
                     let (text, color) = match step.agreement {
                         Agreement::Agrees => {
                             ("agrees".to_owned(), egui::Color32::from_rgb(90, 180, 100))
@@ -191,7 +185,7 @@ pub fn derive_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 }
             });
     });
-    if inputs != app.persisted.scenario.derivation {
-        set_inputs(app, inputs);
+    if inputs != ctx.scenario().derivation {
+        ctx.send(AppCommand::SetDerivationInputs(inputs));
     }
 }

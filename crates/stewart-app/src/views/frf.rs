@@ -2,46 +2,50 @@
 //! base-reaction transmissibility on log axes, resonance markers, and the operating deflection
 //! shape in the stack at a clicked frequency.
 
-use egui_plot::{GridMark, Legend, Line, Plot, PlotPoints, Text, VLine};
+use egui_plot::{Legend, Line, Plot, PlotPoints, Text, VLine};
 
-use crate::app::{StackMotion, StewartApp};
+use crate::command::{AppCommand, StackMotion};
+use crate::context::ViewCtx;
+use crate::plot_axes::decade_label as log_ticks;
 use crate::units::Quantity;
 
-fn log_ticks(mark: GridMark) -> String {
-    let v = 10f64.powf(mark.value);
-    if (mark.value - mark.value.round()).abs() < 1e-9 {
-        format!("{v:.0e}")
-    } else {
-        String::new()
+/// The FRF view (no state of its own).
+#[derive(Debug, Default)]
+pub struct FrfView;
+
+impl FrfView {
+    /// Draws the FRF view.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        frf_view_ui(ctx, ui);
     }
 }
 
-/// Draws the FRF view.
-pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Frequency response");
     egui::CollapsingHeader::new("About this view").show(ui, |ui| {
         ui.label("X_i / Fa from a direct complex solve of (K - w^2 M + j w C) X = e1 at each frequency (never through polynomials), on a grid packed around each resonance so the mode with zeta ~ 1e-7 is resolved. Transmissibility: (k1 X1 + j w c1 X1 + k4 X3) / Fa, the force into the ground and frame per unit actuator force. Click a plot to animate the stack at that frequency.");
     });
-    let Some(a) = app.results.analysis.clone() else {
+    let Some(a) = ctx.results.analysis.as_ref() else {
         ui.label("No response: the parameters cannot be analysed.");
         return;
     };
-    let units = app.persisted.units;
+    let units = ctx.units();
     ui.horizontal(|ui| {
-        let mut db = app.persisted.frf_db;
+        let mut db = ctx.persisted.frf_db;
         ui.checkbox(&mut db, "magnitude in dB");
-        if db != app.persisted.frf_db {
-            app.persisted.frf_db = db;
-            app.touch();
+        if db != ctx.persisted.frf_db {
+            ctx.send(AppCommand::SetFrfDb(db));
         }
-        if let StackMotion::Frequency(f) = app.playback.motion {
+        if let StackMotion::Frequency(f) = ctx.playback.motion {
             ui.label(format!("stack: operating deflection shape at {f:.3} Hz"));
             if ui.button("back to the time response").clicked() {
-                app.playback.motion = StackMotion::Time;
+                let mut pb = *ctx.playback;
+                pb.motion = StackMotion::Time;
+                ctx.send(AppCommand::SetPlayback(pb));
             }
         }
     });
-    let db = app.persisted.frf_db;
+    let db = ctx.persisted.frf_db;
     let f = &a.frf.frequency_hz;
     let lx: Vec<f64> = f.iter().map(|v| v.log10()).collect();
     // Receptance in display units per display force: m/N -> (display length)/(display force).
@@ -58,13 +62,13 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             (m / scale).log10()
         }
     };
-    let marker = match app.playback.motion {
+    let marker = match ctx.playback.motion {
         StackMotion::Frequency(fr) => Some(fr.log10()),
         _ => None,
     };
     let link = egui::Id::unique("frf_plots");
     let half = ((ui.available_height() - 20.0) / 2.0).max(150.0);
-    let baseline = app.baseline.as_ref().map(|b| b.analysis.clone());
+    let baseline = ctx.baseline().map(|b| &b.analysis);
     let mut clicked = None;
     let names = ["X1/Fa", "X2/Fa", "X3/Fa", "transmissibility"];
     let mag = Plot::new("frf_mag")
@@ -96,7 +100,7 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                     .collect();
                 plot_ui.line(Line::new(*name, PlotPoints::from(pts)));
             }
-            if let Some(b) = &baseline {
+            if let Some(b) = baseline {
                 let bx: Vec<f64> = b.frf.frequency_hz.iter().map(|v| v.log10()).collect();
                 for (i, name) in names.iter().enumerate() {
                     let scale = if i < 3 { rec } else { 1.0 };
@@ -125,7 +129,7 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 }
             }
             if let Some(x) = marker {
-                plot_ui.vline(VLine::new("", x).color(egui::Color32::from_rgb(240, 190, 60)));
+                plot_ui.vline(VLine::new("", x).color(super::MARKER_COLOR));
             }
             plot_ui.pointer_coordinate()
         });
@@ -149,7 +153,7 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                     .collect();
                 plot_ui.line(Line::new(*name, PlotPoints::from(pts)));
             }
-            if let Some(b) = &baseline {
+            if let Some(b) = baseline {
                 let bx: Vec<f64> = b.frf.frequency_hz.iter().map(|v| v.log10()).collect();
                 for (i, name) in names.iter().enumerate() {
                     let pts: Vec<[f64; 2]> = bx
@@ -164,7 +168,7 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 }
             }
             if let Some(x) = marker {
-                plot_ui.vline(VLine::new("", x).color(egui::Color32::from_rgb(240, 190, 60)));
+                plot_ui.vline(VLine::new("", x).color(super::MARKER_COLOR));
             }
             plot_ui.pointer_coordinate()
         });
@@ -173,10 +177,12 @@ pub fn frf_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
     }
     if let Some(x) = clicked {
         let fr = 10f64.powf(x).clamp(
-            crate::analysis::FRF_BAND_HZ.0,
-            crate::analysis::FRF_BAND_HZ.1,
+            crate::results::analysis::FRF_BAND_HZ.0,
+            crate::results::analysis::FRF_BAND_HZ.1,
         );
-        app.playback.motion = StackMotion::Frequency(fr);
-        app.playback.playing = true;
+        let mut pb = *ctx.playback;
+        pb.motion = StackMotion::Frequency(fr);
+        pb.playing = true;
+        ctx.send(AppCommand::SetPlayback(pb));
     }
 }

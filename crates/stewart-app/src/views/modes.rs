@@ -3,7 +3,8 @@
 
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
-use crate::app::{StackMotion, StewartApp};
+use crate::command::{AppCommand, StackMotion};
+use crate::context::ViewCtx;
 
 /// One color per mode, shared by its line and its points.
 const MODE_COLORS: [egui::Color32; 3] = [
@@ -12,18 +13,28 @@ const MODE_COLORS: [egui::Color32; 3] = [
     egui::Color32::from_rgb(230, 130, 80),
 ];
 
-/// Draws the modes view.
-pub fn modes_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+/// The modes view (no state of its own).
+#[derive(Debug, Default)]
+pub struct ModesView;
+
+impl ModesView {
+    /// Draws the modes view.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        modes_view_ui(ctx, ui);
+    }
+}
+
+fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Modes");
     egui::CollapsingHeader::new("About this view").show(ui, |ui| {
         ui.label("Undamped modes solve K phi = w^2 M phi; damped ones det(lambda^2 M + lambda C + K) = 0, with f_d = Im(lambda)/2pi and zeta = -Re(lambda)/|lambda|. With c1 only at m1 the damping is not proportional, so the damped mode shapes are complex: each mass has its own phase, shown in the table and in the stack's animation.");
     });
-    let Some(a) = app.results.analysis.clone() else {
+    let Some(a) = ctx.results.analysis.as_ref() else {
         ui.label("No modes: the parameters cannot be analysed.");
         return;
     };
     let m = &a.modal;
-    let base = app.baseline.as_ref().map(|b| b.analysis.modal.clone());
+    let base = ctx.baseline().map(|b| &b.analysis.modal);
     egui::Grid::new("modes_table")
         .striped(true)
         .num_columns(6)
@@ -37,17 +48,19 @@ pub fn modes_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             ui.end_row();
             for i in 0..3 {
                 ui.label(format!("{}", i + 1));
-                let animating = app.playback.motion == StackMotion::Mode(i);
+                let animating = ctx.playback.motion == StackMotion::Mode(i);
                 if ui
                     .selectable_label(animating, format!("animate mode {}", i + 1))
                     .clicked()
                 {
-                    app.playback.motion = if animating {
+                    let mut pb = *ctx.playback;
+                    pb.motion = if animating {
                         StackMotion::Time
                     } else {
                         StackMotion::Mode(i)
                     };
-                    app.playback.playing = true;
+                    pb.playing = true;
+                    ctx.send(AppCommand::SetPlayback(pb));
                 }
                 ui.label(format!("{:.4}", m.natural_frequencies_hz[i]));
                 ui.label(format!("{:.4}", m.damped_frequencies_hz[i]));
@@ -121,7 +134,7 @@ pub fn modes_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                         .color(color),
                 );
             }
-            if let Some(b) = &base {
+            if let Some(b) = base {
                 for i in 0..3 {
                     let s = b.mode_shapes[i];
                     #[allow(clippy::cast_precision_loss)]

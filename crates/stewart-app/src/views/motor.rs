@@ -2,101 +2,40 @@
 //! with its right-half-plane zeros pointed out.
 
 use egui_plot::{Legend, Line, MarkerShape, Plot, PlotPoints, Points, Text, VLine};
-use stewart_model::motor::{MotorReport, TABLE_III_A, TABLE_III_B, TransferFunction};
+use stewart_model::motor::{TABLE_III_A, TABLE_III_B};
 
-use crate::app::StewartApp;
-
-/// Everything the motor view draws, computed once (Table III does not change).
-#[derive(Debug, Clone)]
-pub struct MotorData {
-    /// Poles, zeros and the note on the typo.
-    pub report: MotorReport,
-    /// log10 of the Bode frequencies [Hz].
-    pub log_f: Vec<f64>,
-    /// |T| at each frequency.
-    pub magnitude: Vec<f64>,
-    /// Unwrapped phase [deg].
-    pub phase_deg: Vec<f64>,
-    /// (t [s], encoder position) for a 1 N m torque step.
-    pub step: Vec<[f64; 2]>,
-    /// The same step through T(s) without the integrator, i.e. the velocity [per s].
-    pub step_velocity: Vec<[f64; 2]>,
-}
-
-/// The Bode band [Hz].
-pub const MOTOR_BAND_HZ: (f64, f64) = (1e-3, 1e4);
-
-impl MotorData {
-    /// Computes the view's data.
-    pub fn new() -> Result<Self, String> {
-        let tf = TransferFunction::table_iii();
-        let report = MotorReport::new(&tf).map_err(|e| e.to_string())?;
-        let n = 600;
-        let f: Vec<f64> = (0..n)
-            .map(|i| {
-                let t = i as f64 / (n - 1) as f64;
-                10f64.powf(MOTOR_BAND_HZ.0.log10() * (1.0 - t) + MOTOR_BAND_HZ.1.log10() * t)
-            })
-            .collect();
-        let h = tf.frequency_response(&f);
-        let bode = stewart_model::frf::bode_of(&h);
-        let dt = 4e-4;
-        let steps = 25_000;
-        let ss = tf.state_space().map_err(|e| e.to_string())?;
-        let y = ss
-            .simulate_foh(&vec![1.0; steps], dt)
-            .map_err(|e| e.to_string())?;
-        // Velocity: the same numerator over the denominator without the factor s.
-        let velocity_tf = TransferFunction {
-            num: tf.num.clone(),
-            den: tf.den[..tf.den.len() - 1].to_vec(),
-        };
-        let v = velocity_tf
-            .state_space()
-            .and_then(|s| s.simulate_foh(&vec![1.0; steps], dt))
-            .map_err(|e| e.to_string())?;
-        let pick = |y: &[f64]| -> Vec<[f64; 2]> {
-            y.iter()
-                .enumerate()
-                .step_by(10)
-                .map(|(k, y)| [k as f64 * dt, *y])
-                .collect()
-        };
-        Ok(Self {
-            report,
-            log_f: f.iter().map(|v| v.log10()).collect(),
-            magnitude: bode.magnitude,
-            phase_deg: bode.phase_deg,
-            step: pick(&y),
-            step_velocity: pick(&v),
-        })
-    }
-}
+use crate::context::ViewCtx;
 
 /// The pole-zero plot's coordinates: (Re, Im) in rad/s.
 fn complex_points(v: &[stewart_model::modal::ComplexValue]) -> Vec<[f64; 2]> {
     v.iter().map(|c| [c.re, c.im]).collect()
 }
 
-/// Draws the motor view (scrollable: the pole-zero table is below the plots).
-pub fn motor_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
-    egui::ScrollArea::vertical()
-        .auto_shrink([false, false])
-        .show(ui, |ui| motor_contents(app, ui));
+/// The motor view (its data are computed once by the app, in `results.motor`).
+#[derive(Debug, Default)]
+pub struct MotorView;
+
+impl MotorView {
+    /// Draws the motor view (scrollable: the pole-zero table is below the plots).
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        egui::ScrollArea::vertical()
+            .auto_shrink([false, false])
+            .show(ui, |ui| motor_contents(ctx, ui));
+    }
 }
 
-fn motor_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
+fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Motor transfer function (the paper's Table III)");
-    if app.motor.is_none() {
-        app.motor = Some(MotorData::new());
-    }
-    let data = match &app.motor {
+    let data = match &ctx.results.motor {
         Some(Ok(d)) => d,
         Some(Err(e)) => {
-            ui.colored_label(egui::Color32::from_rgb(220, 60, 60), e);
+            ui.colored_label(super::ERROR_COLOR, e);
             return;
         }
-        None => return,
+        None => {
+            ui.label("Computing the motor's data...");
+            return;
+        }
     };
     let a = TABLE_III_A;
     let b = TABLE_III_B;
@@ -185,11 +124,14 @@ fn motor_contents(app: &mut StewartApp, ui: &mut egui::Ui) {
                 .show(ui, |plot_ui| {
                     plot_ui.line(Line::new(
                         "position (ramps: the integrator)",
-                        PlotPoints::from(data.step.clone()),
+                        data.step.iter().copied().collect::<PlotPoints<'_>>(),
                     ));
                     plot_ui.line(Line::new(
                         "velocity [per s]",
-                        PlotPoints::from(data.step_velocity.clone()),
+                        data.step_velocity
+                            .iter()
+                            .copied()
+                            .collect::<PlotPoints<'_>>(),
                     ));
                 });
             let extent = data

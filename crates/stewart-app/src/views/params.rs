@@ -5,38 +5,39 @@ use stewart_model::input::parse_number;
 use stewart_model::params::{ParamKind, ParamName, Parameters};
 use stewart_model::scenario::Scenario;
 
-use crate::app::StewartApp;
+use crate::command::AppCommand;
+use crate::context::ViewCtx;
 use crate::units::{Quantity, Units, format_eng};
 
 /// The presets shipped in `assets/presets/`, compiled in so they work offline.
 pub const PRESETS: [(&str, &str); 7] = [
     (
         "paper_default",
-        include_str!("../../../assets/presets/paper_default.json"),
+        include_str!("../../../../assets/presets/paper_default.json"),
     ),
     (
         "undamped",
-        include_str!("../../../assets/presets/undamped.json"),
+        include_str!("../../../../assets/presets/undamped.json"),
     ),
     (
         "soft_coil_spring",
-        include_str!("../../../assets/presets/soft_coil_spring.json"),
+        include_str!("../../../../assets/presets/soft_coil_spring.json"),
     ),
     (
         "stiff_coil_spring",
-        include_str!("../../../assets/presets/stiff_coil_spring.json"),
+        include_str!("../../../../assets/presets/stiff_coil_spring.json"),
     ),
     (
         "heavier_payload",
-        include_str!("../../../assets/presets/heavier_payload.json"),
+        include_str!("../../../../assets/presets/heavier_payload.json"),
     ),
     (
         "docking_impact",
-        include_str!("../../../assets/presets/docking_impact.json"),
+        include_str!("../../../../assets/presets/docking_impact.json"),
     ),
     (
         "resonance_470hz",
-        include_str!("../../../assets/presets/resonance_470hz.json"),
+        include_str!("../../../../assets/presets/resonance_470hz.json"),
     ),
 ];
 
@@ -80,147 +81,176 @@ pub fn preset(name: &str) -> Result<Scenario, String> {
     Scenario::from_json(text).map_err(|e| e.to_string())
 }
 
-/// Applies the text typed into a field, like pressing Enter in it.
-pub fn commit_field(app: &mut StewartApp, index: usize) {
-    let name = ParamName::ALL[index];
-    let q = Quantity::of(name.kind());
-    let units = app.persisted.units;
-    let text = app.fields.text[index].clone();
-    let Some(display) = parse_number(&text) else {
-        app.fields.error[index] = Some(format!(
-            "'{}' is not a number: type e.g. 50787, 5.08e4 or 50.8k ({})",
-            text.trim(),
-            q.unit(units)
-        ));
-        return;
-    };
-    match app.set_parameter(name, q.to_si(units, display)) {
-        Ok(()) => app.fields.error[index] = None,
-        Err(e) => {
-            // Keep what the user typed so they can fix it; the model keeps the old value.
-            app.fields.text[index] = text;
-            app.fields.error[index] = Some(e);
-        }
-    }
+/// The parameter panel's own state: what is typed in each field, and what it was built from.
+#[derive(Debug, Default)]
+pub struct ParamsPanel {
+    /// The typed text and the errors.
+    pub fields: Fields,
+    /// The parameters and units the fields show; when either changes elsewhere they are rebuilt.
+    shown: Option<(Parameters, Units)>,
 }
 
-/// Draws the panel.
-pub fn params_panel_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
-    ui.heading("Parameters");
-    ui.horizontal(|ui| {
-        ui.label("Units:");
-        let mut units = app.persisted.units;
-        ui.selectable_value(&mut units, Units::Si, "SI");
-        ui.selectable_value(&mut units, Units::Us, "US customary");
-        if units != app.persisted.units {
-            app.set_units(units);
+impl ParamsPanel {
+    /// Rebuilds the fields if the parameters or units changed since they were built.
+    fn sync(&mut self, p: &Parameters, units: Units) {
+        if self.shown != Some((*p, units)) {
+            self.fields = Fields::from_params(p, units);
+            self.shown = Some((*p, units));
         }
-    });
-    ui.horizontal(|ui| {
-        if ui
-            .button("Reset to paper")
-            .on_hover_text("k1..k4, m1..m3 from the paper; c1 = 1e4 N s/m (assumed)")
-            .clicked()
+    }
+
+    /// Applies the text typed into field `index`, like pressing Enter in it: a number in range
+    /// is sent to the app; otherwise the field keeps the text and shows why (the model keeps
+    /// the old value).
+    pub fn commit_field(&mut self, ctx: &mut ViewCtx<'_>, index: usize) {
+        let name = ParamName::ALL[index];
+        let q = Quantity::of(name.kind());
+        let units = ctx.units();
+        let text = self.fields.text[index].trim().to_owned();
+        let Some(display) = parse_number(&text) else {
+            self.fields.error[index] = Some(format!(
+                "'{text}' is not a number: type e.g. 50787, 5.08e4 or 50.8k ({})",
+                q.unit(units)
+            ));
+            return;
+        };
+        match ctx
+            .scenario()
+            .parameters
+            .with(name, q.to_si(units, display))
         {
-            app.set_parameters(Parameters::paper());
+            Ok(p) => {
+                self.fields.error[index] = None;
+                ctx.send(AppCommand::SetParameters(p));
+            }
+            Err(e) => self.fields.error[index] = Some(e.to_string()),
         }
-        ui.menu_button("Presets", |ui| {
-            for (name, text) in PRESETS {
-                let title = Scenario::from_json(text)
-                    .map(|s| s.name)
-                    .unwrap_or_else(|_| name.to_owned());
-                if ui.button(title).clicked() {
-                    match preset(name) {
-                        Ok(s) => app.set_scenario(s),
-                        Err(e) => app
-                            .notices
-                            .push(format!("Preset {name} could not be loaded: {e}")),
-                    }
-                    ui.close();
-                }
+    }
+
+    /// Draws the panel.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        self.sync(&ctx.scenario().parameters, ctx.units());
+        ui.heading("Parameters");
+        ui.horizontal(|ui| {
+            ui.label("Units:");
+            let mut units = ctx.units();
+            ui.selectable_value(&mut units, Units::Si, "SI");
+            ui.selectable_value(&mut units, Units::Us, "US customary");
+            if units != ctx.units() {
+                ctx.send(AppCommand::SetUnits(units));
             }
         });
-    });
-    ui.separator();
-    for (index, name) in ParamName::ALL.into_iter().enumerate() {
-        parameter_ui(app, ui, index, name);
-        ui.add_space(4.0);
+        ui.horizontal(|ui| {
+            if ui
+                .button("Reset to paper")
+                .on_hover_text("k1..k4, m1..m3 from the paper; c1 = 1e4 N s/m (assumed)")
+                .clicked()
+            {
+                ctx.send(AppCommand::SetParameters(Parameters::paper()));
+            }
+            ui.menu_button("Presets", |ui| {
+                for (name, text) in PRESETS {
+                    let title = Scenario::from_json(text)
+                        .map(|s| s.name)
+                        .unwrap_or_else(|_| name.to_owned());
+                    if ui.button(title).clicked() {
+                        match preset(name) {
+                            Ok(s) => ctx.send(AppCommand::SetScenario(Box::new(s))),
+                            Err(e) => ctx.notice(format!("Preset {name} could not be loaded: {e}")),
+                        }
+                        ui.close();
+                    }
+                }
+            });
+        });
+        ui.separator();
+        for (index, name) in ParamName::ALL.into_iter().enumerate() {
+            self.parameter_ui(ctx, ui, index, name);
+            ui.add_space(4.0);
+        }
+        ui.separator();
+        ui.small("c1 is not given by the paper: it must be found by experiment. The default 1e4 N s/m is an assumption.");
     }
-    ui.separator();
-    ui.small("c1 is not given by the paper: it must be found by experiment. The default 1e4 N s/m is an assumption.");
-}
 
-fn parameter_ui(app: &mut StewartApp, ui: &mut egui::Ui, index: usize, name: ParamName) {
-    let units = app.persisted.units;
-    let q = Quantity::of(name.kind());
-    let p = app.persisted.scenario.parameters;
-    let value = p.get(name);
-    let paper = name.paper_value();
-    let mut label_id = None;
-    ui.horizontal(|ui| {
-        let label = if name == ParamName::C1 {
-            "c1 (assumed)".to_owned()
-        } else {
-            name.as_str().to_owned()
-        };
-        let label = ui
-            .label(egui::RichText::new(label).strong())
-            .on_hover_text(name.description());
-        label_id = Some(label.id);
-        let edit = ui.add(
-            egui::TextEdit::singleline(&mut app.fields.text[index])
-                .desired_width(96.0)
-                .id_salt(("field", index)),
-        );
-        let edit = edit
-            .labelled_by(label.id)
-            .on_hover_text(format!("{} Accepts 5.08e4 or 50.8k.", name.description()));
-        if edit.lost_focus() {
-            commit_field(app, index);
-        }
-        ui.label(q.unit(units));
-        let at_paper = (value - paper).abs() <= 1e-12 * paper.abs();
-        if ui
-            .add_enabled(!at_paper, egui::Button::new("reset").small())
-            .on_hover_text(format!(
-                "reset to the paper's {} {}",
-                format_eng(q.to_display(units, paper)),
-                q.unit(units)
-            ))
-            .clicked()
-        {
-            let _ = app.set_parameter(name, paper);
-        }
-    });
-    if let Some(e) = &app.fields.error[index] {
-        ui.colored_label(egui::Color32::from_rgb(220, 60, 60), e);
-    }
-    let (lo, hi) = slider_range(name);
-    let mut display = q.to_display(units, value);
-    let (dlo, dhi) = (q.to_display(units, lo), q.to_display(units, hi));
-    let slider = egui::Slider::new(&mut display, dlo..=dhi)
-        .logarithmic(true)
-        .smallest_positive(q.to_display(
-            units,
-            if name.kind() == ParamKind::Damping {
-                10.0
+    fn parameter_ui(
+        &mut self,
+        ctx: &mut ViewCtx<'_>,
+        ui: &mut egui::Ui,
+        index: usize,
+        name: ParamName,
+    ) {
+        let units = ctx.units();
+        let q = Quantity::of(name.kind());
+        let p = ctx.scenario().parameters;
+        let value = p.get(name);
+        let paper = name.paper_value();
+        let mut label_id = None;
+        ui.horizontal(|ui| {
+            let label = if name == ParamName::C1 {
+                "c1 (assumed)".to_owned()
             } else {
-                lo
-            },
-        ))
-        .show_value(false)
-        .clamping(egui::SliderClamping::Never);
-    let mut response = ui.add_sized([ui.available_width().min(300.0), 18.0], slider);
-    if let Some(id) = label_id {
-        response = response.labelled_by(id);
-    }
-    paper_marker(ui, &response, name, lo, hi);
-    if response.changed() {
-        let si = q.to_si(units, display);
-        if let Err(e) = app.set_parameter(name, si) {
-            app.fields.error[index] = Some(e);
-        } else {
-            app.fields.error[index] = None;
+                name.as_str().to_owned()
+            };
+            let label = ui
+                .label(egui::RichText::new(label).strong())
+                .on_hover_text(name.description());
+            label_id = Some(label.id);
+            let edit = ui.add(
+                egui::TextEdit::singleline(&mut self.fields.text[index])
+                    .desired_width(96.0)
+                    .id_salt(("field", index)),
+            );
+            let edit = edit
+                .labelled_by(label.id)
+                .on_hover_text(format!("{} Accepts 5.08e4 or 50.8k.", name.description()));
+            if edit.lost_focus() {
+                self.commit_field(ctx, index);
+            }
+            ui.label(q.unit(units));
+            let at_paper = (value - paper).abs() <= 1e-12 * paper.abs();
+            if ui
+                .add_enabled(!at_paper, egui::Button::new("reset").small())
+                .on_hover_text(format!(
+                    "reset to the paper's {} {}",
+                    format_eng(q.to_display(units, paper)),
+                    q.unit(units)
+                ))
+                .clicked()
+            {
+                ctx.send(AppCommand::SetParameter(name, paper));
+            }
+        });
+        if let Some(e) = &self.fields.error[index] {
+            ui.colored_label(super::ERROR_COLOR, e);
+        }
+        let (lo, hi) = slider_range(name);
+        let mut display = q.to_display(units, value);
+        let (dlo, dhi) = (q.to_display(units, lo), q.to_display(units, hi));
+        let slider = egui::Slider::new(&mut display, dlo..=dhi)
+            .logarithmic(true)
+            .smallest_positive(q.to_display(
+                units,
+                if name.kind() == ParamKind::Damping {
+                    10.0
+                } else {
+                    lo
+                },
+            ))
+            .show_value(false)
+            .clamping(egui::SliderClamping::Never);
+        let mut response = ui.add_sized([ui.available_width().min(300.0), 18.0], slider);
+        if let Some(id) = label_id {
+            response = response.labelled_by(id);
+        }
+        paper_marker(ui, &response, name, lo, hi);
+        if response.changed() {
+            match p.with(name, q.to_si(units, display)) {
+                Ok(next) => {
+                    self.fields.error[index] = None;
+                    ctx.send(AppCommand::SetParameters(next));
+                }
+                Err(e) => self.fields.error[index] = Some(e.to_string()),
+            }
         }
     }
 }
@@ -238,7 +268,7 @@ fn paper_marker(ui: &egui::Ui, response: &egui::Response, name: ParamName, lo: f
     let inset = rect.height() / 2.0;
     #[allow(clippy::cast_possible_truncation)]
     let x = rect.left() + inset + (rect.width() - 2.0 * inset) * frac as f32;
-    let color = egui::Color32::from_rgb(240, 190, 60);
+    let color = super::MARKER_COLOR;
     ui.painter().line_segment(
         [egui::pos2(x, rect.top()), egui::pos2(x, rect.top() + 5.0)],
         egui::Stroke::new(2.0, color),

@@ -3,27 +3,28 @@
 
 use egui::{Color32, Pos2, Rect, Stroke, Vec2, pos2, vec2};
 
-use crate::app::StewartApp;
+use crate::command::{AppCommand, StackMotion};
+use crate::context::ViewCtx;
 use crate::units::Quantity;
 
 /// The state at time t from the stored series (nearest sample).
-fn state_at(app: &StewartApp, t: f64) -> Option<([f64; 3], f64)> {
-    let s = &app.results.series;
+fn state_at(ctx: &ViewCtx<'_>, t: f64) -> Option<([f64; 3], f64)> {
+    let s = &ctx.results.series;
     if s.is_empty() {
         return None;
     }
-    let dt = app.persisted.scenario.simulation.dt_s;
+    let dt = ctx.scenario().simulation.dt_s;
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let k = ((t / dt).round().max(0.0) as usize).min(s.len() - 1);
     Some(([s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]], s.fa_n[k]))
 }
 
 /// For a mode or frequency animation: a caption and the displacements (unit amplitude) now.
-fn shape_motion(app: &StewartApp) -> Option<(String, [f64; 3])> {
-    let a = app.results.analysis.as_ref()?;
-    let (caption, shape) = match app.playback.motion {
-        crate::app::StackMotion::Time => return None,
-        crate::app::StackMotion::Mode(i) => {
+fn shape_motion(ctx: &ViewCtx<'_>) -> Option<(String, [f64; 3])> {
+    let a = ctx.results.analysis.as_ref()?;
+    let (caption, shape) = match ctx.playback.motion {
+        StackMotion::Time => return None,
+        StackMotion::Mode(i) => {
             let d = a.modal.damped.get(i)?;
             (
                 format!(
@@ -35,12 +36,12 @@ fn shape_motion(app: &StewartApp) -> Option<(String, [f64; 3])> {
                 d.shape.map(|c| num_complex::Complex64::new(c.re, c.im)),
             )
         }
-        crate::app::StackMotion::Frequency(f) => (
+        StackMotion::Frequency(f) => (
             format!("operating deflection shape at {f:.3} Hz, shown at 0.7 Hz"),
-            crate::analysis::Analysis::ods(&app.persisted.scenario.parameters, f),
+            crate::results::analysis::Analysis::ods(&ctx.scenario().parameters, f),
         ),
     };
-    let rotor = num_complex::Complex64::from_polar(1.0, app.playback.phase_rad);
+    let rotor = num_complex::Complex64::from_polar(1.0, ctx.playback.phase_rad);
     Some((caption, shape.map(|u| (u * rotor).re)))
 }
 
@@ -61,121 +62,132 @@ fn round_125(v: f64) -> f64 {
     r * p
 }
 
-/// Draws the stack panel.
-pub fn stack_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
-    ui.heading("The stack");
-    let t_end = app.persisted.scenario.simulation.t_end_s;
-    ui.horizontal(|ui| {
-        let label = if app.playback.playing {
-            "Pause"
-        } else {
-            "Play"
-        };
-        if ui.button(label).clicked() {
-            app.playback.playing = !app.playback.playing;
-        }
-        if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
-            app.playback.t_s = 0.0;
-        }
-    });
-    ui.horizontal(|ui| {
-        ui.label("speed");
-        ui.add(
-            egui::Slider::new(&mut app.playback.speed, 1e-3..=1.0)
-                .logarithmic(true)
-                .text("× real time"),
-        );
-    });
-    ui.add(
-        egui::Slider::new(&mut app.playback.t_s, 0.0..=t_end)
-            .text("t [s]")
-            .max_decimals(5),
-    );
-    let max_disp = app
-        .results
-        .series
-        .x_m
-        .iter()
-        .flat_map(|v| v.iter())
-        .fold(0.0_f64, |a, b| a.max(b.abs()));
-    let height = ui.available_height().max(200.0);
-    // Auto exaggeration: the largest displacement moves 8 % of the panel height.
-    let px_per_m_auto = round_125(0.08 * f64::from(height) / max_disp.max(1e-12));
-    let mut exaggeration_px_per_m = app.playback.exaggeration.unwrap_or(px_per_m_auto);
-    ui.horizontal(|ui| {
-        let mut auto = app.playback.exaggeration.is_none();
-        ui.checkbox(&mut auto, "auto");
-        let label = ui.label("exaggeration");
-        let mut factor = exaggeration_px_per_m / 3780.0; // ~3780 px per m on a 96 dpi screen
-        let speed = factor * 0.01;
-        if ui
-            .add(
-                egui::DragValue::new(&mut factor)
-                    .speed(speed)
-                    .range(1e-3..=1e9),
-            )
-            .labelled_by(label.id)
-            .changed()
-        {
-            auto = false;
-            exaggeration_px_per_m = factor * 3780.0;
-        }
-        app.playback.exaggeration = if auto {
-            None
-        } else {
-            Some(exaggeration_px_per_m)
-        };
-    });
-    ui.label(format!(
-        "displacements shown ×{:.0}",
-        exaggeration_px_per_m / 3780.0
-    ));
-    if let Some((label, x)) = shape_motion(app) {
-        ui.horizontal_wrapped(|ui| {
-            ui.label(label);
-            if ui.small_button("back to the time response").clicked() {
-                app.playback.motion = crate::app::StackMotion::Time;
+/// The stack panel (its state is the app's playback: it has none of its own).
+#[derive(Debug, Default)]
+pub struct StackView;
+
+impl StackView {
+    /// Draws the stack panel.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        ui.heading("The stack");
+        let t_end = ctx.scenario().simulation.t_end_s;
+        let before = *ctx.playback;
+        let mut pb = before;
+        ui.horizontal(|ui| {
+            let label = if pb.playing { "Pause" } else { "Play" };
+            if ui.button(label).clicked() {
+                pb.playing = !pb.playing;
+            }
+            if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
+                pb.t_s = 0.0;
             }
         });
-        let (response, painter) = ui.allocate_painter(ui.available_size(), egui::Sense::hover());
-        // Unit amplitude moves 10 % of the panel; Fa is not drawn (the shape is per unit force).
-        let px_per_unit = f64::from(response.rect.height()) * 0.10;
-        draw_stack(&painter, response.rect, x, 0.0, 0.0, px_per_unit, None);
-        if app.playback.playing {
+        ui.horizontal(|ui| {
+            ui.label("speed");
+            ui.add(
+                egui::Slider::new(&mut pb.speed, 1e-3..=1.0)
+                    .logarithmic(true)
+                    .text("× real time"),
+            );
+        });
+        // The slider shows the cursor rounded; only the user's own move of it moves the cursor.
+        let mut t_s = pb.t_s;
+        let slider_t = ui.add(
+            egui::Slider::new(&mut t_s, 0.0..=t_end)
+                .text("t [s]")
+                .max_decimals(5),
+        );
+        if slider_t.changed() && (slider_t.dragged() || slider_t.clicked() || slider_t.has_focus())
+        {
+            pb.t_s = t_s;
+        }
+        let max_disp = ctx
+            .results
+            .series
+            .x_m
+            .iter()
+            .flat_map(|v| v.iter())
+            .fold(0.0_f64, |a, b| a.max(b.abs()));
+        let height = ui.available_height().max(200.0);
+        // Auto exaggeration: the largest displacement moves 8 % of the panel height.
+        let px_per_m_auto = round_125(0.08 * f64::from(height) / max_disp.max(1e-12));
+        let mut exaggeration_px_per_m = pb.exaggeration.unwrap_or(px_per_m_auto);
+        ui.horizontal(|ui| {
+            let mut auto = pb.exaggeration.is_none();
+            ui.checkbox(&mut auto, "auto");
+            let label = ui.label("exaggeration");
+            let mut factor = exaggeration_px_per_m / 3780.0; // ~3780 px per m on a 96 dpi screen
+            let speed = factor * 0.01;
+            if ui
+                .add(
+                    egui::DragValue::new(&mut factor)
+                        .speed(speed)
+                        .range(1e-3..=1e9),
+                )
+                .labelled_by(label.id)
+                .changed()
+            {
+                auto = false;
+                exaggeration_px_per_m = factor * 3780.0;
+            }
+            pb.exaggeration = if auto {
+                None
+            } else {
+                Some(exaggeration_px_per_m)
+            };
+        });
+        ui.label(format!(
+            "displacements shown ×{:.0}",
+            exaggeration_px_per_m / 3780.0
+        ));
+        if let Some((label, x)) = shape_motion(ctx) {
+            ui.horizontal_wrapped(|ui| {
+                ui.label(label);
+                if ui.small_button("back to the time response").clicked() {
+                    pb.motion = StackMotion::Time;
+                }
+            });
+            let (response, painter) =
+                ui.allocate_painter(ui.available_size(), egui::Sense::hover());
+            // Unit amplitude moves 10 % of the panel; Fa is not drawn (the shape is per unit force).
+            let px_per_unit = f64::from(response.rect.height()) * 0.10;
+            draw_stack(&painter, response.rect, x, 0.0, 0.0, px_per_unit, None);
+        } else {
+            let (response, painter) =
+                ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
+            let rect = response.rect;
+            if let Some((x, fa)) = state_at(ctx, ctx.playback.t_s) {
+                let max_fa = ctx
+                    .results
+                    .series
+                    .fa_n
+                    .iter()
+                    .fold(0.0_f64, |a, b| a.max(b.abs()));
+                draw_stack(
+                    &painter,
+                    rect,
+                    x,
+                    fa,
+                    max_fa,
+                    exaggeration_px_per_m,
+                    Some(ctx.units()),
+                );
+            } else {
+                painter.text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    "no response",
+                    egui::FontId::default(),
+                    Color32::GRAY,
+                );
+            }
+        }
+        if pb != before {
+            ctx.send(AppCommand::SetPlayback(pb));
+        }
+        if ctx.playback.playing {
             ui.ctx().request_repaint();
         }
-        return;
-    }
-    let (response, painter) =
-        ui.allocate_painter(ui.available_size(), egui::Sense::click_and_drag());
-    let rect = response.rect;
-    let Some((x, fa)) = state_at(app, app.playback.t_s) else {
-        painter.text(
-            rect.center(),
-            egui::Align2::CENTER_CENTER,
-            "no response",
-            egui::FontId::default(),
-            Color32::GRAY,
-        );
-        return;
-    };
-    let max_fa = app
-        .results
-        .series
-        .fa_n
-        .iter()
-        .fold(0.0_f64, |a, b| a.max(b.abs()));
-    draw_stack(
-        &painter,
-        rect,
-        x,
-        fa,
-        max_fa,
-        exaggeration_px_per_m,
-        Some(app.persisted.units),
-    );
-    if app.playback.playing {
-        ui.ctx().request_repaint();
     }
 }
 
@@ -299,7 +311,7 @@ fn draw_stack(
         let len = (fa / max_fa) as f32 * span * 0.12;
         let base = pos2(cx - w * 0.5 - 18.0, (top[0] + bottom[0]) * 0.5);
         let tip = base - vec2(0.0, len);
-        let color = Color32::from_rgb(240, 190, 60);
+        let color = super::MARKER_COLOR;
         painter.arrow(base, tip - base, Stroke::new(2.5, color));
         let fq = Quantity::Force;
         painter.text(

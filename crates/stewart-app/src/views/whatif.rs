@@ -6,18 +6,21 @@ use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 use stewart_model::ParamName;
 use stewart_model::sweep::Sweep;
 
-use crate::app::StewartApp;
-use crate::units::{Quantity, format_eng};
+use crate::command::AppCommand;
+use crate::context::ViewCtx;
+use crate::results::analysis::Analysis;
+use crate::results::{Baseline, pole_points};
+use crate::units::{Quantity, Units, format_eng};
 
 /// One row of the A/B difference table: name, A, B (display units), unit.
-pub fn difference_rows(app: &StewartApp) -> Vec<(String, f64, f64, &'static str)> {
-    let (Some(b), Some(a)) = (
-        app.results.analysis.as_ref(),
-        app.baseline.as_ref().map(|x| &x.analysis),
-    ) else {
+pub fn difference_rows(
+    live: Option<&Analysis>,
+    baseline: Option<&Baseline>,
+    units: Units,
+) -> Vec<(String, f64, f64, &'static str)> {
+    let (Some(b), Some(a)) = (live, baseline.map(|x| &x.analysis)) else {
         return Vec::new();
     };
-    let units = app.persisted.units;
     let dq = Quantity::Displacement;
     let fq = Quantity::Force;
     let mut rows = Vec::new();
@@ -48,14 +51,14 @@ pub fn difference_rows(app: &StewartApp) -> Vec<(String, f64, f64, &'static str)
     }
     rows.push((
         "peak |x3| (time)".to_owned(),
-        dq.to_display(units, a.time_peaks.x3_m.0.abs()),
-        dq.to_display(units, b.time_peaks.x3_m.0.abs()),
+        dq.to_display(units, a.time_peaks.x_m[2].value.abs()),
+        dq.to_display(units, b.time_peaks.x_m[2].value.abs()),
         dq.unit(units),
     ));
     rows.push((
         "peak |base reaction| (time)".to_owned(),
-        fq.to_display(units, a.time_peaks.base_reaction_n.0.abs()),
-        fq.to_display(units, b.time_peaks.base_reaction_n.0.abs()),
+        fq.to_display(units, a.time_peaks.base_reaction_n.value.abs()),
+        fq.to_display(units, b.time_peaks.base_reaction_n.value.abs()),
         fq.unit(units),
     ));
     rows
@@ -63,7 +66,7 @@ pub fn difference_rows(app: &StewartApp) -> Vec<(String, f64, f64, &'static str)
 
 /// The lines of the four sweep plots: natural frequencies, damping ratios, static deflection per
 /// kN (display units) and peak receptance, each as (name, values).
-fn sweep_lines(sweep: &Sweep, units: crate::units::Units) -> [Vec<(String, Vec<f64>)>; 4] {
+fn sweep_lines(sweep: &Sweep, units: Units) -> [Vec<(String, Vec<f64>)>; 4] {
     let dq = Quantity::Displacement;
     let per = |f: &dyn Fn(usize) -> (String, Vec<f64>)| (0..3).map(f).collect::<Vec<_>>();
     [
@@ -98,14 +101,24 @@ fn sweep_lines(sweep: &Sweep, units: crate::units::Units) -> [Vec<(String, Vec<f
     ]
 }
 
-/// Draws the what-if view.
-pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+/// The what-if view (no state of its own).
+#[derive(Debug, Default)]
+pub struct WhatIfView;
+
+impl WhatIfView {
+    /// Draws the what-if view.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        whatif_view_ui(ctx, ui);
+    }
+}
+
+fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("What-if");
     egui::CollapsingHeader::new("About this view").show(ui, |ui| {
         ui.label("Each point of the sweep is a full modal analysis of the model with one parameter changed: the natural frequencies, damping ratios, the static deflection K^-1 F and the largest |X/Fa| at the resonances. The yellow line is the current value: drag on a plot to move it. Freeze a baseline to compare every view against it.");
     });
-    let mut w = app.persisted.whatif;
-    let units = app.persisted.units;
+    let mut w = ctx.persisted.whatif;
+    let units = ctx.units();
     ui.horizontal_wrapped(|ui| {
         egui::ComboBox::new("whatif_param", "swept parameter")
             .selected_text(w.parameter.as_str())
@@ -115,9 +128,9 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                         && w.parameter != n
                     {
                         w.parameter = n;
-                        let (lo, hi) = crate::analysis::default_range(
+                        let (lo, hi) = crate::results::analysis::default_range(
                             n,
-                            app.persisted.scenario.parameters.get(n),
+                            ctx.scenario().parameters.get(n),
                         );
                         w.from = lo;
                         w.to = hi;
@@ -145,8 +158,8 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
         ui.add(egui::DragValue::new(&mut w.points).range(2..=400))
             .labelled_by(l.id);
     });
-    if w != app.persisted.whatif {
-        app.set_whatif(w);
+    if w != ctx.persisted.whatif {
+        ctx.send(AppCommand::SetWhatIf(w));
     }
     ui.horizontal(|ui| {
         if ui
@@ -154,21 +167,21 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             .on_hover_text("keep the current scenario as A; every view overlays it")
             .clicked()
         {
-            app.freeze_baseline();
+            ctx.send(AppCommand::FreezeBaseline);
         }
-        if app.baseline.is_some() && ui.button("Clear baseline").clicked() {
-            app.baseline = None;
+        if ctx.baseline().is_some() && ui.button("Clear baseline").clicked() {
+            ctx.send(AppCommand::ClearBaseline);
         }
     });
-    if let Some(e) = app
+    if let Some(e) = ctx
         .results
         .analysis
         .as_ref()
-        .and_then(|a| a.sweep_error.clone())
+        .and_then(|a| a.sweep_error.as_ref())
     {
-        ui.colored_label(egui::Color32::from_rgb(220, 60, 60), format!("Sweep: {e}"));
+        ui.colored_label(super::ERROR_COLOR, format!("Sweep: {e}"));
     }
-    let rows = difference_rows(app);
+    let rows = difference_rows(ctx.results.analysis.as_ref(), ctx.baseline(), units);
     if !rows.is_empty() {
         egui::Grid::new("ab_table")
             .striped(true)
@@ -192,15 +205,12 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 }
             });
     }
-    let Some(sweep) = app.results.analysis.as_ref().and_then(|a| a.sweep.clone()) else {
+    let Some(sweep) = ctx.results.analysis.as_ref().and_then(|a| a.sweep.as_ref()) else {
         return;
     };
     let q = Quantity::of(sweep.parameter.kind());
     let current = q
-        .to_display(
-            units,
-            app.persisted.scenario.parameters.get(sweep.parameter),
-        )
+        .to_display(units, ctx.scenario().parameters.get(sweep.parameter))
         .max(1e-300)
         .log10();
     let xs = |sw: &Sweep| -> Vec<f64> {
@@ -209,15 +219,14 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             .map(|v| q.to_display(units, *v).log10())
             .collect()
     };
-    let x = xs(&sweep);
+    let x = xs(sweep);
     // A's sweep, when it swept the same parameter: drawn dashed under B's.
-    let base_sweep = app
-        .baseline
-        .as_ref()
-        .and_then(|b| b.analysis.sweep.clone())
+    let base_sweep = ctx
+        .baseline()
+        .and_then(|b| b.analysis.sweep.as_ref())
         .filter(|b| b.parameter == sweep.parameter);
-    let base_x = base_sweep.as_ref().map(xs).unwrap_or_default();
-    let base_lines = base_sweep.as_ref().map(|b| sweep_lines(b, units));
+    let base_x = base_sweep.map(xs).unwrap_or_default();
+    let base_lines = base_sweep.map(|b| sweep_lines(b, units));
     let x_label = format!("log10 {} [{}]", sweep.parameter.as_str(), q.unit(units));
     let h = ((ui.available_height() - 30.0) / 2.0).max(140.0);
     let plot_w = (ui.available_width() / 2.0 - 8.0).max(200.0);
@@ -225,7 +234,7 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
     let link = egui::Id::unique("whatif_plots");
     let to_y = |v: f64, log_y: bool| if log_y { v.max(1e-300).log10() } else { v };
     let series_plot = |ui: &mut egui::Ui, id: &str, y_label: &str, k: usize, log_y: bool| {
-        let lines = &sweep_lines(&sweep, units)[k];
+        let lines = &sweep_lines(sweep, units)[k];
         let r = Plot::new(id)
             .height(h)
             .width(plot_w)
@@ -258,7 +267,7 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 }
                 plot_ui.vline(
                     VLine::new("", current)
-                        .color(egui::Color32::from_rgb(240, 190, 60))
+                        .color(super::MARKER_COLOR)
                         .width(2.0),
                 );
                 plot_ui.pointer_coordinate()
@@ -301,20 +310,18 @@ pub fn whatif_view_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
             true,
         ));
     });
-    pole_map_ui(app, ui);
+    pole_map_ui(ctx, ui);
     if let Some(lx) = dragged_to {
         let v = q.to_si(units, 10f64.powf(lx));
-        if let Err(e) = app.set_parameter(sweep.parameter, v) {
-            app.notices.push(e);
-        }
+        ctx.send(AppCommand::SetParameter(sweep.parameter, v));
     }
 }
 
-fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
+fn pole_map_ui(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.label("Poles in the s-plane (Re [1/s], Im / 2pi [Hz]); the trail shows where they were as parameters changed:");
-    let trail = app.pole_trail.clone();
-    let current = app.results.analysis.as_ref().map(|a| a.modal.damped);
-    let base = app.baseline.as_ref().map(|b| b.analysis.modal.damped);
+    let trail = &ctx.results.pole_trail;
+    let current = ctx.results.analysis.as_ref().map(|a| &a.modal.damped);
+    let base = ctx.baseline().map(|b| &b.analysis.modal.damped);
     Plot::new("pole_map")
         .height(ui.available_height().max(160.0))
         .legend(Legend::default())
@@ -329,7 +336,7 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 );
             }
             if let Some(d) = current {
-                let pts: Vec<[f64; 2]> = pole_points(&d).to_vec();
+                let pts: Vec<[f64; 2]> = pole_points(d).to_vec();
                 plot_ui.points(
                     Points::new("poles now", PlotPoints::from(pts))
                         .radius(5.0)
@@ -337,7 +344,7 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 );
             }
             if let Some(d) = base {
-                let pts: Vec<[f64; 2]> = pole_points(&d).to_vec();
+                let pts: Vec<[f64; 2]> = pole_points(d).to_vec();
                 plot_ui.points(
                     Points::new("A: poles", PlotPoints::from(pts))
                         .radius(5.0)
@@ -346,14 +353,4 @@ fn pole_map_ui(app: &mut StewartApp, ui: &mut egui::Ui) {
                 );
             }
         });
-}
-
-/// The damped poles as pole-map points: (Re [1/s], Im / 2 pi [Hz]).
-pub fn pole_points(damped: &[stewart_model::modal::DampedMode; 3]) -> [[f64; 2]; 3] {
-    damped.map(|m| {
-        [
-            m.eigenvalue.re,
-            m.eigenvalue.im / (2.0 * std::f64::consts::PI),
-        ]
-    })
 }

@@ -2,6 +2,7 @@
 
 use egui_kittest::Harness;
 use stewart_app::StewartApp;
+use stewart_app::command::{AppCommand, Playback};
 use stewart_app::state::View;
 
 /// A fresh app in a window of this size [points].
@@ -19,8 +20,22 @@ pub fn app_harness(width: f32, height: f32) -> Harness<'static, StewartApp> {
 #[allow(dead_code)] // not every test file opens a view
 pub fn view_harness(view: View, width: f32, height: f32) -> Harness<'static, StewartApp> {
     let mut h = app_harness(width, height);
-    h.state_mut().set_view(view);
-    h.state_mut().playback.playing = false;
+    h.state_mut().run_commands([AppCommand::SetView(view)]);
+    pause(&mut h);
     h.run_steps(2);
     h
+}
+
+/// Pauses the animation, as the Pause button does.
+#[allow(dead_code)]
+pub fn pause(h: &mut Harness<'static, StewartApp>) {
+    edit_playback(h, |p| p.playing = false);
+}
+
+/// Changes the playback as a view would (through a command).
+#[allow(dead_code)]
+pub fn edit_playback(h: &mut Harness<'static, StewartApp>, edit: impl FnOnce(&mut Playback)) {
+    let mut p = *h.state().playback();
+    edit(&mut p);
+    h.state_mut().run_commands([AppCommand::SetPlayback(p)]);
 }

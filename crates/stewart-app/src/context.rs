@@ -1,0 +1,72 @@
+//! What a view gets each frame: shared references to everything it may read, and the queue for
+//! the commands it sends. Views never see the app itself.
+
+use stewart_model::scenario::Scenario;
+
+use crate::command::{AppCommand, Playback};
+use crate::results::{Baseline, Results};
+use crate::state::Persisted;
+use crate::units::Units;
+
+/// The read-only state of one frame and the command queue.
+pub struct ViewCtx<'a> {
+    /// What is saved and shared.
+    pub persisted: &'a Persisted,
+    /// What is computed from it.
+    pub results: &'a Results,
+    /// The animation and time cursor.
+    pub playback: &'a Playback,
+    /// The notices shown.
+    pub notices: &'a [String],
+    /// Whether "undo apply" has something to undo.
+    pub can_undo: bool,
+    /// Hide wall-clock figures (rendered snapshots must not depend on timing).
+    pub hide_timing: bool,
+    commands: &'a mut Vec<AppCommand>,
+}
+
+impl<'a> ViewCtx<'a> {
+    /// A context over the given state, queueing into `commands`.
+    pub fn new(
+        persisted: &'a Persisted,
+        results: &'a Results,
+        playback: &'a Playback,
+        notices: &'a [String],
+        commands: &'a mut Vec<AppCommand>,
+    ) -> Self {
+        Self {
+            persisted,
+            results,
+            playback,
+            notices,
+            can_undo: false,
+            hide_timing: false,
+            commands,
+        }
+    }
+
+    /// Queues a command (applied after this frame's views have drawn).
+    pub fn send(&mut self, command: AppCommand) {
+        self.commands.push(command);
+    }
+
+    /// Queues a notice.
+    pub fn notice(&mut self, text: impl Into<String>) {
+        self.send(AppCommand::Notice(text.into()));
+    }
+
+    /// The current scenario.
+    pub fn scenario(&self) -> &'a Scenario {
+        &self.persisted.scenario
+    }
+
+    /// The display units.
+    pub fn units(&self) -> Units {
+        self.persisted.units
+    }
+
+    /// The frozen baseline A, if any.
+    pub fn baseline(&self) -> Option<&'a Baseline> {
+        self.results.baseline.as_ref()
+    }
+}
