@@ -62,3 +62,24 @@ print("| steps | scipy.signal.lsim (s) | control.forced_response (s) | stewart s
 print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for n, fresh, reused, stream, sp, ct in rows:
     print(f"| {n:,} | {sp:.4g} | {ct:.4g} | {stream:.4g} | {reused:.4g} | {fresh:.4g} | {sp / stream:.0f}x | {sp / reused:.0f}x | {sp / fresh:.0f}x | {ct / fresh:.0f}x |")
+
+
+def summary_process(n, repeats):
+    """`stewart simulate --format summary` as a whole process: start-up, the run with exact
+    energy totals, the peaks and the JSON written."""
+    args = [STEWART, "simulate", "--input", "step:1000", "--t-end-s", repr(n * DT), "--dt-s",
+            repr(DT), "--format", "summary"]
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run(args, check=True, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+print()
+print("| steps | scipy.signal.lsim (s) | `stewart simulate --format summary`, whole process (s) | lsim / summary |")
+print("|---:|---:|---:|---:|")
+for n, _fresh, _reused, _stream, sp, _ct in rows:
+    s = summary_process(n, 5)
+    print(f"| {n:,} | {sp:.4g} | {s:.4g} | {sp / s:.0f}x |")

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Times scipy.signal.lsim and python-control's forced_response against `stewart timing` on the same
+# Times scipy.signal.lsim and python-control's forced_response against `stewart timing` (and
+# `stewart simulate --format summary` as a whole process) on the same
 # system and the same N, in one run, and prints the ratios. Makes its own venv under target/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
