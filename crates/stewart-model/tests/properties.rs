@@ -37,10 +37,23 @@ proptest! {
     #[test]
     fn modal_frequencies_match_the_cubic(p in params()) {
         let m = ModalAnalysis::new(&p).unwrap();
-        let l = eigenvalues_by_cubic(&p);
+        // Each mode against its own size: the eigenvalues of one system span up to ~3e9, so an
+        // allowance scaled by the largest (1e-6 of it before) left the lowest mode unchecked. The
+        // cubic's closed form loses the lowest root's digits at that spread; bisection on the
+        // inertia of K - lambda M keeps every root to full relative precision (checked against
+        // exact rational arithmetic). The allowance is 1e-9 of the mode plus four rounding units
+        // of the symmetric eigensolver's own bound (eps times the largest eigenvalue), which the
+        // engine's lowest mode does reach, about 9e-8 relative, when the roots span ~7e8. With
+        // the paper's values this is 1e-9 for every mode.
+        let l = eigenvalues_by_bisection(&p);
+        let cubic = eigenvalues_by_cubic(&p);
         for i in 0..3 {
             let w2 = m.natural_frequencies_rad_s[i].powi(2);
-            prop_assert!((w2 - l[i]).abs() <= 1e-6 * l[2], "mode {}: {} vs {}", i, w2, l[i]);
+            let tol = 1e-9 + 4.0 * f64::EPSILON * l[2] / l[i];
+            prop_assert!((w2 - l[i]).abs() <= tol * l[i], "mode {}: {} vs {} ({:e} relative, allowed {:e})",
+                i, w2, l[i], (w2 - l[i]) / l[i], tol);
+            // The two references agree, to the closed form's rounding (relative to the largest root).
+            prop_assert!((cubic[i] - l[i]).abs() <= 1e-9 * cubic[2], "cubic {} vs {}", cubic[i], l[i]);
             prop_assert!(m.damping_ratios[i].is_finite() && m.damping_ratios[i] >= 0.0);
         }
         let net = static_deflection_by_network(&p);
@@ -54,9 +67,22 @@ proptest! {
         let w = 2.0 * PI * f;
         let a = receptance(&p, w);
         let b = receptance_lu(&p, w);
-        let scale = b.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        // Per component, relative to that component: above the resonances x3 / x1 falls to 1e-5
+        // and below, so a scale taken from the largest would leave x2 and x3 unchecked. The floor
+        // is for components that are truly near zero (x1 and x2 at their anti-resonances): it is
+        // the size of the terms that cancel in that component's Cramer numerator, which for the
+        // tridiagonal system are D2 D3 + k3^2 (x1), k2 D3 (x2), k2 k3 (x3), with D2, D3 the
+        // diagonal terms summed without cancellation, all over |det| = k2 k3 / |x3|.
+        let w2 = w * w;
+        let (k2, k3, k4) = (p.k2_n_per_m, p.k3_n_per_m, p.k4_n_per_m);
+        let d2 = k2 + k3 + w2 * p.m2_kg;
+        let d3 = k3 + k4 + w2 * p.m3_kg;
+        let inv_det = b[2].norm() / (k2 * k3);
+        let floors = [(d2 * d3 + k3 * k3) * inv_det, k2 * d3 * inv_det, k2 * k3 * inv_det];
         for i in 0..3 {
-            prop_assert!((a[i] - b[i]).norm() <= 1e-7 * scale, "{} vs {}", a[i], b[i]);
+            let tol = 1e-9 * b[i].norm() + 1e-13 * floors[i];
+            prop_assert!((a[i] - b[i]).norm() <= tol, "x{}: {} vs {} ({:e} relative)",
+                i + 1, a[i], b[i], (a[i] - b[i]).norm() / b[i].norm());
         }
     }
 
@@ -228,4 +254,297 @@ fn presets_load_and_differ_as_named() {
         }
     }
     assert!(count >= 5, "only {count} presets");
+}
+
+/// Valid scenario documents, one per input kind, as JSON values.
+fn valid_documents() -> Vec<serde_json::Value> {
+    use stewart_model::input::ChirpSweep;
+    let inputs = [
+        InputSignal::None,
+        InputSignal::Step { amplitude_n: 1e3 },
+        InputSignal::Impulse { impulse_n_s: 2.0 },
+        InputSignal::Ramp { rate_n_per_s: 5e3 },
+        InputSignal::Sine {
+            amplitude_n: 300.0,
+            frequency_hz: 37.0,
+        },
+        InputSignal::Chirp {
+            amplitude_n: 10.0,
+            f0_hz: 1.0,
+            f1_hz: 50.0,
+            duration_s: 1.0,
+            sweep: ChirpSweep::Logarithmic,
+        },
+        InputSignal::Pulse {
+            peak_n: 2e4,
+            duration_s: 0.02,
+        },
+        InputSignal::Table {
+            t_s: vec![0.0, 0.1, 0.2],
+            fa_n: vec![0.0, 1e3, -5e2],
+        },
+    ];
+    inputs
+        .into_iter()
+        .map(|input| {
+            let s = Scenario {
+                input,
+                ..Scenario::default()
+            };
+            serde_json::from_str(&s.to_json()).unwrap()
+        })
+        .collect()
+}
+
+/// One step of a path into a JSON document.
+#[derive(Debug, Clone)]
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+/// Every path to a leaf (number, string, bool, null, empty array) and to every object.
+fn paths(
+    v: &serde_json::Value,
+    prefix: &mut Vec<Seg>,
+    leaves: &mut Vec<Vec<Seg>>,
+    objects: &mut Vec<Vec<Seg>>,
+) {
+    match v {
+        serde_json::Value::Object(map) => {
+            objects.push(prefix.clone());
+            for (k, child) in map {
+                prefix.push(Seg::Key(k.clone()));
+                paths(child, prefix, leaves, objects);
+                prefix.pop();
+            }
+        }
+        serde_json::Value::Array(items) if !items.is_empty() => {
+            leaves.push(prefix.clone()); // the whole array, too
+            for (i, child) in items.iter().enumerate() {
+                prefix.push(Seg::Index(i));
+                paths(child, prefix, leaves, objects);
+                prefix.pop();
+            }
+        }
+        _ => leaves.push(prefix.clone()),
+    }
+}
+
+/// The value at `path`, if the path still resolves (an earlier replacement may have removed it).
+fn at<'a>(v: &'a mut serde_json::Value, path: &[Seg]) -> Option<&'a mut serde_json::Value> {
+    path.iter().try_fold(v, |v, seg| match seg {
+        Seg::Key(k) => v.get_mut(k.as_str()),
+        Seg::Index(i) => v.get_mut(*i),
+    })
+}
+
+/// The object keys named on a path (an error about this path must name one of them), each also
+/// without its unit suffix (`dt_s` is reported as `dt`); compared without regard to case.
+fn keys_on(path: &[Seg]) -> Vec<String> {
+    let mut out = Vec::new();
+    for s in path {
+        if let Seg::Key(k) = s {
+            out.push(k.clone());
+            if let Some((stem, _)) = k.rsplit_once('_').filter(|(stem, _)| stem.len() >= 2) {
+                out.push(stem.to_owned());
+            }
+            if k == "t_s" || k == "fa_n" {
+                out.push("force table".to_owned()); // "force table t (row 3)"
+            }
+            if ["k1", "k2", "k3", "k4"].contains(&k.as_str()) {
+                out.push("k1..k4".to_owned()); // a mass tied to nothing: "check k1..k4"
+            }
+        }
+    }
+    out
+}
+
+/// Hostile JSON values: negatives, zeros, the extremes of f64 and of the integers, subnormals,
+/// wrong types. Text placeholders stand for what JSON values cannot hold (NaN, infinities,
+/// overflowing literals): they are substituted into the document's text.
+fn hostile_value() -> impl Strategy<Value = serde_json::Value> {
+    use serde_json::json;
+    prop_oneof![
+        Just(json!(-1.0)),
+        Just(json!(0.0)),
+        Just(json!(-0.0)),
+        Just(json!(0)),
+        Just(json!(f64::MAX)),
+        Just(json!(-f64::MAX)),
+        Just(json!(f64::MIN_POSITIVE)),
+        Just(json!(5e-324)),
+        Just(json!(1e300)),
+        Just(json!(u64::MAX)),
+        Just(json!(i64::MIN)),
+        Just(json!(4_294_967_297_u64)),
+        Just(json!(null)),
+        Just(json!(true)),
+        Just(json!("NaN")),
+        Just(json!("1e3")),
+        Just(json!([])),
+        Just(json!({})),
+        Just(json!([1.0, 2.0, 3.0, 4.0])),
+        Just(json!({"kind": "step"})),
+        Just(json!("@NaN")),
+        Just(json!("@Infinity")),
+        Just(json!("@-Infinity")),
+        Just(json!("@1e999")),
+        Just(json!("@-1e999")),
+        Just(json!("@1e-999")),
+        Just(json!("@123456789012345678901234567890")),
+        (-1e15f64..1e15).prop_map(|x| json!(x)),
+        (-40i32..40).prop_map(|e| json!(10f64.powi(e))),
+    ]
+}
+
+/// The document's text with the `"@..."` placeholders written as raw literals.
+fn render(doc: &serde_json::Value) -> (String, bool) {
+    let mut text = serde_json::to_string(doc).unwrap();
+    let mut raw = false;
+    for lit in [
+        "NaN",
+        "Infinity",
+        "-Infinity",
+        "1e999",
+        "-1e999",
+        "1e-999",
+        "123456789012345678901234567890",
+    ] {
+        let quoted = format!("\"@{lit}\"");
+        if text.contains(&quoted) {
+            raw = true;
+            text = text.replace(&quoted, lit);
+        }
+    }
+    (text, raw)
+}
+
+/// What every accepted document must satisfy: valid, an exact round trip, and the same through a link.
+fn accepted_is_sound(s: &Scenario) -> Result<(), TestCaseError> {
+    prop_assert!(
+        s.validate().is_ok(),
+        "accepted but invalid: {:?}",
+        s.validate()
+    );
+    let p = &s.parameters;
+    for name in stewart_model::ParamName::ALL {
+        prop_assert!(p.get(name).is_finite(), "{name} = {}", p.get(name));
+    }
+    prop_assert!(s.simulation.dt_s > 0.0 && s.simulation.t_end_s.is_finite());
+    match Scenario::from_json(&s.to_json()) {
+        Ok(back) => prop_assert_eq!(&back, s),
+        Err(e) => prop_assert!(false, "round trip refused: {}", e),
+    }
+    match parse_fragment(&s.to_fragment(Some("time"))) {
+        Ok(f) => prop_assert_eq!(f.scenario.as_ref(), Some(s)),
+        Err(e) => prop_assert!(false, "link refused: {}", e),
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    /// Structurally valid documents with one to three values replaced by hostile ones, at any
+    /// leaf of any level: never a panic; an accepted document is valid and round-trips; a refused
+    /// one is refused with a message naming a field on one of the mutated paths.
+    #[test]
+    fn scenarios_with_hostile_values_are_refused_by_name_or_sound(
+        doc in 0usize..8,
+        picks in proptest::collection::vec((any::<proptest::sample::Index>(), hostile_value()), 1..4),
+    ) {
+        let mut v = valid_documents().swap_remove(doc);
+        let (mut leaves, mut objects) = (Vec::new(), Vec::new());
+        paths(&v, &mut Vec::new(), &mut leaves, &mut objects);
+        let mut named: Vec<String> = Vec::new();
+        for (ix, value) in &picks {
+            let path = ix.get(&leaves).clone();
+            // A replacement may have turned an array into a scalar: skip paths gone since.
+            if let Some(slot) = at(&mut v, &path) {
+                *slot = value.clone();
+                named.extend(keys_on(&path));
+            }
+        }
+        let (text, raw) = render(&v);
+        let parsed = Scenario::from_json(&text);
+        let encoded = base64::Engine::encode(&base64::engine::general_purpose::URL_SAFE_NO_PAD, text.as_bytes());
+        let via_link = parse_fragment(&format!("#scenario={encoded}"));
+        prop_assert_eq!(parsed.is_ok(), via_link.is_ok(), "{} vs the link: {:?}", text, via_link.err());
+        match parsed {
+            Ok(s) => accepted_is_sound(&s)?,
+            Err(e) => {
+                let msg = e.to_string().to_lowercase();
+                // Raw literals JSON cannot hold are syntax errors, reported as such.
+                let names = named.iter().any(|k| msg.contains(&k.to_lowercase()));
+                prop_assert!(names || (raw && msg.contains("json")),
+                    "the error names none of {:?}: {} (document {})", named, msg, text);
+            }
+        }
+    }
+
+    /// An unknown key at any level of a valid document is refused, by name.
+    #[test]
+    fn unknown_keys_at_every_level_are_refused_by_name(
+        doc in 0usize..8,
+        level in any::<proptest::sample::Index>(),
+        key in "[a-z][a-z_0-9]{0,11}",
+        value in hostile_value(),
+    ) {
+        let mut v = valid_documents().swap_remove(doc);
+        let (mut leaves, mut objects) = (Vec::new(), Vec::new());
+        paths(&v, &mut Vec::new(), &mut leaves, &mut objects);
+        let path = level.get(&objects).clone();
+        // Beside `"kind": "none"` the key is dropped: a known bug, see the ignored test below.
+        prop_assume!(!(doc == 0 && keys_on(&path) == ["input"]));
+        let target = at(&mut v, &path).unwrap();
+        prop_assume!(target.get(key.as_str()).is_none());
+        let value = if value.as_str().is_some_and(|s| s.starts_with('@')) { serde_json::json!(1.0) } else { value };
+        target.as_object_mut().unwrap().insert(key.clone(), value);
+        let err = Scenario::from_json(&serde_json::to_string(&v).unwrap())
+            .err()
+            .map(|e| e.to_string());
+        prop_assert!(err.as_deref().is_some_and(|m| m.contains(key.as_str())),
+            "unknown key {} at {:?}: {:?}", key, keys_on(&path), err);
+    }
+
+    /// Removing any field of a valid document: a default fills it in, or the document is refused
+    /// by name (the fields of an input kind are required); never a panic.
+    #[test]
+    fn scenarios_with_a_field_removed_take_defaults_or_are_refused_by_name(
+        doc in 0usize..8,
+        pick in any::<proptest::sample::Index>(),
+    ) {
+        let mut v = valid_documents().swap_remove(doc);
+        let (mut leaves, mut objects) = (Vec::new(), Vec::new());
+        paths(&v, &mut Vec::new(), &mut leaves, &mut objects);
+        let keyed: Vec<Vec<Seg>> = leaves.into_iter().chain(objects)
+            .filter(|p| matches!(p.last(), Some(Seg::Key(_))))
+            .collect();
+        let path = pick.get(&keyed).clone();
+        let Some(Seg::Key(k)) = path.last() else { unreachable!() };
+        at(&mut v, &path[..path.len() - 1]).unwrap().as_object_mut().unwrap().remove(k);
+        match Scenario::from_json(&serde_json::to_string(&v).unwrap()) {
+            Ok(s) => accepted_is_sound(&s)?,
+            Err(e) => {
+                let msg = e.to_string().to_lowercase();
+                prop_assert!(keys_on(&path).iter().any(|k| msg.contains(&k.to_lowercase())),
+                    "removing {:?}: {}", keys_on(&path), msg);
+            }
+        }
+    }
+}
+
+/// Serde drops unknown keys beside the tag of a unit variant (`InputSignal::None`) of an
+/// internally tagged enum, `deny_unknown_fields` notwithstanding: `{"kind": "none", "x": 1}` is
+/// accepted. Every other level and input kind refuses the key (the property above).
+#[test]
+#[ignore = "known bug: an unknown key beside \"kind\": \"none\" is accepted (unit variant of a tagged enum)"]
+fn an_unknown_key_beside_kind_none_is_refused() {
+    let text = r#"{"version": 1, "input": {"kind": "none", "amplitude_n": 5}}"#;
+    let err = Scenario::from_json(text).err().map(|e| e.to_string());
+    assert!(
+        err.as_deref().is_some_and(|m| m.contains("amplitude_n")),
+        "{err:?}"
+    );
 }
