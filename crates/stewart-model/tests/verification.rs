@@ -98,6 +98,53 @@ fn damped_eigenvalues_solve_the_quadratic_pencil() {
         }
         assert!(worst < 1e-12, "pencil residual {worst}");
     }
+    // The engine finds them by Schur of the balanced first-order matrix, polished by Newton with
+    // tr(Q^-1 Q'). Independently: Newton on det(lambda^2 M + lambda C + K) itself, expanded by
+    // the tridiagonal recurrence (with its derivative), from the undamped +j w_i.
+    let det = |l: Complex64| {
+        let q = |m: f64, c: f64, k: f64| (l * l * m + l * c + k, l * 2.0 * m + c);
+        let (k1, k2, k3, k4) = (p.k1_n_per_m, p.k2_n_per_m, p.k3_n_per_m, p.k4_n_per_m);
+        let (a1, da1) = q(p.m1_kg, p.c1_n_s_per_m, k1 + k2);
+        let (a2, da2) = q(p.m2_kg, 0.0, k2 + k3);
+        let (a3, da3) = q(p.m3_kg, 0.0, k3 + k4);
+        // d2 = a1 a2 - k2^2, d3 = a3 d2 - k3^2 a1
+        let (d2, dd2) = (a1 * a2 - k2 * k2, da1 * a2 + a1 * da2);
+        (a3 * d2 - k3 * k3 * a1, da3 * d2 + a3 * dd2 - k3 * k3 * da1)
+    };
+    let mut roots = Vec::new();
+    for i in 0..3 {
+        let mut l = Complex64::new(0.0, m.natural_frequencies_rad_s[i]);
+        for _ in 0..100 {
+            let (f, df) = det(l);
+            let step = f / df;
+            l -= step;
+            if step.norm() <= 1e-16 * l.norm() {
+                break;
+            }
+        }
+        roots.push(l);
+    }
+    for (i, (r, d)) in roots.iter().zip(&m.damped).enumerate() {
+        let e = Complex64::new(d.eigenvalue.re, d.eigenvalue.im);
+        assert!((r - e).norm() <= 1e-10 * r.norm(), "mode {i}: {r} vs {e}");
+        let zeta = -r.re / r.norm();
+        assert_relative_eq!(m.damping_ratios[i], zeta, max_relative = 1e-8);
+    }
+    // Three distinct eigenvalues (not one found three times), and the printed zeta1.
+    for i in 0..3 {
+        for j in 0..i {
+            assert!(
+                (roots[i] - roots[j]).norm() > 0.1 * roots[j].norm(),
+                "{} and {}",
+                roots[i],
+                roots[j]
+            );
+        }
+    }
+    assert_eq!(
+        format!("{:.6e}", -roots[0].re / roots[0].norm()),
+        "7.790890e-2"
+    );
 }
 
 #[test]
@@ -498,7 +545,9 @@ fn table_input_equals_the_exact_ramp_and_chirp_converges() {
     for k in 0..ramp.len() {
         assert!(rel(ramp.x_m[2][k], table.x_m[2][k], peak) < 1e-9);
     }
-    // First-order hold converges as dt^2 on a chirp.
+    // First-order hold converges as dt^2 on a chirp: the order fitted by least squares to the
+    // error at five steps (each halving the last), over every sample the grids share and each
+    // coordinate, against a run 16 times finer than the finest; a zero-order hold would give 1.
     let chirp = InputSignal::Chirp {
         amplitude_n: 100.0,
         f0_hz: 1.0,
@@ -518,37 +567,106 @@ fn table_input_equals_the_exact_ramp_and_chirp_converges() {
         )
         .unwrap()
     };
-    let (a, b, c) = (run(1e-4), run(5e-5), run(1.25e-5));
-    let last = |ts: &stewart_model::simulation::TimeSeries| *ts.x_m[0].last().unwrap();
-    let e1 = (last(&a) - last(&c)).abs();
-    let e2 = (last(&b) - last(&c)).abs();
-    assert!(
-        e2 < 0.4 * e1,
-        "FOH error should fall ~4x when dt halves: {e1:e} -> {e2:e}"
-    );
+    let coarsest = 8e-4;
+    let steps: Vec<f64> = (0..5).map(|i| coarsest / f64::from(1 << i)).collect();
+    let fine_ratio: u32 = 16 * (1 << 4);
+    let reference = run(coarsest / f64::from(fine_ratio));
+    let common = run(coarsest).len(); // samples at multiples of the coarsest step
+    let peak = reference
+        .x_m
+        .iter()
+        .flatten()
+        .map(|v| v.abs())
+        .fold(0.0, f64::max);
+    // RMS and worst error over the shared samples, per step.
+    let errors: Vec<(f64, f64)> = steps
+        .iter()
+        .enumerate()
+        .map(|(level, &dt)| {
+            let ts = run(dt);
+            let (stride, ref_stride) = (1usize << level, fine_ratio as usize);
+            let (mut sum, mut worst, mut n) = (0.0, 0.0_f64, 0.0);
+            for k in 1..common {
+                for i in 0..3 {
+                    let e = (ts.x_m[i][k * stride] - reference.x_m[i][k * ref_stride]) / peak;
+                    sum += e * e;
+                    worst = worst.max(e.abs());
+                    n += 1.0;
+                }
+            }
+            ((sum / n).sqrt(), worst)
+        })
+        .collect();
+    let order = |e: &[f64]| {
+        // Least-squares slope of log e against log dt.
+        let x: Vec<f64> = steps.iter().map(|d| d.ln()).collect();
+        let y: Vec<f64> = e.iter().map(|v| v.ln()).collect();
+        let (mx, my) = (x.iter().sum::<f64>() / 5.0, y.iter().sum::<f64>() / 5.0);
+        let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+        sxy / sxx
+    };
+    let rms: Vec<f64> = errors.iter().map(|e| e.0).collect();
+    let worst: Vec<f64> = errors.iter().map(|e| e.1).collect();
+    for (what, e) in [("RMS", &rms), ("worst", &worst)] {
+        let q = order(e);
+        assert!(
+            (1.9..2.1).contains(&q),
+            "FOH {what} error should fall as dt^2, fitted order {q:.3}: {e:?}"
+        );
+        // Each halving on its own, too (4x, within 10 %).
+        for w in e.windows(2) {
+            assert!((3.6..4.4).contains(&(w[0] / w[1])), "{what}: {e:?}");
+        }
+    }
 }
 
 #[test]
 fn frequency_sensitivities_match_finite_differences() {
     let p = Parameters::paper();
     let m = ModalAnalysis::new(&p).unwrap();
+    let mut resolved = 0;
     for (j, name) in ParamName::ALL.into_iter().enumerate() {
         if name == ParamName::C1 {
+            // The undamped frequencies do not depend on c1.
+            assert!((0..3).all(|i| m.frequency_sensitivity[i][j] == 0.0));
             continue;
         }
-        let h = p.get(name) * 1e-6;
-        let up = ModalAnalysis::new(&p.with(name, p.get(name) + h).unwrap()).unwrap();
-        let down = ModalAnalysis::new(&p.with(name, p.get(name) - h).unwrap()).unwrap();
+        // The differences are taken on the bisection reference (each w^2 to full relative
+        // precision): the engine's own lowest frequency carries its eigensolver's rounding,
+        // eps lambda_3 / lambda_1 ~ 3e-12 relative, which over h = 1e-6 p is noise of 1e-6.
+        let h = p.get(name) * 1e-5;
+        let f_of = |v: f64| {
+            eigenvalues_by_bisection(&p.with(name, v).unwrap()).map(|l| l.sqrt() / (2.0 * PI))
+        };
+        let (up, down) = (f_of(p.get(name) + h), f_of(p.get(name) - h));
         for i in 0..3 {
-            let fd = (up.natural_frequencies_hz[i] - down.natural_frequencies_hz[i]) / (2.0 * h);
+            let fd = (up[i] - down[i]) / (2.0 * h);
+            let an = m.frequency_sensitivity[i][j];
+            // In elasticities (p / f) df/dp. The central difference's truncation is (h/p)^2 =
+            // 1e-10 of the value; its rounding is the reference's (the inertia count rounds
+            // the pivots at eps times the stiffnesses, a few 1e-14 of the lowest w^2) over
+            // 2 h / p: measured up to 7e-10 in elasticity.
             let scale = m.natural_frequencies_hz[i] / p.get(name);
+            let (fd_e, an_e) = (fd / scale, an / scale);
             assert!(
-                (fd - m.frequency_sensitivity[i][j]).abs() < 1e-5 * scale,
-                "mode {i} {name}: {fd} vs {}",
-                m.frequency_sensitivity[i][j]
+                (fd_e - an_e).abs() <= 3e-9 + 1e-6 * fd_e.abs(),
+                "mode {i} {name}: elasticity {fd_e:e} vs {an_e:e}"
             );
+            // Where the difference is resolved (ten times that floor), the sign must agree: a
+            // small cross-sensitivity of the wrong sign would pass an absolute bound.
+            if fd_e.abs() > 3e-8 {
+                assert_eq!(
+                    fd_e.signum(),
+                    an_e.signum(),
+                    "mode {i} {name}: sign of {fd_e:e} vs {an_e:e}"
+                );
+                resolved += 1;
+            }
         }
     }
+    // 7 parameters x 3 modes: all but one resolved with the paper's values.
+    assert!(resolved >= 20, "only {resolved} sensitivities resolved");
 }
 
 #[test]
@@ -589,13 +707,47 @@ fn derivation_reproduces_the_paper_and_flags_its_discrepancies() {
         k_ls,
         max_relative = 1e-14
     );
-    // Without the inferred element, k1 follows from the printed cylinders alone.
+    // Without the inferred element, k1 follows from the printed inputs alone. The default inputs
+    // carry an element back-solved from the printed k1, so the comparison above is partly built
+    // in; these are not. By hand: each cylinder 12 E pi d^4 / (64 L^3), in series, projected by
+    // cos and sin of 51.7 deg, in series again, six in parallel.
     let inputs = DerivationInputs {
         extra_bending_stiffness_n_per_m: None,
         ..DerivationInputs::paper()
     };
     let alone = Derivation::new(&inputs, 1e4).unwrap();
-    assert!(alone.parameters.k1_n_per_m > 1.2 * paper.k1_n_per_m);
+    let bend = |d: f64, l: f64| 12.0 * 200e9 * PI * d.powi(4) / (64.0 * l.powi(3));
+    let (k_ls_hand, k_bc_hand) = (bend(0.063, 1.477158), bend(0.0316, 0.0277));
+    let theta = 51.7_f64.to_radians();
+    let k_bend_y_hand = theta.cos() / (1.0 / k_ls_hand + 1.0 / k_bc_hand);
+    let k_comp_y_hand = 2.9288e8 * theta.sin();
+    let k1_hand = 6.0 / (1.0 / k_bend_y_hand + 1.0 / k_comp_y_hand);
+    assert_relative_eq!(alone.parameters.k1_n_per_m, k1_hand, max_relative = 1e-12);
+    assert_eq!(format!("{k1_hand:.2e}"), "2.14e6", "the README's figure");
+    // k_BottomCyl,bend: 5.527e9 by hand, against the printed 5.513e9 (0.25 % apart: disagrees).
+    assert_relative_eq!(
+        d.step("k_bc_bend").unwrap().value,
+        k_bc_hand,
+        max_relative = 1e-12
+    );
+    assert_eq!(format!("{k_bc_hand:.3e}"), "5.527e9");
+    assert!(((k_bc_hand - 5.513e9) / 5.513e9 - 2.5e-3).abs() < 1e-4);
+    // k_eq,comp-y: 2.9288e8 sin 51.7 deg = 2.298453e8, which rounds to 2.2985e8; the paper
+    // prints 2.2984e8, one unit off in its last digit (less than one unit away: truncated), so
+    // "last digit", neither "agrees" nor "does not follow".
+    assert_eq!(format!("{k_comp_y_hand:.6e}"), "2.298453e8");
+    assert_eq!(format!("{k_comp_y_hand:.4e}"), "2.2985e8");
+    let last_unit = 1e4;
+    assert!((k_comp_y_hand - 2.2984e8).abs() > 0.5 * last_unit);
+    assert!((k_comp_y_hand - 2.2984e8).abs() < last_unit);
+    let comp_y = d.step("k_comp_y").unwrap();
+    assert_eq!(comp_y.agreement, Agreement::LastDigit);
+    assert_relative_eq!(comp_y.value, k_comp_y_hand, max_relative = 1e-14);
+    assert_relative_eq!(
+        comp_y.line_relative_error.unwrap(),
+        (k_comp_y_hand - 2.2984e8) / 2.2984e8,
+        max_relative = 1e-9
+    );
     // The inclined-strut alternative: n (k_comp sin^2 + k_bend cos^2).
     let strut = Derivation::new(
         &DerivationInputs {
