@@ -983,3 +983,162 @@ fn broken_csv_is_refused_with_its_line() {
         }
     }
 }
+
+/// The README: "user weights 1/|H| give the relative fit". They must give the same model as the
+/// relative weighting, here on an order too low (three poles for Table III's four), where the
+/// weighting decides what is fitted, and with a uniform fit as the control that it does.
+#[test]
+fn user_weights_of_one_over_h_give_the_relative_fit() -> R {
+    let data = table_iii_data(&log_space(0.01, 1000.0, 300));
+    let settings = |weighting| FitSettings {
+        poles: 3,
+        weighting,
+        ..FitSettings::default()
+    };
+    let relative = fit(&data, &settings(Weighting::Relative))?;
+    let inverse: Vec<f64> = data.response.iter().map(|h| 1.0 / h.norm()).collect();
+    let user = fit(&data, &settings(Weighting::User(inverse)))?;
+    let uniform = fit(&data, &settings(Weighting::Uniform))?;
+    let (pr, pu, pn) = (
+        fitted_poles(&relative),
+        fitted_poles(&user),
+        fitted_poles(&uniform),
+    );
+    assert_eq!(pr.len(), pu.len());
+    let err = worst_pole_error(&pr, &pu, 1.0);
+    assert!(err < 1e-9, "user 1/|H| vs relative: poles {err:e} apart");
+    assert!(rel(user.rms_error, relative.rms_error) < 1e-9);
+    for (a, b) in user.model.residues.iter().zip(&relative.model.residues) {
+        let (a, b): (Complex64, Complex64) = ((*a).into(), (*b).into());
+        assert!((a - b).norm() <= 1e-8 * b.norm(), "residue {a} vs {b}");
+    }
+    // The weighting matters on this order: the uniform fit's poles are elsewhere.
+    let control = worst_pole_error(&pr, &pn, 1.0);
+    assert!(control > 1e-3, "uniform vs relative only {control:e} apart");
+    Ok(())
+}
+
+/// The README: "3.6 % for the seed of the scikit-rf comparison". The data set is the one
+/// scripts/vf_compare.py writes for "4. Motor (data set 1)" with 1 % noise: Table III at 400 log
+/// points 0.01 to 1000 Hz times (1 + 0.01 e), e ~ CN(0, 1) from numpy's default_rng(12345), in
+/// the script's own CSV layout (%.17g); the script fits it with `stewart fit --poles 4 --weight
+/// relative --origin-pole prescribed`. The figure is pinned to the digits printed.
+#[test]
+fn the_scikit_rf_comparison_seed_gives_the_printed_3_6_percent() -> R {
+    let text = include_str!("data/vf_compare_motor_noisy_seed12345.csv");
+    let (data, _) = frequency_data_from_csv(text)?;
+    assert_eq!(data.frequency_hz.len(), 400);
+    // The file holds Table III with 1 % noise, not something else: the relative deviation from
+    // the exact response has an RMS of 1 % (to the sampling spread of 400 draws).
+    let exact = TransferFunction::table_iii().frequency_response(&data.frequency_hz);
+    let noise_rms = (data
+        .response
+        .iter()
+        .zip(&exact)
+        .map(|(h, t)| ((h - t) / t).norm_sqr())
+        .sum::<f64>()
+        / 400.0)
+        .sqrt();
+    assert!((0.0093..0.0107).contains(&noise_rms), "noise {noise_rms}");
+    let result = fit(
+        &data,
+        &FitSettings {
+            poles: 4,
+            origin: OriginPole::Prescribed,
+            weighting: Weighting::Relative,
+            ..FitSettings::default()
+        },
+    )?;
+    let mut truth = roots(&[1.0, TABLE_III_B[2], TABLE_III_B[1], TABLE_III_B[0]])?;
+    truth.push(Complex64::new(0.0, 0.0));
+    let err = worst_pole_error(&truth, &fitted_poles(&result), 1.0);
+    assert!(
+        (0.0355..0.0365).contains(&err),
+        "worst pole error {err} (README: 3.6 %)"
+    );
+    // The README's table beside it: relative RMS error 1.0e-2 against the data.
+    assert!(
+        (0.0095..0.0105).contains(&result.rms_error),
+        "rms {}",
+        result.rms_error
+    );
+    Ok(())
+}
+
+/// The README: sixteen held sub-steps per sample keep the chirp simulation's hold error below
+/// 2e-4 up to 200 Hz, where one held step per sample would bend the response by sinc^2 (0.8 %
+/// at 100 Hz). Measured as the gain the held simulation gives a (nearly) pure tone at f,
+/// fitted by least squares to its last 5 s, against T(j 2 pi f) evaluated directly; the
+/// closed form of a linear hold's error, (pi f h)^2 / 3 with h the hold step, is checked too.
+#[test]
+fn the_chirp_hold_error_stays_below_2e_4_up_to_200_hz() -> R {
+    let plant = TransferFunction::table_iii();
+    let ss = plant.state_space()?;
+    let fs = 2000.0;
+    let gain_error = |f: f64, substeps: usize| -> Result<f64, Box<dyn std::error::Error>> {
+        // A linear chirp from f to f (1 + 1e-9): a tone, through the chirp test's own torque.
+        let test = ChirpTest {
+            sweep: ChirpSweep::Linear,
+            amplitude_nm: 1.0,
+            f0_hz: f,
+            f1_hz: f * (1.0 + 1e-9),
+            duration_s: 20.0,
+            sample_rate_hz: fs,
+            noise_std: 0.0,
+            seed: 1,
+        };
+        let n = 40_001;
+        let dt = 1.0 / fs;
+        let h = dt / substeps as f64;
+        let mut torque = test.torque_sequence(h);
+        let y = ss.simulate_oversampled(|j| torque(j), n, dt, substeps)?;
+        // Least squares on [sin phi, cos phi, 1] over the last 5 s (the slowest pole, -1.29
+        // rad/s, has decayed by e^-19; the integrator leaves a constant).
+        let phase = |t: f64| {
+            stewart_model::input::chirp_phase_rad(
+                test.f0_hz,
+                test.f1_hz,
+                20.0,
+                ChirpSweep::Linear,
+                t,
+            )
+        };
+        let mut ata = [[0.0; 3]; 3];
+        let mut aty = [0.0; 3];
+        for (k, yk) in y.iter().enumerate().skip(30_000) {
+            let ph = phase(k as f64 * dt);
+            let row = [ph.sin(), ph.cos(), 1.0];
+            for r in 0..3 {
+                for c in 0..3 {
+                    ata[r][c] += row[r] * row[c];
+                }
+                aty[r] += row[r] * yk;
+            }
+        }
+        let x = nalgebra::Matrix3::from_fn(|r, c| ata[r][c])
+            .lu()
+            .solve(&nalgebra::Vector3::from(aty))
+            .ok_or("singular")?;
+        // y = Im(T e^{j phi}) = Re T sin phi + Im T cos phi.
+        let measured = Complex64::new(x[0], x[1]);
+        let t = plant.eval(Complex64::new(0.0, 2.0 * std::f64::consts::PI * f));
+        Ok((measured - t).norm() / t.norm())
+    };
+    for f in [20.0, 50.0, 100.0, 150.0, 200.0] {
+        let e = gain_error(f, stewart_model::chirp::SUBSTEPS)?;
+        assert!(e < 2e-4, "{f} Hz: hold error {e:e}");
+        let h = 1.0 / fs / stewart_model::chirp::SUBSTEPS as f64;
+        let predicted = (std::f64::consts::PI * f * h).powi(2) / 3.0;
+        assert!(
+            (e - predicted).abs() <= 0.02 * predicted + 1e-8,
+            "{f} Hz: {e:e} against the linear hold's {predicted:e}"
+        );
+    }
+    // One held step per sample: the README's 0.8 % at 100 Hz.
+    let one = gain_error(100.0, 1)?;
+    assert!(
+        (0.0075..0.0090).contains(&one),
+        "one step per sample: {one:e}"
+    );
+    Ok(())
+}
