@@ -170,10 +170,47 @@ fn sweep_motor_link_derive() {
     assert!((values[1] - 1e4).abs() < 1e-6);
     assert_eq!(v["natural_frequencies_hz"].as_array().unwrap().len(), 4);
     let m = json(&["motor", "--json"]);
-    let poles = m["poles"].as_array().unwrap();
-    assert_eq!(poles.len(), 4);
-    assert!(poles.iter().all(|p| p["re"].is_f64() && p["im"].is_f64()));
-    assert_eq!(m["zeros"].as_array().unwrap().len(), 3);
+    // The poles and zeros against Durand-Kerner roots of Table III's printed coefficients, each
+    // root matched one to one, and the coefficients as printed (b1 s, not the typo b3 s).
+    let pairs = |v: &serde_json::Value| -> Vec<(f64, f64)> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p["re"].as_f64().unwrap(), p["im"].as_f64().unwrap()))
+            .collect()
+    };
+    let same_roots = |what: &str, got: &[(f64, f64)], truth: &[(f64, f64)]| {
+        assert_eq!(got.len(), truth.len(), "{what}: {got:?}");
+        let mut unused: Vec<(f64, f64)> = got.to_vec();
+        for t in truth {
+            let scale = t.0.hypot(t.1).max(1.0);
+            let (i, d) = unused
+                .iter()
+                .map(|g| (g.0 - t.0).hypot(g.1 - t.1))
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |b, (i, d)| if d < b.1 { (i, d) } else { b },
+                );
+            assert!(d <= 1e-9 * scale, "{what}: {t:?} not in {got:?} ({d:e})");
+            unused.remove(i);
+        }
+    };
+    let mut pole_truth = cubic_roots(B[2], B[1], B[0]);
+    pole_truth.push((0.0, 0.0));
+    same_roots("poles", &pairs(&m["poles"]), &pole_truth);
+    let zero_truth = cubic_roots(A[2] / A[3], A[1] / A[3], A[0] / A[3]);
+    same_roots("zeros", &pairs(&m["zeros"]), &zero_truth);
+    let rhp: Vec<(f64, f64)> = zero_truth.iter().copied().filter(|z| z.0 > 0.0).collect();
+    assert_eq!(rhp.len(), 2);
+    same_roots(
+        "right-half-plane zeros",
+        &pairs(&m["right_half_plane_zeros"]),
+        &rhp,
+    );
+    assert_eq!(floats(&m["num"]), vec![A[3], A[2], A[1], A[0]]);
+    assert_eq!(floats(&m["den"]), vec![1.0, B[2], B[1], B[0], 0.0]);
+    assert!(m["note"].as_str().unwrap().contains("b1 s is meant"));
     let (code, link, _) = stewart(&["link", "--set", "k4=60000", "--view", "frf"]);
     assert_eq!(code, 0);
     let parsed = stewart_model::scenario::parse_fragment(link.trim()).unwrap();
@@ -186,62 +223,106 @@ fn sweep_motor_link_derive() {
 
 #[test]
 fn bad_input_exits_2_with_one_line() {
-    let cases: &[&[&str]] = &[
-        &["modal", "--set", "k4=-1", "--json"],
-        &["modal", "--set", "m1=nan", "--json"],
-        &["modal", "--set", "q7=1"],
-        &["modal", "--set", "k4"],
-        &["modal", "--scenario", "/nonexistent/s.json"],
-        &["simulate", "--input", "step:1", "--t-end", "1", "--dt", "0"],
-        &[
-            "simulate", "--input", "step:1", "--t-end", "1", "--dt", "-1",
-        ],
-        &[
-            "simulate", "--input", "step:1", "--t-end", "1e7", "--dt", "1e-9",
-        ],
-        &["simulate", "--input", "warp:9"],
-        &["simulate", "--input", "sine:1"],
-        &["simulate", "--input", "file:/nonexistent.csv"],
-        &["frf", "--f-min", "10", "--f-max", "1", "--points", "5"],
-        &[
-            "frf",
+    // Each with the word its one line must contain: the field, the name or the value at fault.
+    let cases: &[(&[&str], &str)] = &[
+        (&["modal", "--set", "k4=-1", "--json"], "k4 = -1"),
+        (&["modal", "--set", "m1=nan", "--json"], "m1 = NaN"),
+        (&["modal", "--set", "q7=1"], "unknown parameter 'q7'"),
+        (&["modal", "--set", "k4"], "NAME=VALUE"),
+        (
+            &["modal", "--scenario", "/nonexistent/s.json"],
+            "/nonexistent/s.json",
+        ),
+        (
+            &["simulate", "--input", "step:1", "--t-end", "1", "--dt", "0"],
+            "dt = 0",
+        ),
+        // A negative value after a space reads as an option: the message names the value only.
+        (
+            &[
+                "simulate", "--input", "step:1", "--t-end", "1", "--dt", "-1",
+            ],
+            "'-1'",
+        ),
+        (
+            &["simulate", "--input", "step:1", "--t-end", "1", "--dt=-1"],
+            "dt = -1",
+        ),
+        (
+            &[
+                "simulate", "--input", "step:1", "--t-end", "1e7", "--dt", "1e-9",
+            ],
+            "t_end / dt",
+        ),
+        (&["simulate", "--input", "warp:9"], "'warp'"),
+        (&["simulate", "--input", "sine:1"], "'sine' takes 2"),
+        (
+            &["simulate", "--input", "file:/nonexistent.csv"],
+            "/nonexistent.csv",
+        ),
+        (
+            &["frf", "--f-min", "10", "--f-max", "1", "--points", "5"],
+            "f_max = 1",
+        ),
+        (
+            &[
+                "frf",
+                "--f-min",
+                "1",
+                "--f-max",
+                "10",
+                "--points",
+                "99999999999",
+            ],
+            "points = 99999999999",
+        ),
+        (
+            &[
+                "sweep", "k4", "--from", "0", "--to", "1", "--points", "3", "--log",
+            ],
+            "from = 0",
+        ),
+        (
+            &["sweep", "zz", "--from", "1", "--to", "2", "--points", "3"],
+            "unknown parameter 'zz'",
+        ),
+        (
+            &[
+                "sweep",
+                "k4",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--points",
+                "99999999999",
+            ],
+            "points = 99999999999",
+        ),
+        (&["nonsense"], "'nonsense'"),
+        (
+            &["frf", "--f-min", "abc", "--f-max", "1", "--points", "1"],
             "--f-min",
-            "1",
-            "--f-max",
-            "10",
-            "--points",
-            "99999999999",
-        ],
-        &[
-            "sweep", "k4", "--from", "0", "--to", "1", "--points", "3", "--log",
-        ],
-        &["sweep", "zz", "--from", "1", "--to", "2", "--points", "3"],
-        &[
-            "sweep",
-            "k4",
-            "--from",
-            "1",
-            "--to",
-            "2",
-            "--points",
-            "99999999999",
-        ],
-        &["nonsense"],
-        &["frf", "--f-min", "abc", "--f-max", "1", "--points", "1"],
+        ),
     ];
-    for args in cases {
+    for (args, needle) in cases {
         let (code, out, err) = stewart(args);
         assert_eq!(code, 2, "{args:?}: stdout {out:.200}");
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: '{}' lacks '{needle}'",
+            err.trim()
+        );
     }
     let dir = std::env::temp_dir().join(format!("stewart-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for (i, text) in [
-        "{",
-        "[]",
-        r#"{"version": 9}"#,
-        r#"{"version":1,"parameters":{"m2":-1}}"#,
+    for (i, (text, needle)) in [
+        ("{", "scenario JSON"),
+        ("[]", "expected an object"),
+        (r#"{"version": 9}"#, "unknown version 9"),
+        (r#"{"version":1,"parameters":{"m2":-1}}"#, "m2 = -1"),
     ]
     .iter()
     .enumerate()
@@ -251,6 +332,13 @@ fn bad_input_exits_2_with_one_line() {
         let (code, _, err) = stewart(&["modal", "--scenario", path.to_str().unwrap()]);
         assert_eq!(code, 2, "{text}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
+        // The line names the file and the problem.
+        assert!(err.contains(path.to_str().unwrap()), "{err}");
+        assert!(
+            err.contains(needle),
+            "{text}: '{}' lacks '{needle}'",
+            err.trim()
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -365,7 +453,15 @@ fn fit_json_contract_recovers_table_iii_with_its_defaults() {
         let u = json(&[
             "fit", "--input", &path, "--poles", "4", "--weight", "uniform", "--json",
         ]);
-        assert!(u["rms_error"].as_f64().unwrap().is_finite());
+        // Exact data: uniform weighting also recovers the poles (the README's comparison
+        // measured 7.7e-13); its weighted error is absolute, so it differs from the relative one.
+        let err = worst_error(&truth, &poles_of(&u));
+        assert!(err < 1e-8, "uniform, polar {polar}: pole error {err:e}");
+        let rms_u = u["rms_error"].as_f64().unwrap();
+        assert!(rms_u < 1e-7, "uniform rms {rms_u:e}");
+        let weighted_u = u["weighted_rms_error"].as_f64().unwrap();
+        let weighted_r = v["weighted_rms_error"].as_f64().unwrap();
+        assert!(weighted_u != weighted_r, "the weighting was not applied");
     }
 }
 
@@ -488,6 +584,28 @@ fn estimate_output_feeds_fit_and_user_weights_and_headerless_records_work() {
         "--json",
     ]);
     assert_eq!(v["input"], "records");
+    // The same records with their header: the same estimate, so the same fit.
+    let headed = json(&[
+        "fit",
+        "--input",
+        &rec,
+        "--poles",
+        "4",
+        "--origin-pole",
+        "prescribed",
+        "--json",
+    ]);
+    assert_eq!(v["samples"], headed["samples"]);
+    assert!(v["samples"].as_u64().unwrap() > 100);
+    let (bare_poles, headed_poles) = (poles_of(&v), poles_of(&headed));
+    assert_eq!(worst_error(&headed_poles, &bare_poles), 0.0);
+    let err = worst_error(&truth, &bare_poles);
+    assert!(err < 0.02, "headerless records: pole error {err}");
+    // Without --input-kind the same file is response data (t, input, output read as frequency,
+    // re, im): its 240,001 rows are refused as too many frequency samples, by that name.
+    let (code, _, err) = stewart(&["fit", "--input", &bare, "--poles", "4", "--json"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("frequency samples = 240001"), "{err}");
     // User weights: a fourth column; zero weight hides corrupted rows.
     let mut weighted = String::from("frequency_hz,re,im,weight\n");
     for (i, line) in table_iii_csv(200, false).lines().skip(1).enumerate() {
