@@ -15,6 +15,8 @@ const WASM_BUILD_ARGS: [&str; 6] = [
     "--target",
     WASM_TARGET,
 ];
+/// The variable that makes egui_kittest write snapshots instead of comparing them.
+const SNAPSHOT_UPDATE_VAR: &str = "UPDATE_SNAPSHOTS";
 /// Crates that must never appear in the model crate's dependency tree.
 const UI_CRATES: [&str; 6] = ["egui", "eframe", "wgpu", "winit", "web-sys", "egui_plot"];
 
@@ -27,7 +29,11 @@ fn main() -> ExitCode {
         Some("serve") => web::serve(),
         Some("web") => web::build_web().map(|_| ()),
         Some("e2e") => web::browser_tests(),
-        _ => Err("usage: cargo xtask <test | serve | web | bench [--quick] | wasm>".to_owned()),
+        Some("wasm-size") => web::check_wasm_size(),
+        _ => Err(
+            "usage: cargo xtask <test | serve | web | e2e | wasm-size | bench [--quick] | wasm>"
+                .to_owned(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -60,12 +66,20 @@ fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
     }
 }
 
+/// `cargo test --workspace --release`, without UPDATE_SNAPSHOTS: egui_kittest rewrites the
+/// reference images instead of comparing with them when it is set, and the tests must compare.
+fn test_command() -> Command {
+    let mut cmd = cargo();
+    cmd.args(["test", "--workspace", "--release"])
+        .env_remove(SNAPSHOT_UPDATE_VAR);
+    cmd
+}
+
 /// Runs the workspace tests, echoing their output, and closes with one `N passed, N failed` line.
 fn run_tests() -> Result<(), String> {
     use std::io::{BufRead as _, BufReader};
     println!("xtask: cargo test (workspace, release)");
-    let mut child = cargo()
-        .args(["test", "--workspace", "--release"])
+    let mut child = test_command()
         .stdout(std::process::Stdio::piped())
         .spawn()
         .map_err(|e| format!("cargo test: cannot start: {e}"))?;
@@ -107,6 +121,13 @@ fn output(cmd: &mut Command) -> Option<String> {
 }
 
 fn test() -> Result<(), String> {
+    if let Some(v) = std::env::var_os(SNAPSHOT_UPDATE_VAR) {
+        println!(
+            "xtask: ignoring {SNAPSHOT_UPDATE_VAR}={} (cleared for the test run: the snapshots are \
+             compared, not rewritten; run `cargo test` yourself to update them)",
+            v.to_string_lossy()
+        );
+    }
     // The rendered UI snapshots need a Vulkan driver: lavapipe renders on the CPU.
     web::ensure_apt(&["mesa-vulkan-drivers"], "the rendered UI snapshots")?;
     run(
@@ -244,4 +265,35 @@ fn bench(quick: bool) -> Result<(), String> {
             .current_dir(root())
             .arg("scripts/vf_compare.sh"),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_test_run_clears_update_snapshots() {
+        let cmd = test_command();
+        let cleared = cmd
+            .get_envs()
+            .any(|(k, v)| k == SNAPSHOT_UPDATE_VAR && v.is_none());
+        assert!(cleared, "cargo test would inherit {SNAPSHOT_UPDATE_VAR}");
+        let args: Vec<_> = cmd.get_args().collect();
+        assert_eq!(args, ["test", "--workspace", "--release"]);
+    }
+
+    #[test]
+    fn the_wasm_size_budget_is_enforced() {
+        let at = |gz: u64| format!("{{\"wasm_bytes\": 7120000, \"wasm_gzip_bytes\": {gz}}}\n");
+        assert!(web::wasm_size_verdict(&at(2_490_000)).is_ok());
+        assert!(web::wasm_size_verdict(&at(2_500_000)).is_ok());
+        let over = web::wasm_size_verdict(&at(2_500_001))
+            .err()
+            .unwrap_or_default();
+        assert!(over.contains("over its budget"), "{over}");
+        // Not measured (gzip missing writes 0) or no file content: a failure, not a pass.
+        assert!(web::wasm_size_verdict(&at(0)).is_err());
+        assert!(web::wasm_size_verdict("{}").is_err());
+        assert!(web::wasm_size_verdict("").is_err());
+    }
 }

@@ -12,6 +12,9 @@ use sha2::Digest as _;
 use crate::{cargo, output, root, run};
 
 const TRUNK_VERSION: &str = "0.21.14";
+/// The gzipped wasm's budget (README: at most 2.5 MB). The size is deterministic for a given
+/// source and toolchain, so exceeding it fails `cargo xtask test`; the timings are only reported.
+pub const WASM_GZIP_BUDGET_BYTES: u64 = 2_500_000;
 const WASM_BINDGEN_VERSION: &str = "0.2.130";
 
 /// Which compiler builds wasm32.
@@ -143,9 +146,55 @@ pub fn build_web() -> Result<PathBuf, String> {
         gz.unwrap_or(0)
     );
     let _ = std::fs::create_dir_all(root().join("target/e2e"));
-    let _ = std::fs::write(root().join("target/e2e/wasm-size.json"), sizes);
+    let size_file = wasm_size_file();
+    std::fs::write(&size_file, sizes).map_err(|e| format!("{}: {e}", size_file.display()))?;
     insert_csp_hash(&dist.join("index.html"))?;
     Ok(dist)
+}
+
+fn wasm_size_file() -> PathBuf {
+    root().join("target/e2e/wasm-size.json")
+}
+
+/// Reads what `build_web` wrote to target/e2e/wasm-size.json and fails when the gzipped wasm is
+/// over its budget, or was not measured.
+pub fn check_wasm_size() -> Result<(), String> {
+    let path = wasm_size_file();
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let verdict = wasm_size_verdict(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!("xtask: {verdict}");
+    Ok(())
+}
+
+/// The budget applied to the text of wasm-size.json: a line to print, or why it fails.
+pub fn wasm_size_verdict(text: &str) -> Result<String, String> {
+    let gz = json_u64(text, "wasm_gzip_bytes")
+        .filter(|&g| g > 0)
+        .ok_or_else(|| format!("no gzipped wasm size in {text:?}"))?;
+    if gz > WASM_GZIP_BUDGET_BYTES {
+        return Err(format!(
+            "the wasm is {gz} bytes ({:.3} MB) gzipped, over its budget of {WASM_GZIP_BUDGET_BYTES} \
+             bytes ({:.1} MB)",
+            mb(gz),
+            mb(WASM_GZIP_BUDGET_BYTES)
+        ));
+    }
+    Ok(format!(
+        "wasm {gz} bytes ({:.3} MB) gzipped, within its budget of {:.1} MB",
+        mb(gz),
+        mb(WASM_GZIP_BUDGET_BYTES)
+    ))
+}
+
+/// The unsigned integer after `"key":` in a flat JSON object.
+fn json_u64(text: &str, key: &str) -> Option<u64> {
+    let quoted = format!("\"{key}\"");
+    let rest = &text[text.find(&quoted)? + quoted.len()..];
+    let rest = rest.trim_start().strip_prefix(':')?.trim_start();
+    let end = rest
+        .find(|c: char| !c.is_ascii_digit())
+        .unwrap_or(rest.len());
+    rest[..end].parse().ok()
 }
 
 #[allow(clippy::cast_precision_loss)]
@@ -313,7 +362,7 @@ pub fn browser_tests() -> Result<(), String> {
     .ok_or("stewart modal failed")?;
     let out_dir = root().join("target/e2e");
     let _ = std::fs::create_dir_all(&out_dir);
-    run(
+    let browser = run(
         "browser tests (headless Chromium, Playwright)",
         Command::new("node")
             .current_dir(&e2e)
@@ -323,5 +372,12 @@ pub fn browser_tests() -> Result<(), String> {
             .env("CLI_MODAL", modal.trim())
             .env("OUT_DIR", &out_dir)
             .env("CHROMIUM", "/usr/bin/chromium"),
-    )
+    );
+    // The size budget is a gate like the browser checks; both are reported before failing.
+    let size = check_wasm_size();
+    match (browser, size) {
+        (Ok(()), Ok(())) => Ok(()),
+        (Err(e), Ok(())) | (Ok(()), Err(e)) => Err(e),
+        (Err(a), Err(b)) => Err(format!("{a}; {b}")),
+    }
 }
