@@ -77,6 +77,7 @@ fn motor_view_points_out_the_right_half_plane_zeros() {
     let rhp: Vec<Complex64> = zeros.into_iter().filter(|z| z.re > 0.0).collect();
     assert_eq!(rhp.len(), 2);
     let data = h.state().motor.clone().unwrap().unwrap();
+    assert_eq!(data.report.right_half_plane_zeros.len(), 2);
     for z in &data.report.right_half_plane_zeros {
         let z = Complex64::new(z.re, z.im);
         let d = rhp
