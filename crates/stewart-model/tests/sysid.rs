@@ -1090,8 +1090,7 @@ fn the_chirp_hold_error_stays_below_2e_4_up_to_200_hz() -> R {
         let n = 40_001;
         let dt = 1.0 / fs;
         let h = dt / substeps as f64;
-        let mut torque = test.torque_sequence(h);
-        let y = ss.simulate_oversampled(|j| torque(j), n, dt, substeps)?;
+        let y = ss.simulate_oversampled(test.torque_sequence(h), n, dt, substeps)?;
         // Least squares on [sin phi, cos phi, 1] over the last 5 s (the slowest pole, -1.29
         // rad/s, has decayed by e^-19; the integrator leaves a constant).
         let phase = |t: f64| {
