@@ -38,6 +38,94 @@ async function open(page, url) {
 
 const app = (page, expr) => page.evaluate(expr);
 
+// Pixel checks. eframe draws everything on one canvas, so the screenshots are what a user sees.
+// A blank page of the same browser decodes them (PNG -> RGBA through a 2D canvas) and keeps them,
+// so only small summaries cross back to node.
+const decoder = await context.newPage();
+await decoder.goto("about:blank");
+async function keepShot(name, png) {
+  return decoder.evaluate(async ([name, b64]) => {
+    const img = new Image();
+    img.src = "data:image/png;base64," + b64;
+    await img.decode();
+    const c = document.createElement("canvas");
+    c.width = img.width;
+    c.height = img.height;
+    const g = c.getContext("2d", { willReadFrequently: true });
+    g.drawImage(img, 0, 0);
+    (window.shots ||= {})[name] = { w: c.width, h: c.height, d: g.getImageData(0, 0, c.width, c.height).data };
+    return [c.width, c.height];
+  }, [name, png.toString("base64")]);
+}
+// Distinct colours, and "ink": strongly coloured pixels (max - min channel >= 60: plot lines,
+// markers, coloured labels and the stack's blocks; egui's own widgets are grey).
+const shotStats = (name) => decoder.evaluate((name) => {
+  const { d } = window.shots[name];
+  const colours = new Set();
+  let ink = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    const r = d[i], g = d[i + 1], b = d[i + 2];
+    colours.add((r << 16) | (g << 8) | b);
+    if (Math.max(r, g, b) - Math.min(r, g, b) >= 60) ink++;
+  }
+  return { colours: colours.size, ink };
+}, name);
+// The share of pixels where two screenshots differ by more than 24 in some channel.
+const shotDiff = (a, b) => decoder.evaluate(([a, b]) => {
+  const A = window.shots[a], B = window.shots[b];
+  if (A.w !== B.w || A.h !== B.h) return 1;
+  let n = 0;
+  for (let i = 0; i < A.d.length; i += 4) {
+    if (Math.abs(A.d[i] - B.d[i]) > 24 || Math.abs(A.d[i + 1] - B.d[i + 1]) > 24 || Math.abs(A.d[i + 2] - B.d[i + 2]) > 24) n++;
+  }
+  return n / (A.w * A.h);
+}, [a, b]);
+// Plotted curves: a curve is a thin path of one strongly coloured hue (max - min channel >= 60,
+// hue in 30-degree classes, so that its anti-aliased edges belong to it) running unbroken across
+// a plot, column after column. Text breaks at every space, filled buttons and the stack's
+// coloured blocks are thick, and egui's own lines and frames are grey. For each band of 80 rows
+// and each hue: the longest run of consecutive pixel columns in which that hue takes 1 to 6
+// pixels of the band (bridging gaps of up to 2 columns). A band where such a run reaches 150
+// columns holds a curve.
+const curveBands = (name) => decoder.evaluate((name) => {
+  const { w, h, d } = window.shots[name];
+  const bands = [];
+  for (let top = 0; top < h; top += 80) {
+    const counts = Array.from({ length: 12 }, () => new Uint8Array(w));
+    for (let y = top; y < Math.min(top + 80, h); y++) {
+      for (let x = 0; x < w; x++) {
+        const i = 4 * (y * w + x);
+        const r = d[i], g = d[i + 1], b = d[i + 2];
+        const max = Math.max(r, g, b), min = Math.min(r, g, b);
+        if (max - min < 60) continue;
+        const c = max - min;
+        let hue = max === r ? ((g - b) / c + 6) % 6 : max === g ? (b - r) / c + 2 : (r - g) / c + 4;
+        const bin = Math.floor(hue * 2) % 12;
+        if (counts[bin][x] < 255) counts[bin][x]++;
+      }
+    }
+    let longest = 0;
+    for (const cols of counts) {
+      // A run survives gaps of up to 2 columns (where a grid or marker line of another colour
+      // crosses the curve); a space between words is wider.
+      let start = -1, last = -10;
+      for (let x = 0; x < w; x++) {
+        if (!(cols[x] >= 1 && cols[x] <= 6)) continue;
+        if (x - last > 3) start = x;
+        last = x;
+        longest = Math.max(longest, x - start + 1);
+      }
+    }
+    bands.push(longest);
+  }
+  return bands;
+}, name);
+// Thresholds: a page with more than a handful of colours (text is anti-aliased: hundreds), and
+// views that differ from each other in at least 3 % of the canvas (the parameter panel and the
+// stack are shared; each view's own area is more than half of it).
+const MIN_COLOURS = 64;
+const MIN_VIEW_DIFF = 0.03;
+
 try {
   // 1. The page gets ready with no console error and no failed request.
   let page = await context.newPage();
@@ -47,7 +135,10 @@ try {
   check("page ready, no console errors or 404s", first.problems.length === 0, first.problems.join(" | "));
   check("no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
   const shot = await page.screenshot({ path: join(OUT_DIR, "time.png") });
-  check("screenshot is a real picture", shot.length > 30000, `${shot.length} bytes`);
+  await keepShot("first", shot);
+  const firstStats = await shotStats("first");
+  check("screenshot is a real picture", firstStats.colours >= MIN_COLOURS && firstStats.ink > 0,
+    `${firstStats.colours} colours, ${firstStats.ink} coloured pixels`);
 
   // 2. Invalid edits are refused with their message.
   const err = await app(page, () => window.stewartApp.set_parameter("m1", -1));
@@ -140,16 +231,48 @@ try {
   check("sysid: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
   await page.close();
 
-  // 8. Every view's deep link.
-  for (const view of ["time", "modes", "frf", "whatif", "derive", "motor", "sysid"]) {
+  // 8. Every view's deep link, and what each draws: a picture of its own (more than a handful
+  // of colours, and different from every other view's in a meaningful share of the canvas).
+  const views = ["time", "modes", "frf", "whatif", "derive", "motor", "sysid"];
+  const stats = {};
+  for (const view of views) {
     page = await context.newPage();
     await open(page, APP_URL + "#view=" + view);
     const shown = await app(page, () => window.stewartApp.view());
-    await page.waitForTimeout(300);
-    await page.screenshot({ path: join(OUT_DIR, `view-${view}.png`) });
+    if (view === "sysid") {
+      // Its plots appear once the chirp test it starts has run.
+      await page.waitForFunction(() => window.stewartApp.sysid_summary() != null, null, { timeout: 120000, polling: 200 });
+    }
+    await page.waitForTimeout(1000);
+    const png = await page.screenshot({ path: join(OUT_DIR, `view-${view}.png`) });
     check(`#view=${view} opens that view`, shown === view, String(shown));
+    await keepShot(view, png);
+    stats[view] = await shotStats(view);
+    check(`#view=${view}: more than a handful of colours`, stats[view].colours >= MIN_COLOURS, `${stats[view].colours} colours`);
+    check(`#view=${view}: no panic`, (await app(page, () => window.stewartApp.panic_message())) == null);
     await page.close();
   }
+  metrics.view_colours = Object.fromEntries(views.map((v) => [v, stats[v].colours]));
+  metrics.view_ink = Object.fromEntries(views.map((v) => [v, stats[v].ink]));
+  metrics.view_differences = {};
+  for (let i = 0; i < views.length; i++) {
+    for (let j = 0; j < i; j++) {
+      const share = await shotDiff(views[i], views[j]);
+      metrics.view_differences[`${views[i]}-${views[j]}`] = Number(share.toFixed(4));
+      check(`${views[i]} and ${views[j]} views differ on the canvas`, share >= MIN_VIEW_DIFF,
+        `${(100 * share).toFixed(1)} % of the pixels`);
+    }
+  }
+  // The motor view draws its four plots (Bode magnitude and phase, step response, pole-zero
+  // map, a 2 x 2 grid): their curves run across at least two bands of rows. The derivation view
+  // (a table with coloured verdicts, no plot) is the control: the same measure finds none there.
+  metrics.curve_bands = {};
+  for (const v of views) metrics.curve_bands[v] = await curveBands(v);
+  const withCurves = (v) => metrics.curve_bands[v].filter((n) => n >= 150).length;
+  check("motor view draws its plots", withCurves("motor") >= 2,
+    `curves in ${withCurves("motor")} bands (longest runs ${metrics.curve_bands.motor.join(" ")})`);
+  check("the curve measure finds none in the derivation view", withCurves("derive") === 0,
+    `longest runs ${metrics.curve_bands.derive.join(" ")}`);
 } catch (e) {
   check("browser test run", false, String(e && e.stack || e));
 } finally {
