@@ -70,14 +70,18 @@ impl ModelError {
     }
 }
 
-/// Formats a number for an error message: plain between 1e-3 and 1e6 in magnitude, scientific
-/// outside (`1e300`, not a 301-digit number), and `NaN`, `inf`, `-inf` as such.
+/// Formats a number for an error message: plain between 1e-3 and 1e6 in magnitude (and whole
+/// numbers below 1e12, such as counts), scientific otherwise (`1e300`, not a 301-digit number),
+/// and `NaN`, `inf`, `-inf` as such.
 pub fn format_value(value: f64) -> String {
     if value.is_nan() {
         "NaN".to_owned()
     } else if value.is_infinite() {
         if value > 0.0 { "inf" } else { "-inf" }.to_owned()
-    } else if value == 0.0 || (1e-3..1e6).contains(&value.abs()) {
+    } else if value == 0.0
+        || (1e-3..1e6).contains(&value.abs())
+        || (value.fract() == 0.0 && value.abs() < 1e12)
+    {
         format!("{value}")
     } else {
         format!("{value:e}")
@@ -133,6 +137,9 @@ mod tests {
         assert_eq!(format_value(1e300), "1e300");
         assert_eq!(format_value(-2.5e-9), "-2.5e-9");
         assert_eq!(format_value(1e13), "1e13");
+        assert_eq!(format_value(99_999_999_999.0), "99999999999");
+        assert_eq!(format_value(2.5e7), "25000000");
+        assert_eq!(format_value(2.5e-7), "2.5e-7");
         assert_eq!(format_value(50_787.0), "50787");
         assert_eq!(format_value(0.5), "0.5");
         assert_eq!(format_value(0.0), "0");
