@@ -128,6 +128,7 @@ pub fn check_positive(field: &str, value: f64, max: f64, unit: &str) -> Result<f
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -104,7 +104,7 @@ fn totals_match_a_simpson_quadrature_of_the_power() {
     .unwrap();
     let simpson = |y: &[f64], h: f64| {
         let n = y.len() - 1;
-        assert!(n % 2 == 0);
+        assert!(n.is_multiple_of(2));
         let mut s = y[0] + y[n];
         for (k, v) in y.iter().enumerate().take(n).skip(1) {
             s += if k % 2 == 1 { 4.0 } else { 2.0 } * v;
