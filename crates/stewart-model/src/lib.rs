@@ -8,6 +8,7 @@
 
 pub mod chirp;
 pub mod derivation;
+pub mod docking;
 pub mod error;
 pub mod frf;
 pub mod input;

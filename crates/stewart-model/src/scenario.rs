@@ -4,6 +4,7 @@ use base64::Engine as _;
 use serde::{Deserialize, Serialize};
 
 use crate::derivation::DerivationInputs;
+use crate::docking::DockingSettings;
 use crate::error::ModelError;
 use crate::input::InputSignal;
 use crate::params::Parameters;
@@ -36,6 +37,8 @@ pub struct Scenario {
     pub initial: InitialConditions,
     /// Time span and step.
     pub simulation: SimulationSettings,
+    /// The docking test (vehicle, contact, facility); missing = the defaults.
+    pub docking: DockingSettings,
 }
 
 impl Default for Scenario {
@@ -50,6 +53,7 @@ impl Default for Scenario {
             input: InputSignal::default(),
             initial: InitialConditions::default(),
             simulation: SimulationSettings::default(),
+            docking: DockingSettings::default(),
         }
     }
 }
@@ -68,7 +72,8 @@ impl Scenario {
         self.derivation.validate()?;
         self.input.validate()?;
         self.initial.validate()?;
-        self.simulation.validate()
+        self.simulation.validate()?;
+        self.docking.validate()
     }
 
     /// Parses and validates a JSON document; missing fields take their defaults.

@@ -1,0 +1,602 @@
+//! The exact piecewise-linear engine: `z' = A_mode z` with held inputs as states, matrix-exponential steps, events located by safeguarded Newton on the exact solution.
+//!
+//! The state `z` carries the continuous states, a constant 1 (for the gap) and the held inputs
+//! (the force the vehicle simulation applies, the actuator force), so that between two changes
+//! of a held input or of the contact mode the motion is `z(t + h) = exp(A_mode h) z(t)` exactly.
+//! Contact, release and latch are the first zero crossings, inside a step, of the linear
+//! functions `min(d, F)`, `-F` and `d - stroke` of the exact solution; the force's interior
+//! extrema are the zeros of `F'`. Each is bracketed by the step's end points and located to
+//! better than 1e-12 s, so nothing depends on the output step.
+
+use std::collections::HashMap;
+
+use nalgebra::{SMatrix, SVector};
+
+use super::contact::ContactMode;
+use crate::error::ModelError;
+use crate::simulation::check_exponent_norm;
+
+/// Width of the final bracket around every event time [s].
+pub const EVENT_TOLERANCE_S: f64 = 5e-13;
+/// Most events recorded per run (a chattering contact keeps counting but stops recording).
+pub const MAX_RECORDED_EVENTS: usize = 1000;
+
+pub(crate) type Mat<const N: usize> = SMatrix<f64, N, N>;
+pub(crate) type Vect<const N: usize> = SVector<f64, N>;
+
+/// What happened to the contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EventKind {
+    /// The contact closed (first touch or a later one).
+    Touch,
+    /// The contact opened: the force would have pulled.
+    Release,
+    /// The capture latch closed: the contact is bilateral from now on.
+    Latch,
+}
+
+/// One contact event.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ContactEvent {
+    /// When [s] (located to better than 1e-12 s).
+    pub t_s: f64,
+    /// What.
+    pub kind: EventKind,
+}
+
+/// Where the quantities live in the state.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Layout {
+    /// The vehicle's position and velocity.
+    pub p: usize,
+    pub v: usize,
+    /// The active half's position and velocity (the vehicle's, or the contact mass's).
+    pub xc: usize,
+    pub vc: usize,
+    /// The constant 1.
+    pub one: usize,
+    /// The force the vehicle simulation applies (held).
+    pub u: usize,
+    /// The platform: x1..x3, v1..v3 and the held actuator force.
+    pub platform: Option<PlatformLayout>,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlatformLayout {
+    pub x: [usize; 3],
+    pub fa: usize,
+    /// `k2` for the sensor output.
+    pub k2: f64,
+}
+
+/// The event functions, oriented so that the event is the crossing from `<= 0` to `> 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EventFn {
+    /// Open -> closed: `min(d, F)`.
+    Close,
+    /// Closed -> open: `-F`.
+    Open,
+    /// Closed -> latched: `d - stroke`.
+    Latch,
+    /// A maximum of F: `-F'`.
+    ForceMax,
+    /// A minimum of F: `F'`.
+    ForceMin,
+}
+
+/// One recorded output sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Record {
+    pub t: f64,
+    pub p: f64,
+    pub v: f64,
+    pub x: [f64; 3],
+    pub contact: f64,
+    pub sensor: f64,
+    pub fa: f64,
+    pub vehicle_force: f64,
+}
+
+/// Output sampling state: the next time, the step and the records.
+pub(crate) struct Recorder {
+    pub dt: f64,
+    pub next: usize,
+    pub count: usize,
+    pub t_end: f64,
+    pub records: Vec<Record>,
+    cache: HashMap<(usize, i64), Vec<f64>>,
+}
+
+impl Recorder {
+    /// Samples at `j dt` up to `t_end`, plus `t_end` itself when it is not on that grid.
+    pub fn new(dt: f64, t_end: f64) -> Self {
+        let ratio = t_end / dt;
+        let whole = (ratio + 1e-9).floor();
+        // The caller bounds t_end / dt.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let n = whole as usize;
+        let count = if ratio - whole > 1e-9 { n + 2 } else { n + 1 };
+        Self {
+            dt,
+            next: 0,
+            count,
+            t_end,
+            records: Vec::with_capacity(count),
+            cache: HashMap::new(),
+        }
+    }
+
+    fn time(&self, j: usize) -> f64 {
+        #[allow(clippy::cast_precision_loss)]
+        let t = j as f64 * self.dt;
+        t.min(self.t_end)
+    }
+}
+
+/// The running contact bookkeeping shared by all facilities.
+#[derive(Debug, Clone)]
+pub(crate) struct Tally {
+    pub peak_force: f64,
+    pub duration: f64,
+    pub closed_since: Option<f64>,
+    pub first_contact: Option<f64>,
+    pub latched: bool,
+    pub touches: usize,
+    pub last_release: Option<f64>,
+    pub events: Vec<ContactEvent>,
+}
+
+impl Tally {
+    fn new() -> Self {
+        Self {
+            peak_force: 0.0,
+            duration: 0.0,
+            closed_since: None,
+            first_contact: None,
+            latched: false,
+            touches: 0,
+            last_release: None,
+            events: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, t_s: f64, kind: EventKind) {
+        if self.events.len() < MAX_RECORDED_EVENTS {
+            self.events.push(ContactEvent { t_s, kind });
+        }
+    }
+
+    /// Closes the duration bookkeeping at the end of the run.
+    pub fn finish(&mut self, t_end: f64) {
+        if let Some(t0) = self.closed_since.take() {
+            self.duration += t_end - t0;
+        }
+    }
+}
+
+/// The exact engine for one facility: per-mode system matrices, cached step propagators, the
+/// event rows and the running state.
+pub(crate) struct Core<const N: usize> {
+    a: [Mat<N>; 3],
+    expm: fn(&Mat<N>) -> Mat<N>,
+    /// The standard step lengths (a control period split at the delay's fraction, sub-divided).
+    lengths: [f64; 2],
+    phi: [[Option<Mat<N>>; 2]; 3],
+    /// Penetration `d` as a row.
+    d_row: Vect<N>,
+    /// `k d + c d'` as a row.
+    f_row: Vect<N>,
+    /// `d - stroke` as a row (only used when the stroke is positive).
+    latch_row: Vect<N>,
+    latch_enabled: bool,
+    pub layout: Layout,
+    pub z: Vect<N>,
+    pub mode: ContactMode,
+    pub t: f64,
+    pub tally: Tally,
+    /// Set at the first contact event of the last step taken (for the drivers).
+    pub touched_in_step: bool,
+    pub released_in_step: bool,
+    /// The tare subtracted from the sensor output (platform).
+    pub sensor_tare: f64,
+    /// The vehicle's velocity at the last release [m/s].
+    pub release_v: f64,
+}
+
+impl<const N: usize> Core<N> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        a: [Mat<N>; 3],
+        expm: fn(&Mat<N>) -> Mat<N>,
+        lengths: [f64; 2],
+        layout: Layout,
+        stiffness: f64,
+        damping: f64,
+        gap: f64,
+        stroke: f64,
+        z0: Vect<N>,
+    ) -> Self {
+        let mut d_row = Vect::<N>::zeros();
+        d_row[layout.xc] = 1.0;
+        d_row[layout.one] = -gap;
+        let mut f_row = d_row * stiffness;
+        f_row[layout.vc] += damping;
+        let mut latch_row = d_row;
+        latch_row[layout.one] -= stroke;
+        Self {
+            a,
+            expm,
+            lengths,
+            phi: [[None; 2]; 3],
+            d_row,
+            f_row,
+            latch_row,
+            latch_enabled: stroke > 0.0,
+            layout,
+            z: z0,
+            mode: ContactMode::Open,
+            t: 0.0,
+            tally: Tally::new(),
+            touched_in_step: false,
+            released_in_step: false,
+            sensor_tare: 0.0,
+            release_v: 0.0,
+        }
+    }
+
+    /// `exp(A_mode h)`, checked.
+    fn propagator(&self, mode: ContactMode, h: f64) -> Result<Mat<N>, ModelError> {
+        let ah = self.a[mode.index()] * h;
+        check_exponent_norm(ah.norm(), h)?;
+        let phi = (self.expm)(&ah);
+        if phi.iter().all(|v| v.is_finite()) {
+            Ok(phi)
+        } else {
+            Err(ModelError::Numerical(format!(
+                "the docking step propagator over {h:e} s is not finite"
+            )))
+        }
+    }
+
+    fn standard(&mut self, mode: ContactMode, piece: usize) -> Result<Mat<N>, ModelError> {
+        if let Some(phi) = self.phi[mode.index()][piece] {
+            return Ok(phi);
+        }
+        let phi = self.propagator(mode, self.lengths[piece])?;
+        self.phi[mode.index()][piece] = Some(phi);
+        Ok(phi)
+    }
+
+    /// The contact force in the current mode at state z.
+    pub fn contact_force(&self, mode: ContactMode, z: &Vect<N>) -> f64 {
+        match mode {
+            ContactMode::Open => 0.0,
+            ContactMode::Closed => self.f_row.dot(z).max(0.0),
+            ContactMode::Latched => self.f_row.dot(z),
+        }
+    }
+
+    /// The penetration at state z.
+    pub fn penetration(&self, z: &Vect<N>) -> f64 {
+        self.d_row.dot(z)
+    }
+
+    /// The tared sensor reading `k2 (x1 - x2) - tare` (platform), else the contact force.
+    pub fn sensor(&self, z: &Vect<N>) -> f64 {
+        match self.layout.platform {
+            Some(pl) => pl.k2 * (z[pl.x[0]] - z[pl.x[1]]) - self.sensor_tare,
+            None => self.contact_force(self.mode, z),
+        }
+    }
+
+    fn event_value(&self, f: EventFn, mode: ContactMode, z: &Vect<N>) -> f64 {
+        match f {
+            EventFn::Close => self.d_row.dot(z).min(self.f_row.dot(z)),
+            EventFn::Open => -self.f_row.dot(z),
+            EventFn::Latch => self.latch_row.dot(z),
+            EventFn::ForceMax => -self.f_row.dot(&(self.a[mode.index()] * z)),
+            EventFn::ForceMin => self.f_row.dot(&(self.a[mode.index()] * z)),
+        }
+    }
+
+    /// The event function and its time derivative at z.
+    fn event_with_rate(&self, f: EventFn, mode: ContactMode, z: &Vect<N>) -> (f64, f64) {
+        let a = &self.a[mode.index()];
+        let az = a * z;
+        match f {
+            EventFn::Close => {
+                let (d, fl) = (self.d_row.dot(z), self.f_row.dot(z));
+                if d <= fl {
+                    (d, self.d_row.dot(&az))
+                } else {
+                    (fl, self.f_row.dot(&az))
+                }
+            }
+            EventFn::Open => (-self.f_row.dot(z), -self.f_row.dot(&az)),
+            EventFn::Latch => (self.latch_row.dot(z), self.latch_row.dot(&az)),
+            EventFn::ForceMax | EventFn::ForceMin => {
+                let aaz = a * az;
+                let sign = if f == EventFn::ForceMax { -1.0 } else { 1.0 };
+                (sign * self.f_row.dot(&az), sign * self.f_row.dot(&aaz))
+            }
+        }
+    }
+
+    /// Locates the crossing of `f` from `<= 0` to `> 0` in `(0, h]` from `z0` (the caller has
+    /// checked `f(z0) <= 0 < f(z(h))`). Returns the first time known to be past the crossing
+    /// (within [`EVENT_TOLERANCE_S`] of it) and the state there.
+    fn locate(
+        &self,
+        f: EventFn,
+        mode: ContactMode,
+        z0: &Vect<N>,
+        h: f64,
+        f0: f64,
+        z1: &Vect<N>,
+        f1: f64,
+    ) -> Result<(f64, Vect<N>), ModelError> {
+        let (mut a, mut fa) = (0.0_f64, f0);
+        let (mut b, mut fb, mut zb) = (h, f1, *z1);
+        // Secant start.
+        let mut x = if fb > fa { a - fa * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+        if !(x > a && x < b) {
+            x = 0.5 * (a + b);
+        }
+        for _ in 0..200 {
+            if b - a <= EVENT_TOLERANCE_S {
+                break;
+            }
+            let zx = self.propagator(mode, x)? * z0;
+            let (fx, dfx) = self.event_with_rate(f, mode, &zx);
+            if fx > 0.0 {
+                b = x;
+                fb = fx;
+                zb = zx;
+            } else {
+                a = x;
+                fa = fx;
+            }
+            if b - a <= EVENT_TOLERANCE_S {
+                break;
+            }
+            let newton = x - fx / dfx;
+            let next = if newton.is_finite() && newton > a && newton < b {
+                // Converged from one side: close the bracket just beyond.
+                if (newton - x).abs() < 0.25 * EVENT_TOLERANCE_S {
+                    let side = if fx > 0.0 { -1.0 } else { 1.0 };
+                    (newton + side * 0.4 * EVENT_TOLERANCE_S).clamp(a, b)
+                } else {
+                    newton
+                }
+            } else {
+                // Illinois-style secant on the bracket, then bisection as a fallback.
+                let s = a - fa * (b - a) / (fb - fa);
+                if s.is_finite() && s > a && s < b && (fb - fa).abs() > 0.0 {
+                    s
+                } else {
+                    0.5 * (a + b)
+                }
+            };
+            // Guard against stagnation at an end point.
+            x = if next <= a || next >= b {
+                0.5 * (a + b)
+            } else {
+                next
+            };
+        }
+        Ok((b, zb))
+    }
+
+    fn possible_events(&self, mode: ContactMode) -> ([EventFn; 2], usize) {
+        match mode {
+            ContactMode::Open => ([EventFn::Close, EventFn::Close], 1),
+            ContactMode::Closed => {
+                if self.latch_enabled {
+                    ([EventFn::Open, EventFn::Latch], 2)
+                } else {
+                    ([EventFn::Open, EventFn::Open], 1)
+                }
+            }
+            ContactMode::Latched => ([EventFn::Open, EventFn::Open], 0),
+        }
+    }
+
+    fn apply_event(&mut self, f: EventFn, t: f64) {
+        match f {
+            EventFn::Close => {
+                self.mode = ContactMode::Closed;
+                self.tally.touches += 1;
+                self.tally.first_contact.get_or_insert(t);
+                self.tally.closed_since = Some(t);
+                self.tally.push(t, EventKind::Touch);
+                self.touched_in_step = true;
+            }
+            EventFn::Open => {
+                self.mode = ContactMode::Open;
+                if let Some(t0) = self.tally.closed_since.take() {
+                    self.tally.duration += t - t0;
+                }
+                self.tally.last_release = Some(t);
+                self.tally.push(t, EventKind::Release);
+                self.released_in_step = true;
+                self.release_v = self.z[self.layout.v];
+            }
+            EventFn::Latch => {
+                self.mode = ContactMode::Latched;
+                self.tally.latched = true;
+                self.tally.push(t, EventKind::Latch);
+            }
+            EventFn::ForceMax | EventFn::ForceMin => {}
+        }
+    }
+
+    fn note_force(&mut self, z: &Vect<N>) {
+        let f = self.contact_force(self.mode, z).abs();
+        if f > self.tally.peak_force {
+            self.tally.peak_force = f;
+        }
+    }
+
+    /// Interior extrema of the force over a segment of one mode, from z0 (time 0) to z1 (time h).
+    fn check_extremum(&mut self, z0: &Vect<N>, z1: &Vect<N>, h: f64) -> Result<(), ModelError> {
+        if self.mode == ContactMode::Open || h <= 0.0 {
+            return Ok(());
+        }
+        for f in [EventFn::ForceMax, EventFn::ForceMin] {
+            let g0 = self.event_value(f, self.mode, z0);
+            let g1 = self.event_value(f, self.mode, z1);
+            if g0 <= 0.0 && g1 > 0.0 {
+                // Skip the search when even a generous bound cannot beat the current peak.
+                let f0 = self.f_row.dot(z0).abs();
+                let f1 = self.f_row.dot(z1).abs();
+                let a = &self.a[self.mode.index()];
+                let rate = self.f_row.dot(&(a * z0)).abs() + self.f_row.dot(&(a * z1)).abs();
+                if f0.max(f1) + rate * h < self.tally.peak_force {
+                    continue;
+                }
+                let (_, z) = self.locate(f, self.mode, z0, h, g0, z1, g1)?;
+                self.note_force(&z);
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the outputs due in `[t0, t0 + h)` of a segment starting at `z0` in the current mode.
+    fn record(
+        &self,
+        rec: &mut Recorder,
+        z0: &Vect<N>,
+        t0: f64,
+        t_stop: f64,
+        last: bool,
+    ) -> Result<(), ModelError> {
+        loop {
+            let t = rec.time(rec.next);
+            let due = if last { t <= t_stop } else { t < t_stop };
+            if rec.next >= rec.count || !due {
+                return Ok(());
+            }
+            let tau = (t - t0).max(0.0);
+            #[allow(clippy::cast_possible_truncation)]
+            let key = (self.mode.index(), (tau * 1e13).round() as i64);
+            let z = if tau == 0.0 {
+                *z0
+            } else if let Some(phi) = rec.cache.get(&key) {
+                Mat::<N>::from_column_slice(phi) * z0
+            } else {
+                let phi = self.propagator(self.mode, tau)?;
+                if rec.cache.len() > 4096 {
+                    rec.cache.clear();
+                }
+                rec.cache.insert(key, phi.as_slice().to_vec());
+                phi * z0
+            };
+            rec.records.push(self.record_of(t, &z));
+            rec.next += 1;
+        }
+    }
+
+    fn record_of(&self, t: f64, z: &Vect<N>) -> Record {
+        let l = &self.layout;
+        let (x, fa) = match l.platform {
+            Some(pl) => ([z[pl.x[0]], z[pl.x[1]], z[pl.x[2]]], z[pl.fa]),
+            None => ([z[l.p]; 3], 0.0),
+        };
+        Record {
+            t,
+            p: z[l.p],
+            v: z[l.v],
+            x,
+            contact: self.contact_force(self.mode, z),
+            sensor: self.sensor(z),
+            fa,
+            vehicle_force: z[l.u],
+        }
+    }
+
+    /// Advances by one standard step (`piece` 0 or 1 of `lengths`) from time `t_start` to
+    /// `t_stop` (the next step's exact start), with events, extrema and outputs.
+    pub fn step(
+        &mut self,
+        piece: usize,
+        t_start: f64,
+        t_stop: f64,
+        mut rec: Option<&mut Recorder>,
+        last: bool,
+    ) -> Result<(), ModelError> {
+        self.touched_in_step = false;
+        self.released_in_step = false;
+        let h = self.lengths[piece];
+        self.t = t_start;
+        let mut rem = h;
+        let mut standard = true;
+        let mut guard = 0;
+        loop {
+            guard += 1;
+            if guard > 64 {
+                return Err(ModelError::Numerical(
+                    "the contact switches more than 64 times in one step".to_owned(),
+                ));
+            }
+            let z0 = self.z;
+            // A closed contact whose force already pulls opens at once.
+            if self.mode == ContactMode::Closed && self.f_row.dot(&z0) < 0.0 {
+                self.apply_event(EventFn::Open, self.t);
+                continue;
+            }
+            let phi = if standard {
+                self.standard(self.mode, piece)?
+            } else {
+                self.propagator(self.mode, rem)?
+            };
+            let z1 = phi * z0;
+            let (fns, count) = self.possible_events(self.mode);
+            let mut best: Option<(f64, EventFn, Vect<N>)> = None;
+            for &f in fns.iter().take(count) {
+                let g0 = self.event_value(f, self.mode, &z0);
+                let g1 = self.event_value(f, self.mode, &z1);
+                if g0 <= 0.0 && g1 > 0.0 {
+                    let (tau, z) = self.locate(f, self.mode, &z0, rem, g0, &z1, g1)?;
+                    if best.as_ref().is_none_or(|b| tau < b.0) {
+                        best = Some((tau, f, z));
+                    }
+                }
+            }
+            let is_last = last && best.is_none();
+            match best {
+                None => {
+                    self.check_extremum(&z0, &z1, rem)?;
+                    if let Some(r) = rec.as_deref_mut() {
+                        self.record(r, &z0, self.t, t_stop, is_last)?;
+                    }
+                    self.z = z1;
+                    self.note_force(&z1);
+                    self.t = t_stop;
+                    return Ok(());
+                }
+                Some((tau, f, z)) => {
+                    self.check_extremum(&z0, &z, tau)?;
+                    if let Some(r) = rec.as_deref_mut() {
+                        self.record(r, &z0, self.t, self.t + tau, false)?;
+                    }
+                    self.z = z;
+                    self.note_force(&z);
+                    self.t += tau;
+                    self.apply_event(f, self.t);
+                    self.note_force(&z);
+                    rem -= tau;
+                    standard = false;
+                    if rem <= 0.0 {
+                        self.t = t_stop;
+                        if last && let Some(r) = rec.as_deref_mut() {
+                            let z = self.z;
+                            self.record(r, &z, self.t, self.t, true)?;
+                        }
+                        return Ok(());
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,703 @@
+//! The three facilities driven through the exact engine: ideal docking, the delay-only loop and the platform loop; metrics and time series per run.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::contact::ContactMode;
+use super::engine::{ContactEvent, Core, Layout, Mat, PlatformLayout, Recorder, Vect};
+use super::settings::{DockingSettings, Facility, MAX_DOCKING_STEPS};
+use crate::error::{ModelError, check_positive};
+use crate::params::Parameters;
+use crate::system::state_matrices;
+
+/// Most output samples one docking time series may hold.
+pub const MAX_OUTPUT_SAMPLES: usize = 2_000_001;
+/// Largest step taken without looking at the contact in between, in units of `1 / w_contact`
+/// (`w_contact = sqrt(k_c / m)`, m the lighter of the vehicle and the contact mass): contact
+/// blips shorter than about this are not resolved.
+pub const MAX_STEP_CONTACT_RADIANS: f64 = 0.25;
+
+/// What one run of one facility gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactMetrics {
+    /// The vehicle's separation velocity over its closing velocity; `None` when the contact
+    /// latched, is still closed at the end, never happened, or its last force samples have not
+    /// reached the vehicle simulation by the end.
+    pub restitution: Option<f64>,
+    /// The largest contact force magnitude [N] (interior maxima located exactly).
+    pub peak_contact_force_n: f64,
+    /// The total time the contact was closed or latched [s].
+    pub contact_duration_s: f64,
+    /// The vehicle's energy after the impact over its energy before (`restitution^2` when the
+    /// contact released; kinetic plus contact spring energy at the end otherwise).
+    pub energy_ratio: f64,
+    /// Whether the capture latch closed.
+    pub latched: bool,
+    /// The first touch [s], `None` if the halves never touched.
+    pub first_contact_s: Option<f64>,
+    /// The vehicle's separation velocity [m/s] (negative: moving away), when known.
+    pub separation_velocity_m_s: Option<f64>,
+    /// How many times the contact closed.
+    pub touches: usize,
+    /// The run was stopped because the motion grew beyond 1e3 m or 1e3 m/s (an unstable loop);
+    /// the metrics are those up to that moment.
+    pub diverged: bool,
+    /// The contact events, in order (at most 1000).
+    pub events: Vec<ContactEvent>,
+}
+
+/// A docking time series, one vector per column.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct DockingSeries {
+    /// [s]
+    pub t_s: Vec<f64>,
+    /// The vehicle's docking coordinate [m].
+    pub vehicle_position_m: Vec<f64>,
+    /// The vehicle's velocity [m/s].
+    pub vehicle_velocity_m_s: Vec<f64>,
+    /// x1, x2, x3 [m] (for the ideal and delay facilities, the perfect platform's position: the vehicle's).
+    pub x_m: [Vec<f64>; 3],
+    /// The physical contact force [N].
+    pub contact_force_n: Vec<f64>,
+    /// The tared sensor reading `k2 (x1 - x2) - tare` (platform), the contact force otherwise [N].
+    pub sensor_force_n: Vec<f64>,
+    /// The actuator force Fa [N] (0 without a platform).
+    pub actuator_force_n: Vec<f64>,
+    /// The force the vehicle simulation applies to the vehicle (sampled, delayed) [N].
+    pub vehicle_force_n: Vec<f64>,
+    /// The ideal docking's contact force at the same times [N].
+    pub ideal_contact_force_n: Vec<f64>,
+}
+
+impl DockingSeries {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    fn from_records(records: &[super::engine::Record]) -> Self {
+        let col = |f: &dyn Fn(&super::engine::Record) -> f64| records.iter().map(f).collect();
+        Self {
+            t_s: col(&|r| r.t),
+            vehicle_position_m: col(&|r| r.p),
+            vehicle_velocity_m_s: col(&|r| r.v),
+            x_m: [col(&|r| r.x[0]), col(&|r| r.x[1]), col(&|r| r.x[2])],
+            contact_force_n: col(&|r| r.contact),
+            sensor_force_n: col(&|r| r.sensor),
+            actuator_force_n: col(&|r| r.fa),
+            vehicle_force_n: col(&|r| r.vehicle_force),
+            ideal_contact_force_n: Vec::new(),
+        }
+    }
+}
+
+/// One facility's run: its metrics and, when asked for, its time series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FacilityRun {
+    /// Which facility.
+    pub facility: Facility,
+    /// The metrics.
+    pub metrics: ContactMetrics,
+    /// The time series (without the ideal column), when an output step was given.
+    pub series: Option<DockingSeries>,
+}
+
+/// The position servo and feed-forward of the platform facility, and the sensor model.
+///
+/// `s = K^-1 e1` is the static shape (the deflection per newton of Fa); in steady tracking of a
+/// constant-velocity approach every mass moves along it, so the contact mass follows the vehicle
+/// when x1 follows `r1 = s1 / s_c p`. Per control period, from the samples at its start:
+/// `Fa = Kp (r1 - x1) + Kd (r1' - v1) + (p + v T/2 + c1 s1 v) / s_c`, with
+/// `Kp = m w^2`, `Kd = 2 zeta m w`, `m = m1 + m2 + m3`, `w = 2 pi servo_bandwidth_hz`.
+/// The feed-forward is the force that holds the structure on the steady approach (its `v T/2`
+/// term centres the held force on the period), so the approach is tracked without error; there
+/// is no acceleration feed-forward (fed from the sensed force it destabilises the structure's
+/// 208 Hz mode). The sensor's compensation estimate is
+/// `(m2 s2 + m3 s3) a / s_c + k4 s3 p / s_c`, `a = (v_k - v_(k-1)) / T` the vehicle's mean
+/// acceleration over the last period: the inertia of m2 and m3 and the coil spring force along
+/// the commanded motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoModel {
+    /// The static shape `K^-1 e1` [m/N].
+    pub static_shape_m_per_n: [f64; 3],
+    /// Proportional gain [N/m].
+    pub kp_n_per_m: f64,
+    /// Derivative gain [N s/m].
+    pub kd_n_s_per_m: f64,
+}
+
+impl ServoModel {
+    /// The servo for these parameters and settings.
+    pub fn new(p: &Parameters, s: &DockingSettings) -> Result<Self, ModelError> {
+        let k = crate::system::stiffness_matrix(p);
+        let shape = solve3(&k, &Vector3::new(1.0, 0.0, 0.0))?;
+        let m = p.m1_kg + p.m2_kg + p.m3_kg;
+        let w = 2.0 * std::f64::consts::PI * s.servo_bandwidth_hz;
+        Ok(Self {
+            static_shape_m_per_n: [shape[0], shape[1], shape[2]],
+            kp_n_per_m: m * w * w,
+            kd_n_s_per_m: 2.0 * s.servo_damping * m * w,
+        })
+    }
+}
+
+fn solve3(k: &Matrix3<f64>, b: &Vector3<f64>) -> Result<Vector3<f64>, ModelError> {
+    k.lu().solve(b).ok_or_else(|| {
+        ModelError::Unsolvable("the stiffness matrix is singular: no static shape".to_owned())
+    })
+}
+
+fn exp4(m: &Mat<4>) -> Mat<4> {
+    m.exp()
+}
+
+fn exp11(m: &Mat<11>) -> Mat<11> {
+    m.exp()
+}
+
+/// The ideal and delay facilities' state: p, v, 1, u.
+pub(crate) const SMALL_LAYOUT: Layout = Layout {
+    p: 0,
+    v: 1,
+    xc: 0,
+    vc: 1,
+    one: 2,
+    u: 3,
+    platform: None,
+};
+
+/// The platform facility's state: p, v, x1..x3, v1..v3, 1, u, Fa.
+pub(crate) fn platform_layout(p: &Parameters, contact_mass: u8) -> Layout {
+    let c = usize::from(contact_mass.clamp(1, 3)) - 1;
+    Layout {
+        p: 0,
+        v: 1,
+        xc: 2 + c,
+        vc: 5 + c,
+        one: 8,
+        u: 9,
+        platform: Some(PlatformLayout {
+            x: [2, 3, 4],
+            fa: 10,
+            k2: p.k2_n_per_m,
+        }),
+    }
+}
+
+/// The system matrix of the ideal (`vehicle_on_contact`) or the delay facility, per contact mode.
+pub(crate) fn small_matrices(s: &DockingSettings, vehicle_on_contact: bool) -> [Mat<4>; 3] {
+    let m = s.vehicle_mass_kg;
+    let (k, c, g) = (
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+    );
+    let mut open = Mat::<4>::zeros();
+    open[(0, 1)] = 1.0;
+    if vehicle_on_contact {
+        let mut closed = open;
+        closed[(1, 0)] = -k / m;
+        closed[(1, 1)] = -c / m;
+        closed[(1, 2)] = k * g / m;
+        [open, closed, closed]
+    } else {
+        open[(1, 3)] = -1.0 / m;
+        [open, open, open]
+    }
+}
+
+/// The platform facility's system matrix per contact mode.
+pub(crate) fn platform_matrices(p: &Parameters, s: &DockingSettings) -> [Mat<11>; 3] {
+    let l = platform_layout(p, s.contact_mass);
+    let (a6, b6) = state_matrices(p);
+    let mut open = Mat::<11>::zeros();
+    open[(0, 1)] = 1.0;
+    open[(1, l.u)] = -1.0 / s.vehicle_mass_kg;
+    for i in 0..6 {
+        for j in 0..6 {
+            open[(2 + i, 2 + j)] = a6[(i, j)];
+        }
+        open[(2 + i, 10)] = b6[i];
+    }
+    let m = [p.m1_kg, p.m2_kg, p.m3_kg];
+    let mc = m[l.xc - 2];
+    let (k, c, g) = (
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+    );
+    let mut closed = open;
+    closed[(l.vc, l.xc)] -= k / mc;
+    closed[(l.vc, l.vc)] -= c / mc;
+    closed[(l.vc, l.one)] += k * g / mc;
+    [open, closed, closed]
+}
+
+/// Splits `len` into equal steps no longer than `h_max`.
+fn split(len: f64, h_max: f64) -> Result<(usize, f64), ModelError> {
+    if len <= 0.0 {
+        return Ok((0, 0.0));
+    }
+    let n = (len / h_max).ceil().max(1.0);
+    #[allow(clippy::cast_precision_loss)]
+    if !n.is_finite() || n > MAX_DOCKING_STEPS as f64 {
+        return Err(ModelError::TooLarge {
+            what: "steps per control period (stiff contact on a light mass)".to_owned(),
+            requested: format!("{n:.3e}"),
+            limit: format!("{MAX_DOCKING_STEPS}"),
+        });
+    }
+    // Bounded above.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let count = n as usize;
+    Ok((count, len / n))
+}
+
+/// The contact's angular frequency on the lighter of the two bodies it joins [rad/s].
+fn contact_omega(s: &DockingSettings, mass: f64) -> f64 {
+    (s.contact_stiffness_n_per_m / mass.min(s.vehicle_mass_kg)).sqrt()
+}
+
+/// The result bookkeeping common to the facilities.
+struct Outcome {
+    /// The sample index whose arrival at the vehicle marks the end of the impact.
+    pending: Option<usize>,
+    /// The vehicle's velocity at the end of the impact.
+    recorded: Option<f64>,
+    /// The motion blew up.
+    diverged: bool,
+}
+
+/// Largest displacement [m] or velocity [m/s] before a run counts as diverged.
+pub const DIVERGENCE_LIMIT: f64 = 1e3;
+
+fn diverged<const N: usize>(core: &Core<N>) -> bool {
+    !core
+        .z
+        .iter()
+        .take(core.layout.one)
+        .all(|v| v.is_finite() && v.abs() <= DIVERGENCE_LIMIT)
+}
+
+fn finish<const N: usize>(core: &mut Core<N>, s: &DockingSettings, out: &Outcome) -> ContactMetrics {
+    let t = core.t;
+    core.tally.finish(t);
+    let v0 = s.closing_velocity_m_s;
+    let e0 = 0.5 * s.vehicle_mass_kg * v0 * v0;
+    let v = core.z[core.layout.v];
+    let d = core.penetration(&core.z);
+    let tally = &core.tally;
+    let (restitution, separation, energy) = match (core.mode, out.recorded) {
+        _ if out.diverged => (
+            None,
+            None,
+            (0.5 * s.vehicle_mass_kg * v * v + 0.5 * s.contact_stiffness_n_per_m * d * d) / e0,
+        ),
+        (ContactMode::Open, Some(vr)) => (Some(-vr / v0), Some(vr), (vr / v0) * (vr / v0)),
+        (ContactMode::Open, None) => (None, None, (v / v0) * (v / v0)),
+        (mode, _) => {
+            let spring = if mode == ContactMode::Latched || d > 0.0 {
+                0.5 * s.contact_stiffness_n_per_m * d * d
+            } else {
+                0.0
+            };
+            (
+                None,
+                None,
+                (0.5 * s.vehicle_mass_kg * v * v + spring) / e0,
+            )
+        }
+    };
+    ContactMetrics {
+        restitution,
+        peak_contact_force_n: tally.peak_force,
+        contact_duration_s: tally.duration,
+        energy_ratio: energy,
+        latched: tally.latched,
+        first_contact_s: tally.first_contact,
+        separation_velocity_m_s: separation,
+        touches: tally.touches,
+        diverged: out.diverged,
+        events: tally.events.clone(),
+    }
+}
+
+fn check_output(dt: f64, t_end: f64) -> Result<(), ModelError> {
+    check_positive("output_dt_s", dt, 1e3, "s")?;
+    let n = t_end / dt;
+    #[allow(clippy::cast_precision_loss)]
+    if n + 2.0 > MAX_OUTPUT_SAMPLES as f64 {
+        return Err(ModelError::TooLarge {
+            what: "output samples (t_end_s / output_dt_s)".to_owned(),
+            requested: format!("{n:.3e}"),
+            limit: format!("{}", MAX_OUTPUT_SAMPLES - 1),
+        });
+    }
+    Ok(())
+}
+
+/// Runs one facility. `output_dt_s`: the output step of the time series, or `None` for the
+/// metrics only (then the ideal and delay runs stop as soon as the outcome is settled).
+pub fn run_facility(
+    params: &Parameters,
+    settings: &DockingSettings,
+    facility: Facility,
+    output_dt_s: Option<f64>,
+) -> Result<FacilityRun, ModelError> {
+    params.validate()?;
+    settings.validate()?;
+    if let Some(dt) = output_dt_s {
+        check_output(dt, settings.t_end_s)?;
+    }
+    let mut rec = output_dt_s.map(|dt| Recorder::new(dt, settings.t_end_s));
+    let metrics = match facility {
+        Facility::Ideal => run_ideal(settings, rec.as_mut())?,
+        Facility::Delay => run_delay(settings, rec.as_mut())?,
+        Facility::Platform => run_platform(params, settings, rec.as_mut())?,
+    };
+    Ok(FacilityRun {
+        facility,
+        metrics,
+        series: rec.map(|r| DockingSeries::from_records(&r.records)),
+    })
+}
+
+fn run_ideal(s: &DockingSettings, mut rec: Option<&mut Recorder>) -> Result<ContactMetrics, ModelError> {
+    let w = contact_omega(s, s.vehicle_mass_kg);
+    let h_max = (MAX_STEP_CONTACT_RADIANS / w).min(s.control_period_s());
+    let (steps, h) = split(s.t_end_s, h_max)?;
+    let mut z0 = Vect::<4>::zeros();
+    z0[1] = s.closing_velocity_m_s;
+    z0[2] = 1.0;
+    let mut core = Core::new(
+        small_matrices(s, true),
+        exp4,
+        [h, h],
+        SMALL_LAYOUT,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+        s.capture_stroke_m,
+        z0,
+    );
+    let mut out = Outcome {
+        pending: None,
+        recorded: None,
+        diverged: false,
+    };
+    let metrics_only = rec.is_none();
+    for i in 0..steps {
+        #[allow(clippy::cast_precision_loss)]
+        let t0 = i as f64 * h;
+        #[allow(clippy::cast_precision_loss)]
+        let t1 = if i + 1 == steps {
+            s.t_end_s
+        } else {
+            (i + 1) as f64 * h
+        };
+        core.step(0, t0, t1, rec.as_deref_mut(), i + 1 == steps)?;
+        if core.touched_in_step {
+            out.recorded = None;
+        }
+        if core.mode == ContactMode::Open && core.released_in_step {
+            out.recorded = Some(core.release_v);
+        }
+        if metrics_only
+            && core.mode == ContactMode::Open
+            && out.recorded.is_some()
+            && core.z[1] < 0.0
+        {
+            break;
+        }
+        if diverged(&core) {
+            out.diverged = true;
+            break;
+        }
+    }
+    Ok(finish(&mut core, s, &out))
+}
+
+/// Per control period: the steps of the piece before the delay's fraction and after it.
+struct PeriodPlan {
+    /// Steps of piece 0 (`[0, frac)`, or the whole period when frac = 0) and of piece 1.
+    counts: [usize; 2],
+    lengths: [f64; 2],
+    frac: f64,
+    delay_periods: usize,
+    periods: usize,
+    period: f64,
+}
+
+fn period_plan(s: &DockingSettings, h_max: f64) -> Result<PeriodPlan, ModelError> {
+    let period = s.control_period_s();
+    let (n, frac) = s.delay_split();
+    let (counts, lengths) = if frac > 0.0 {
+        let (c0, l0) = split(frac, h_max)?;
+        let (c1, l1) = split(period - frac, h_max)?;
+        ([c0, c1], [l0, l1])
+    } else {
+        let (c0, l0) = split(period, h_max)?;
+        ([c0, 0], [l0, l0])
+    };
+    let ratio = s.t_end_s / period;
+    let whole = (ratio - 1e-9).ceil().max(1.0);
+    // Bounded by validate().
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let periods = whole as usize;
+    let total = periods.saturating_mul(counts[0] + counts[1]);
+    if total > MAX_DOCKING_STEPS.saturating_mul(4) {
+        return Err(ModelError::TooLarge {
+            what: "steps (control periods x steps per period)".to_owned(),
+            requested: format!("{total}"),
+            limit: format!("{}", MAX_DOCKING_STEPS * 4),
+        });
+    }
+    Ok(PeriodPlan {
+        counts,
+        lengths,
+        frac,
+        delay_periods: n,
+        periods,
+        period,
+    })
+}
+
+/// The delay line: sample j taken at the start of period j, read back by index.
+struct DelayLine {
+    buffer: Vec<f64>,
+}
+
+impl DelayLine {
+    fn new(delay_periods: usize) -> Self {
+        Self {
+            buffer: vec![0.0; delay_periods + 2],
+        }
+    }
+
+    fn push(&mut self, j: usize, value: f64) {
+        let len = self.buffer.len();
+        self.buffer[j % len] = value;
+    }
+
+    /// Sample `j` (the tared steady state, 0, before the run).
+    fn get(&self, j: Option<usize>) -> f64 {
+        j.map_or(0.0, |j| self.buffer[j % self.buffer.len()])
+    }
+}
+
+/// Drives a sampled facility: `sample` reads the vehicle's force sample and sets the held
+/// actuator force at the start of each period.
+fn run_sampled<const N: usize>(
+    core: &mut Core<N>,
+    plan: &PeriodPlan,
+    mut rec: Option<&mut Recorder>,
+    mut sample: impl FnMut(&mut Core<N>, usize) -> f64,
+    early_stop: bool,
+) -> Result<Outcome, ModelError> {
+    let mut line = DelayLine::new(plan.delay_periods);
+    let mut out = Outcome {
+        pending: None,
+        recorded: None,
+        diverged: false,
+    };
+    let n = plan.delay_periods;
+    let u = core.layout.u;
+    let v = core.layout.v;
+    for k in 0..plan.periods {
+        #[allow(clippy::cast_precision_loss)]
+        let t_k = k as f64 * plan.period;
+        let value = sample(core, k);
+        line.push(k, value);
+        let pieces: [(usize, Option<usize>); 2] = if plan.frac > 0.0 {
+            [(0, k.checked_sub(n + 1)), (1, k.checked_sub(n))]
+        } else {
+            [(0, k.checked_sub(n)), (1, None)]
+        };
+        for (piece, index) in pieces {
+            let count = plan.counts[piece];
+            if count == 0 {
+                continue;
+            }
+            core.z[u] = line.get(index);
+            if let (Some(j), Some(jr)) = (index, out.pending)
+                && j == jr
+            {
+                out.recorded = Some(core.z[v]);
+                out.pending = None;
+            }
+            let t_piece = if piece == 0 { t_k } else { t_k + plan.frac };
+            #[allow(clippy::cast_precision_loss)]
+            let t_next_period = (k + 1) as f64 * plan.period;
+            let piece_end = if piece == 0 && plan.frac > 0.0 {
+                t_k + plan.frac
+            } else {
+                t_next_period
+            };
+            for i in 0..count {
+                #[allow(clippy::cast_precision_loss)]
+                let t0 = t_piece + i as f64 * plan.lengths[piece];
+                #[allow(clippy::cast_precision_loss)]
+                let t1 = if i + 1 == count {
+                    piece_end
+                } else {
+                    t_piece + (i + 1) as f64 * plan.lengths[piece]
+                };
+                let last = k + 1 == plan.periods
+                    && i + 1 == count
+                    && (piece == 1 || plan.counts[1] == 0);
+                core.step(piece, t0, t1, rec.as_deref_mut(), last)?;
+                if core.touched_in_step {
+                    out.recorded = None;
+                    out.pending = None;
+                }
+                if core.mode == ContactMode::Open && core.released_in_step {
+                    out.pending = Some(k + 1);
+                }
+            }
+        }
+        if diverged(core) {
+            out.diverged = true;
+            break;
+        }
+        if early_stop
+            && core.mode == ContactMode::Open
+            && out.recorded.is_some()
+            && core.z[v] < 0.0
+        {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+fn run_delay(s: &DockingSettings, rec: Option<&mut Recorder>) -> Result<ContactMetrics, ModelError> {
+    let w = contact_omega(s, s.vehicle_mass_kg);
+    let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
+    let mut z0 = Vect::<4>::zeros();
+    z0[1] = s.closing_velocity_m_s;
+    z0[2] = 1.0;
+    let mut core = Core::new(
+        small_matrices(s, false),
+        exp4,
+        plan.lengths,
+        SMALL_LAYOUT,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+        s.capture_stroke_m,
+        z0,
+    );
+    let early = rec.is_none();
+    let out = run_sampled(
+        &mut core,
+        &plan,
+        rec,
+        |core, _| core.contact_force(core.mode, &core.z),
+        early,
+    )?;
+    Ok(finish(&mut core, s, &out))
+}
+
+fn run_platform(
+    p: &Parameters,
+    s: &DockingSettings,
+    rec: Option<&mut Recorder>,
+) -> Result<ContactMetrics, ModelError> {
+    let servo = ServoModel::new(p, s)?;
+    let layout = platform_layout(p, s.contact_mass);
+    let masses = [p.m1_kg, p.m2_kg, p.m3_kg];
+    let w = contact_omega(s, masses[layout.xc - 2]);
+    let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
+    let sh = servo.static_shape_m_per_n;
+    let sc = sh[layout.xc - 2];
+    let v0 = s.closing_velocity_m_s;
+    let mut z0 = Vect::<11>::zeros();
+    z0[1] = v0;
+    for i in 0..3 {
+        z0[5 + i] = sh[i] * v0 / sc;
+    }
+    z0[8] = 1.0;
+    let mut core = Core::new(
+        platform_matrices(p, s),
+        exp11,
+        plan.lengths,
+        layout,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+        s.capture_stroke_m,
+        z0,
+    );
+    let gains = PlatformGains::new(p, s, &servo, layout.xc - 2);
+    let mut v_prev = v0;
+    let mut tare = 0.0;
+    let compensate = s.sensor_compensation;
+    let out = run_sampled(
+        &mut core,
+        &plan,
+        rec,
+        |core, k| {
+            let z = core.z;
+            let a = (z[1] - v_prev) / plan.period;
+            v_prev = z[1];
+            let raw = p.k2_n_per_m * (z[2] - z[3]);
+            let estimate = if compensate {
+                gains.comp_a * a + gains.comp_p * z[0]
+            } else {
+                0.0
+            };
+            if k == 0 {
+                tare = raw - estimate;
+                core.sensor_tare = tare;
+            }
+            core.z[10] = gains.actuator(&z, a);
+            raw - estimate - tare
+        },
+        false,
+    )?;
+    Ok(finish(&mut core, s, &out))
+}
+
+/// The platform loop's linear laws as coefficients (shared with the stability analysis).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlatformGains {
+    /// Fa = fa_p p + fa_v v + fa_x1 x1 + fa_v1 v1 + fa_a a
+    pub fa_p: f64,
+    pub fa_v: f64,
+    pub fa_x1: f64,
+    pub fa_v1: f64,
+    pub fa_a: f64,
+    /// The compensation estimate: comp_a a + comp_p p.
+    pub comp_a: f64,
+    pub comp_p: f64,
+}
+
+impl PlatformGains {
+    pub fn new(p: &Parameters, s: &DockingSettings, servo: &ServoModel, c: usize) -> Self {
+        let sh = servo.static_shape_m_per_n;
+        let sc = sh[c];
+        let t = s.control_period_s();
+        let m23 = p.m2_kg * sh[1] + p.m3_kg * sh[2];
+        Self {
+            fa_p: servo.kp_n_per_m * sh[0] / sc + 1.0 / sc,
+            fa_v: servo.kd_n_s_per_m * sh[0] / sc + (0.5 * t + p.c1_n_s_per_m * sh[0]) / sc,
+            fa_x1: -servo.kp_n_per_m,
+            fa_v1: -servo.kd_n_s_per_m,
+            // No acceleration feed-forward: the vehicle's acceleration comes from the sensor,
+            // and feeding it to Fa closes a second loop through the structure's 208 Hz mode that
+            // is unstable at the default settings (spectral radius 1.08 at 1 kHz).
+            fa_a: 0.0,
+            comp_a: m23 / sc,
+            comp_p: p.k4_n_per_m * sh[2] / sc,
+        }
+    }
+
+    fn actuator(&self, z: &Vect<11>, a: f64) -> f64 {
+        self.fa_p * z[0] + self.fa_v * z[1] + self.fa_x1 * z[2] + self.fa_v1 * z[5] + self.fa_a * a
+    }
+}

@@ -1,0 +1,298 @@
+//! The docking test's settings (vehicle, contact, facility, loop timing), their defaults, validation and `--set` names.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ModelError, check_positive, check_range};
+
+/// Most control periods (or ideal-contact steps) one docking run may take.
+pub const MAX_DOCKING_STEPS: usize = 5_000_000;
+/// Most whole control periods of delay (`delay_s x control_rate_hz`): the latched-loop analysis is
+/// O(n^2) in this number.
+pub const MAX_DELAY_SAMPLES: usize = 4096;
+
+/// Which facility emulates the docking.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Facility {
+    /// The docking itself: the vehicle against the rigid target, no facility.
+    Ideal,
+    /// A perfect platform following the simulated vehicle; the contact force reaches the vehicle
+    /// simulation sampled (zero-order hold) and late.
+    Delay,
+    /// The paper's three-mass structure under a position servo; the vehicle simulation reads the
+    /// force sensor k2 (x1 - x2), sampled and late.
+    #[default]
+    Platform,
+}
+
+impl Facility {
+    /// All three, from ideal to real.
+    pub const ALL: [Self; 3] = [Self::Ideal, Self::Delay, Self::Platform];
+
+    /// The name used in JSON and on the command line.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Ideal => "ideal",
+            Self::Delay => "delay",
+            Self::Platform => "platform",
+        }
+    }
+
+    /// Parses `ideal`, `delay` or `platform` (case-insensitive).
+    pub fn parse(name: &str) -> Result<Self, ModelError> {
+        let lower = name.trim().to_ascii_lowercase();
+        Self::ALL
+            .into_iter()
+            .find(|f| f.as_str() == lower)
+            .ok_or_else(|| ModelError::UnknownName {
+                kind: "facility",
+                name: name.to_owned(),
+                expected: "ideal, delay, platform".to_owned(),
+            })
+    }
+}
+
+impl std::fmt::Display for Facility {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Everything that defines a docking test besides the platform's parameters (SI units).
+///
+/// Coordinates: the vehicle's docking coordinate `p` is 0 at t = 0 and grows towards the target;
+/// the passive half is `gap_m` ahead; the penetration is `d = p - gap` (ideal, delay) or
+/// `d = x_c - gap` (platform, `x_c` the position of the mass carrying the active half).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DockingSettings {
+    /// The facility emulating the docking (default `platform`).
+    pub facility: Facility,
+    /// The relative (effective) mass of the two vehicles [kg]. Default 1000 kg: assumed.
+    pub vehicle_mass_kg: f64,
+    /// The closing velocity at t = 0 [m/s]. Default 0.05 m/s, the low end of the IDSS initial
+    /// contact conditions (closing rate 0.05-0.10 m/s).
+    pub closing_velocity_m_s: f64,
+    /// The gap between the halves at t = 0 [m]. Default 0.01 m: assumed.
+    pub gap_m: f64,
+    /// Contact stiffness k_c [N/m]. Default 1e5 N/m: assumed (no public source gives it).
+    pub contact_stiffness_n_per_m: f64,
+    /// Contact damping c_c [N s/m]. Default 2000 N s/m: assumed (no public source gives it).
+    pub contact_damping_n_s_per_m: f64,
+    /// Penetration beyond which the capture latch closes and the contact becomes bilateral [m];
+    /// 0 = no latch (default).
+    pub capture_stroke_m: f64,
+    /// The mass carrying the active half: 1, 2 or 3 (default 3, the crossbeam).
+    pub contact_mass: u8,
+    /// The facility computer's sample rate [Hz]. Default 1000 Hz: assumed.
+    pub control_rate_hz: f64,
+    /// The loop delay from force measurement to the vehicle simulation [s]. Default 5 ms: assumed.
+    pub delay_s: f64,
+    /// The position servo's closed-loop bandwidth [Hz]. Default 7 Hz, the closed-loop actuator
+    /// position bandwidth reported for NASA MSFC's hydraulic docking test bed (NTRS 19930013120).
+    pub servo_bandwidth_hz: f64,
+    /// The position servo's damping ratio. Default 0.7: assumed.
+    pub servo_damping: f64,
+    /// Subtract the model's estimate of the m2/m3 inertia and the coil spring force k4 x3 from the
+    /// sensor reading (default off).
+    pub sensor_compensation: bool,
+    /// Simulated time [s]. Default 2 s.
+    pub t_end_s: f64,
+}
+
+impl Default for DockingSettings {
+    fn default() -> Self {
+        Self {
+            facility: Facility::Platform,
+            vehicle_mass_kg: 1000.0,
+            closing_velocity_m_s: 0.05,
+            gap_m: 0.01,
+            contact_stiffness_n_per_m: 1e5,
+            contact_damping_n_s_per_m: 2000.0,
+            capture_stroke_m: 0.0,
+            contact_mass: 3,
+            control_rate_hz: 1000.0,
+            delay_s: 0.005,
+            servo_bandwidth_hz: 7.0,
+            servo_damping: 0.7,
+            sensor_compensation: false,
+            t_end_s: 2.0,
+        }
+    }
+}
+
+/// The names `set` accepts, in the order of the fields.
+pub const DOCKING_NAMES: [&str; 13] = [
+    "vehicle_mass_kg",
+    "closing_velocity_m_s",
+    "gap_m",
+    "contact_stiffness_n_per_m",
+    "contact_damping_n_s_per_m",
+    "capture_stroke_m",
+    "contact_mass",
+    "control_rate_hz",
+    "delay_s",
+    "servo_bandwidth_hz",
+    "servo_damping",
+    "sensor_compensation",
+    "t_end_s",
+];
+
+impl DockingSettings {
+    /// The control period `1 / control_rate_hz` [s].
+    pub fn control_period_s(&self) -> f64 {
+        1.0 / self.control_rate_hz
+    }
+
+    /// The delay split into whole control periods and a fraction: `delay = n T + frac`, `0 <= frac < T`.
+    pub fn delay_split(&self) -> (usize, f64) {
+        let t = self.control_period_s();
+        let ratio = self.delay_s / t;
+        // Whole periods, robust to rounding (5 ms at 1 kHz is exactly 5 periods).
+        let mut n = (ratio + 1e-9).floor();
+        if n < 0.0 {
+            n = 0.0;
+        }
+        let frac = (self.delay_s - n * t).max(0.0);
+        let frac = if frac < 1e-9 * t || frac >= t { 0.0 } else { frac };
+        // Validated settings keep n below MAX_DELAY_SAMPLES.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let whole = n as usize;
+        (whole, frac)
+    }
+
+    /// Checks every field's range and the bounded amount of work; the error names the field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.check_fields()?;
+        let steps = self.t_end_s * self.control_rate_hz;
+        #[allow(clippy::cast_precision_loss)]
+        if steps > MAX_DOCKING_STEPS as f64 {
+            return Err(ModelError::TooLarge {
+                what: "control periods (t_end_s x control_rate_hz)".to_owned(),
+                requested: format!("{steps:.3e}"),
+                limit: format!("{MAX_DOCKING_STEPS}"),
+            });
+        }
+        let delay_samples = self.delay_s * self.control_rate_hz;
+        #[allow(clippy::cast_precision_loss)]
+        if delay_samples > MAX_DELAY_SAMPLES as f64 {
+            return Err(ModelError::TooLarge {
+                what: "delay samples (delay_s x control_rate_hz)".to_owned(),
+                requested: format!("{delay_samples:.3e}"),
+                limit: format!("{MAX_DELAY_SAMPLES}"),
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks each field's own range.
+    fn check_fields(&self) -> Result<(), ModelError> {
+        check_range("vehicle_mass_kg", self.vehicle_mass_kg, 1e-3, 1e9, "kg")?;
+        check_positive("closing_velocity_m_s", self.closing_velocity_m_s, 10.0, "m/s")?;
+        check_range("gap_m", self.gap_m, 0.0, 10.0, "m")?;
+        check_positive(
+            "contact_stiffness_n_per_m",
+            self.contact_stiffness_n_per_m,
+            1e10,
+            "N/m",
+        )?;
+        check_range(
+            "contact_damping_n_s_per_m",
+            self.contact_damping_n_s_per_m,
+            0.0,
+            1e9,
+            "N s/m",
+        )?;
+        check_range("capture_stroke_m", self.capture_stroke_m, 0.0, 1.0, "m")?;
+        if !(1..=3).contains(&self.contact_mass) {
+            return Err(ModelError::out_of_range(
+                "contact_mass",
+                f64::from(self.contact_mass),
+                "1, 2 or 3 (the mass carrying the active half)",
+            ));
+        }
+        check_range("control_rate_hz", self.control_rate_hz, 1.0, 1e6, "Hz")?;
+        check_range("delay_s", self.delay_s, 0.0, 1.0, "s")?;
+        check_positive("servo_bandwidth_hz", self.servo_bandwidth_hz, 1e5, "Hz")?;
+        check_range("servo_damping", self.servo_damping, 0.0, 10.0, "")?;
+        check_positive("t_end_s", self.t_end_s, 100.0, "s")?;
+        Ok(())
+    }
+
+    /// Sets one field by its name (`DOCKING_NAMES`; `sensor_compensation` takes 0 or 1,
+    /// `contact_mass` 1, 2 or 3); returns `Ok(false)` when the name is not a docking name, so
+    /// the caller can try the platform parameters. The value is range-checked; the other
+    /// fields' consistency is checked by [`DockingSettings::validate`].
+    pub fn set(&mut self, name: &str, value: f64) -> Result<bool, ModelError> {
+        let key = name.trim().to_ascii_lowercase();
+        let mut next = *self;
+        match key.as_str() {
+            "vehicle_mass_kg" => next.vehicle_mass_kg = value,
+            "closing_velocity_m_s" => next.closing_velocity_m_s = value,
+            "gap_m" => next.gap_m = value,
+            "contact_stiffness_n_per_m" => next.contact_stiffness_n_per_m = value,
+            "contact_damping_n_s_per_m" => next.contact_damping_n_s_per_m = value,
+            "capture_stroke_m" => next.capture_stroke_m = value,
+            "contact_mass" => {
+                if value == 1.0 || value == 2.0 || value == 3.0 {
+                    // Exactly 1, 2 or 3.
+                    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                    let m = value as u8;
+                    next.contact_mass = m;
+                } else {
+                    return Err(ModelError::out_of_range(
+                        "contact_mass",
+                        value,
+                        "1, 2 or 3 (the mass carrying the active half)",
+                    ));
+                }
+            }
+            "control_rate_hz" => next.control_rate_hz = value,
+            "delay_s" => next.delay_s = value,
+            "servo_bandwidth_hz" => next.servo_bandwidth_hz = value,
+            "servo_damping" => next.servo_damping = value,
+            "sensor_compensation" => {
+                if value == 0.0 || value == 1.0 {
+                    next.sensor_compensation = value == 1.0;
+                } else {
+                    return Err(ModelError::out_of_range(
+                        "sensor_compensation",
+                        value,
+                        "0 (off) or 1 (on)",
+                    ));
+                }
+            }
+            "t_end_s" => next.t_end_s = value,
+            _ => return Ok(false),
+        }
+        let mut probe = Self::default();
+        probe.copy_field(&next, &key);
+        probe.check_fields()?;
+        *self = next;
+        Ok(true)
+    }
+
+    fn copy_field(&mut self, from: &Self, name: &str) -> bool {
+        match name {
+            "vehicle_mass_kg" => self.vehicle_mass_kg = from.vehicle_mass_kg,
+            "closing_velocity_m_s" => self.closing_velocity_m_s = from.closing_velocity_m_s,
+            "gap_m" => self.gap_m = from.gap_m,
+            "contact_stiffness_n_per_m" => {
+                self.contact_stiffness_n_per_m = from.contact_stiffness_n_per_m;
+            }
+            "contact_damping_n_s_per_m" => {
+                self.contact_damping_n_s_per_m = from.contact_damping_n_s_per_m;
+            }
+            "capture_stroke_m" => self.capture_stroke_m = from.capture_stroke_m,
+            "contact_mass" => self.contact_mass = from.contact_mass,
+            "control_rate_hz" => self.control_rate_hz = from.control_rate_hz,
+            "delay_s" => self.delay_s = from.delay_s,
+            "servo_bandwidth_hz" => self.servo_bandwidth_hz = from.servo_bandwidth_hz,
+            "servo_damping" => self.servo_damping = from.servo_damping,
+            "sensor_compensation" => self.sensor_compensation = from.sensor_compensation,
+            "t_end_s" => self.t_end_s = from.t_end_s,
+            _ => return false,
+        }
+        true
+    }
+}
