@@ -339,7 +339,11 @@ impl<const N: usize> Core<N> {
         let (mut a, mut fa) = (0.0_f64, f0);
         let (mut b, mut fb, mut zb) = (h, f1, *z1);
         // Secant start.
-        let mut x = if fb > fa { a - fa * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+        let mut x = if fb > fa {
+            a - fa * (b - a) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
         if !(x > a && x < b) {
             x = 0.5 * (a + b);
         }

@@ -223,7 +223,10 @@ impl MapJob {
         if x.variable == y.variable {
             return Err(ModelError::parse(
                 "map axes",
-                format!("x and y both vary {}: choose two different ones", x.variable.as_str()),
+                format!(
+                    "x and y both vary {}: choose two different ones",
+                    x.variable.as_str()
+                ),
             ));
         }
         let cells = x.points * y.points;

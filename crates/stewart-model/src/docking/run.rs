@@ -117,10 +117,14 @@ pub struct FacilityRun {
 /// The feed-forward is the force that holds the structure on the steady approach (its `v T/2`
 /// term centres the held force on the period), so the approach is tracked without error; there
 /// is no acceleration feed-forward (fed from the sensed force it destabilises the structure's
-/// 208 Hz mode). The sensor's compensation estimate is
-/// `(m2 s2 + m3 s3) a / s_c + k4 s3 p / s_c`, `a = (v_k - v_(k-1)) / T` the vehicle's mean
-/// acceleration over the last period: the inertia of m2 and m3 and the coil spring force along
-/// the commanded motion.
+/// 208 Hz mode).
+///
+/// The sensor carries `k2 (x1 - x2) = m2 x2'' + m3 x3'' + k4 x3 + F` (F only when the contact
+/// is on m2 or m3). Its compensation subtracts the model's estimate `m2 x2'' + m3 x3'' + k4 x3`
+/// from the measured motion of m2 and m3 (accelerometers and the position of m3) at the sample
+/// instant: with a perfect model that leaves the contact force. (An estimate from the commanded
+/// motion instead leaves the structure's 208 Hz resonance in the force the vehicle feels, and the
+/// loop through it is unstable above a few kHz or a few tens of Hz of servo bandwidth.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoModel {
     /// The static shape `K^-1 e1` [m/N].
@@ -284,7 +288,11 @@ fn diverged<const N: usize>(core: &Core<N>) -> bool {
         .all(|v| v.is_finite() && v.abs() <= DIVERGENCE_LIMIT)
 }
 
-fn finish<const N: usize>(core: &mut Core<N>, s: &DockingSettings, out: &Outcome) -> ContactMetrics {
+fn finish<const N: usize>(
+    core: &mut Core<N>,
+    s: &DockingSettings,
+    out: &Outcome,
+) -> ContactMetrics {
     let t = core.t;
     core.tally.finish(t);
     let v0 = s.closing_velocity_m_s;
@@ -306,11 +314,7 @@ fn finish<const N: usize>(core: &mut Core<N>, s: &DockingSettings, out: &Outcome
             } else {
                 0.0
             };
-            (
-                None,
-                None,
-                (0.5 * s.vehicle_mass_kg * v * v + spring) / e0,
-            )
+            (None, None, (0.5 * s.vehicle_mass_kg * v * v + spring) / e0)
         }
     };
     ContactMetrics {
@@ -367,7 +371,10 @@ pub fn run_facility(
     })
 }
 
-fn run_ideal(s: &DockingSettings, mut rec: Option<&mut Recorder>) -> Result<ContactMetrics, ModelError> {
+fn run_ideal(
+    s: &DockingSettings,
+    mut rec: Option<&mut Recorder>,
+) -> Result<ContactMetrics, ModelError> {
     let w = contact_omega(s, s.vehicle_mass_kg);
     let h_max = (MAX_STEP_CONTACT_RADIANS / w).min(s.control_period_s());
     let (steps, h) = split(s.t_end_s, h_max)?;
@@ -547,9 +554,8 @@ fn run_sampled<const N: usize>(
                 } else {
                     t_piece + (i + 1) as f64 * plan.lengths[piece]
                 };
-                let last = k + 1 == plan.periods
-                    && i + 1 == count
-                    && (piece == 1 || plan.counts[1] == 0);
+                let last =
+                    k + 1 == plan.periods && i + 1 == count && (piece == 1 || plan.counts[1] == 0);
                 core.step(piece, t0, t1, rec.as_deref_mut(), last)?;
                 if core.touched_in_step {
                     out.recorded = None;
@@ -564,10 +570,7 @@ fn run_sampled<const N: usize>(
             out.diverged = true;
             break;
         }
-        if early_stop
-            && core.mode == ContactMode::Open
-            && out.recorded.is_some()
-            && core.z[v] < 0.0
+        if early_stop && core.mode == ContactMode::Open && out.recorded.is_some() && core.z[v] < 0.0
         {
             break;
         }
@@ -575,7 +578,10 @@ fn run_sampled<const N: usize>(
     Ok(out)
 }
 
-fn run_delay(s: &DockingSettings, rec: Option<&mut Recorder>) -> Result<ContactMetrics, ModelError> {
+fn run_delay(
+    s: &DockingSettings,
+    rec: Option<&mut Recorder>,
+) -> Result<ContactMetrics, ModelError> {
     let w = contact_omega(s, s.vehicle_mass_kg);
     let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
     let mut z0 = Vect::<4>::zeros();
@@ -622,8 +628,10 @@ fn run_platform(
         z0[5 + i] = sh[i] * v0 / sc;
     }
     z0[8] = 1.0;
+    let matrices = platform_matrices(p, s);
+    let comp_rows = matrices.map(|a| compensation_row(p, &a));
     let mut core = Core::new(
-        platform_matrices(p, s),
+        matrices,
         exp11,
         plan.lengths,
         layout,
@@ -647,7 +655,7 @@ fn run_platform(
             v_prev = z[1];
             let raw = p.k2_n_per_m * (z[2] - z[3]);
             let estimate = if compensate {
-                gains.comp_a * a + gains.comp_p * z[0]
+                comp_rows[core.mode.index()].dot(&z)
             } else {
                 0.0
             };
@@ -672,9 +680,6 @@ pub(crate) struct PlatformGains {
     pub fa_x1: f64,
     pub fa_v1: f64,
     pub fa_a: f64,
-    /// The compensation estimate: comp_a a + comp_p p.
-    pub comp_a: f64,
-    pub comp_p: f64,
 }
 
 impl PlatformGains {
@@ -682,7 +687,6 @@ impl PlatformGains {
         let sh = servo.static_shape_m_per_n;
         let sc = sh[c];
         let t = s.control_period_s();
-        let m23 = p.m2_kg * sh[1] + p.m3_kg * sh[2];
         Self {
             fa_p: servo.kp_n_per_m * sh[0] / sc + 1.0 / sc,
             fa_v: servo.kd_n_s_per_m * sh[0] / sc + (0.5 * t + p.c1_n_s_per_m * sh[0]) / sc,
@@ -692,12 +696,21 @@ impl PlatformGains {
             // and feeding it to Fa closes a second loop through the structure's 208 Hz mode that
             // is unstable at the default settings (spectral radius 1.08 at 1 kHz).
             fa_a: 0.0,
-            comp_a: m23 / sc,
-            comp_p: p.k4_n_per_m * sh[2] / sc,
         }
     }
 
     fn actuator(&self, z: &Vect<11>, a: f64) -> f64 {
         self.fa_p * z[0] + self.fa_v * z[1] + self.fa_x1 * z[2] + self.fa_v1 * z[5] + self.fa_a * a
     }
+}
+
+/// The sensor compensation estimate `m2 x2'' + m3 x3'' + k4 x3` as a row on the platform state,
+/// for the system matrix `a` of one contact mode.
+pub(crate) fn compensation_row(p: &Parameters, a: &Mat<11>) -> Vect<11> {
+    let mut row = Vect::<11>::zeros();
+    for j in 0..11 {
+        row[j] = p.m2_kg * a[(6, j)] + p.m3_kg * a[(7, j)];
+    }
+    row[4] += p.k4_n_per_m;
+    row
 }

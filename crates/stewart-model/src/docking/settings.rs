@@ -154,7 +154,11 @@ impl DockingSettings {
             n = 0.0;
         }
         let frac = (self.delay_s - n * t).max(0.0);
-        let frac = if frac < 1e-9 * t || frac >= t { 0.0 } else { frac };
+        let frac = if frac < 1e-9 * t || frac >= t {
+            0.0
+        } else {
+            frac
+        };
         // Validated settings keep n below MAX_DELAY_SAMPLES.
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let whole = n as usize;
@@ -188,7 +192,12 @@ impl DockingSettings {
     /// Checks each field's own range.
     fn check_fields(&self) -> Result<(), ModelError> {
         check_range("vehicle_mass_kg", self.vehicle_mass_kg, 1e-3, 1e9, "kg")?;
-        check_positive("closing_velocity_m_s", self.closing_velocity_m_s, 10.0, "m/s")?;
+        check_positive(
+            "closing_velocity_m_s",
+            self.closing_velocity_m_s,
+            10.0,
+            "m/s",
+        )?;
         check_range("gap_m", self.gap_m, 0.0, 10.0, "m")?;
         check_positive(
             "contact_stiffness_n_per_m",

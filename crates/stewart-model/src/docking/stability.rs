@@ -14,7 +14,9 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::run::{PlatformGains, ServoModel, platform_layout, platform_matrices, small_matrices};
+use super::run::{
+    PlatformGains, ServoModel, compensation_row, platform_layout, platform_matrices, small_matrices,
+};
 use super::settings::{DockingSettings, Facility, MAX_DELAY_SAMPLES};
 use crate::error::ModelError;
 use crate::params::Parameters;
@@ -22,6 +24,9 @@ use crate::params::Parameters;
 /// The largest delay the critical-delay search looks at [s] (also at most
 /// `MAX_DELAY_SAMPLES` control periods).
 pub const CRITICAL_DELAY_SEARCH_S: f64 = 1.0;
+
+/// Loops up to this size (`dim x + delay periods + 1`) get their eigenvalues directly.
+pub const DIRECT_EIGEN_MAX_SIZE: usize = 160;
 
 /// The latched loop's stability figures.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -118,16 +123,47 @@ impl LatchedLoop {
         Ok(a)
     }
 
+    /// The size of the closed loop's matrix, `dim x + n + 1`.
+    pub fn size(&self) -> usize {
+        self.phi.nrows() + self.delay_periods + 1
+    }
+
+    /// The eigenvalues' largest modulus from the explicit matrix (small loops only).
+    fn direct_radius(&self) -> Option<f64> {
+        if self.size() > DIRECT_EIGEN_MAX_SIZE {
+            return None;
+        }
+        let a = self.augmented_matrix().ok()?;
+        let rho = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0f64, f64::max);
+        rho.is_finite().then_some(rho)
+    }
+
     /// Whether every closed-loop eigenvalue has modulus below 1.
     pub fn is_stable(&self) -> bool {
+        if let Some(rho) = self.direct_radius() {
+            return rho < 1.0;
+        }
         let p = self.characteristic_polynomial();
         let mut work = Vec::new();
         roots_inside(&p, 1.0, &mut work)
     }
 
-    /// The spectral radius of the closed loop (bisection on the Schur-Cohn test, relative
-    /// precision about 1e-13).
+    /// The spectral radius of the closed loop: from the explicit matrix's eigenvalues up to
+    /// size `DIRECT_EIGEN_MAX_SIZE`, else by bisection on the Schur-Cohn test of the
+    /// characteristic polynomial (whose coefficients lose accuracy when the loop changes the
+    /// state by less than about 1e-8 per period, i.e. slow contacts at control rates above
+    /// about 10 kHz).
     pub fn spectral_radius(&self) -> f64 {
+        self.direct_radius()
+            .unwrap_or_else(|| spectral_radius_of(&self.characteristic_polynomial()))
+    }
+
+    /// The spectral radius by the polynomial route alone (for checking it).
+    pub fn spectral_radius_by_polynomial(&self) -> f64 {
         spectral_radius_of(&self.characteristic_polynomial())
     }
 }
@@ -249,11 +285,8 @@ fn delay_loop(settings: &DockingSettings) -> LatchedLoop {
     let prop = |h: f64| {
         let e = (a * h).exp();
         // Balanced: position / T.
-        let phi = DMatrix::from_row_slice(
-            2,
-            2,
-            &[e[(0, 0)], e[(0, 1)] / t, e[(1, 0)] * t, e[(1, 1)]],
-        );
+        let phi =
+            DMatrix::from_row_slice(2, 2, &[e[(0, 0)], e[(0, 1)] / t, e[(1, 0)] * t, e[(1, 1)]]);
         let g = DVector::from_vec(vec![e[(0, 3)] / t, e[(1, 3)]]);
         (phi, g)
     };
@@ -272,7 +305,10 @@ fn delay_loop(settings: &DockingSettings) -> LatchedLoop {
     }
 }
 
-fn platform_loop(params: &Parameters, settings: &DockingSettings) -> Result<LatchedLoop, ModelError> {
+fn platform_loop(
+    params: &Parameters,
+    settings: &DockingSettings,
+) -> Result<LatchedLoop, ModelError> {
     let t = settings.control_period_s();
     let (n, h1, h2) = pieces(settings);
     let a = platform_matrices(params, settings)[2];
@@ -322,14 +358,15 @@ fn platform_loop(params: &Parameters, settings: &DockingSettings) -> Result<Latc
     g1[8] = 0.0;
     let mut g2 = gu2;
     g2[8] = 0.0;
-    // The tared, optionally compensated sensor: k2 (x1 - x2) - comp_a (v - v_prev)/T - comp_p p.
+    // The tared, optionally compensated sensor: k2 (x1 - x2) - (m2 x2'' + m3 x3'' + k4 x3).
     let mut c = DVector::zeros(9);
     c[2] = params.k2_n_per_m * t;
     c[3] = -params.k2_n_per_m * t;
     if settings.sensor_compensation {
-        c[0] -= gains.comp_p * t;
-        c[1] -= gains.comp_a / t;
-        c[8] += gains.comp_a / t;
+        let row = compensation_row(params, &a);
+        for j in 0..8 {
+            c[j] -= row[j] * scale[j];
+        }
     }
     Ok(LatchedLoop {
         phi,
@@ -405,7 +442,11 @@ pub fn latched_stability(
     })
 }
 
-fn stable_at(params: &Parameters, settings: &DockingSettings, delay: f64) -> Result<bool, ModelError> {
+fn stable_at(
+    params: &Parameters,
+    settings: &DockingSettings,
+    delay: f64,
+) -> Result<bool, ModelError> {
     let s = DockingSettings {
         delay_s: delay,
         ..*settings

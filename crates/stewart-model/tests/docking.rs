@@ -1,0 +1,626 @@
+//! The docking engine checked against values computed another way: the ideal contact's closed
+//! forms, first-order delay theory and an independent delay-equation integration, the
+//! continuous-time critical delay, the explicit shift-register matrix's eigenvalues, growth
+//! rates measured in simulations, and properties over random settings.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use proptest::prelude::*;
+use std::f64::consts::PI;
+use stewart_model::Parameters;
+use stewart_model::docking::{
+    ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact, LatchedLoop, MapAxis,
+    MapVariable, docking_map, latched_stability, run_facility, simulate_docking,
+};
+use stewart_model::scenario::Scenario;
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+fn metrics(s: &DockingSettings, f: Facility) -> ContactMetrics {
+    run_facility(&Parameters::paper(), s, f, None)
+        .unwrap()
+        .metrics
+}
+
+/// m = 1000 kg on k = 1e5 N/m: w = 10 rad/s.
+fn ten_rad_s(c: f64) -> DockingSettings {
+    DockingSettings {
+        vehicle_mass_kg: 1000.0,
+        contact_stiffness_n_per_m: 1e5,
+        contact_damping_n_s_per_m: c,
+        closing_velocity_m_s: 0.05,
+        gap_m: 0.0,
+        ..DockingSettings::default()
+    }
+}
+
+#[test]
+fn ideal_undamped_contact_matches_the_half_sine() {
+    let s = DockingSettings {
+        contact_damping_n_s_per_m: 0.0,
+        gap_m: 0.013,
+        ..DockingSettings::default()
+    };
+    let m = metrics(&s, Facility::Ideal);
+    let w = (s.contact_stiffness_n_per_m / s.vehicle_mass_kg).sqrt();
+    let v0 = s.closing_velocity_m_s;
+    assert!(rel(m.contact_duration_s, PI / w) < 1e-9, "{m:?}");
+    let peak = v0 * (s.contact_stiffness_n_per_m * s.vehicle_mass_kg).sqrt();
+    assert!(rel(m.peak_contact_force_n, peak) < 1e-9, "{m:?}");
+    assert!((m.restitution.unwrap() - 1.0).abs() < 1e-9, "{m:?}");
+    assert!((m.energy_ratio - 1.0).abs() < 1e-9);
+    assert!((m.first_contact_s.unwrap() - s.gap_m / v0).abs() < 1e-12);
+    assert_eq!(m.touches, 1);
+    assert!(!m.latched);
+}
+
+#[test]
+fn ideal_damped_contact_matches_the_closed_forms() {
+    // zeta from light (peak inside the contact) to over-damped (peak at touch).
+    for zeta in [0.05, 0.2, 0.45, 0.55, 0.9, 1.0, 1.7, 4.0] {
+        let base = DockingSettings::default();
+        let c = zeta * 2.0 * (base.contact_stiffness_n_per_m * base.vehicle_mass_kg).sqrt();
+        let s = DockingSettings {
+            contact_damping_n_s_per_m: c,
+            ..base
+        };
+        let m = metrics(&s, Facility::Ideal);
+        let cf = IdealImpact::closed_form(
+            s.vehicle_mass_kg,
+            s.contact_stiffness_n_per_m,
+            c,
+            s.closing_velocity_m_s,
+        );
+        assert!(
+            rel(m.contact_duration_s, cf.contact_duration_s) < 1e-9,
+            "zeta {zeta}: {m:?} vs {cf:?}"
+        );
+        assert!(
+            rel(m.peak_contact_force_n, cf.peak_contact_force_n) < 1e-9,
+            "zeta {zeta}: {m:?} vs {cf:?}"
+        );
+        assert!(
+            rel(m.restitution.unwrap(), cf.restitution) < 1e-9,
+            "zeta {zeta}: {m:?} vs {cf:?}"
+        );
+    }
+    // The closed form's own limits: zeta -> 0 gives the half sine; zeta = 1 from both sides.
+    let cf0 = IdealImpact::closed_form(1000.0, 1e5, 0.0, 0.05);
+    assert!(rel(cf0.contact_duration_s, PI / 10.0) < 1e-15);
+    assert!(rel(cf0.peak_contact_force_n, 0.05 * 1e4) < 1e-15);
+    let crit = 2.0 * (1e5f64 * 1000.0).sqrt();
+    let below = IdealImpact::closed_form(1000.0, 1e5, crit * (1.0 - 1e-7), 0.05);
+    let at = IdealImpact::closed_form(1000.0, 1e5, crit, 0.05);
+    let above = IdealImpact::closed_form(1000.0, 1e5, crit * (1.0 + 1e-7), 0.05);
+    for (a, b) in [(below, at), (above, at)] {
+        assert!(rel(a.contact_duration_s, b.contact_duration_s) < 1e-5);
+        assert!(rel(a.restitution, b.restitution) < 1e-5);
+    }
+}
+
+/// The delay facility's restitution for an undamped contact of w = 10 rad/s: against the
+/// first-order theory restitution^2 ~ 1 + pi w T, docking.md's fine-step numbers and an
+/// independent velocity-Verlet integration of the delay equation (converged in its step:
+/// 1.0158315169 at T = 1 ms, 1.0319108413 at 2 ms). The zero-order hold adds half a control
+/// period, so the facility runs at 1 MHz with `delay_s = T - T_s / 2`.
+#[test]
+fn delay_facility_energy_gain_matches_delay_theory() {
+    let rate = 1e6;
+    let run = |t: f64| {
+        let s = DockingSettings {
+            facility: Facility::Delay,
+            control_rate_hz: rate,
+            delay_s: t - 0.5 / rate,
+            t_end_s: 0.4,
+            ..ten_rad_s(0.0)
+        };
+        metrics(&s, Facility::Delay).restitution.unwrap()
+    };
+    let e1 = run(1e-3);
+    let e2 = run(2e-3);
+    // Independent integration (velocity Verlet, 1e-6 s, converged to 1e-10).
+    assert!((e1 - 1.015_831_516_9).abs() < 2e-7, "{e1}");
+    assert!((e2 - 1.031_910_841_3).abs() < 2e-7, "{e2}");
+    // docking.md's numbers: 1.0319 at 2 ms to its digits; 1.01585 at 1 ms within 2e-5 (the
+    // independent integration above gives 1.015832, 1.8e-5 below the printed value).
+    assert!((e2 - 1.0319).abs() < 5e-5, "{e2}");
+    assert!((e1 - 1.01585).abs() < 2e-5, "{e1}");
+    // First order: restitution^2 - 1 ~ pi w T, within a few per cent for w T <= 0.02.
+    for (t, e) in [(1e-3, e1), (2e-3, e2)] {
+        let first = PI * 10.0 * t;
+        assert!(
+            rel(e * e - 1.0, first) < 0.035,
+            "T {t}: {} vs {first}",
+            e * e - 1.0
+        );
+    }
+    let small = run(1e-4);
+    assert!(
+        rel(small * small - 1.0, PI * 10.0 * 1e-4) < 0.005,
+        "{small}"
+    );
+}
+
+/// m s^2 + (c s + k) e^(-sT) = 0 crosses the imaginary axis at w_c^2 = (c^2 + sqrt(c^4 +
+/// 4 m^2 k^2)) / (2 m^2), T_c = atan(c w_c / k) / w_c; the sampled loop's critical delay plus
+/// half a period (the hold) must match it at a high control rate.
+#[test]
+fn latched_critical_delay_matches_the_continuous_time_result() {
+    let (m, k, c) = (1000.0f64, 1e5f64, 2000.0f64);
+    let wc = ((c * c + (c.powi(4) + 4.0 * m * m * k * k).sqrt()) / (2.0 * m * m)).sqrt();
+    let tc = (c * wc / k).atan() / wc;
+    // docking.md: w_c = 10.1005 rad/s, T_c = 19.73 ms.
+    assert!((wc - 10.1005).abs() < 5e-5, "{wc}");
+    assert!((tc - 0.01973).abs() < 5e-6, "{tc}");
+    for rate in [1e3, 1e4] {
+        let s = DockingSettings {
+            facility: Facility::Delay,
+            control_rate_hz: rate,
+            delay_s: 0.0,
+            ..ten_rad_s(c)
+        };
+        let st = latched_stability(&Parameters::paper(), &s).unwrap();
+        let crit = st.critical_delay_s.unwrap();
+        assert!(
+            rel(crit + 0.5 / rate, tc) < 2e-6,
+            "rate {rate}: {crit} + T/2 vs {tc}"
+        );
+        assert!(st.stable, "stable at zero delay");
+        // Either side of the critical delay.
+        let lp = |d: f64| {
+            LatchedLoop::new(&Parameters::paper(), &DockingSettings { delay_s: d, ..s })
+                .unwrap()
+                .spectral_radius()
+        };
+        assert!(lp(crit * 0.99) < 1.0 && lp(crit * 1.01) > 1.0);
+    }
+    // Undamped: any delay destabilises it (the hold alone does).
+    let s0 = DockingSettings {
+        facility: Facility::Delay,
+        delay_s: 0.0,
+        ..ten_rad_s(0.0)
+    };
+    let st0 = latched_stability(&Parameters::paper(), &s0).unwrap();
+    assert!(!st0.stable);
+    assert_eq!(st0.critical_delay_s, Some(0.0));
+}
+
+/// The polynomial route (Faddeev-LeVerrier + Schur-Cohn bisection) against the eigenvalues of the
+/// explicit shift-register matrix, for both loops and fractional delays.
+#[test]
+fn spectral_radius_matches_the_shift_register_eigenvalues() {
+    let p = Parameters::paper();
+    for facility in [Facility::Delay, Facility::Platform] {
+        for (delay, comp) in [(0.0, false), (0.0037, true), (0.005, false), (0.0123, true)] {
+            let s = DockingSettings {
+                facility,
+                delay_s: delay,
+                sensor_compensation: comp,
+                capture_stroke_m: 1e-3,
+                ..DockingSettings::default()
+            };
+            let lp = LatchedLoop::new(&p, &s).unwrap();
+            let by_poly = lp.spectral_radius_by_polynomial();
+            let eig = lp
+                .augmented_matrix()
+                .unwrap()
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z.norm())
+                .fold(0.0f64, f64::max);
+            assert!(
+                (by_poly - eig).abs() < 1e-9,
+                "{facility} delay {delay} comp {comp}: {by_poly} vs {eig}"
+            );
+            assert_eq!(lp.spectral_radius(), eig);
+        }
+    }
+}
+
+/// A latched, delayed contact oscillates with the dominant closed-loop eigenvalue: the envelope
+/// of the simulated contact force grows (or decays) by the spectral radius per control period.
+#[test]
+fn latched_growth_rate_equals_the_spectral_radius() {
+    for delay in [0.010, 0.025] {
+        let s = DockingSettings {
+            facility: Facility::Delay,
+            delay_s: delay,
+            capture_stroke_m: 1e-4,
+            t_end_s: 30.0,
+            ..ten_rad_s(2000.0)
+        };
+        let p = Parameters::paper();
+        let run = run_facility(&p, &s, Facility::Delay, Some(1e-3)).unwrap();
+        assert!(run.metrics.latched);
+        let series = run.series.unwrap();
+        // Least-squares slope of ln |F| at the local maxima of |F| over 8-28 s.
+        let f = &series.contact_force_n;
+        let (mut n, mut st, mut sy, mut stt, mut sty) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 1..f.len() - 1 {
+            let t = series.t_s[i];
+            if t >= 8.0 && t <= 28.0 && f[i].abs() > f[i - 1].abs() && f[i].abs() >= f[i + 1].abs()
+            {
+                let y = f[i].abs().ln();
+                n += 1.0;
+                st += t;
+                sy += y;
+                stt += t * t;
+                sty += t * y;
+            }
+        }
+        assert!(n > 40.0, "{n} peaks");
+        let measured = (n * sty - st * sy) / (n * stt - st * st);
+        let rho = LatchedLoop::new(&p, &s).unwrap().spectral_radius();
+        let predicted = rho.ln() * s.control_rate_hz;
+        assert!(
+            (measured - predicted).abs() < 1e-3 * predicted.abs() + 1e-4,
+            "delay {delay}: measured {measured} /s, predicted {predicted} /s"
+        );
+        assert_eq!(predicted > 0.0, delay > 0.0193, "{predicted}");
+    }
+}
+
+/// With sensor compensation, no delay, a fast loop and a stiff servo the platform reproduces the
+/// ideal docking. The paper's structure keeps a floor of about 5e-4 in restitution (the
+/// crossbeam and sensor compliance between the servoed x1 and the contact, m3's own inertia);
+/// with k2 and k3 a hundred times stiffer the error keeps shrinking along the ladder.
+#[test]
+fn platform_with_compensation_converges_to_the_ideal() {
+    let base = DockingSettings {
+        facility: Facility::Platform,
+        sensor_compensation: true,
+        delay_s: 0.0,
+        ..DockingSettings::default()
+    };
+    let ideal = metrics(&base, Facility::Ideal);
+    let errors = |p: &Parameters, ladder: &[(f64, f64)]| -> Vec<[f64; 3]> {
+        ladder
+            .iter()
+            .map(|&(rate, bandwidth)| {
+                let s = DockingSettings {
+                    control_rate_hz: rate,
+                    servo_bandwidth_hz: bandwidth,
+                    ..base
+                };
+                let m = run_facility(p, &s, Facility::Platform, None)
+                    .unwrap()
+                    .metrics;
+                [
+                    (m.restitution.unwrap() - ideal.restitution.unwrap()).abs(),
+                    rel(m.peak_contact_force_n, ideal.peak_contact_force_n),
+                    rel(m.contact_duration_s, ideal.contact_duration_s),
+                ]
+            })
+            .collect()
+    };
+    let stiff = Parameters {
+        k2_n_per_m: 3.6e10,
+        k3_n_per_m: 7.5e9,
+        ..Parameters::paper()
+    };
+    let e = errors(
+        &stiff,
+        &[(1e3, 7.0), (1e4, 20.0), (3e4, 60.0), (1e5, 150.0)],
+    );
+    for w in e.windows(2) {
+        for q in 0..3 {
+            assert!(w[1][q] < w[0][q], "{e:?}");
+        }
+    }
+    let last = e[e.len() - 1];
+    assert!(last[0] < 1e-4 && last[1] < 1e-4 && last[2] < 1e-4, "{e:?}");
+    assert!(
+        e[0][0] > 1e-3,
+        "the default-like facility is visibly off: {e:?}"
+    );
+    let paper = errors(&Parameters::paper(), &[(1e3, 7.0), (1e5, 60.0)]);
+    assert!(
+        paper[1][0] < 1e-3 && paper[1][0] < 0.2 * paper[0][0],
+        "{paper:?}"
+    );
+}
+
+/// Events and metrics do not depend on the output step (the output is read off the exact
+/// solution without touching it); samples land on the requested times.
+#[test]
+fn events_do_not_depend_on_the_output_step() {
+    let p = Parameters::paper();
+    for facility in Facility::ALL {
+        let s = DockingSettings {
+            facility,
+            delay_s: 0.0037,
+            sensor_compensation: true,
+            t_end_s: 1.0,
+            ..DockingSettings::default()
+        };
+        let a = run_facility(&p, &s, facility, Some(1e-3)).unwrap();
+        let b = run_facility(&p, &s, facility, Some(7.3e-4)).unwrap();
+        let c = run_facility(&p, &s, facility, Some(1e-2)).unwrap();
+        assert!(!a.metrics.events.is_empty(), "{facility}");
+        for other in [&b, &c] {
+            assert_eq!(a.metrics.events, other.metrics.events, "{facility}");
+            assert_eq!(a.metrics.restitution, other.metrics.restitution);
+            assert_eq!(
+                a.metrics.peak_contact_force_n,
+                other.metrics.peak_contact_force_n
+            );
+        }
+        let series = b.series.unwrap();
+        assert_eq!(series.len(), 1 + (1.0f64 / 7.3e-4).floor() as usize + 1);
+        assert!((series.t_s[100] - 100.0 * 7.3e-4).abs() < 1e-15);
+        assert_eq!(*series.t_s.last().unwrap(), 1.0);
+        // The metrics-only run gives the same events.
+        let d = run_facility(&p, &s, facility, None).unwrap();
+        assert_eq!(a.metrics.events, d.metrics.events, "{facility}");
+        assert_eq!(a.metrics.restitution, d.metrics.restitution, "{facility}");
+    }
+}
+
+/// A sample taken between two steps equals the state the engine carries across them: the
+/// series is continuous where nothing happens, and the contact force is zero before the touch.
+#[test]
+fn series_agree_with_events() {
+    let p = Parameters::paper();
+    let s = DockingSettings {
+        facility: Facility::Delay,
+        ..DockingSettings::default()
+    };
+    let run = simulate_docking(&p, &s, Some(1e-4)).unwrap();
+    let series = run.series.unwrap();
+    let touch = run.emulated.first_contact_s.unwrap();
+    assert!((touch - s.gap_m / s.closing_velocity_m_s).abs() < 1e-12);
+    for (i, &t) in series.t_s.iter().enumerate() {
+        if t < touch {
+            assert_eq!(series.contact_force_n[i], 0.0);
+            assert!((series.vehicle_position_m[i] - s.closing_velocity_m_s * t).abs() < 1e-15);
+        }
+    }
+    assert_eq!(series.ideal_contact_force_n.len(), series.len());
+    let release = run
+        .emulated
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::Release)
+        .unwrap()
+        .t_s;
+    assert!((release - touch - run.emulated.contact_duration_s).abs() < 1e-12);
+}
+
+#[test]
+fn capture_latch_makes_the_contact_bilateral() {
+    let s = DockingSettings {
+        facility: Facility::Ideal,
+        capture_stroke_m: 0.002,
+        ..DockingSettings::default()
+    };
+    let m = metrics(&s, Facility::Ideal);
+    assert!(m.latched);
+    assert_eq!(m.restitution, None);
+    assert_eq!(m.events.len(), 2);
+    assert_eq!(m.events[1].kind, EventKind::Latch);
+    // The latch closes when the penetration passes the stroke: d = v0/wd e^(-sigma t) sin(wd t).
+    let (mk, kk, c, v0) = (1000.0f64, 1e5f64, 2000.0f64, 0.05f64);
+    let w = (kk / mk).sqrt();
+    let zeta = c / (2.0 * (kk * mk).sqrt());
+    let (sigma, wd) = (zeta * w, w * (1.0 - zeta * zeta).sqrt());
+    let t = m.events[1].t_s - m.events[0].t_s;
+    let d = v0 / wd * (-sigma * t).exp() * (wd * t).sin();
+    assert!((d - 0.002).abs() < 1e-13, "{d}");
+    // A latched ideal contact only dissipates.
+    assert!(m.energy_ratio < 1.0);
+}
+
+#[test]
+fn uncompensated_sensor_is_worse_than_compensated() {
+    let s = DockingSettings::default();
+    let ideal = metrics(&s, Facility::Ideal);
+    let raw = metrics(&s, Facility::Platform);
+    let comp = metrics(
+        &DockingSettings {
+            sensor_compensation: true,
+            ..s
+        },
+        Facility::Platform,
+    );
+    let err = |m: &ContactMetrics| {
+        m.restitution
+            .map_or(f64::INFINITY, |e| (e - ideal.restitution.unwrap()).abs())
+    };
+    assert!(err(&comp) < err(&raw), "{comp:?} vs {raw:?}");
+}
+
+#[test]
+fn maps_have_rows_over_y_and_agree_with_single_runs() {
+    let p = Parameters::paper();
+    let s = DockingSettings {
+        facility: Facility::Delay,
+        ..DockingSettings::default()
+    };
+    let x = MapAxis::parse("delay_s=0:0.03:4").unwrap();
+    let y = MapAxis::parse("contact_stiffness_n_per_m=1e4:1e6:3:log").unwrap();
+    let map = docking_map(&p, &s, &x, &y).unwrap();
+    assert_eq!(map.x.len(), 4);
+    assert_eq!(map.y.len(), 3);
+    assert_eq!(map.restitution.len(), 3);
+    assert_eq!(map.restitution[0].len(), 4);
+    assert!((map.y[1] - 1e5).abs() < 1e-6);
+    let cell = DockingSettings {
+        delay_s: map.x[2],
+        contact_stiffness_n_per_m: map.y[1],
+        ..s
+    };
+    let single = simulate_docking(&p, &cell, None).unwrap();
+    assert_eq!(map.restitution[1][2], single.emulated.restitution);
+    assert_eq!(map.stable[1][2], single.stability.stable);
+    let ratio = single.emulated.peak_contact_force_n / single.ideal.peak_contact_force_n;
+    assert_eq!(map.peak_force_ratio[1][2], Some(ratio));
+    // More delay, more energy.
+    let e: Vec<f64> = map.restitution[1].iter().map(|e| e.unwrap()).collect();
+    assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
+    assert_eq!(map.x_name, MapVariable::Delay.as_str());
+}
+
+#[test]
+fn bad_settings_name_the_field_and_its_range() {
+    let cases: [(&str, f64); 9] = [
+        ("vehicle_mass_kg", -1.0),
+        ("closing_velocity_m_s", 0.0),
+        ("gap_m", f64::NAN),
+        ("contact_stiffness_n_per_m", f64::INFINITY),
+        ("contact_mass", 4.0),
+        ("control_rate_hz", 1e9),
+        ("delay_s", -0.001),
+        ("sensor_compensation", 0.5),
+        ("t_end_s", 1e6),
+    ];
+    for (name, value) in cases {
+        let mut s = DockingSettings::default();
+        let err = s.set(name, value).unwrap_err().to_string();
+        assert!(err.starts_with(name), "{err}");
+        assert!(err.contains("out of range: "), "{err}");
+        assert_eq!(s, DockingSettings::default(), "unchanged on error");
+    }
+    let mut s = DockingSettings::default();
+    assert_eq!(s.set("k4", 1.0), Ok(false), "not a docking name");
+    assert_eq!(s.set("contact_mass", 2.0), Ok(true));
+    assert_eq!(s.contact_mass, 2);
+    // Too much work: one error naming both fields.
+    let heavy = DockingSettings {
+        control_rate_hz: 1e6,
+        t_end_s: 100.0,
+        ..DockingSettings::default()
+    };
+    let err = heavy.validate().unwrap_err().to_string();
+    assert!(err.contains("t_end_s x control_rate_hz"), "{err}");
+    let long_delay = DockingSettings {
+        control_rate_hz: 1e5,
+        delay_s: 0.5,
+        ..DockingSettings::default()
+    };
+    let err = long_delay.validate().unwrap_err().to_string();
+    assert!(err.contains("delay_s x control_rate_hz"), "{err}");
+    for spec in [
+        "delay_s=0:1",
+        "warp=0:1:3",
+        "delay_s=0:1:0",
+        "delay_s=0:2:3",
+        "delay_s=0:0.01:3:log",
+        "gap_m=0:1:3",
+        "delay_s=a:1:3",
+        "delay_s=0:1:100000",
+    ] {
+        assert!(MapAxis::parse(spec).is_err(), "{spec}");
+    }
+}
+
+#[test]
+fn scenario_docking_section_defaults_round_trips_and_rejects_unknown_keys() {
+    let old = Scenario::from_json(r#"{"version": 1, "parameters": {"k4": 60000}}"#).unwrap();
+    assert_eq!(old.docking, DockingSettings::default());
+    let mut s = Scenario::default();
+    s.docking.delay_s = 0.1 + 0.2;
+    s.docking.facility = Facility::Delay;
+    s.docking.contact_mass = 2;
+    s.docking.sensor_compensation = true;
+    let back = Scenario::from_json(&s.to_json()).unwrap();
+    assert_eq!(back, s);
+    let partial =
+        Scenario::from_json(r#"{"version": 1, "docking": {"gap_m": 0.02, "facility": "ideal"}}"#)
+            .unwrap();
+    assert_eq!(partial.docking.gap_m, 0.02);
+    assert_eq!(partial.docking.facility, Facility::Ideal);
+    assert_eq!(
+        partial.docking.vehicle_mass_kg,
+        DockingSettings::default().vehicle_mass_kg
+    );
+    for (text, needle) in [
+        (r#"{"version": 1, "docking": {"gap": 0.02}}"#, "gap"),
+        (r#"{"version": 1, "docking": {"facility": "moon"}}"#, "moon"),
+        (r#"{"version": 1, "docking": {"delay_s": -1}}"#, "delay_s"),
+        (
+            r#"{"version": 1, "docking": {"contact_mass": 7}}"#,
+            "contact_mass",
+        ),
+    ] {
+        let err = Scenario::from_json(text).unwrap_err().to_string();
+        assert!(err.contains(needle), "{text}: {err}");
+    }
+    // The presets still load.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/presets");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+        Scenario::from_json(&text).unwrap();
+    }
+}
+
+fn finite_metrics(m: &ContactMetrics) -> bool {
+    m.peak_contact_force_n.is_finite()
+        && m.contact_duration_s.is_finite()
+        && m.energy_ratio.is_finite()
+        && m.restitution.is_none_or(f64::is_finite)
+        && m.events.iter().all(|e| e.t_s.is_finite())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+
+    /// Random valid settings: no panic, finite results, the ideal docking never creates energy.
+    #[test]
+    fn random_valid_settings_give_finite_results(
+        mass in 10.0f64..1e5,
+        v0 in 0.01f64..0.5,
+        gap in 0.0f64..0.02,
+        k in 1e3f64..1e7,
+        zeta in 0.0f64..2.0,
+        stroke in prop_oneof![Just(0.0), 1e-4f64..0.01],
+        contact_mass in 1u8..=3,
+        rate in 200.0f64..4000.0,
+        delay in 0.0f64..0.02,
+        bandwidth in 1.0f64..30.0,
+        servo_damping in 0.3f64..1.5,
+        compensation in proptest::bool::ANY,
+        t_end in 0.05f64..0.6,
+        facility in prop_oneof![Just(Facility::Ideal), Just(Facility::Delay), Just(Facility::Platform)],
+    ) {
+        let s = DockingSettings {
+            facility,
+            vehicle_mass_kg: mass,
+            closing_velocity_m_s: v0,
+            gap_m: gap,
+            contact_stiffness_n_per_m: k,
+            contact_damping_n_s_per_m: zeta * 2.0 * (k * mass).sqrt(),
+            capture_stroke_m: stroke,
+            contact_mass,
+            control_rate_hz: rate,
+            delay_s: delay,
+            servo_bandwidth_hz: bandwidth,
+            servo_damping,
+            sensor_compensation: compensation,
+            t_end_s: t_end,
+        };
+        let p = Parameters::paper();
+        let run = simulate_docking(&p, &s, Some(1e-3));
+        prop_assert!(run.is_ok(), "{:?}", run.err());
+        let run = run.unwrap();
+        prop_assert!(finite_metrics(&run.ideal) && finite_metrics(&run.emulated));
+        prop_assert!(run.stability.spectral_radius.is_finite());
+        prop_assert!(run.ideal.energy_ratio <= 1.0 + 1e-9, "{:?}", run.ideal);
+        prop_assert!(run.ideal.restitution.is_none_or(|e| e <= 1.0 + 1e-9));
+        let series = run.series.unwrap();
+        prop_assert!(series.contact_force_n.iter().all(|f| f.is_finite()));
+        prop_assert!(series.vehicle_position_m.iter().all(|f| f.is_finite()));
+    }
+
+    /// Arbitrary numbers through `set`: a change or one clear error, never a panic.
+    #[test]
+    fn set_never_panics(index in 0usize..13, value in proptest::num::f64::ANY) {
+        let name = stewart_model::docking::DOCKING_NAMES[index];
+        let mut s = DockingSettings::default();
+        match s.set(name, value) {
+            Ok(true) => {}
+            Ok(false) => prop_assert!(false, "{} not recognised", name),
+            Err(e) => prop_assert!(e.to_string().starts_with(name), "{}", e),
+        }
+    }
+}
