@@ -1,6 +1,6 @@
 //! criterion benchmarks: simulation (1e4, 1e5, 1e6 steps), modal analysis, FRF (1e3, 1e5 frequencies),
 //! a 1000-point k4 sweep, what the app recomputes on each slider move, and the identification
-//! pipeline (chirp test, Welch H1, vector fit).
+//! pipeline (chirp test, Welch H1, vector fit), and the docking test (one platform run, a 41 x 31 map).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};
@@ -152,5 +152,51 @@ fn sysid(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, simulation, modal, frf, sweep, slider_move, sysid);
+/// One `platform` docking run of 2 s at 1 kHz (metrics only, and with a 1 ms time series), the
+/// latched-loop stability figures, and 41 x 31 maps (delay x contact stiffness).
+fn docking(c: &mut Criterion) {
+    use stewart_model::docking::{
+        DockingSettings, Facility, MapAxis, MapJob, docking_map, latched_stability, run_facility,
+    };
+    let p = Parameters::paper();
+    let s = DockingSettings::default();
+    let mut g = c.benchmark_group("docking");
+    g.sample_size(10);
+    g.bench_function("platform_run_2s_1khz", |b| {
+        b.iter(|| black_box(run_facility(&p, &s, Facility::Platform, None).unwrap()))
+    });
+    g.bench_function("platform_run_2s_1khz_series_1ms", |b| {
+        b.iter(|| black_box(run_facility(&p, &s, Facility::Platform, Some(1e-3)).unwrap()))
+    });
+    g.bench_function("latched_stability_platform", |b| {
+        b.iter(|| black_box(latched_stability(&p, &s).unwrap()))
+    });
+    let x = MapAxis::parse("delay_s=0:0.02:41").unwrap();
+    let y = MapAxis::parse("contact_stiffness_n_per_m=1e4:1e6:31:log").unwrap();
+    for facility in [Facility::Delay, Facility::Platform] {
+        let sf = DockingSettings { facility, ..s };
+        g.bench_function(format!("map_41x31_{facility}"), |b| {
+            b.iter(|| black_box(docking_map(&p, &sf, &x, &y).unwrap()))
+        });
+        g.bench_function(format!("map_41x31_{facility}_one_thread"), |b| {
+            b.iter(|| {
+                let mut job = MapJob::new(&p, &sf, &x, &y).unwrap();
+                job.advance(usize::MAX).unwrap();
+                black_box(job.into_map())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    simulation,
+    modal,
+    frf,
+    sweep,
+    slider_move,
+    sysid,
+    docking
+);
 criterion_main!(benches);

@@ -179,6 +179,10 @@ impl Tally {
 /// event rows and the running state.
 pub(crate) struct Core<const N: usize> {
     a: [Mat<N>; 3],
+    /// `D^-1 A D` per mode (positions times a structural frequency, inputs times their mass),
+    /// so that the exponential needs few squarings; `exp(A h) = D exp(D^-1 A D h) D^-1`.
+    a_balanced: [Mat<N>; 3],
+    scales: Vect<N>,
     expm: fn(&Mat<N>) -> Mat<N>,
     /// The standard step lengths (a control period split at the delay's fraction, sub-divided).
     lengths: [f64; 2],
@@ -224,8 +228,12 @@ impl<const N: usize> Core<N> {
         f_row[layout.vc] += damping;
         let mut latch_row = d_row;
         latch_row[layout.one] -= stroke;
+        let scales = balancing_scales(&a, &layout);
+        let a_balanced = a.map(|m| balance(&m, &scales));
         Self {
             a,
+            a_balanced,
+            scales,
             expm,
             lengths,
             phi: [[None; 2]; 3],
@@ -247,9 +255,9 @@ impl<const N: usize> Core<N> {
 
     /// `exp(A_mode h)`, checked.
     fn propagator(&self, mode: ContactMode, h: f64) -> Result<Mat<N>, ModelError> {
-        let ah = self.a[mode.index()] * h;
+        let ah = self.a_balanced[mode.index()] * h;
         check_exponent_norm(ah.norm(), h)?;
-        let phi = (self.expm)(&ah);
+        let phi = unbalance(&(self.expm)(&ah), &self.scales);
         if phi.iter().all(|v| v.is_finite()) {
             Ok(phi)
         } else {
@@ -259,13 +267,13 @@ impl<const N: usize> Core<N> {
         }
     }
 
-    fn standard(&mut self, mode: ContactMode, piece: usize) -> Result<Mat<N>, ModelError> {
-        if let Some(phi) = self.phi[mode.index()][piece] {
-            return Ok(phi);
+    /// Makes sure the standard propagator of `piece` in `mode` is cached.
+    fn standard(&mut self, mode: ContactMode, piece: usize) -> Result<(), ModelError> {
+        if self.phi[mode.index()][piece].is_none() {
+            let phi = self.propagator(mode, self.lengths[piece])?;
+            self.phi[mode.index()][piece] = Some(phi);
         }
-        let phi = self.propagator(mode, self.lengths[piece])?;
-        self.phi[mode.index()][piece] = Some(phi);
-        Ok(phi)
+        Ok(())
     }
 
     /// The contact force in the current mode at state z.
@@ -338,12 +346,26 @@ impl<const N: usize> Core<N> {
     ) -> Result<(f64, Vect<N>), ModelError> {
         let (mut a, mut fa) = (0.0_f64, f0);
         let (mut b, mut fb, mut zb) = (h, f1, *z1);
-        // Secant start.
-        let mut x = if fb > fa {
-            a - fa * (b - a) / (fb - fa)
-        } else {
-            0.5 * (a + b)
+        // Start at the root of the cubic Hermite interpolant of f (values and rates at both ends).
+        let (_, d0) = self.event_with_rate(f, mode, z0);
+        let (_, d1) = self.event_with_rate(f, mode, z1);
+        let cubic = |s: f64| {
+            let (s2, s3) = (s * s, s * s * s);
+            (2.0 * s3 - 3.0 * s2 + 1.0) * f0
+                + (s3 - 2.0 * s2 + s) * h * d0
+                + (-2.0 * s3 + 3.0 * s2) * f1
+                + (s3 - s2) * h * d1
         };
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if cubic(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let mut x = 0.5 * (lo + hi) * h;
         if !(x > a && x < b) {
             x = 0.5 * (a + b);
         }
@@ -549,12 +571,15 @@ impl<const N: usize> Core<N> {
                 self.apply_event(EventFn::Open, self.t);
                 continue;
             }
-            let phi = if standard {
-                self.standard(self.mode, piece)?
+            let z1 = if standard {
+                self.standard(self.mode, piece)?;
+                match &self.phi[self.mode.index()][piece] {
+                    Some(phi) => phi * z0,
+                    None => self.propagator(self.mode, rem)? * z0,
+                }
             } else {
-                self.propagator(self.mode, rem)?
+                self.propagator(self.mode, rem)? * z0
             };
-            let z1 = phi * z0;
             let (fns, count) = self.possible_events(self.mode);
             let mut best: Option<(f64, EventFn, Vect<N>)> = None;
             for &f in fns.iter().take(count) {
@@ -603,4 +628,56 @@ impl<const N: usize> Core<N> {
             }
         }
     }
+}
+
+/// The diagonal `D` that balances the system matrices: positions scaled by `1 / w` (w the
+/// largest `sqrt(stiffness / mass)` on the diagonal), held inputs by the mass they act on.
+pub(crate) fn balancing_scales<const N: usize>(a: &[Mat<N>; 3], layout: &Layout) -> Vect<N> {
+    let mut d = Vect::<N>::repeat(1.0);
+    let mut positions: Vec<(usize, usize)> = vec![(layout.p, layout.v)];
+    if let Some(pl) = layout.platform {
+        positions.extend([
+            (pl.x[0], pl.x[0] + 3),
+            (pl.x[1], pl.x[1] + 3),
+            (pl.x[2], pl.x[2] + 3),
+        ]);
+    }
+    let mut w2 = 0.0f64;
+    for m in a {
+        for &(x, v) in &positions {
+            w2 = w2.max(m[(v, x)].abs());
+        }
+    }
+    let w = if w2 > 0.0 && w2.is_finite() {
+        w2.sqrt()
+    } else {
+        1.0
+    };
+    for &(x, _) in &positions {
+        d[x] = 1.0 / w;
+    }
+    let mut input_scale = |col: usize| {
+        let g = a
+            .iter()
+            .flat_map(|m| m.column(col).iter().map(|v| v.abs()).collect::<Vec<_>>())
+            .fold(0.0f64, f64::max);
+        if g > 0.0 && g.is_finite() {
+            d[col] = 1.0 / g;
+        }
+    };
+    input_scale(layout.u);
+    if let Some(pl) = layout.platform {
+        input_scale(pl.fa);
+    }
+    d
+}
+
+/// `D^-1 A D`.
+pub(crate) fn balance<const N: usize>(a: &Mat<N>, d: &Vect<N>) -> Mat<N> {
+    Mat::<N>::from_fn(|i, j| a[(i, j)] * d[j] / d[i])
+}
+
+/// `D E D^-1`.
+pub(crate) fn unbalance<const N: usize>(e: &Mat<N>, d: &Vect<N>) -> Mat<N> {
+    Mat::<N>::from_fn(|i, j| e[(i, j)] * d[i] / d[j])
 }

@@ -335,14 +335,66 @@ fn corner(
     Ok(s)
 }
 
-/// Computes a whole map: `settings.facility` against the ideal docking in every cell.
+/// Computes a whole map: `settings.facility` against the ideal docking in every cell. Natively
+/// the rows are shared among the available cores (each cell is independent); in the browser it
+/// runs on one thread (use [`MapJob`] to spread it over frames).
 pub fn docking_map(
     params: &Parameters,
     settings: &DockingSettings,
     x: &MapAxis,
     y: &MapAxis,
 ) -> Result<DockingMap, ModelError> {
-    let mut job = MapJob::new(params, settings, x, y)?;
-    job.advance(usize::MAX)?;
-    Ok(job.into_map())
+    let job = MapJob::new(params, settings, x, y)?;
+    let threads = worker_count().min(job.map.y.len()).max(1);
+    if threads <= 1 {
+        let mut job = job;
+        job.advance(usize::MAX)?;
+        return Ok(job.into_map());
+    }
+    let rows = job.map.y.len();
+    let cols = job.map.x.len();
+    // Each worker computes whole rows r = w, w + threads, ... into its own job copy.
+    let results: Vec<Result<MapJob, ModelError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|w| {
+                let mut mine = job.clone();
+                scope.spawn(move || {
+                    for r in (w..rows).step_by(threads) {
+                        mine.next = r * cols;
+                        mine.advance(cols)?;
+                    }
+                    Ok(mine)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(ModelError::Numerical("a map worker stopped".to_owned()))
+                })
+            })
+            .collect()
+    });
+    let mut map = job.map;
+    for (w, result) in results.into_iter().enumerate() {
+        let part = result?;
+        for r in (w..rows).step_by(threads) {
+            map.restitution[r].clone_from(&part.map.restitution[r]);
+            map.restitution_error[r].clone_from(&part.map.restitution_error[r]);
+            map.peak_force_ratio[r].clone_from(&part.map.peak_force_ratio[r]);
+            map.stable[r].clone_from(&part.map.stable[r]);
+        }
+    }
+    Ok(map)
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn worker_count() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+}
+
+#[cfg(target_arch = "wasm32")]
+fn worker_count() -> usize {
+    1
 }

@@ -375,9 +375,9 @@ fn run_ideal(
     s: &DockingSettings,
     mut rec: Option<&mut Recorder>,
 ) -> Result<ContactMetrics, ModelError> {
+    // No loop: the step only has to resolve the contact.
     let w = contact_omega(s, s.vehicle_mass_kg);
-    let h_max = (MAX_STEP_CONTACT_RADIANS / w).min(s.control_period_s());
-    let (steps, h) = split(s.t_end_s, h_max)?;
+    let (steps, h) = split(s.t_end_s, MAX_STEP_CONTACT_RADIANS / w)?;
     let mut z0 = Vect::<4>::zeros();
     z0[1] = s.closing_velocity_m_s;
     z0[2] = 1.0;

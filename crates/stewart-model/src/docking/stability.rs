@@ -14,6 +14,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::engine::{balance, balancing_scales, unbalance};
 use super::run::{
     PlatformGains, ServoModel, compensation_row, platform_layout, platform_matrices, small_matrices,
 };
@@ -142,14 +143,21 @@ impl LatchedLoop {
         rho.is_finite().then_some(rho)
     }
 
-    /// Whether every closed-loop eigenvalue has modulus below 1.
+    /// Whether every closed-loop eigenvalue has modulus below 1: the Schur-Cohn test at radii
+    /// `1 -+ 1e-7`; only when they disagree (an eigenvalue within 1e-7 of the unit circle) do the
+    /// explicit matrix's eigenvalues decide (when the loop is small enough).
     pub fn is_stable(&self) -> bool {
-        if let Some(rho) = self.direct_radius() {
-            return rho < 1.0;
-        }
         let p = self.characteristic_polynomial();
         let mut work = Vec::new();
-        roots_inside(&p, 1.0, &mut work)
+        let inside_smaller = roots_inside(&p, 1.0 - 1e-7, &mut work);
+        let inside_larger = roots_inside(&p, 1.0 + 1e-7, &mut work);
+        if inside_smaller == inside_larger {
+            return inside_smaller;
+        }
+        match self.direct_radius() {
+            Some(rho) => rho < 1.0,
+            None => roots_inside(&p, 1.0, &mut work),
+        }
     }
 
     /// The spectral radius of the closed loop: from the explicit matrix's eigenvalues up to
@@ -311,16 +319,19 @@ fn platform_loop(
 ) -> Result<LatchedLoop, ModelError> {
     let t = settings.control_period_s();
     let (n, h1, h2) = pieces(settings);
-    let a = platform_matrices(params, settings)[2];
+    let matrices = platform_matrices(params, settings);
+    let a = matrices[2];
     let layout = platform_layout(params, settings.contact_mass);
+    let d = balancing_scales(&matrices, &layout);
+    let a_balanced = balance(&a, &d);
     let servo = ServoModel::new(params, settings)?;
     let gains = PlatformGains::new(params, settings, &servo, layout.xc - 2);
     // Scale: positions (p, x1, x2, x3) divided by T.
     let scale = [t, 1.0, t, t, t, 1.0, 1.0, 1.0, 1.0];
     let prop = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>, DVector<f64>), ModelError> {
-        let ah = a * h;
+        let ah = a_balanced * h;
         crate::simulation::check_exponent_norm(ah.norm(), h)?;
-        let e = ah.exp();
+        let e = unbalance(&ah.exp(), &d);
         let mut phi = DMatrix::zeros(9, 9);
         let mut gu = DVector::zeros(9);
         let mut ga = DVector::zeros(9);
