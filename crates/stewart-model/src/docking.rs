@@ -53,10 +53,7 @@ pub fn simulate_docking(
     let ideal = run_facility(params, settings, Facility::Ideal, output_dt_s)?;
     let stability = latched_stability(params, settings)?;
     let series = emulated.series.map(|mut s| {
-        s.ideal_contact_force_n = ideal
-            .series
-            .map(|i| i.contact_force_n)
-            .unwrap_or_default();
+        s.ideal_contact_force_n = ideal.series.map(|i| i.contact_force_n).unwrap_or_default();
         s
     });
     Ok(DockingRun {

@@ -239,7 +239,9 @@ fn latched_growth_rate_equals_the_spectral_radius() {
         let (mut n, mut st, mut sy, mut stt, mut sty) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for i in 1..f.len() - 1 {
             let t = series.t_s[i];
-            if t >= 8.0 && t <= 28.0 && f[i].abs() > f[i - 1].abs() && f[i].abs() >= f[i + 1].abs()
+            if (8.0..=28.0).contains(&t)
+                && f[i].abs() > f[i - 1].abs()
+                && f[i].abs() >= f[i + 1].abs()
             {
                 let y = f[i].abs().ln();
                 n += 1.0;

@@ -334,6 +334,7 @@ impl<const N: usize> Core<N> {
     /// Locates the crossing of `f` from `<= 0` to `> 0` in `(0, h]` from `z0` (the caller has
     /// checked `f(z0) <= 0 < f(z(h))`). Returns the first time known to be past the crossing
     /// (within [`EVENT_TOLERANCE_S`] of it) and the state there.
+    #[allow(clippy::too_many_arguments)]
     fn locate(
         &self,
         f: EventFn,

@@ -238,7 +238,8 @@ pub fn roots_inside(p: &[f64], r: f64, work: &mut Vec<f64>) -> bool {
     while m > 0 {
         let a0 = work[0];
         let am = work[m];
-        if !(a0.abs() < am.abs()) {
+        // NaN compares false: not inside.
+        if a0.abs() >= am.abs() || a0.is_nan() || am.is_nan() {
             return false;
         }
         // (am p(z) - a0 p*(z)) / z, p*(z) = z^m p(1/z).
