@@ -565,7 +565,11 @@ fn finite_metrics(m: &ContactMetrics) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 48,
+        max_shrink_iters: 32,
+        ..ProptestConfig::default()
+    })]
 
     /// Random valid settings: no panic, finite results, the ideal docking never creates energy.
     #[test]
