@@ -286,8 +286,8 @@ mod tests {
     fn the_wasm_size_budget_is_enforced() {
         let at = |gz: u64| format!("{{\"wasm_bytes\": 7120000, \"wasm_gzip_bytes\": {gz}}}\n");
         assert!(web::wasm_size_verdict(&at(2_490_000)).is_ok());
-        assert!(web::wasm_size_verdict(&at(2_500_000)).is_ok());
-        let over = web::wasm_size_verdict(&at(2_500_001))
+        assert!(web::wasm_size_verdict(&at(2_800_000)).is_ok());
+        let over = web::wasm_size_verdict(&at(2_800_001))
             .err()
             .unwrap_or_default();
         assert!(over.contains("over its budget"), "{over}");

@@ -12,9 +12,11 @@ use sha2::Digest as _;
 use crate::{cargo, output, root, run};
 
 const TRUNK_VERSION: &str = "0.21.14";
-/// The gzipped wasm's budget (README: at most 2.5 MB). The size is deterministic for a given
-/// source and toolchain, so exceeding it fails `cargo xtask test`; the timings are only reported.
-pub const WASM_GZIP_BUDGET_BYTES: u64 = 2_500_000;
+/// The gzipped wasm's budget: at most 2.8 MB, the limit issue 10 sets for the app with the docking
+/// test (it was 2.5 MB before the docking section entered the scenario). The size is deterministic
+/// for a given source and toolchain, so exceeding it fails `cargo xtask test`; the timings are only
+/// reported.
+pub const WASM_GZIP_BUDGET_BYTES: u64 = 2_800_000;
 const WASM_BINDGEN_VERSION: &str = "0.2.130";
 
 /// Which compiler builds wasm32.
