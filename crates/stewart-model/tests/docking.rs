@@ -606,14 +606,18 @@ proptest! {
             t_end_s: t_end,
         };
         let p = Parameters::paper();
-        let run = simulate_docking(&p, &s, Some(1e-3));
-        prop_assert!(run.is_ok(), "{:?}", run.err());
-        let run = run.unwrap();
-        prop_assert!(finite_metrics(&run.ideal) && finite_metrics(&run.emulated));
-        prop_assert!(run.stability.spectral_radius.is_finite());
-        prop_assert!(run.ideal.energy_ratio <= 1.0 + 1e-9, "{:?}", run.ideal);
-        prop_assert!(run.ideal.restitution.is_none_or(|e| e <= 1.0 + 1e-9));
-        let series = run.series.unwrap();
+        // The runs only: the latched loop's critical-delay search scans delays up to 1 s, which
+        // at kHz rates is a loop of thousands of samples per point (seconds per case); its
+        // properties are tested against closed forms above.
+        let ideal = run_facility(&p, &s, Facility::Ideal, Some(1e-3));
+        prop_assert!(ideal.is_ok(), "{:?}", ideal.err());
+        let emulated = run_facility(&p, &s, facility, Some(1e-3));
+        prop_assert!(emulated.is_ok(), "{:?}", emulated.err());
+        let (ideal, emulated) = (ideal.unwrap(), emulated.unwrap());
+        prop_assert!(finite_metrics(&ideal.metrics) && finite_metrics(&emulated.metrics));
+        prop_assert!(ideal.metrics.energy_ratio <= 1.0 + 1e-9, "{:?}", ideal.metrics);
+        prop_assert!(ideal.metrics.restitution.is_none_or(|e| e <= 1.0 + 1e-9));
+        let series = emulated.series.unwrap();
         prop_assert!(series.contact_force_n.iter().all(|f| f.is_finite()));
         prop_assert!(series.vehicle_position_m.iter().all(|f| f.is_finite()));
     }
