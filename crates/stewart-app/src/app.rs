@@ -181,14 +181,15 @@ impl StewartApp {
             .to_fragment(Some(self.persisted.view.name()))
     }
 
-    /// The command handler: the only writer of the persisted state. Returns whether anything
-    /// the views show changed.
+    /// The command handler: the only writer of the persisted state. Returns whether any command
+    /// was applied (the frame is then drawn again).
     fn apply(&mut self, commands: impl IntoIterator<Item = AppCommand>) -> bool {
-        let mut changed = false;
+        let mut any = false;
         for command in commands {
-            changed |= self.apply_one(command);
+            self.apply_one(command);
+            any = true;
         }
-        changed
+        any
     }
 
     /// Marks the scenario changed: recomputed before the frame is drawn again, saved after it.
@@ -203,7 +204,7 @@ impl StewartApp {
         }
     }
 
-    fn apply_one(&mut self, command: AppCommand) -> bool {
+    fn apply_one(&mut self, command: AppCommand) {
         match command {
             AppCommand::SetParameter(name, value) => {
                 match self.persisted.scenario.parameters.with(name, value) {
@@ -288,7 +289,6 @@ impl StewartApp {
                 }
             }
         }
-        true
     }
 
     fn set_parameters(&mut self, p: Parameters) {

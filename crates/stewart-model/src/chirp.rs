@@ -343,12 +343,7 @@ pub(crate) fn read_numeric_rows(
     columns: usize,
     layout: &str,
 ) -> Result<NumericRows, ModelError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
+    let mut reader = crate::input::csv_reader(text);
     let mut header = None;
     let mut rows = Vec::new();
     for (index, record) in reader.records().enumerate() {

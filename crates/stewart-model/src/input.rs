@@ -400,12 +400,7 @@ impl InputSignal {
 
     /// Reads a tabulated force history from CSV text with columns `t,Fa` (a header line is optional).
     pub fn from_csv(text: &str) -> Result<Self, ModelError> {
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .flexible(true)
-            .from_reader(text.as_bytes());
+        let mut reader = csv_reader(text);
         let mut t_s = Vec::new();
         let mut fa_n = Vec::new();
         for (index, record) in reader.records().enumerate() {
@@ -550,6 +545,17 @@ pub fn parse_number(text: &str) -> Option<f64> {
     let body = &text[..text.len() - last.len_utf8()];
     let v = body.trim().parse::<f64>().ok()? * factor;
     v.is_finite().then_some(v)
+}
+
+/// The CSV reader every numeric table in the engine uses: no header handling (the callers tell a
+/// header from data), fields trimmed, `#` comments, rows of any length.
+pub(crate) fn csv_reader(text: &str) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes())
 }
 
 #[cfg(test)]

@@ -133,12 +133,7 @@ impl SeriesTable {
     /// Reads a time-series CSV in today's layout or an earlier one; columns it does not know are
     /// skipped. Errors name the line.
     pub fn from_csv(text: &str) -> Result<Self, ModelError> {
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .flexible(true)
-            .from_reader(text.as_bytes());
+        let mut reader = crate::input::csv_reader(text);
         let mut map: Vec<Option<usize>> = Vec::new();
         let mut table = Self::default();
         for (index, record) in reader.records().enumerate() {

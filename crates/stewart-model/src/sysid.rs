@@ -351,7 +351,6 @@ impl Session {
             weighting: weighting.clone(),
             ..settings.fit.clone()
         };
-        fit_settings.validate()?;
         let start = Instant::now();
         let result = fit(&data, &fit_settings)?;
         let fit_ms = start.elapsed().as_secs_f64() * 1e3;

@@ -42,6 +42,12 @@ fn curve(f: &[f64], h: &[Complex64]) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The frequencies the truth and the fit are drawn at: 500, log spaced over the data's band.
+fn curve_grid(session: &Session) -> Vec<f64> {
+    let (lo, hi) = session.band_hz();
+    log_space(lo, hi, 500).unwrap_or_default()
+}
+
 /// About 500 points per decade of an estimate, the phase unwrapped over the points kept.
 fn estimate_plot(est: &FrfEstimate) -> Vec<[f64; 4]> {
     let mut kept: Vec<(f64, Complex64, f64)> = Vec::new();
@@ -99,10 +105,7 @@ impl SysidRun {
             }
             (None, None) => Vec::new(),
         };
-        let grid = {
-            let (lo, hi) = session.band_hz();
-            log_space(lo, hi, 500).unwrap_or_default()
-        };
+        let grid = curve_grid(&session);
         let truth_curve = session
             .truth
             .as_ref()
@@ -126,8 +129,7 @@ impl SysidRun {
         let fit = self.session.fit(settings).map_err(|e| e.to_string());
         self.fit_curve = match &fit {
             Ok(f) => {
-                let (lo, hi) = self.session.band_hz();
-                let grid = log_space(lo, hi, 500).unwrap_or_default();
+                let grid = curve_grid(&self.session);
                 curve(&grid, &f.result.model.frequency_response(&grid))
             }
             Err(_) => Vec::new(),
