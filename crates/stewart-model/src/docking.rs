@@ -20,7 +20,9 @@ use serde::{Deserialize, Serialize};
 pub use contact::{ContactMode, IdealImpact};
 pub use engine::{ContactEvent, EventKind};
 pub use map::{DockingMap, MapAxis, MapJob, MapVariable, docking_map};
-pub use run::{ContactMetrics, DockingSeries, FacilityRun, ServoModel, run_facility};
+pub use run::{
+    ContactMetrics, DOCKING_CSV_COLUMNS, DockingSeries, FacilityRun, ServoModel, run_facility,
+};
 pub use settings::{DOCKING_NAMES, DockingSettings, Facility};
 pub use stability::{LatchedLoop, LatchedStability, latched_loop_stable, latched_stability};
 
@@ -63,4 +65,95 @@ pub fn simulate_docking(
         stability,
         series,
     })
+}
+
+/// The ideal docking's figures in a [`DockingReport`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct IdealSummary {
+    /// Separation over closing velocity (`None` when the contact latched or did not release).
+    pub restitution: Option<f64>,
+    /// The largest contact force [N].
+    pub peak_contact_force_n: f64,
+    /// How long the contact was closed [s].
+    pub contact_duration_s: f64,
+}
+
+/// The facility's figures in a [`DockingReport`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EmulatedSummary {
+    /// Separation over closing velocity (`None` when the contact latched or did not release).
+    pub restitution: Option<f64>,
+    /// The largest contact force [N].
+    pub peak_contact_force_n: f64,
+    /// How long the contact was closed or latched [s].
+    pub contact_duration_s: f64,
+    /// The vehicle's energy after the impact over its energy before.
+    pub energy_ratio: f64,
+    /// Whether the capture latch closed.
+    pub latched: bool,
+    /// The first touch [s].
+    pub first_contact_s: Option<f64>,
+    /// How many times the contact closed.
+    pub touches: usize,
+    /// The run was stopped because the motion grew without bound (an unstable loop).
+    pub diverged: bool,
+}
+
+/// The latched loop's figures in a [`DockingReport`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StabilitySummary {
+    /// The largest eigenvalue modulus per control period.
+    pub spectral_radius: f64,
+    /// `spectral_radius < 1`.
+    pub stable: bool,
+    /// The smallest delay that makes the latched loop unstable [s]; `None` when none is found
+    /// up to `searched_up_to_s`.
+    pub critical_delay_s: Option<f64>,
+    /// Where the critical-delay search stopped [s].
+    pub searched_up_to_s: f64,
+}
+
+/// One docking run as `stewart dock --json` prints it and the app's web handle returns it:
+/// the same figures, from the same run, in the same shape.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DockingReport {
+    /// The facility emulated.
+    pub facility: Facility,
+    /// The ideal docking.
+    pub ideal: IdealSummary,
+    /// The facility's emulation.
+    pub emulated: EmulatedSummary,
+    /// The latched loop.
+    pub stability: StabilitySummary,
+}
+
+impl DockingRun {
+    /// The run's figures (see [`DockingReport`]).
+    pub fn report(&self) -> DockingReport {
+        let (i, e, s) = (&self.ideal, &self.emulated, &self.stability);
+        DockingReport {
+            facility: self.facility,
+            ideal: IdealSummary {
+                restitution: i.restitution,
+                peak_contact_force_n: i.peak_contact_force_n,
+                contact_duration_s: i.contact_duration_s,
+            },
+            emulated: EmulatedSummary {
+                restitution: e.restitution,
+                peak_contact_force_n: e.peak_contact_force_n,
+                contact_duration_s: e.contact_duration_s,
+                energy_ratio: e.energy_ratio,
+                latched: e.latched,
+                first_contact_s: e.first_contact_s,
+                touches: e.touches,
+                diverged: e.diverged,
+            },
+            stability: StabilitySummary {
+                spectral_radius: s.spectral_radius,
+                stable: s.stable,
+                critical_delay_s: s.critical_delay_s,
+                searched_up_to_s: s.searched_up_to_s,
+            },
+        }
+    }
 }

@@ -415,7 +415,12 @@ fn capture_latch_makes_the_contact_bilateral() {
 
 #[test]
 fn uncompensated_sensor_is_worse_than_compensated() {
-    let s = DockingSettings::default();
+    // No loop delay, so what differs is the sensor alone (the delay's own energy gain would
+    // otherwise mix in). Restitution, peak force and duration each land closer to the ideal.
+    let s = DockingSettings {
+        delay_s: 0.0,
+        ..DockingSettings::default()
+    };
     let ideal = metrics(&s, Facility::Ideal);
     let raw = metrics(&s, Facility::Platform);
     let comp = metrics(
@@ -430,6 +435,17 @@ fn uncompensated_sensor_is_worse_than_compensated() {
             .map_or(f64::INFINITY, |e| (e - ideal.restitution.unwrap()).abs())
     };
     assert!(err(&comp) < err(&raw), "{comp:?} vs {raw:?}");
+    let force =
+        |m: &ContactMetrics| (m.peak_contact_force_n / ideal.peak_contact_force_n - 1.0).abs();
+    let duration =
+        |m: &ContactMetrics| (m.contact_duration_s / ideal.contact_duration_s - 1.0).abs();
+    assert!(force(&comp) < force(&raw), "{comp:?} vs {raw:?}");
+    assert!(duration(&comp) < duration(&raw), "{comp:?} vs {raw:?}");
+    // The compensated sensor with no delay is within a few per cent of the ideal.
+    assert!(
+        err(&comp) < 0.02 && force(&comp) < 0.03 && duration(&comp) < 0.03,
+        "{comp:?}"
+    );
 }
 
 #[test]

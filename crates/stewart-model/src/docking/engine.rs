@@ -182,6 +182,10 @@ pub(crate) struct Core<const N: usize> {
     /// `D^-1 A D` per mode (positions times a structural frequency, inputs times their mass),
     /// so that the exponential needs few squarings; `exp(A h) = D exp(D^-1 A D h) D^-1`.
     a_balanced: [Mat<N>; 3],
+    /// The balanced matrices' infinity norms.
+    norms: [f64; 3],
+    /// `A_mode' f_row`: the contact force's rate is `f_rate_row . z`.
+    f_rate_row: [Vect<N>; 3],
     scales: Vect<N>,
     expm: fn(&Mat<N>) -> Mat<N>,
     /// The standard step lengths (a control period split at the delay's fraction, sub-divided).
@@ -228,11 +232,19 @@ impl<const N: usize> Core<N> {
         f_row[layout.vc] += damping;
         let mut latch_row = d_row;
         latch_row[layout.one] -= stroke;
+        let f_rate_row = a.map(|m| m.tr_mul(&f_row));
         let scales = balancing_scales(&a, &layout);
         let a_balanced = a.map(|m| balance(&m, &scales));
+        let norms = a_balanced.map(|m| {
+            m.row_iter()
+                .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        });
         Self {
             a,
             a_balanced,
+            norms,
+            f_rate_row,
             scales,
             expm,
             lengths,
@@ -263,6 +275,46 @@ impl<const N: usize> Core<N> {
         } else {
             Err(ModelError::Numerical(format!(
                 "the docking step propagator over {h:e} s is not finite"
+            )))
+        }
+    }
+
+    /// `exp(A_mode tau) z0` from matrix-vector products only (tau may be negative): the Taylor
+    /// series of the balanced system, in pieces of norm at most 1, summed until a term is below
+    /// 1e-17 of the sum. Exact to rounding like the Pade propagator, and much cheaper when only
+    /// one state is needed, above all for the short hops of an event search.
+    fn propagate(&self, mode: ContactMode, z0: &Vect<N>, tau: f64) -> Result<Vect<N>, ModelError> {
+        if tau == 0.0 {
+            return Ok(*z0);
+        }
+        let a = &self.a_balanced[mode.index()];
+        let nu = self.norms[mode.index()] * tau.abs();
+        check_exponent_norm(nu, tau)?;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let pieces = nu.ceil().max(1.0) as usize;
+        #[allow(clippy::cast_precision_loss)]
+        let h = tau / pieces as f64;
+        let mut w = z0.component_div(&self.scales);
+        for _ in 0..pieces {
+            let mut term = w;
+            let mut sum = w;
+            for k in 1..=40 {
+                #[allow(clippy::cast_precision_loss)]
+                let scale = h / k as f64;
+                term = (a * term) * scale;
+                sum += term;
+                if term.amax() <= 1e-17 * sum.amax() {
+                    break;
+                }
+            }
+            w = sum;
+        }
+        let z = w.component_mul(&self.scales);
+        if z.iter().all(|v| v.is_finite()) {
+            Ok(z)
+        } else {
+            Err(ModelError::Numerical(format!(
+                "the docking state propagated over {tau:e} s is not finite"
             )))
         }
     }
@@ -303,8 +355,8 @@ impl<const N: usize> Core<N> {
             EventFn::Close => self.d_row.dot(z).min(self.f_row.dot(z)),
             EventFn::Open => -self.f_row.dot(z),
             EventFn::Latch => self.latch_row.dot(z),
-            EventFn::ForceMax => -self.f_row.dot(&(self.a[mode.index()] * z)),
-            EventFn::ForceMin => self.f_row.dot(&(self.a[mode.index()] * z)),
+            EventFn::ForceMax => -self.f_rate_row[mode.index()].dot(z),
+            EventFn::ForceMin => self.f_rate_row[mode.index()].dot(z),
         }
     }
 
@@ -370,11 +422,14 @@ impl<const N: usize> Core<N> {
         if !(x > a && x < b) {
             x = 0.5 * (a + b);
         }
+        // Each state is propagated from the nearest one known (the ends, then the last iterate).
+        let (mut base_t, mut base_z) = if x <= 0.5 * h { (0.0, *z0) } else { (h, *z1) };
         for _ in 0..200 {
             if b - a <= EVENT_TOLERANCE_S {
                 break;
             }
-            let zx = self.propagator(mode, x)? * z0;
+            let zx = self.propagate(mode, &base_z, x - base_t)?;
+            (base_t, base_z) = (x, zx);
             let (fx, dfx) = self.event_with_rate(f, mode, &zx);
             if fx > 0.0 {
                 b = x;
@@ -470,15 +525,26 @@ impl<const N: usize> Core<N> {
         if self.mode == ContactMode::Open || h <= 0.0 {
             return Ok(());
         }
-        for f in [EventFn::ForceMax, EventFn::ForceMin] {
-            let g0 = self.event_value(f, self.mode, z0);
-            let g1 = self.event_value(f, self.mode, z1);
+        // A closed contact only pushes, so only its maxima can set the peak |F|; a latched one
+        // may pull, so its minima count too.
+        let r = &self.f_rate_row[self.mode.index()];
+        let (r0, r1) = (r.dot(z0), r.dot(z1));
+        let kinds: &[EventFn] = if self.mode == ContactMode::Latched {
+            &[EventFn::ForceMax, EventFn::ForceMin]
+        } else {
+            &[EventFn::ForceMax]
+        };
+        for &f in kinds {
+            let (g0, g1) = if f == EventFn::ForceMax {
+                (-r0, -r1)
+            } else {
+                (r0, r1)
+            };
             if g0 <= 0.0 && g1 > 0.0 {
                 // Skip the search when even a generous bound cannot beat the current peak.
                 let f0 = self.f_row.dot(z0).abs();
                 let f1 = self.f_row.dot(z1).abs();
-                let a = &self.a[self.mode.index()];
-                let rate = self.f_row.dot(&(a * z0)).abs() + self.f_row.dot(&(a * z1)).abs();
+                let rate = r0.abs() + r1.abs();
                 if f0.max(f1) + rate * h < self.tally.peak_force {
                     continue;
                 }
@@ -579,7 +645,7 @@ impl<const N: usize> Core<N> {
                     None => self.propagator(self.mode, rem)? * z0,
                 }
             } else {
-                self.propagator(self.mode, rem)? * z0
+                self.propagate(self.mode, &z0, rem)?
             };
             let (fns, count) = self.possible_events(self.mode);
             let mut best: Option<(f64, EventFn, Vect<N>)> = None;

@@ -69,7 +69,53 @@ pub struct DockingSeries {
     pub ideal_contact_force_n: Vec<f64>,
 }
 
+/// The columns of a docking time series CSV, units in the names.
+pub const DOCKING_CSV_COLUMNS: [&str; 11] = [
+    "t_s",
+    "vehicle_position_m",
+    "vehicle_velocity_m_s",
+    "x1_m",
+    "x2_m",
+    "x3_m",
+    "contact_force_n",
+    "sensor_force_n",
+    "fa_n",
+    "vehicle_force_n",
+    "ideal_contact_force_n",
+];
+
 impl DockingSeries {
+    /// The series as CSV with the header [`DOCKING_CSV_COLUMNS`] (an ideal column shorter than
+    /// the series leaves its cells empty). Numbers print in Rust's shortest round-trip form.
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::with_capacity(self.len() * 160 + 200);
+        out.push_str(&DOCKING_CSV_COLUMNS.join(","));
+        out.push('\n');
+        for i in 0..self.len() {
+            let row = [
+                self.t_s[i],
+                self.vehicle_position_m[i],
+                self.vehicle_velocity_m_s[i],
+                self.x_m[0][i],
+                self.x_m[1][i],
+                self.x_m[2][i],
+                self.contact_force_n[i],
+                self.sensor_force_n[i],
+                self.actuator_force_n[i],
+                self.vehicle_force_n[i],
+            ];
+            for v in row {
+                let _ = write!(out, "{v},");
+            }
+            if let Some(v) = self.ideal_contact_force_n.get(i) {
+                let _ = write!(out, "{v}");
+            }
+            out.push('\n');
+        }
+        out
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t_s.len()

@@ -73,7 +73,9 @@ pub struct DockingSettings {
     /// The closing velocity at t = 0 [m/s]. Default 0.05 m/s, the low end of the IDSS initial
     /// contact conditions (closing rate 0.05-0.10 m/s).
     pub closing_velocity_m_s: f64,
-    /// The gap between the halves at t = 0 [m]. Default 0.01 m: assumed.
+    /// The gap between the halves at t = 0 [m]. Default 2 mm: assumed, and short on purpose: with the
+    /// uncompensated sensor the vehicle simulation also feels the coil spring k4 x3 as the platform
+    /// advances, which over a 10 mm approach at 0.05 m/s stops the vehicle before it touches.
     pub gap_m: f64,
     /// Contact stiffness k_c [N/m]. Default 1e5 N/m: assumed (no public source gives it).
     pub contact_stiffness_n_per_m: f64,
@@ -106,7 +108,7 @@ impl Default for DockingSettings {
             facility: Facility::Platform,
             vehicle_mass_kg: 1000.0,
             closing_velocity_m_s: 0.05,
-            gap_m: 0.01,
+            gap_m: 0.002,
             contact_stiffness_n_per_m: 1e5,
             contact_damping_n_s_per_m: 2000.0,
             capture_stroke_m: 0.0,
