@@ -26,6 +26,18 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The scenario with the overrides applied, validated.
     pub fn scenario(&self) -> Result<Scenario, CliError> {
+        self.scenario_with(false)
+    }
+
+    /// The scenario with the overrides applied, where `--set` also takes the docking names
+    /// (`vehicle_mass_kg`, `delay_s`, ...), validated with its docking section.
+    pub fn docking_scenario(&self) -> Result<Scenario, CliError> {
+        let scenario = self.scenario_with(true)?;
+        scenario.docking.validate()?;
+        Ok(scenario)
+    }
+
+    fn scenario_with(&self, docking: bool) -> Result<Scenario, CliError> {
         let mut scenario = match &self.scenario {
             Some(path) => {
                 Scenario::from_json(&read_file(path)?).map_err(CliError::in_file(path))?
@@ -38,6 +50,20 @@ impl ModelArgs {
                     "--set '{item}' must look like NAME=VALUE, e.g. k4=60000"
                 )));
             };
+            if docking {
+                let value = stewart_model::input::parse_number(value).ok_or_else(|| {
+                    CliError::Usage(format!("--set {item}: the value is not a number"))
+                })?;
+                if scenario.docking.set(name, value)? {
+                    continue;
+                }
+                if ParamName::parse(name).is_err() {
+                    return Err(CliError::Usage(format!(
+                        "--set {name}: unknown name; expected a parameter (m1 m2 m3 k1 k2 k3 k4 c1) or a docking setting ({})",
+                        stewart_model::docking::DOCKING_NAMES.join(" ")
+                    )));
+                }
+            }
             let name = ParamName::parse(name)?;
             let value = stewart_model::input::parse_number(value)
                 .ok_or_else(|| ModelError::out_of_range(name.as_str(), f64::NAN, name.allowed()))?;

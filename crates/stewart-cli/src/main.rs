@@ -10,7 +10,9 @@ mod commands;
 mod error;
 mod output;
 
-use commands::{chirp, derive, estimate, fit, frf, link, modal, motor, simulate, sweep, timing};
+use commands::{
+    chirp, derive, dock, estimate, fit, frf, link, modal, motor, simulate, sweep, timing,
+};
 use error::CliError;
 
 #[derive(Debug, Parser)]
@@ -46,6 +48,9 @@ enum Command {
     /// Vector fitting of a rational model to frequency response data (`frequency_hz,re,im` or
     /// `frequency_hz,magnitude,phase_deg`) or to records (`t,input,output`, estimated first).
     Fit(fit::FitArgs),
+    /// A docking emulated by a facility (ideal, delay, platform) against the ideal docking: restitution,
+    /// peak force, duration, energy, the latched loop's stability; or a map over two settings.
+    Dock(dock::DockArgs),
     /// A URL fragment that opens the browser app on this scenario.
     Link(link::LinkArgs),
     /// Time the simulator in-process (used by the benchmark comparison script).
@@ -64,6 +69,7 @@ fn run(command: &Command) -> Result<(), CliError> {
         Command::Chirp(a) => chirp::run(a),
         Command::Estimate(a) => estimate::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::Dock(a) => dock::run(a),
         Command::Link(a) => link::run(a),
         Command::Timing(a) => timing::run(a),
     }

@@ -7,6 +7,7 @@ use serde::Serialize;
 use serde_json::json;
 use stewart_model::ParamName;
 use stewart_model::derivation::{Agreement, Derivation};
+use stewart_model::docking::{DockingMap, DockingReport};
 use stewart_model::frf::{Bode, FrequencyResponse};
 use stewart_model::modal::{ComplexValue, ModalAnalysis};
 use stewart_model::motor::MotorReport;
@@ -230,5 +231,73 @@ pub fn fit_text(r: &FitReport) {
         for p in scan {
             println!("{:>5}  {:.3e}", p.poles, p.rms_error);
         }
+    }
+}
+
+fn or_dash(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".to_owned(), |v| format!("{v:.digits$}"))
+}
+
+/// `stewart dock`: ideal against emulated, then the latched loop.
+pub fn docking_text(r: &DockingReport) {
+    let (i, e, s) = (&r.ideal, &r.emulated, &r.stability);
+    println!("facility: {}", r.facility);
+    println!("{:<24} {:>14} {:>14}", "", "ideal", "emulated");
+    println!(
+        "{:<24} {:>14} {:>14}",
+        "restitution",
+        or_dash(i.restitution, 6),
+        or_dash(e.restitution, 6)
+    );
+    println!(
+        "{:<24} {:>14.3} {:>14.3}",
+        "peak contact force [N]", i.peak_contact_force_n, e.peak_contact_force_n
+    );
+    println!(
+        "{:<24} {:>14.6} {:>14.6}",
+        "contact duration [s]", i.contact_duration_s, e.contact_duration_s
+    );
+    println!(
+        "{:<24} {:>14} {:>14.6}",
+        "energy after/before", "", e.energy_ratio
+    );
+    println!(
+        "{:<24} {:>14} {:>14}",
+        "first contact [s]",
+        "",
+        or_dash(e.first_contact_s, 6)
+    );
+    println!("{:<24} {:>14} {:>14}", "latched", "", e.latched);
+    println!("{:<24} {:>14} {:>14}", "touches", "", e.touches);
+    if e.diverged {
+        println!("the emulation diverged (an unstable loop): figures up to that moment");
+    }
+    println!(
+        "latched loop: spectral radius {:.9} ({}), critical delay {}",
+        s.spectral_radius,
+        if s.stable { "stable" } else { "unstable" },
+        s.critical_delay_s.map_or_else(
+            || format!("none up to {} s", s.searched_up_to_s),
+            |d| format!("{d:.6e} s")
+        )
+    );
+}
+
+/// `stewart dock --map` without `--json`: restitution per cell, rows over y ("u" marks an
+/// unstable latched loop, "-" no restitution).
+pub fn docking_map_text(m: &DockingMap) {
+    print!("{:>14}", format!("{} \\ {}", m.y_name, m.x_name));
+    for x in &m.x {
+        print!(" {x:>11.4e}");
+    }
+    println!();
+    for (r, y) in m.y.iter().enumerate() {
+        print!("{y:>14.4e}");
+        for c in 0..m.x.len() {
+            let cell = or_dash(m.restitution[r][c], 4);
+            let mark = if m.stable[r][c] { ' ' } else { 'u' };
+            print!(" {cell:>10}{mark}");
+        }
+        println!();
     }
 }

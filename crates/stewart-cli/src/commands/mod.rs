@@ -2,6 +2,7 @@
 
 pub mod chirp;
 pub mod derive;
+pub mod dock;
 pub mod estimate;
 pub mod fit;
 pub mod frf;
