@@ -638,3 +638,162 @@ fn estimate_output_feeds_fit_and_user_weights_and_headerless_records_work() {
         "{err}"
     );
 }
+
+/// `stewart dock --json`: the documented shape, and the ideal docking against the undamped
+/// half-sine computed here (duration pi / w, peak v0 sqrt(k m), restitution 1), to 1e-9.
+#[test]
+fn dock_json_contract_and_the_ideal_half_sine() {
+    let (m, k, v0) = (800.0_f64, 2.0e5_f64, 0.08_f64);
+    let set = |n: &str, v: f64| format!("{n}={v}");
+    let sets = [
+        set("vehicle_mass_kg", m),
+        set("contact_stiffness_n_per_m", k),
+        set("contact_damping_n_s_per_m", 0.0),
+        set("closing_velocity_m_s", v0),
+    ];
+    let mut args = vec!["dock", "--facility", "delay", "--json"];
+    for s in &sets {
+        args.extend(["--set", s.as_str()]);
+    }
+    let v = json(&args);
+    assert_eq!(v["facility"], "delay");
+    for key in ["restitution", "peak_contact_force_n", "contact_duration_s"] {
+        assert!(v["ideal"][key].is_number(), "ideal.{key}: {v}");
+    }
+    for key in [
+        "restitution",
+        "peak_contact_force_n",
+        "contact_duration_s",
+        "energy_ratio",
+        "first_contact_s",
+    ] {
+        assert!(v["emulated"][key].is_number(), "emulated.{key}: {v}");
+    }
+    assert!(v["emulated"]["latched"].is_boolean());
+    assert!(v["stability"]["spectral_radius"].is_number());
+    assert!(v["stability"]["stable"].is_boolean());
+    assert!(v["stability"].get("critical_delay_s").is_some());
+    let w = (k / m).sqrt();
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    let ideal = &v["ideal"];
+    assert!(
+        rel(
+            ideal["contact_duration_s"].as_f64().unwrap(),
+            std::f64::consts::PI / w
+        ) < 1e-9
+    );
+    assert!(
+        rel(
+            ideal["peak_contact_force_n"].as_f64().unwrap(),
+            v0 * (k * m).sqrt()
+        ) < 1e-9
+    );
+    assert!(rel(ideal["restitution"].as_f64().unwrap(), 1.0) < 1e-9);
+    // The delayed loop adds energy to the undamped contact: restitution above 1.
+    assert!(v["emulated"]["restitution"].as_f64().unwrap() > 1.0, "{v}");
+    // With c = 0 any delay destabilises the latched contact.
+    assert_eq!(v["stability"]["stable"], false);
+}
+
+/// `stewart dock --csv`: the header with units, one row per output step, and the ideal column's
+/// peak equal to the ideal run's peak force (to the output step's resolution).
+#[test]
+fn dock_csv_time_series() {
+    let dir = std::env::temp_dir().join(format!("stewart-dock-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("dock.csv");
+    let p = path.to_str().unwrap();
+    let v = json(&[
+        "dock",
+        "--json",
+        "--csv",
+        p,
+        "--dt-s",
+        "0.001",
+        "--set",
+        "t_end_s=1",
+    ]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,vehicle_position_m,vehicle_velocity_m_s,x1_m,x2_m,x3_m,contact_force_n,sensor_force_n,fa_n,vehicle_force_n,ideal_contact_force_n"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 1001);
+    assert!((rows[1000][0] - 1.0).abs() < 1e-12);
+    let peak = rows.iter().map(|r| r[10]).fold(0.0, f64::max);
+    let printed = v["ideal"]["peak_contact_force_n"].as_f64().unwrap();
+    assert!(
+        peak <= printed * (1.0 + 1e-12) && peak > printed * 0.99,
+        "{peak} vs {printed}"
+    );
+}
+
+/// `stewart dock --map`: rows over y, columns over x, and each cell equal to the single run of
+/// its settings; bad maps and settings exit 2 with one line naming the field.
+#[test]
+fn dock_map_rows_over_y_and_bad_input() {
+    let v = json(&[
+        "dock",
+        "--facility",
+        "delay",
+        "--map",
+        "delay_s=0:0.02:3",
+        "--map",
+        "vehicle_mass_kg=500:2000:2",
+        "--json",
+    ]);
+    assert_eq!(v["x_name"], "delay_s");
+    assert_eq!(v["y_name"], "vehicle_mass_kg");
+    assert_eq!(floats(&v["x"]), [0.0, 0.01, 0.02]);
+    assert_eq!(floats(&v["y"]), [500.0, 2000.0]);
+    let rest = v["restitution"].as_array().unwrap();
+    assert_eq!(rest.len(), 2);
+    assert_eq!(rest[0].as_array().unwrap().len(), 3);
+    let single = json(&[
+        "dock",
+        "--facility",
+        "delay",
+        "--set",
+        "delay_s=0.01",
+        "--set",
+        "vehicle_mass_kg=2000",
+        "--json",
+    ]);
+    assert_eq!(rest[1][1], single["emulated"]["restitution"]);
+    assert_eq!(v["stable"][1][1], single["stability"]["stable"]);
+    let cases: &[(&[&str], &str)] = &[
+        (&["dock", "--set", "delay_s=2"], "delay_s = 2"),
+        (&["dock", "--set", "contact_mass=4"], "contact_mass"),
+        (
+            &["dock", "--set", "sensor_compensation=0.5"],
+            "sensor_compensation",
+        ),
+        (&["dock", "--set", "warp=1"], "warp"),
+        (&["dock", "--map", "delay_s=0:1:3"], "twice"),
+        (
+            &["dock", "--map", "delay_s=0:1:3", "--map", "gap_m=0:1:2"],
+            "gap_m",
+        ),
+        (
+            &[
+                "dock",
+                "--map",
+                "delay_s=0:0.01:x",
+                "--map",
+                "vehicle_mass_kg=1:2:2",
+            ],
+            "N is not a whole number",
+        ),
+    ];
+    for (args, word) in cases {
+        let (code, out, err) = stewart(args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(word), "{args:?}: {err}");
+    }
+}
