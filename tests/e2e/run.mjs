@@ -231,9 +231,60 @@ try {
   check("sysid: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
   await page.close();
 
+  // 8a. The docking view: no console error; a longer delay changes the emulated restitution;
+  // the app's figures equal the CLI's for the same scenario (wasm against native); bad input is
+  // refused with the field named; the map runs in the browser and equals the CLI's map.
+  page = await context.newPage();
+  const dock = await open(page, APP_URL + "#view=docking");
+  await page.waitForFunction(() => window.stewartApp.docking_summary() != null, null, { timeout: 120000, polling: 200 });
+  const d0 = JSON.parse(await app(page, () => window.stewartApp.docking_summary()));
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: join(OUT_DIR, "docking.png") });
+  const setErr = await app(page, () => window.stewartApp.set_docking("delay_s", 0.012))
+    || await app(page, () => window.stewartApp.set_docking("vehicle_mass_kg", 1500));
+  await page.waitForTimeout(300);
+  const d1 = JSON.parse(await app(page, () => window.stewartApp.docking_summary()));
+  metrics.docking_compute_ms = d1.compute_ms;
+  check("docking: moving the delay changes the emulated restitution", setErr == null && d1.emulated.restitution !== d0.emulated.restitution,
+    `${d0.emulated.restitution} -> ${d1.emulated.restitution} ${setErr || ""}`);
+  const cliDock = JSON.parse(process.env.CLI_DOCK || "{}");
+  const near = (a, b) => (a === null && b === null) || (typeof a === "number" && typeof b === "number" && Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(b), 1e-12))
+    || (typeof a === "boolean" && a === b);
+  const diffs = [];
+  for (const part of ["ideal", "emulated", "stability"]) {
+    for (const [k, v] of Object.entries(cliDock[part] || {})) {
+      if (!near(d1[part][k], v)) diffs.push(`${part}.${k}: app ${d1[part][k]} vs CLI ${v}`);
+    }
+  }
+  check("docking: the app's figures equal the CLI's (1e-9)", cliDock.ideal && diffs.length === 0, diffs.join("; ") || `restitution ${d1.emulated.restitution}`);
+  const bad = await app(page, () => window.stewartApp.set_docking("delay_s", 5));
+  const kept = JSON.parse(await app(page, () => window.stewartApp.scenario())).docking.delay_s;
+  check("docking: a bad delay is refused, naming the field, and the settings kept", bad != null && bad.includes("delay_s") && kept === 0.012, `${bad}; delay_s ${kept}`);
+  const mapStart = Date.now();
+  await app(page, () => window.stewartApp.docking_map_run());
+  await page.waitForFunction(() => window.stewartApp.docking_map_summary() != null, null, { timeout: 300000, polling: 50 });
+  metrics.docking_map_wall_ms = Date.now() - mapStart;
+  const map = JSON.parse(await app(page, () => window.stewartApp.docking_map_summary()));
+  metrics.docking_map_compute_ms = map.compute_ms;
+  const cliMap = JSON.parse(process.env.CLI_DOCK_MAP || "{}");
+  let mapDiffs = 0, cells = 0;
+  for (let r = 0; r < (cliMap.y || []).length; r++) {
+    for (let c = 0; c < cliMap.x.length; c++) {
+      cells++;
+      if (!near(map.restitution[r][c], cliMap.restitution[r][c]) || map.stable[r][c] !== cliMap.stable[r][c]) mapDiffs++;
+    }
+  }
+  check("docking: the browser's 41 x 31 map equals the CLI's", cells === 41 * 31 && mapDiffs === 0 && map.error == null,
+    `${mapDiffs} of ${cells} cells differ; ${map.compute_ms.toFixed(0)} ms computing, ${metrics.docking_map_wall_ms} ms on the clock`);
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: join(OUT_DIR, "docking-map.png"), fullPage: true });
+  check("docking: no console errors", dock.problems.length === 0, dock.problems.join(" | "));
+  check("docking: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
+  await page.close();
+
   // 8. Every view's deep link, and what each draws: a picture of its own (more than a handful
   // of colours, and different from every other view's in a meaningful share of the canvas).
-  const views = ["time", "modes", "frf", "whatif", "derive", "motor", "sysid"];
+  const views = ["time", "modes", "frf", "whatif", "derive", "motor", "sysid", "docking"];
   const stats = {};
   for (const view of views) {
     page = await context.newPage();

@@ -12,6 +12,7 @@ use stewart_model::{InputSignal, ParamName};
 
 use crate::command::{AppCommand, Playback, StackMotion, SysidCommand};
 use crate::context::ViewCtx;
+use crate::results::docking::{DockingData, MAP_FRAME_BUDGET_MS, MapState};
 use crate::results::motor::MotorData;
 use crate::results::sysid::{SysidRun, check_browser_size};
 use crate::results::{Baseline, Results};
@@ -34,6 +35,8 @@ pub struct StewartApp {
     dirty: bool,
     /// Set when the persisted state changed and must be saved.
     unsaved: bool,
+    /// Set when the docking results are stale (computed only while the docking view is open).
+    docking_dirty: bool,
     /// True once a frame with computed results has been drawn.
     pub ready: bool,
     /// Parameters before each "apply to model", for undo.
@@ -62,6 +65,7 @@ impl StewartApp {
             notices: Vec::new(),
             dirty: true,
             unsaved: false,
+            docking_dirty: true,
             ready: false,
             undo: Vec::new(),
             hide_timing: false,
@@ -195,7 +199,14 @@ impl StewartApp {
     /// Marks the scenario changed: recomputed before the frame is drawn again, saved after it.
     fn mark_changed(&mut self) {
         self.dirty = true;
+        self.docking_dirty = true;
         self.unsaved = true;
+    }
+
+    /// The end of the shared timeline [s]: the docking run's in the docking view, else the
+    /// time response's.
+    pub fn timeline_end_s(&self) -> f64 {
+        timeline_end_s(&self.persisted)
     }
 
     fn notice(&mut self, text: String) {
@@ -228,8 +239,42 @@ impl StewartApp {
                 Err(e) => self.notice(format!("Derivation input not applied: {e}")),
             },
             AppCommand::SetView(view) => {
+                let was = self.persisted.view;
                 self.persisted.view = view;
                 self.unsaved = true;
+                if view == View::Docking && was != View::Docking {
+                    // A docking lasts about a second: start it from the top at a tenth of real time.
+                    self.playback.t_s = 0.0;
+                    self.playback.speed = self.playback.speed.max(0.1);
+                }
+                self.playback.t_s = self.playback.t_s.min(self.timeline_end_s());
+            }
+            AppCommand::SetDocking(d) => match d.validate() {
+                Ok(()) => {
+                    self.persisted.scenario.docking = d;
+                    self.docking_dirty = true;
+                    self.unsaved = true;
+                    self.playback.t_s = self.playback.t_s.min(self.timeline_end_s());
+                }
+                Err(e) => self.notice(format!("Not applied: {e}")),
+            },
+            AppCommand::SetDockingMap(m) => {
+                self.persisted.docking_map = m;
+                self.unsaved = true;
+            }
+            AppCommand::RunDockingMap(true) => {
+                let p = &self.persisted;
+                match MapState::start(&p.scenario.parameters, &p.scenario.docking, &p.docking_map) {
+                    Ok(m) => self.results.docking_map = Some(m),
+                    Err(e) => self.notice(format!("The map was not started: {e}")),
+                }
+            }
+            AppCommand::RunDockingMap(false) => {
+                if let Some(m) = &mut self.results.docking_map
+                    && !m.done
+                {
+                    self.results.docking_map = None;
+                }
             }
             AppCommand::SetUnits(units) => {
                 self.persisted.units = units;
@@ -253,7 +298,7 @@ impl StewartApp {
             }
             AppCommand::Sysid(c) => self.sysid(c),
             AppCommand::SetPlayback(p) => {
-                let t_end = self.persisted.scenario.simulation.t_end_s;
+                let t_end = self.timeline_end_s();
                 self.playback = p;
                 self.playback.t_s = self.playback.t_s.clamp(0.0, t_end);
             }
@@ -298,10 +343,7 @@ impl StewartApp {
 
     fn set_scenario(&mut self, scenario: Scenario) {
         self.persisted.scenario = scenario;
-        self.playback.t_s = self
-            .playback
-            .t_s
-            .min(self.persisted.scenario.simulation.t_end_s);
+        self.playback.t_s = self.playback.t_s.min(self.timeline_end_s());
         self.mark_changed();
     }
 
@@ -436,6 +478,17 @@ impl StewartApp {
             View::Motor if self.results.motor.is_none() => {
                 self.results.motor = Some(MotorData::new());
             }
+            View::Docking if self.docking_dirty || self.results.docking.is_none() => {
+                let s = &self.persisted.scenario;
+                let data = DockingData::compute(&s.parameters, &s.docking);
+                match (data, &self.results.docking) {
+                    (Ok(d), _) => self.results.docking = Some(Ok(d)),
+                    // Keep the last good run on screen; the error is shown above it.
+                    (Err(e), Some(Ok(_))) => self.notice(format!("The docking did not run: {e}")),
+                    (Err(e), _) => self.results.docking = Some(Err(e)),
+                }
+                self.docking_dirty = false;
+            }
             View::Sysid if self.results.sysid.is_none() => self.sysid(SysidCommand::Run),
             _ => {}
         }
@@ -457,6 +510,7 @@ impl StewartApp {
     /// and a frame whose commands changed anything is drawn again at once with the new results.
     pub fn ui_all(&mut self, ui: &mut egui::Ui) {
         self.recompute_if_needed();
+        self.advance_map(ui.ctx());
         self.advance_playback(ui.ctx());
         let mut commands: Vec<AppCommand> = crate::platform::dropped_texts(ui.ctx())
             .into_iter()
@@ -486,8 +540,18 @@ impl StewartApp {
         self.ready = self.results.count > 0;
     }
 
+    /// Computes map cells for part of this frame while a map is running.
+    fn advance_map(&mut self, ctx: &egui::Context) {
+        if let Some(m) = &mut self.results.docking_map
+            && !m.done
+        {
+            m.advance(MAP_FRAME_BUDGET_MS);
+            ctx.request_repaint();
+        }
+    }
+
     fn advance_playback(&mut self, ctx: &egui::Context) {
-        let t_end = self.persisted.scenario.simulation.t_end_s;
+        let t_end = self.timeline_end_s();
         let p = &mut self.playback;
         if p.playing && p.motion != StackMotion::Time {
             // Any mode or frequency is shown at 0.7 cycles per second, so 470 Hz is watchable.
@@ -504,6 +568,15 @@ impl StewartApp {
             ctx.request_repaint();
         }
         p.t_s = p.t_s.clamp(0.0, t_end);
+    }
+}
+
+/// The end of the shared timeline [s] (see [`StewartApp::timeline_end_s`]).
+pub fn timeline_end_s(p: &Persisted) -> f64 {
+    if p.view == View::Docking {
+        p.scenario.docking.t_end_s
+    } else {
+        p.scenario.simulation.t_end_s
     }
 }
 

@@ -6,7 +6,7 @@ use stewart_model::scenario::Scenario;
 use stewart_model::sysid::SysidSettings;
 use stewart_model::{ParamName, Parameters};
 
-use crate::state::{PlotToggles, View, WhatIf};
+use crate::state::{DockingMapSettings, PlotToggles, View, WhatIf};
 use crate::units::Units;
 
 /// What the stack animates.
@@ -89,6 +89,12 @@ pub enum AppCommand {
     SetSysidSettings(Box<SysidSettings>),
     /// An identification action.
     Sysid(SysidCommand),
+    /// The docking test's settings (validated when applied; a notice if they are not valid).
+    SetDocking(stewart_model::docking::DockingSettings),
+    /// The docking map's axes and quantity.
+    SetDockingMap(DockingMapSettings),
+    /// Start computing the docking map (spread over frames), or stop it.
+    RunDockingMap(bool),
     /// The animation and the time cursor.
     SetPlayback(Playback),
     /// Freeze the current scenario as baseline A.

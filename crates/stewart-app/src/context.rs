@@ -65,6 +65,11 @@ impl<'a> ViewCtx<'a> {
         self.persisted.units
     }
 
+    /// The end of the shared timeline [s] (the docking run's in the docking view).
+    pub fn timeline_end_s(&self) -> f64 {
+        crate::app::timeline_end_s(self.persisted)
+    }
+
     /// The frozen baseline A, if any.
     pub fn baseline(&self) -> Option<&'a Baseline> {
         self.results.baseline.as_ref()

@@ -24,11 +24,13 @@ pub enum View {
     Motor,
     /// System identification.
     Sysid,
+    /// The docking test and what the facility does to it.
+    Docking,
 }
 
 impl View {
     /// All views in menu order.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Time,
         Self::Modes,
         Self::Frf,
@@ -36,6 +38,7 @@ impl View {
         Self::Derive,
         Self::Motor,
         Self::Sysid,
+        Self::Docking,
     ];
 
     /// The `#view=` name.
@@ -48,6 +51,7 @@ impl View {
             Self::Derive => "derive",
             Self::Motor => "motor",
             Self::Sysid => "sysid",
+            Self::Docking => "docking",
         }
     }
 
@@ -61,6 +65,7 @@ impl View {
             Self::Derive => "Derivation",
             Self::Motor => "Motor",
             Self::Sysid => "System ID",
+            Self::Docking => "Docking",
         }
     }
 
@@ -109,6 +114,72 @@ impl Default for WhatIf {
     }
 }
 
+/// What the docking view's map shows in colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapQuantity {
+    /// Emulated minus ideal restitution.
+    #[default]
+    RestitutionError,
+    /// The emulated restitution.
+    Restitution,
+    /// Emulated over ideal peak contact force.
+    PeakForceRatio,
+}
+
+impl MapQuantity {
+    /// All, in menu order.
+    pub const ALL: [Self; 3] = [
+        Self::RestitutionError,
+        Self::Restitution,
+        Self::PeakForceRatio,
+    ];
+
+    /// The menu label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::RestitutionError => "restitution error (emulated - ideal)",
+            Self::Restitution => "emulated restitution",
+            Self::PeakForceRatio => "peak force ratio (emulated / ideal)",
+        }
+    }
+}
+
+/// The docking view's map settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DockingMapSettings {
+    /// The x axis.
+    pub x: stewart_model::docking::MapAxis,
+    /// The y axis.
+    pub y: stewart_model::docking::MapAxis,
+    /// What the colours show.
+    pub quantity: MapQuantity,
+}
+
+impl Default for DockingMapSettings {
+    fn default() -> Self {
+        use stewart_model::docking::{MapAxis, MapVariable};
+        Self {
+            x: MapAxis {
+                variable: MapVariable::Delay,
+                lo: 0.0,
+                hi: 0.03,
+                points: 41,
+                log: false,
+            },
+            y: MapAxis {
+                variable: MapVariable::ContactStiffness,
+                lo: 1e4,
+                hi: 1e6,
+                points: 31,
+                log: true,
+            },
+            quantity: MapQuantity::RestitutionError,
+        }
+    }
+}
+
 /// Everything saved in the browser's storage on every change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -127,6 +198,8 @@ pub struct Persisted {
     pub frf_db: bool,
     /// The system identification settings (chirp test, estimate, fit).
     pub sysid: stewart_model::sysid::SysidSettings,
+    /// The docking view's map settings.
+    pub docking_map: DockingMapSettings,
 }
 
 impl Default for Persisted {
@@ -139,6 +212,7 @@ impl Default for Persisted {
             whatif: WhatIf::default(),
             frf_db: false,
             sysid: stewart_model::sysid::SysidSettings::default(),
+            docking_map: DockingMapSettings::default(),
         }
     }
 }

@@ -126,6 +126,56 @@ impl WebHandle {
         serde_json::to_string(&report).ok()
     }
 
+    /// Sets one docking setting by its `stewart dock --set` name, like the view's slider; null,
+    /// or the error message (the settings are then unchanged).
+    pub fn set_docking(&self, name: &str, value: f64) -> Option<String> {
+        let Some(mut app) = self.runner.app_mut::<StewartApp>() else {
+            return Some("the app is not running".to_owned());
+        };
+        let mut d = app.scenario().docking;
+        let result = match d.set(name, value) {
+            Ok(true) => d.validate().map_err(|e| e.to_string()),
+            Ok(false) => Err(format!("unknown docking setting '{name}'")),
+            Err(e) => Err(e.to_string()),
+        };
+        if result.is_ok() {
+            app.run_commands([AppCommand::SetDocking(d)]);
+        }
+        drop(app);
+        self.request_repaint();
+        result.err()
+    }
+
+    /// The docking view's run as `stewart dock --json` prints it; null until the view has run.
+    pub fn docking_summary(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let Some(Ok(d)) = &app.results.docking else {
+            return None;
+        };
+        let mut value = serde_json::to_value(d.run.report()).ok()?;
+        value["compute_ms"] = serde_json::json!(d.compute_ms);
+        Some(value.to_string())
+    }
+
+    /// Starts the docking map with the view's axes (it fills in over frames, as the button does).
+    pub fn docking_map_run(&self) {
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
+            app.run_commands([AppCommand::RunDockingMap(true)]);
+        }
+        self.request_repaint();
+    }
+
+    /// The docking map once complete, as `stewart dock --map ... --json` prints it, with its
+    /// wall time `compute_ms`; null while it runs.
+    pub fn docking_map_summary(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let m = app.results.docking_map.as_ref().filter(|m| m.done)?;
+        let mut value = serde_json::to_value(m.map()).ok()?;
+        value["compute_ms"] = serde_json::json!(m.compute_ms);
+        value["error"] = serde_json::json!(m.error);
+        Some(value.to_string())
+    }
+
     /// The notices shown to the user, newline separated.
     pub fn notices(&self) -> String {
         self.runner

@@ -362,6 +362,26 @@ pub fn browser_tests() -> Result<(), String> {
             .args(["modal", "--json", "--set", "k4=12345", "--set", "m3=9.5"]),
     )
     .ok_or("stewart modal failed")?;
+    let dock_sets = ["--set", "delay_s=0.012", "--set", "vehicle_mass_kg=1500"];
+    let dock = output(
+        Command::new(root().join("target/release/stewart"))
+            .args(["dock", "--json"])
+            .args(dock_sets),
+    )
+    .ok_or("stewart dock failed")?;
+    let dock_map = output(
+        Command::new(root().join("target/release/stewart"))
+            .args([
+                "dock",
+                "--json",
+                "--map",
+                "delay_s=0:0.03:41",
+                "--map",
+                "contact_stiffness_n_per_m=1e4:1e6:31:log",
+            ])
+            .args(dock_sets),
+    )
+    .ok_or("stewart dock --map failed")?;
     let out_dir = root().join("target/e2e");
     let _ = std::fs::create_dir_all(&out_dir);
     let browser = run(
@@ -372,6 +392,8 @@ pub fn browser_tests() -> Result<(), String> {
             .env("APP_URL", format!("http://127.0.0.1:{port}/"))
             .env("CLI_LINK", link.trim())
             .env("CLI_MODAL", modal.trim())
+            .env("CLI_DOCK", dock.trim())
+            .env("CLI_DOCK_MAP", dock_map.trim())
             .env("OUT_DIR", &out_dir)
             .env("CHROMIUM", "/usr/bin/chromium"),
     );

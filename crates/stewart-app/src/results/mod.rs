@@ -3,6 +3,7 @@
 //! Recomputed once per edit (by the app, after it has applied the frame's commands); views borrow it.
 
 pub mod analysis;
+pub mod docking;
 pub mod motor;
 pub mod sysid;
 pub mod time_plot;
@@ -94,6 +95,10 @@ pub struct Results {
     pub motor: Option<Result<MotorData, String>>,
     /// The identification view's last run (on demand, never in the recompute).
     pub sysid: Option<Result<SysidRun, String>>,
+    /// The docking view's runs, computed while that view is open (after every edit).
+    pub docking: Option<Result<docking::DockingData, String>>,
+    /// The docking map, computed on demand a few cells per frame.
+    pub docking_map: Option<docking::MapState>,
 }
 
 impl Results {

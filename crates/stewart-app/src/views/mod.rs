@@ -3,6 +3,7 @@
 //! sends `AppCommand`s for every change; none of them knows the app. `Views` lays them out.
 
 pub mod derive;
+pub mod docking;
 pub mod frf;
 pub mod modes;
 pub mod motor;
@@ -47,6 +48,8 @@ pub struct Views {
     pub motor: motor::MotorView,
     /// System identification.
     pub sysid: sysid::SysidView,
+    /// The docking test.
+    pub docking: docking::DockingView,
 }
 
 impl Views {
@@ -73,6 +76,7 @@ impl Views {
                 View::Derive => self.derive.ui(ctx, ui),
                 View::Motor => self.motor.ui(ctx, ui),
                 View::Sysid => self.sysid.ui(ctx, ui),
+                View::Docking => self.docking.ui(ctx, ui),
             }
         });
     }

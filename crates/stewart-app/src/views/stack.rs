@@ -19,6 +19,65 @@ fn state_at(ctx: &ViewCtx<'_>, t: f64) -> Option<([f64; 3], f64)> {
     Some(([s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]], s.fa_n[k]))
 }
 
+/// What the stack shows of the docking run at time t (nearest output sample).
+struct DockingFrame {
+    x: [f64; 3],
+    fa: f64,
+    vehicle_m: f64,
+    contact_n: f64,
+    latched: bool,
+    gap_m: f64,
+    contact_mass: usize,
+}
+
+fn docking_at(ctx: &ViewCtx<'_>, t: f64) -> Option<DockingFrame> {
+    let Some(Ok(d)) = &ctx.results.docking else {
+        return None;
+    };
+    let s = d.run.series.as_ref()?;
+    if s.is_empty() {
+        return None;
+    }
+    let k = s.t_s.partition_point(|&ts| ts < t).min(s.len() - 1);
+    let latch_t = d
+        .run
+        .emulated
+        .events
+        .iter()
+        .find(|e| e.kind == stewart_model::docking::EventKind::Latch)
+        .map(|e| e.t_s);
+    Some(DockingFrame {
+        x: [s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]],
+        fa: s.actuator_force_n[k],
+        vehicle_m: s.vehicle_position_m[k],
+        contact_n: s.contact_force_n[k],
+        latched: latch_t.is_some_and(|tl| t >= tl),
+        gap_m: d.settings.gap_m,
+        contact_mass: usize::from(d.settings.contact_mass.clamp(1, 3)) - 1,
+    })
+}
+
+/// The largest displacement the stack shows: the time response's, or the docking run's
+/// (masses, vehicle and gap).
+fn largest_displacement(ctx: &ViewCtx<'_>) -> f64 {
+    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+    if ctx.persisted.view == crate::state::View::Docking {
+        if let Some(Ok(d)) = &ctx.results.docking
+            && let Some(s) = &d.run.series
+        {
+            let x = s.x_m.iter().map(|v| peak(v)).fold(0.0, f64::max);
+            return x.max(peak(&s.vehicle_position_m)).max(d.settings.gap_m);
+        }
+        return 0.0;
+    }
+    ctx.results
+        .series
+        .x_m
+        .iter()
+        .map(|v| peak(v))
+        .fold(0.0, f64::max)
+}
+
 /// For a mode or frequency animation: a caption and the displacements (unit amplitude) now.
 fn shape_motion(ctx: &ViewCtx<'_>) -> Option<(String, [f64; 3])> {
     let a = ctx.results.analysis.as_ref()?;
@@ -70,7 +129,7 @@ impl StackView {
     /// Draws the stack panel.
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         ui.heading("The stack");
-        let t_end = ctx.scenario().simulation.t_end_s;
+        let t_end = ctx.timeline_end_s();
         let before = *ctx.playback;
         let mut pb = before;
         ui.horizontal(|ui| {
@@ -101,13 +160,7 @@ impl StackView {
         {
             pb.t_s = t_s;
         }
-        let max_disp = ctx
-            .results
-            .series
-            .x_m
-            .iter()
-            .flat_map(|v| v.iter())
-            .fold(0.0_f64, |a, b| a.max(b.abs()));
+        let max_disp = largest_displacement(ctx);
         let height = ui.available_height().max(200.0);
         // Auto exaggeration: the largest displacement moves 8 % of the panel height.
         let px_per_m_auto = round_125(0.08 * f64::from(height) / max_disp.max(1e-12));
@@ -140,7 +193,42 @@ impl StackView {
             "displacements shown ×{:.0}",
             exaggeration_px_per_m / 3780.0
         ));
-        if let Some((label, x)) = shape_motion(ctx) {
+        let docking = ctx.persisted.view == crate::state::View::Docking;
+        if docking {
+            let (response, painter) =
+                ui.allocate_painter(ui.available_size(), egui::Sense::hover());
+            match docking_at(ctx, ctx.playback.t_s) {
+                Some(f) => {
+                    let max_fa = match &ctx.results.docking {
+                        Some(Ok(d)) => d.run.series.as_ref().map_or(0.0, |s| {
+                            s.actuator_force_n
+                                .iter()
+                                .fold(0.0_f64, |a, b| a.max(b.abs()))
+                        }),
+                        _ => 0.0,
+                    };
+                    let blocks = draw_stack(
+                        &painter,
+                        response.rect,
+                        f.x,
+                        f.fa,
+                        max_fa,
+                        exaggeration_px_per_m,
+                        Some(ctx.units()),
+                    );
+                    draw_docking(&painter, response.rect, &blocks, &f, exaggeration_px_per_m);
+                }
+                None => {
+                    painter.text(
+                        response.rect.center(),
+                        egui::Align2::CENTER_CENTER,
+                        "no docking run",
+                        egui::FontId::default(),
+                        Color32::GRAY,
+                    );
+                }
+            }
+        } else if let Some((label, x)) = shape_motion(ctx) {
             ui.horizontal_wrapped(|ui| {
                 ui.label(label);
                 if ui.small_button("back to the time response").clicked() {
@@ -200,7 +288,7 @@ fn draw_stack(
     max_fa: f64,
     px_per_m: f64,
     units: Option<crate::units::Units>,
-) {
+) -> [Rect; 3] {
     let ink = Color32::from_gray(200);
     let stroke = Stroke::new(1.5, ink);
     let cx = rect.center().x;
@@ -272,11 +360,14 @@ fn draw_stack(
     ];
     let widths = [w, w * 0.8, w * 0.55];
     let dq = Quantity::Displacement;
-    for i in 0..3 {
-        let r = Rect::from_min_max(
+    let blocks = [0, 1, 2].map(|i| {
+        Rect::from_min_max(
             pos2(cx - widths[i] * 0.5, top[i]),
             pos2(cx + widths[i] * 0.5, bottom[i]),
-        );
+        )
+    });
+    for i in 0..3 {
+        let r = blocks[i];
         painter.rect_filled(r, 3.0, colors[i]);
         painter.text(
             r.center(),
@@ -326,6 +417,101 @@ fn draw_stack(
             color,
         );
     }
+    blocks
+}
+
+/// The docking halves beside the stack: the active half on an arm from the contact mass, the
+/// passive half fixed `gap` above the arm's start, and the simulated vehicle as a dashed box at
+/// its own position (the platform follows it). The passive half turns red while the contact
+/// pushes; a latch shows as a bar across.
+fn draw_docking(
+    painter: &egui::Painter,
+    rect: Rect,
+    blocks: &[Rect; 3],
+    f: &DockingFrame,
+    px_per_m: f64,
+) {
+    let ink = Color32::from_gray(200);
+    let block = blocks[f.contact_mass];
+    #[allow(clippy::cast_possible_truncation)]
+    let px = |m: f64| (m * px_per_m) as f32;
+    let rod_x = (rect.right() - 34.0).max(block.right() + 20.0);
+    let tip = pos2(rod_x, block.top() - 18.0);
+    // The arm from the contact mass to the probe.
+    painter.line_segment(
+        [
+            pos2(block.right(), block.center().y),
+            pos2(rod_x, block.center().y),
+        ],
+        Stroke::new(2.0, ink),
+    );
+    painter.line_segment([pos2(rod_x, block.center().y), tip], Stroke::new(2.0, ink));
+    painter.add(egui::Shape::convex_polygon(
+        vec![tip + vec2(-6.0, 6.0), tip, tip + vec2(6.0, 6.0)],
+        ink,
+        Stroke::NONE,
+    ));
+    // Where the tip was at t = 0 (the contact mass at rest), and the passive half a gap above.
+    let tip_rest_y = tip.y - px(f.x[f.contact_mass]);
+    let target_y = tip_rest_y - px(f.gap_m);
+    let touching = f.contact_n > 0.0 || f.latched;
+    let plate = if touching {
+        super::ERROR_COLOR
+    } else {
+        Color32::from_rgb(150, 150, 170)
+    };
+    hatch(
+        painter,
+        pos2(rod_x - 18.0, target_y),
+        pos2(rod_x + 18.0, target_y),
+        false,
+        Stroke::new(3.0, plate),
+    );
+    painter.text(
+        pos2(rod_x + 20.0, target_y - 10.0),
+        egui::Align2::RIGHT_BOTTOM,
+        "passive half",
+        egui::FontId::proportional(10.0),
+        ink,
+    );
+    if f.latched {
+        painter.rect_filled(
+            Rect::from_center_size(pos2(rod_x, target_y + 2.0), vec2(30.0, 4.0)),
+            1.0,
+            super::MARKER_COLOR,
+        );
+        painter.text(
+            pos2(rod_x - 22.0, target_y + 4.0),
+            egui::Align2::RIGHT_TOP,
+            "latched",
+            egui::FontId::proportional(11.0),
+            super::MARKER_COLOR,
+        );
+    } else if f.contact_n > 0.0 {
+        painter.text(
+            pos2(rod_x - 22.0, target_y + 4.0),
+            egui::Align2::RIGHT_TOP,
+            format!("contact {:.0} N", f.contact_n),
+            egui::FontId::proportional(11.0),
+            super::ERROR_COLOR,
+        );
+    }
+    // The simulated vehicle, drawn at its own position on the same scale.
+    let vy = tip_rest_y - px(f.vehicle_m);
+    let vr = Rect::from_center_size(pos2(rod_x - 24.0, vy), vec2(14.0, 10.0));
+    painter.rect_stroke(
+        vr,
+        1.0,
+        Stroke::new(1.0, super::MARKER_COLOR),
+        egui::StrokeKind::Middle,
+    );
+    painter.text(
+        vr.left_center() - vec2(4.0, 0.0),
+        egui::Align2::RIGHT_CENTER,
+        "vehicle",
+        egui::FontId::proportional(10.0),
+        super::MARKER_COLOR,
+    );
 }
 
 fn hatch(painter: &egui::Painter, a: Pos2, b: Pos2, below: bool, stroke: Stroke) {

@@ -1,0 +1,139 @@
+//! The docking view driven natively: its numbers are the engine's for the same scenario, the
+//! delay moves the emulated restitution the way delay theory says, the map fills in over frames
+//! and a click on a cell loads it, bad settings keep what there was; and a rendered snapshot.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use egui_kittest::Harness;
+use stewart_app::StewartApp;
+use stewart_app::command::AppCommand;
+use stewart_app::state::View;
+use stewart_model::Parameters;
+use stewart_model::docking::{DockingSettings, Facility, run_facility};
+
+fn harness() -> Harness<'static, StewartApp> {
+    common::view_harness(View::Docking, 1400.0, 1700.0)
+}
+
+fn shown(h: &Harness<'static, StewartApp>) -> stewart_app::results::docking::DockingData {
+    match &h.state().results.docking {
+        Some(Ok(d)) => d.clone(),
+        other => panic!("no docking results: {other:?}"),
+    }
+}
+
+#[test]
+fn the_view_shows_the_engines_runs_for_its_settings() {
+    let h = harness();
+    let d = shown(&h);
+    let p = Parameters::paper();
+    let s = DockingSettings::default();
+    assert_eq!(d.settings, s);
+    // Each facility's metrics equal a separate metrics-only run of the engine (events do not
+    // depend on the output step, so the series run and the metrics run agree exactly).
+    for (f, m) in &d.facilities {
+        let alone = run_facility(&p, &s, *f, None).unwrap().metrics;
+        assert_eq!(m.restitution, alone.restitution, "{f}");
+        assert_eq!(m.touches, alone.touches, "{f}");
+        assert!(
+            (m.peak_contact_force_n - alone.peak_contact_force_n).abs()
+                <= 1e-9 * alone.peak_contact_force_n
+        );
+    }
+    let series = d.run.series.as_ref().unwrap();
+    assert_eq!(series.len(), 2001);
+    assert_eq!(series.ideal_contact_force_n.len(), series.len());
+}
+
+#[test]
+fn a_longer_delay_raises_the_emulated_restitution_as_delay_theory_says() {
+    // The delay facility on an undamped contact sampled fast: restitution^2 ~ 1 + pi w T, the
+    // first-order term within a few per cent for w T <= 0.02 (docking.md).
+    let mut h = harness();
+    let base = DockingSettings {
+        facility: Facility::Delay,
+        contact_damping_n_s_per_m: 0.0,
+        control_rate_hz: 1e5,
+        t_end_s: 1.0,
+        ..DockingSettings::default()
+    };
+    let w = (base.contact_stiffness_n_per_m / base.vehicle_mass_kg).sqrt();
+    let mut last = 0.0;
+    for delay in [0.0005, 0.001, 0.002] {
+        let s = DockingSettings {
+            delay_s: delay,
+            ..base
+        };
+        h.state_mut().run_commands([AppCommand::SetDocking(s)]);
+        h.run_steps(2);
+        let e = shown(&h).run.emulated.restitution.unwrap();
+        // The zero-order hold adds half a control period to the delay.
+        let t = delay + 0.5 / base.control_rate_hz;
+        let first_order = (1.0 + std::f64::consts::PI * w * t).sqrt();
+        assert!(
+            (e - first_order).abs() < 0.05 * (first_order - 1.0),
+            "T = {delay}: {e} vs {first_order}"
+        );
+        assert!(e > last);
+        last = e;
+    }
+}
+
+#[test]
+fn bad_settings_keep_the_last_run_and_say_why() {
+    let mut h = harness();
+    let before = shown(&h);
+    let bad = DockingSettings {
+        delay_s: 5.0,
+        ..DockingSettings::default()
+    };
+    h.state_mut().run_commands([AppCommand::SetDocking(bad)]);
+    h.run_steps(2);
+    assert_eq!(h.state().scenario().docking, DockingSettings::default());
+    assert_eq!(shown(&h).settings, before.settings);
+    let notices = h.state().notices().join(" | ");
+    assert!(notices.contains("delay_s"), "{notices}");
+    let nan = DockingSettings {
+        vehicle_mass_kg: f64::NAN,
+        ..DockingSettings::default()
+    };
+    h.state_mut().run_commands([AppCommand::SetDocking(nan)]);
+    h.run_steps(2);
+    assert!(h.state().notices().join(" ").contains("vehicle_mass_kg"));
+}
+
+#[test]
+fn the_map_fills_over_frames_and_equals_single_runs() {
+    let mut h = harness();
+    let mut m = h.state().persisted().docking_map;
+    m.x.points = 6;
+    m.y.points = 4;
+    h.state_mut().run_commands([
+        AppCommand::SetDockingMap(m),
+        AppCommand::RunDockingMap(true),
+    ]);
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state().results.docking_map.as_ref().unwrap().done {
+            break;
+        }
+    }
+    let state = h.state().results.docking_map.as_ref().unwrap();
+    assert!(state.done && state.error.is_none());
+    let map = state.map().clone();
+    assert_eq!((map.x.len(), map.y.len()), (6, 4));
+    let p = Parameters::paper();
+    for (r, c) in [(0, 0), (3, 5), (2, 1)] {
+        let s = DockingSettings {
+            delay_s: map.x[c],
+            contact_stiffness_n_per_m: map.y[r],
+            ..DockingSettings::default()
+        };
+        let alone = run_facility(&p, &s, Facility::Platform, None)
+            .unwrap()
+            .metrics;
+        assert_eq!(map.restitution[r][c], alone.restitution, "cell {r},{c}");
+    }
+    h.snapshot("docking_view");
+}
