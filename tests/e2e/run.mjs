@@ -234,7 +234,9 @@ try {
   // 8a. The docking view: no console error; a longer delay changes the emulated restitution;
   // the app's figures equal the CLI's for the same scenario (wasm against native); bad input is
   // refused with the field named; the map runs in the browser and equals the CLI's map.
-  page = await context.newPage();
+  // A fresh context: the earlier steps left edited parameters in this one's local storage.
+  const dockContext = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  page = await dockContext.newPage();
   const dock = await open(page, APP_URL + "#view=docking");
   await page.waitForFunction(() => window.stewartApp.docking_summary() != null, null, { timeout: 120000, polling: 200 });
   const d0 = JSON.parse(await app(page, () => window.stewartApp.docking_summary()));
@@ -257,9 +259,9 @@ try {
     }
   }
   check("docking: the app's figures equal the CLI's (1e-9)", cliDock.ideal && diffs.length === 0, diffs.join("; ") || `restitution ${d1.emulated.restitution}`);
-  const bad = await app(page, () => window.stewartApp.set_docking("delay_s", 5));
+  const badDelay = await app(page, () => window.stewartApp.set_docking("delay_s", 5));
   const kept = JSON.parse(await app(page, () => window.stewartApp.scenario())).docking.delay_s;
-  check("docking: a bad delay is refused, naming the field, and the settings kept", bad != null && bad.includes("delay_s") && kept === 0.012, `${bad}; delay_s ${kept}`);
+  check("docking: a bad delay is refused, naming the field, and the settings kept", badDelay != null && badDelay.includes("delay_s") && kept === 0.012, `${badDelay}; delay_s ${kept}`);
   const mapStart = Date.now();
   await app(page, () => window.stewartApp.docking_map_run());
   await page.waitForFunction(() => window.stewartApp.docking_map_summary() != null, null, { timeout: 300000, polling: 50 });
@@ -281,6 +283,7 @@ try {
   check("docking: no console errors", dock.problems.length === 0, dock.problems.join(" | "));
   check("docking: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
   await page.close();
+  await dockContext.close();
 
   // 8. Every view's deep link, and what each draws: a picture of its own (more than a handful
   // of colours, and different from every other view's in a meaningful share of the canvas).

@@ -545,7 +545,10 @@ impl StewartApp {
         if let Some(m) = &mut self.results.docking_map
             && !m.done
         {
-            m.advance(MAP_FRAME_BUDGET_MS);
+            // At least 12 ms a frame, and as long as the last frame took (up to 100 ms), so that
+            // on a slow renderer the map still gets about half the wall time.
+            let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
+            m.advance(frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0));
             ctx.request_repaint();
         }
     }

@@ -9,7 +9,7 @@ use stewart_model::params::Parameters;
 /// Output samples of the docking time series (the step is `t_end_s / DOCKING_PLOT_SAMPLES`).
 pub const DOCKING_PLOT_SAMPLES: f64 = 2000.0;
 
-/// Wall time a frame may spend on map cells [ms].
+/// The least wall time a frame spends on map cells [ms] (more when frames are slow: see the app).
 pub const MAP_FRAME_BUDGET_MS: f64 = 12.0;
 
 /// What the docking view shows of one set of settings.

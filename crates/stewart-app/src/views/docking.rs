@@ -111,6 +111,9 @@ impl DockingView {
     }
 
     fn contents(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        // Plots and the map take the view's width, whatever a wide row above would ask for.
+        let width = ui.available_width();
+        ui.set_max_width(width);
         ui.heading("Docking test: what the facility does to the contact");
         ui.label(
             "A vehicle closes on a unilateral spring-damper contact. The ideal docking is the vehicle \
@@ -326,18 +329,18 @@ fn results_table(ui: &mut egui::Ui, d: &DockingData) {
             for h in [
                 "facility",
                 "restitution",
-                "peak force [N]",
+                "peak [N]",
                 "duration [s]",
-                "energy after/before",
+                "energy out/in",
                 "touches",
-                "first contact [s]",
+                "first touch [s]",
             ] {
                 ui.strong(h);
             }
             ui.end_row();
             for (f, m) in &d.facilities {
                 let name = if *f == d.settings.facility {
-                    format!("{f} (shown)")
+                    format!("{f} *")
                 } else {
                     f.to_string()
                 };
@@ -368,8 +371,9 @@ fn results_table(ui: &mut egui::Ui, d: &DockingData) {
             }
         });
     ui.weak(
-        "restitution: the vehicle's separation over its closing velocity (above the ideal's: the \
-         facility created energy); in brackets, emulated minus ideal.",
+        "* the facility shown. Restitution: the vehicle's separation over its closing velocity \
+         (above the ideal's: the facility created energy); in brackets, emulated minus ideal. \
+         Energy out/in: the vehicle's energy after the impact over before.",
     );
 }
 

@@ -435,7 +435,7 @@ fn draw_docking(
     let block = blocks[f.contact_mass];
     #[allow(clippy::cast_possible_truncation)]
     let px = |m: f64| (m * px_per_m) as f32;
-    let rod_x = (rect.right() - 34.0).max(block.right() + 20.0);
+    let rod_x = (rect.right() - 56.0).max(block.right() + 20.0);
     let tip = pos2(rod_x, block.top() - 18.0);
     // The arm from the contact mass to the probe.
     painter.line_segment(
@@ -462,14 +462,14 @@ fn draw_docking(
     };
     hatch(
         painter,
-        pos2(rod_x - 18.0, target_y),
-        pos2(rod_x + 18.0, target_y),
+        pos2(rod_x - 14.0, target_y),
+        pos2(rod_x + 14.0, target_y),
         false,
         Stroke::new(3.0, plate),
     );
     painter.text(
-        pos2(rod_x + 20.0, target_y - 10.0),
-        egui::Align2::RIGHT_BOTTOM,
+        pos2(rod_x, target_y - 12.0),
+        egui::Align2::CENTER_BOTTOM,
         "passive half",
         egui::FontId::proportional(10.0),
         ink,
@@ -498,7 +498,7 @@ fn draw_docking(
     }
     // The simulated vehicle, drawn at its own position on the same scale.
     let vy = tip_rest_y - px(f.vehicle_m);
-    let vr = Rect::from_center_size(pos2(rod_x - 24.0, vy), vec2(14.0, 10.0));
+    let vr = Rect::from_center_size(pos2(rod_x + 30.0, vy), vec2(14.0, 10.0));
     painter.rect_stroke(
         vr,
         1.0,
@@ -506,8 +506,8 @@ fn draw_docking(
         egui::StrokeKind::Middle,
     );
     painter.text(
-        vr.left_center() - vec2(4.0, 0.0),
-        egui::Align2::RIGHT_CENTER,
+        vr.center_bottom() + vec2(0.0, 3.0),
+        egui::Align2::CENTER_TOP,
         "vehicle",
         egui::FontId::proportional(10.0),
         super::MARKER_COLOR,
