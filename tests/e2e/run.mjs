@@ -243,7 +243,7 @@ try {
   await page.waitForTimeout(500);
   await page.screenshot({ path: join(OUT_DIR, "docking.png") });
   const setErr = await app(page, () => window.stewartApp.set_docking("delay_s", 0.012))
-    || await app(page, () => window.stewartApp.set_docking("vehicle_mass_kg", 1500));
+    || await app(page, () => window.stewartApp.set_docking("closing_velocity_m_s", 0.08));
   await page.waitForTimeout(300);
   const d1 = JSON.parse(await app(page, () => window.stewartApp.docking_summary()));
   metrics.docking_compute_ms = d1.compute_ms;
