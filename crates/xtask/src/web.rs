@@ -362,7 +362,12 @@ pub fn browser_tests() -> Result<(), String> {
             .args(["modal", "--json", "--set", "k4=12345", "--set", "m3=9.5"]),
     )
     .ok_or("stewart modal failed")?;
-    let dock_sets = ["--set", "delay_s=0.012", "--set", "vehicle_mass_kg=1500"];
+    let dock_sets = [
+        "--set",
+        "delay_s=0.012",
+        "--set",
+        "closing_velocity_m_s=0.08",
+    ];
     let dock = output(
         Command::new(root().join("target/release/stewart"))
             .args(["dock", "--json"])
