@@ -77,6 +77,7 @@ impl StewartApp {
 
     /// Builds the app from eframe's creation context: stored state, then the URL fragment.
     pub fn from_creation(cc: &eframe::CreationContext<'_>, fragment: Option<String>) -> Self {
+        cc.egui_ctx.set_fonts(crate::fonts::definitions());
         let mut notices = Vec::new();
         let mut persisted = Persisted::default();
         if let Some(storage) = cc.storage

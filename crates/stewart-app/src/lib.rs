@@ -7,6 +7,7 @@
 pub mod app;
 pub mod command;
 pub mod context;
+pub mod fonts;
 pub mod platform;
 pub mod plot_axes;
 pub mod results;
