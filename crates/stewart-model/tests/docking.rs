@@ -329,9 +329,13 @@ fn platform_with_compensation_converges_to_the_ideal() {
 fn events_do_not_depend_on_the_output_step() {
     let p = Parameters::paper();
     for facility in Facility::ALL {
+        // The touch lands between control samples: at a sample instant (2 mm at 0.05 m/s is
+        // exactly 40 periods) the sampled Kelvin-Voigt force is 0 or c v depending on the last
+        // bit of the touch time, and two correct runs may differ in it.
         let s = DockingSettings {
             facility,
             delay_s: 0.0037,
+            gap_m: 0.00213,
             sensor_compensation: true,
             t_end_s: 1.0,
             ..DockingSettings::default()
@@ -352,10 +356,69 @@ fn events_do_not_depend_on_the_output_step() {
         assert_eq!(series.len(), 1 + (1.0f64 / 7.3e-4).floor() as usize + 1);
         assert!((series.t_s[100] - 100.0 * 7.3e-4).abs() < 1e-15);
         assert_eq!(*series.t_s.last().unwrap(), 1.0);
-        // The metrics-only run gives the same events.
+        // The metrics-only run gives the same events, to rounding: it takes an open period of
+        // two pieces in one product (Phi_1 Phi_0), so its last bits differ.
         let d = run_facility(&p, &s, facility, None).unwrap();
-        assert_eq!(a.metrics.events, d.metrics.events, "{facility}");
-        assert_eq!(a.metrics.restitution, d.metrics.restitution, "{facility}");
+        assert_eq!(a.metrics.events.len(), d.metrics.events.len(), "{facility}");
+        for (x, y) in a.metrics.events.iter().zip(&d.metrics.events) {
+            assert_eq!(x.kind, y.kind, "{facility}");
+            assert!((x.t_s - y.t_s).abs() < 1e-11, "{facility}: {x:?} vs {y:?}");
+        }
+        let (ea, ed) = (
+            a.metrics.restitution.unwrap(),
+            d.metrics.restitution.unwrap(),
+        );
+        assert!((ea - ed).abs() < 1e-10, "{facility}: {ea} vs {ed}");
+        let (fa, fd) = (
+            a.metrics.peak_contact_force_n,
+            d.metrics.peak_contact_force_n,
+        );
+        assert!((fa - fd).abs() < 1e-10 * fa, "{facility}: {fa} vs {fd}");
+    }
+}
+
+/// The metrics-only run takes an open period of two pieces in one product; with the
+/// uncompensated sensor the vehicle force changes between the pieces even while the contact is
+/// open (the coil spring's reading), so the product's held-force correction matters. Its events,
+/// restitution and peak equal the recorded run's (which steps piece by piece) to rounding.
+#[test]
+fn whole_open_periods_equal_piece_by_piece_stepping() {
+    let p = Parameters::paper();
+    for (facility, delay) in [
+        (Facility::Platform, 0.0037),
+        (Facility::Platform, 0.0121),
+        (Facility::Delay, 0.0064),
+    ] {
+        let s = DockingSettings {
+            facility,
+            delay_s: delay,
+            gap_m: 0.00213,
+            ..DockingSettings::default()
+        };
+        let a = run_facility(&p, &s, facility, Some(1e-3)).unwrap().metrics;
+        let d = run_facility(&p, &s, facility, None).unwrap().metrics;
+        assert!(a.touches >= 1, "{facility} {delay}");
+        assert_eq!(
+            a.events.len(),
+            d.events.len(),
+            "{facility} {delay}: {a:?} vs {d:?}"
+        );
+        for (x, y) in a.events.iter().zip(&d.events) {
+            assert_eq!(x.kind, y.kind);
+            assert!(
+                (x.t_s - y.t_s).abs() < 1e-10,
+                "{facility} {delay}: {x:?} vs {y:?}"
+            );
+        }
+        match (a.restitution, d.restitution) {
+            (Some(x), Some(y)) => assert!((x - y).abs() < 1e-9, "{facility} {delay}: {x} vs {y}"),
+            (x, y) => assert_eq!(x, y),
+        }
+        let (fa, fd) = (a.peak_contact_force_n, d.peak_contact_force_n);
+        assert!(
+            (fa - fd).abs() < 1e-9 * fa,
+            "{facility} {delay}: {fa} vs {fd}"
+        );
     }
 }
 

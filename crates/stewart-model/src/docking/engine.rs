@@ -191,6 +191,9 @@ pub(crate) struct Core<const N: usize> {
     /// The standard step lengths (a control period split at the delay's fraction, sub-divided).
     lengths: [f64; 2],
     phi: [[Option<Mat<N>>; 2]; 3],
+    /// The open contact's whole period `Phi_1 Phi_0` and `Phi_1`'s column of the held vehicle
+    /// force (see [`Core::open_period`]).
+    open_period: Option<(Mat<N>, Vect<N>)>,
     /// Penetration `d` as a row.
     d_row: Vect<N>,
     /// `k d + c d'` as a row.
@@ -249,6 +252,7 @@ impl<const N: usize> Core<N> {
             expm,
             lengths,
             phi: [[None; 2]; 3],
+            open_period: None,
             d_row,
             f_row,
             latch_row,
@@ -606,6 +610,44 @@ impl<const N: usize> Core<N> {
             fa,
             vehicle_force: z[l.u],
         }
+    }
+
+    /// One whole control period of the open contact in one product, when the delay's fraction
+    /// splits the period in two pieces of one step each: the vehicle force `ua` is held over
+    /// piece 0 and `ub` over piece 1, so the state at the period's end is
+    /// `Phi_1 Phi_0 z0 + Phi_1 e_u (ub - ua)`, one matrix-vector product in place of two.
+    /// Taken only when the contact stays open at the period's end (the close function is checked
+    /// at both ends, as a step checks its own); otherwise nothing changes and `Ok(false)` asks
+    /// the caller for the two pieces with their event search.
+    pub fn open_period(&mut self, ua: f64, ub: f64, t_stop: f64) -> Result<bool, ModelError> {
+        if self.mode != ContactMode::Open {
+            return Ok(false);
+        }
+        if self.open_period.is_none() {
+            self.standard(ContactMode::Open, 0)?;
+            self.standard(ContactMode::Open, 1)?;
+            let open = ContactMode::Open.index();
+            if let (Some(p0), Some(p1)) = (&self.phi[open][0], &self.phi[open][1]) {
+                self.open_period = Some((p1 * p0, p1.column(self.layout.u).into_owned()));
+            }
+        }
+        let Some((m, col)) = &self.open_period else {
+            return Ok(false);
+        };
+        let mut z0 = self.z;
+        z0[self.layout.u] = ua;
+        let mut z1 = m * z0 + col * (ub - ua);
+        z1[self.layout.u] = ub;
+        let g0 = self.event_value(EventFn::Close, ContactMode::Open, &z0);
+        let g1 = self.event_value(EventFn::Close, ContactMode::Open, &z1);
+        if g0 > 0.0 || g1 > 0.0 {
+            return Ok(false);
+        }
+        self.touched_in_step = false;
+        self.released_in_step = false;
+        self.z = z1;
+        self.t = t_stop;
+        Ok(true)
     }
 
     /// Advances by one standard step (`piece` 0 or 1 of `lengths`) from time `t_start` to
