@@ -377,22 +377,27 @@ fn events_do_not_depend_on_the_output_step() {
     }
 }
 
-/// The metrics-only run takes an open period of two pieces in one product; with the
-/// uncompensated sensor the vehicle force changes between the pieces even while the contact is
-/// open (the coil spring's reading), so the product's held-force correction matters. Its events,
-/// restitution and peak equal the recorded run's (which steps piece by piece) to rounding.
+/// The metrics-only run takes a period of two pieces where nothing happens in one product (open,
+/// closed or latched; with and without the latch); with the uncompensated sensor the vehicle
+/// force changes between the pieces even while the contact is open (the coil spring's reading),
+/// so the product's held-force correction matters. Its events, restitution and peak equal the
+/// recorded run's (which steps piece by piece) to rounding.
 #[test]
-fn whole_open_periods_equal_piece_by_piece_stepping() {
+fn whole_periods_equal_piece_by_piece_stepping() {
     let p = Parameters::paper();
-    for (facility, delay) in [
-        (Facility::Platform, 0.0037),
-        (Facility::Platform, 0.0121),
-        (Facility::Delay, 0.0064),
-    ] {
+    let cases = [
+        (Facility::Platform, 0.0037, 0.0),
+        (Facility::Platform, 0.0121, 0.0),
+        (Facility::Delay, 0.0064, 0.0),
+        (Facility::Platform, 0.0037, 0.003),
+        (Facility::Delay, 0.0064, 0.003),
+    ];
+    for (facility, delay, stroke) in cases {
         let s = DockingSettings {
             facility,
             delay_s: delay,
             gap_m: 0.00213,
+            capture_stroke_m: stroke,
             ..DockingSettings::default()
         };
         let a = run_facility(&p, &s, facility, Some(1e-3)).unwrap().metrics;

@@ -191,9 +191,9 @@ pub(crate) struct Core<const N: usize> {
     /// The standard step lengths (a control period split at the delay's fraction, sub-divided).
     lengths: [f64; 2],
     phi: [[Option<Mat<N>>; 2]; 3],
-    /// The open contact's whole period `Phi_1 Phi_0` and `Phi_1`'s column of the held vehicle
-    /// force (see [`Core::open_period`]).
-    open_period: Option<(Mat<N>, Vect<N>)>,
+    /// Per mode, the whole period `Phi_1 Phi_0` and `Phi_1`'s column of the held vehicle force
+    /// (see [`Core::whole_period`]).
+    whole: [Option<(Mat<N>, Vect<N>)>; 3],
     /// Penetration `d` as a row.
     d_row: Vect<N>,
     /// `k d + c d'` as a row.
@@ -252,7 +252,7 @@ impl<const N: usize> Core<N> {
             expm,
             lengths,
             phi: [[None; 2]; 3],
-            open_period: None,
+            whole: [None, None, None],
             d_row,
             f_row,
             latch_row,
@@ -612,42 +612,79 @@ impl<const N: usize> Core<N> {
         }
     }
 
-    /// One whole control period of the open contact in one product, when the delay's fraction
-    /// splits the period in two pieces of one step each: the vehicle force `ua` is held over
-    /// piece 0 and `ub` over piece 1, so the state at the period's end is
-    /// `Phi_1 Phi_0 z0 + Phi_1 e_u (ub - ua)`, one matrix-vector product in place of two.
-    /// Taken only when the contact stays open at the period's end (the close function is checked
-    /// at both ends, as a step checks its own); otherwise nothing changes and `Ok(false)` asks
-    /// the caller for the two pieces with their event search.
-    pub fn open_period(&mut self, ua: f64, ub: f64, t_stop: f64) -> Result<bool, ModelError> {
-        if self.mode != ContactMode::Open {
-            return Ok(false);
-        }
-        if self.open_period.is_none() {
-            self.standard(ContactMode::Open, 0)?;
-            self.standard(ContactMode::Open, 1)?;
-            let open = ContactMode::Open.index();
-            if let (Some(p0), Some(p1)) = (&self.phi[open][0], &self.phi[open][1]) {
-                self.open_period = Some((p1 * p0, p1.column(self.layout.u).into_owned()));
+    /// One whole control period in one product, when the delay's fraction splits the period in
+    /// two pieces of one step each: the vehicle force `ua` is held over piece 0 and `ub` over
+    /// piece 1, so the state at the period's end is `Phi_1 Phi_0 z0 + Phi_1 e_u (ub - ua)`, one
+    /// matrix-vector product in place of two. Taken only when nothing can happen in the period:
+    /// no event function changes sign between its ends (as a step checks its own) and, with the
+    /// contact closed, no interior force maximum could beat the peak so far (the bound a step
+    /// uses, over the whole period); otherwise nothing changes and `Ok(false)` asks the caller
+    /// for the two pieces with their searches.
+    pub fn whole_period(&mut self, ua: f64, ub: f64, t_stop: f64) -> Result<bool, ModelError> {
+        let mode = self.mode;
+        let i = mode.index();
+        if self.whole[i].is_none() {
+            self.standard(mode, 0)?;
+            self.standard(mode, 1)?;
+            if let (Some(p0), Some(p1)) = (&self.phi[i][0], &self.phi[i][1]) {
+                self.whole[i] = Some((p1 * p0, p1.column(self.layout.u).into_owned()));
             }
         }
-        let Some((m, col)) = &self.open_period else {
+        let Some((m, col)) = &self.whole[i] else {
             return Ok(false);
         };
         let mut z0 = self.z;
         z0[self.layout.u] = ua;
         let mut z1 = m * z0 + col * (ub - ua);
         z1[self.layout.u] = ub;
-        let g0 = self.event_value(EventFn::Close, ContactMode::Open, &z0);
-        let g1 = self.event_value(EventFn::Close, ContactMode::Open, &z1);
-        if g0 > 0.0 || g1 > 0.0 {
-            return Ok(false);
+        match mode {
+            ContactMode::Open => {
+                let g0 = self.event_value(EventFn::Close, mode, &z0);
+                let g1 = self.event_value(EventFn::Close, mode, &z1);
+                if g0 > 0.0 || g1 > 0.0 {
+                    return Ok(false);
+                }
+            }
+            ContactMode::Closed | ContactMode::Latched => {
+                let (fns, count) = self.possible_events(mode);
+                for &f in fns.iter().take(count) {
+                    if self.event_value(f, mode, &z0) > 0.0 || self.event_value(f, mode, &z1) > 0.0
+                    {
+                        return Ok(false);
+                    }
+                }
+                if mode == ContactMode::Closed && self.f_row.dot(&z0) < 0.0 {
+                    return Ok(false);
+                }
+                if self.extremum_candidate(&z0, &z1, t_stop - self.t) {
+                    return Ok(false);
+                }
+            }
         }
         self.touched_in_step = false;
         self.released_in_step = false;
         self.z = z1;
+        self.note_force(&z1);
         self.t = t_stop;
         Ok(true)
+    }
+
+    /// Whether the segment z0 .. z1 (length h) may hold an interior force extremum that beats
+    /// the peak so far (what [`Self::check_extremum`] would search for).
+    fn extremum_candidate(&self, z0: &Vect<N>, z1: &Vect<N>, h: f64) -> bool {
+        if self.mode == ContactMode::Open || h <= 0.0 {
+            return false;
+        }
+        let r = &self.f_rate_row[self.mode.index()];
+        let (r0, r1) = (r.dot(z0), r.dot(z1));
+        let max = -r0 <= 0.0 && -r1 > 0.0;
+        let min = self.mode == ContactMode::Latched && r0 <= 0.0 && r1 > 0.0;
+        if !(max || min) {
+            return false;
+        }
+        let f0 = self.f_row.dot(z0).abs();
+        let f1 = self.f_row.dot(z1).abs();
+        f0.max(f1) + (r0.abs() + r1.abs()) * h >= self.tally.peak_force
     }
 
     /// Advances by one standard step (`piece` 0 or 1 of `lengths`) from time `t_start` to

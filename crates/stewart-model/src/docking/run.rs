@@ -571,14 +571,14 @@ fn run_sampled<const N: usize>(
         } else {
             [(0, k.checked_sub(n)), (1, None)]
         };
-        // Without outputs, an open period of two one-step pieces goes in one product (the
-        // pending release velocity is read at a piece's start, so not while one is pending).
+        // Without outputs, a period of two one-step pieces where nothing happens goes in one
+        // product (the pending release velocity is read at a piece's start: not while pending).
         let whole = rec.is_none()
             && plan.frac > 0.0
             && plan.counts == [1, 1]
             && out.pending.is_none()
             && k + 1 < plan.periods
-            && core.open_period(
+            && core.whole_period(
                 line.get(pieces[0].1),
                 line.get(pieces[1].1),
                 (k + 1) as f64 * plan.period,
