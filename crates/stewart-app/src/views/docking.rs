@@ -615,10 +615,7 @@ fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             ),
         );
     }
-    let axes = (
-        axis_of(map, true, &state.settings),
-        axis_of(map, false, &state.settings),
-    );
+    let axes = (axis_of(&map.x), axis_of(&map.y));
     if let Some(cell) = heat_map(ui, map, &axes, next.quantity, &here) {
         let mut s = here;
         let (Ok(xv), Ok(yv)) = (
@@ -641,8 +638,8 @@ struct AxisView {
     log: bool,
 }
 
-fn axis_of(map: &DockingMap, x: bool, _settings: &DockingSettings) -> AxisView {
-    let values = if x { map.x.clone() } else { map.y.clone() };
+fn axis_of(values: &[f64]) -> AxisView {
+    let values = values.to_vec();
     let log = values.len() >= 3 && values.iter().all(|v| *v > 0.0) && {
         let r0 = values[1] / values[0];
         let r1 = values[2] / values[1];
