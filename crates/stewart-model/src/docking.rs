@@ -42,6 +42,8 @@ pub struct DockingRun {
     pub stability: LatchedStability,
     /// The facility's time series with the ideal contact force alongside, when asked for.
     pub series: Option<DockingSeries>,
+    /// The ideal docking's own time series (its vehicle motion), when asked for.
+    pub ideal_series: Option<DockingSeries>,
 }
 
 /// Runs `settings.facility` and the ideal docking and analyses the latched loop.
@@ -55,7 +57,11 @@ pub fn simulate_docking(
     let ideal = run_facility(params, settings, Facility::Ideal, output_dt_s)?;
     let stability = latched_stability(params, settings)?;
     let series = emulated.series.map(|mut s| {
-        s.ideal_contact_force_n = ideal.series.map(|i| i.contact_force_n).unwrap_or_default();
+        s.ideal_contact_force_n = ideal
+            .series
+            .as_ref()
+            .map(|i| i.contact_force_n.clone())
+            .unwrap_or_default();
         s
     });
     Ok(DockingRun {
@@ -64,6 +70,7 @@ pub fn simulate_docking(
         emulated: emulated.metrics,
         stability,
         series,
+        ideal_series: ideal.series,
     })
 }
 

@@ -1,8 +1,8 @@
 //! The docking view's data: the chosen facility's run against the ideal docking (with time series and the latched loop's stability), every facility's metrics, and the map computed a few cells per frame.
 
 use stewart_model::docking::{
-    ContactMetrics, DockingMap, DockingRun, DockingSeries, DockingSettings, Facility, MapJob,
-    run_facility, simulate_docking,
+    ContactMetrics, DockingMap, DockingRun, DockingSettings, Facility, MapJob, run_facility,
+    simulate_docking,
 };
 use stewart_model::params::Parameters;
 
@@ -21,8 +21,6 @@ pub struct DockingData {
     pub run: DockingRun,
     /// Every facility's metrics, from ideal to real (the same settings otherwise).
     pub facilities: [(Facility, ContactMetrics); 3],
-    /// The ideal docking's own time series (its vehicle velocity for the plots).
-    pub ideal_series: Option<DockingSeries>,
     /// Wall time of this computation [ms].
     pub compute_ms: f64,
 }
@@ -50,14 +48,10 @@ impl DockingData {
         let facilities: [(Facility, ContactMetrics); 3] = facilities
             .try_into()
             .map_err(|_| "internal: three facilities expected".to_owned())?;
-        let ideal_series = run_facility(params, settings, Facility::Ideal, Some(dt))
-            .map_err(|e| e.to_string())?
-            .series;
         Ok(Self {
             settings: *settings,
             run,
             facilities,
-            ideal_series,
             compute_ms: start.elapsed().as_secs_f64() * 1e3,
         })
     }

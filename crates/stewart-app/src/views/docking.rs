@@ -476,7 +476,7 @@ fn plots_ui(ui: &mut egui::Ui, d: &DockingData, cursor_t: f64) -> Option<f64> {
         series_points(&s.t_s, &s.vehicle_velocity_m_s, 1.0),
         false,
     )];
-    if let Some(i) = &d.ideal_series {
+    if let Some(i) = &d.run.ideal_series {
         lines.push((
             "ideal".to_owned(),
             series_points(&i.t_s, &i.vehicle_velocity_m_s, 1.0),

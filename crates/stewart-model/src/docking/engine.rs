@@ -546,10 +546,7 @@ impl<const N: usize> Core<N> {
             };
             if g0 <= 0.0 && g1 > 0.0 {
                 // Skip the search when even a generous bound cannot beat the current peak.
-                let f0 = self.f_row.dot(z0).abs();
-                let f1 = self.f_row.dot(z1).abs();
-                let rate = r0.abs() + r1.abs();
-                if f0.max(f1) + rate * h < self.tally.peak_force {
+                if !self.may_beat_peak(z0, z1, (r0, r1), h) {
                     continue;
                 }
                 let (_, z) = self.locate(f, self.mode, z0, h, g0, z1, g1)?;
@@ -679,9 +676,12 @@ impl<const N: usize> Core<N> {
         let (r0, r1) = (r.dot(z0), r.dot(z1));
         let max = -r0 <= 0.0 && -r1 > 0.0;
         let min = self.mode == ContactMode::Latched && r0 <= 0.0 && r1 > 0.0;
-        if !(max || min) {
-            return false;
-        }
+        (max || min) && self.may_beat_peak(z0, z1, (r0, r1), h)
+    }
+
+    /// The generous bound on an interior extremum of |F| over a segment (the larger end value
+    /// plus the end rates times the length) against the peak so far.
+    fn may_beat_peak(&self, z0: &Vect<N>, z1: &Vect<N>, (r0, r1): (f64, f64), h: f64) -> bool {
         let f0 = self.f_row.dot(z0).abs();
         let f1 = self.f_row.dot(z1).abs();
         f0.max(f1) + (r0.abs() + r1.abs()) * h >= self.tally.peak_force

@@ -417,6 +417,25 @@ pub fn run_facility(
     })
 }
 
+/// The vehicle-and-contact engine of the ideal (`rigid`) and delay facilities, closing at
+/// `closing_velocity_m_s` from position 0.
+fn small_core(s: &DockingSettings, rigid: bool, lengths: [f64; 2]) -> Core<4> {
+    let mut z0 = Vect::<4>::zeros();
+    z0[1] = s.closing_velocity_m_s;
+    z0[2] = 1.0;
+    Core::new(
+        small_matrices(s, rigid),
+        exp4,
+        lengths,
+        SMALL_LAYOUT,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+        s.capture_stroke_m,
+        z0,
+    )
+}
+
 fn run_ideal(
     s: &DockingSettings,
     mut rec: Option<&mut Recorder>,
@@ -424,20 +443,7 @@ fn run_ideal(
     // No loop: the step only has to resolve the contact.
     let w = contact_omega(s, s.vehicle_mass_kg);
     let (steps, h) = split(s.t_end_s, MAX_STEP_CONTACT_RADIANS / w)?;
-    let mut z0 = Vect::<4>::zeros();
-    z0[1] = s.closing_velocity_m_s;
-    z0[2] = 1.0;
-    let mut core = Core::new(
-        small_matrices(s, true),
-        exp4,
-        [h, h],
-        SMALL_LAYOUT,
-        s.contact_stiffness_n_per_m,
-        s.contact_damping_n_s_per_m,
-        s.gap_m,
-        s.capture_stroke_m,
-        z0,
-    );
+    let mut core = small_core(s, true, [h, h]);
     let mut out = Outcome {
         pending: None,
         recorded: None,
@@ -645,20 +651,7 @@ fn run_delay(
 ) -> Result<ContactMetrics, ModelError> {
     let w = contact_omega(s, s.vehicle_mass_kg);
     let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
-    let mut z0 = Vect::<4>::zeros();
-    z0[1] = s.closing_velocity_m_s;
-    z0[2] = 1.0;
-    let mut core = Core::new(
-        small_matrices(s, false),
-        exp4,
-        plan.lengths,
-        SMALL_LAYOUT,
-        s.contact_stiffness_n_per_m,
-        s.contact_damping_n_s_per_m,
-        s.gap_m,
-        s.capture_stroke_m,
-        z0,
-    );
+    let mut core = small_core(s, false, plan.lengths);
     let early = rec.is_none();
     let out = run_sampled(
         &mut core,
