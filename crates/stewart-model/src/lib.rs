@@ -6,6 +6,7 @@
 //!
 //! Pure Rust numerics (nalgebra, serde): no UI dependency; builds natively and for wasm32.
 
+pub mod calibrate;
 pub mod chirp;
 pub mod derivation;
 pub mod docking;

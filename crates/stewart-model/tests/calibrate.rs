@@ -1,0 +1,335 @@
+//! Calibration against values computed another way: the exact simulator, finite differences,
+//! known true values, the coverage of the reported standard errors, and closed-form damping.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use stewart_model::calibrate::synth::{
+    Experiment, TestForce, synthesize_frequency, synthesize_time,
+};
+use stewart_model::calibrate::{
+    CalibrationSettings, Channel, Measurement, Method, TimeRecord, calibrate, model,
+};
+use stewart_model::input::InputSignal;
+use stewart_model::{ParamName, Parameters};
+
+fn truth() -> Parameters {
+    let mut p = Parameters::paper();
+    p.c1_n_s_per_m = 2.2e4;
+    p.k4_n_per_m = 6.1e4;
+    p
+}
+
+fn chirp_experiment(noise: f64, seed: u64, samples: usize) -> Experiment {
+    Experiment {
+        force: TestForce::Signal {
+            signal: InputSignal::Chirp {
+                amplitude_n: 1000.0,
+                f0_hz: 1.0,
+                f1_hz: 30.0,
+                duration_s: 0.8 * samples as f64 * 1e-3,
+                sweep: Default::default(),
+            },
+        },
+        dt_s: 1e-3,
+        t_end_s: (samples - 1) as f64 * 1e-3,
+        outputs: vec![Channel::X1, Channel::A1],
+        noise_fraction: noise,
+        noise: Vec::new(),
+        seed,
+    }
+}
+
+/// The calibration's own propagation (first-order hold, 8x8 exponential) against the simulator's.
+#[test]
+fn the_model_equals_the_simulator() {
+    let p = truth();
+    for force in [
+        TestForce::Release { force_n: 1000.0 },
+        chirp_experiment(0.0, 1, 500).force,
+    ] {
+        let exp = Experiment {
+            force,
+            outputs: Channel::ALL.to_vec(),
+            noise_fraction: 0.0,
+            t_end_s: 0.5,
+            ..Experiment::default()
+        };
+        let (rec, _) = synthesize_time(&p, &exp).unwrap();
+        let pred = model::predict_time(&p, &rec, &[], false).unwrap();
+        for (ci, (c, y)) in rec.channels.iter().enumerate() {
+            let scale = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            for k in 0..y.len() {
+                let err = (pred.outputs[ci][k] - y[k]).abs();
+                assert!(
+                    err <= 1e-9 * scale,
+                    "{c} sample {k}: {} vs {} (scale {scale})",
+                    pred.outputs[ci][k],
+                    y[k]
+                );
+            }
+        }
+    }
+}
+
+/// Analytic sensitivities against central differences in ln p, every parameter and channel.
+#[test]
+fn sensitivities_equal_finite_differences() {
+    let p = truth();
+    let exp = Experiment {
+        outputs: Channel::ALL.to_vec(),
+        noise_fraction: 0.0,
+        t_end_s: 0.3,
+        ..chirp_experiment(0.0, 1, 301)
+    };
+    let (rec, _) = synthesize_time(&p, &exp).unwrap();
+    let free = ParamName::ALL.to_vec();
+    let pred = model::predict_time(&p, &rec, &free, true).unwrap();
+    for (j, name) in free.iter().enumerate() {
+        // Central differences with Richardson extrapolation (truncation O(h^4)): the local modes'
+        // phase moves fast with their masses and stiffnesses late in the record.
+        let h = 2e-4;
+        let shifted = |s: f64| {
+            let mut q = p;
+            *q.get_mut(*name) *= (s * h).exp();
+            model::predict_time(&q, &rec, &[], false).unwrap().outputs
+        };
+        let (up, down, up2, down2) = (shifted(1.0), shifted(-1.0), shifted(0.5), shifted(-0.5));
+        for (ci, (c, _)) in rec.channels.iter().enumerate() {
+            let scale = pred.sensitivities[ci][j]
+                .iter()
+                .fold(0.0_f64, |m, v| m.max(v.abs()));
+            if scale == 0.0 {
+                continue;
+            }
+            // The differences' floor: the propagators' rounding (about 1e-12 of the output) over h.
+            let out_scale = pred.outputs[ci].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let floor = 1e-12 * out_scale / h;
+            for k in 0..rec.t_s.len() {
+                let coarse = (up[ci][k] - down[ci][k]) / (2.0 * h);
+                let fine = (up2[ci][k] - down2[ci][k]) / h;
+                let fd = (4.0 * fine - coarse) / 3.0;
+                let err = (fd - pred.sensitivities[ci][j][k]).abs();
+                assert!(
+                    err <= 1e-5 * scale + floor,
+                    "d {c} / d ln {name} at sample {k}: {} vs {fd}",
+                    pred.sensitivities[ci][j][k]
+                );
+            }
+        }
+        // The frequency response's sensitivities likewise.
+        for c in [
+            Channel::X1,
+            Channel::X3,
+            Channel::A2,
+            Channel::V1,
+            Channel::FSensor,
+        ] {
+            for f in [1.0, 4.3, 40.0, 300.0] {
+                let w = std::f64::consts::TAU * f;
+                let (hm, d) = model::response_with_sensitivities(&p, c, w, &free).unwrap();
+                let hf = 1e-6;
+                let at = |s: f64| {
+                    let mut q = p;
+                    *q.get_mut(*name) *= (s * hf).exp();
+                    model::response_with_sensitivities(&q, c, w, &[]).unwrap().0
+                };
+                let fd = (at(1.0) - at(-1.0)) / (2.0 * hf);
+                assert!(
+                    (fd - d[j]).norm() <= 1e-6 * hm.norm().max(d[j].norm()),
+                    "FRF d {c} / d ln {name} at {f} Hz: {} vs {fd}",
+                    d[j]
+                );
+            }
+        }
+    }
+}
+
+/// Noise-free data: the true c1 and k4 come back to 1e-7 from starts 40 % off.
+#[test]
+fn recovers_true_values_from_exact_data() {
+    let p = truth();
+    let (rec, _) = synthesize_time(&p, &chirp_experiment(0.0, 1, 1000)).unwrap();
+    let mut start = Parameters::paper();
+    start.c1_n_s_per_m = 1.3e4;
+    start.k4_n_per_m = 4.0e4;
+    let settings = CalibrationSettings {
+        free: vec![ParamName::C1, ParamName::K4],
+        noise: vec![(Channel::X1, 1e-9), (Channel::A1, 1e-6)],
+        ..Default::default()
+    };
+    let r = calibrate(&start, &Measurement::Time(rec), &settings).unwrap();
+    assert!(r.converged, "{r:?}");
+    for (name, value) in [("c1", p.c1_n_s_per_m), ("k4", p.k4_n_per_m)] {
+        let e = r.parameters[name].estimate.unwrap();
+        assert!((e / value - 1.0).abs() < 1e-7, "{name}: {e} vs {value}");
+    }
+    // The frequency response, exact: the same.
+    let frf = synthesize_frequency(&p, Channel::X1, 0.5, 200.0, 120, 0.0, 1).unwrap();
+    let r = calibrate(&start, &Measurement::Frequency(frf), &settings_frf()).unwrap();
+    for (name, value) in [("c1", p.c1_n_s_per_m), ("k4", p.k4_n_per_m)] {
+        let e = r.parameters[name].estimate.unwrap();
+        assert!((e / value - 1.0).abs() < 1e-7, "FRF {name}: {e} vs {value}");
+    }
+}
+
+fn settings_frf() -> CalibrationSettings {
+    CalibrationSettings {
+        free: vec![ParamName::C1, ParamName::K4],
+        noise: vec![(Channel::X1, 1e-9)],
+        ..Default::default()
+    }
+}
+
+/// Over 200 noise seeds the true values lie within one reported standard error in 60-76 % of the
+/// fits and within two in 92-98 % (Gaussian: 68 % and 95 %).
+#[test]
+fn standard_errors_are_honest() {
+    let p = truth();
+    let mut start = Parameters::paper();
+    start.c1_n_s_per_m = 1.5e4;
+    start.k4_n_per_m = 5.0e4;
+    let settings = CalibrationSettings {
+        free: vec![ParamName::C1, ParamName::K4],
+        ..Default::default()
+    };
+    let seeds = 200;
+    let (mut within1, mut within2) = ([0usize; 2], [0usize; 2]);
+    for seed in 0..seeds {
+        let (rec, _) = synthesize_time(&p, &chirp_experiment(0.05, 1000 + seed, 400)).unwrap();
+        let r = calibrate(&start, &Measurement::Time(rec), &settings).unwrap();
+        assert!(
+            r.converged && r.warnings.is_empty(),
+            "seed {seed}: {:?}",
+            r.warnings
+        );
+        for (i, (name, value)) in [("c1", p.c1_n_s_per_m), ("k4", p.k4_n_per_m)]
+            .into_iter()
+            .enumerate()
+        {
+            let e = &r.parameters[name];
+            let z = (e.estimate.unwrap() - value).abs() / e.std_error.unwrap();
+            within1[i] += usize::from(z <= 1.0);
+            within2[i] += usize::from(z <= 2.0);
+        }
+    }
+    for i in 0..2 {
+        let (f1, f2) = (
+            within1[i] as f64 / seeds as f64,
+            within2[i] as f64 / seeds as f64,
+        );
+        assert!(
+            (0.60..=0.76).contains(&f1),
+            "parameter {i}: within 1 SE in {f1}"
+        );
+        assert!(
+            (0.92..=0.98).contains(&f2),
+            "parameter {i}: within 2 SE in {f2}"
+        );
+    }
+}
+
+/// k1 and k4 seen through x1: the upper stack is nearly rigid (k2, k3 are hundreds of times
+/// stiffer), so the two springs act in parallel and only k1 + k4 is determined; neither is reported.
+#[test]
+fn an_unidentifiable_pair_is_reported() {
+    let p = truth();
+    let exp = Experiment {
+        outputs: vec![Channel::X1],
+        noise_fraction: 0.01,
+        dt_s: 2e-3,
+        t_end_s: 2.0,
+        ..Experiment::default()
+    };
+    let (rec, _) = synthesize_time(&p, &exp).unwrap();
+    let settings = CalibrationSettings {
+        free: vec![ParamName::K1, ParamName::K4],
+        ..Default::default()
+    };
+    let r = calibrate(&p, &Measurement::Time(rec), &settings).unwrap();
+    assert!(
+        r.parameters["k1"].estimate.is_none() && r.parameters["k4"].estimate.is_none(),
+        "{r:?}"
+    );
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("k1") && w.contains("k4")),
+        "{:?}",
+        r.warnings
+    );
+    // The same data determine c1 alone.
+    let ok = calibrate(
+        &p,
+        &Measurement::Time(synthesize_time(&p, &exp).unwrap().0),
+        &CalibrationSettings::default(),
+    )
+    .unwrap();
+    assert!(
+        ok.parameters["c1"].estimate.is_some() && ok.warnings.is_empty(),
+        "{:?}",
+        ok.warnings
+    );
+}
+
+/// The quick methods on the three-mass model: c1 within 1 % of the truth (mode 1 is nearly a
+/// single mode: the others are two decades up).
+#[test]
+fn quick_methods_find_c1_on_the_three_mass_model() {
+    // Light damping (zeta1 about 0.04): the half-power formula's own error grows as zeta^2.
+    let mut p = truth();
+    p.c1_n_s_per_m = 5e3;
+    let exp = Experiment {
+        outputs: vec![Channel::X1],
+        noise_fraction: 0.0,
+        t_end_s: 3.0,
+        ..Experiment::default()
+    };
+    let (rec, _) = synthesize_time(&p, &exp).unwrap();
+    let mut start = p;
+    start.c1_n_s_per_m = 1e4;
+    let settings = CalibrationSettings {
+        method: Method::LogDecrement,
+        ..Default::default()
+    };
+    let r = calibrate(&start, &Measurement::Time(rec), &settings).unwrap();
+    let c1 = r.parameters["c1"].estimate.unwrap();
+    assert!(
+        (c1 / p.c1_n_s_per_m - 1.0).abs() < 0.01,
+        "log decrement: {c1}"
+    );
+    let frf = synthesize_frequency(&p, Channel::X1, 2.0, 8.0, 400, 0.0, 1).unwrap();
+    for method in [Method::HalfPower, Method::Circle] {
+        let settings = CalibrationSettings {
+            method,
+            ..Default::default()
+        };
+        let r = calibrate(&start, &Measurement::Frequency(frf.clone()), &settings).unwrap();
+        let c1 = r.parameters["c1"].estimate.unwrap();
+        assert!((c1 / p.c1_n_s_per_m - 1.0).abs() < 0.01, "{method:?}: {c1}");
+    }
+}
+
+/// Bad files: each error names its line.
+#[test]
+fn bad_files_name_the_line() {
+    let cases = [
+        ("t,Fa,x1\n0,0,0\n0.001,0,1e-6\n0.001,0,2e-6\n", "line 4"),
+        ("t,Fa,x1\n0,0,0\n0.001,0,NaN\n", "line 3"),
+        ("t,Fa,x1\n0,0,0\n0.001,0\n", "line 3"),
+        ("t,Fa,x9\n0,0,0\n", "line 1"),
+        ("t,x1\n0,0\n", "line 1"),
+        (
+            "t,Fa,x1\n0,0,0\n0.001,0,0\n0.003,0,0\n0.004,0,0\n",
+            "line 4",
+        ),
+        ("t,Fa,x1\n0,0,0\n0.001,abc,0\n", "line 3"),
+    ];
+    for (text, line) in cases {
+        let e = TimeRecord::from_csv(text).unwrap_err().to_string();
+        assert!(e.contains(line), "{text:?}: {e}");
+    }
+    let e = Measurement::from_csv("frequency_hz,re,im\n1,1,0\n0.5,1,0\n", None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 3"), "{e}");
+}
