@@ -11,7 +11,7 @@ mod error;
 mod output;
 
 use commands::{
-    chirp, derive, dock, estimate, fit, frf, link, modal, motor, simulate, sweep, timing,
+    calibrate, chirp, derive, dock, estimate, fit, frf, link, modal, motor, simulate, sweep, timing,
 };
 use error::CliError;
 
@@ -51,6 +51,10 @@ enum Command {
     /// A docking emulated by a facility (ideal, delay, platform) against the ideal docking: restitution,
     /// peak force, duration, energy, the latched loop's stability; or a map over two settings.
     Dock(dock::DockArgs),
+    /// Calibrate the model to a measured test: any free parameters by least squares (estimates,
+    /// standard errors, correlations, identifiability) or c1 by a quick damping method; or
+    /// `--synthesize` a test data set from chosen true values with noise.
+    Calibrate(Box<calibrate::CalibrateArgs>),
     /// A URL fragment that opens the browser app on this scenario.
     Link(link::LinkArgs),
     /// Time the simulator in-process (used by the benchmark comparison script).
@@ -70,6 +74,7 @@ fn run(command: &Command) -> Result<(), CliError> {
         Command::Estimate(a) => estimate::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Dock(a) => dock::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
         Command::Link(a) => link::run(a),
         Command::Timing(a) => timing::run(a),
     }

@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 use serde_json::json;
 use stewart_model::ParamName;
+use stewart_model::calibrate::CalibrationReport;
 use stewart_model::derivation::{Agreement, Derivation};
 use stewart_model::docking::{DockingMap, DockingReport};
 use stewart_model::frf::{Bode, FrequencyResponse};
@@ -299,5 +300,91 @@ pub fn docking_map_text(m: &DockingMap) {
             print!(" {cell:>10}{mark}");
         }
         println!();
+    }
+}
+
+/// `stewart calibrate` without `--json`: the estimates with their standard errors, the
+/// correlations, the residuals, the quick estimates, and the warnings.
+pub fn calibration_text(r: &CalibrationReport) {
+    println!("method: {}", r.method.as_str());
+    println!(
+        "{:<6} {:>14} {:>12} {:>9} {:>14}",
+        "param", "estimate", "std error", "rel [%]", "start"
+    );
+    for name in &r.free {
+        let Some(e) = r.parameters.get(name.as_str()) else {
+            continue;
+        };
+        let (est, se, rel) = match (e.estimate, e.std_error) {
+            (Some(v), Some(s)) => (
+                format!("{v:.6e}"),
+                format!("{s:.3e}"),
+                format!("{:.3}", 100.0 * s / v),
+            ),
+            (Some(v), None) => (format!("{v:.6e}"), "-".to_owned(), "-".to_owned()),
+            _ => ("not determined".to_owned(), "-".to_owned(), "-".to_owned()),
+        };
+        println!(
+            "{:<6} {est:>14} {se:>12} {rel:>9} {:>14.6e}  {}",
+            name.as_str(),
+            e.initial,
+            name.unit()
+        );
+    }
+    if r.free.len() > 1 {
+        println!("correlation:");
+        for (i, row) in r.correlation.iter().enumerate() {
+            print!("  {:<4}", r.free[i].as_str());
+            for v in row {
+                print!(
+                    " {:>8}",
+                    v.map_or_else(|| "-".to_owned(), |v| format!("{v:+.4}"))
+                );
+            }
+            println!();
+        }
+    }
+    for (c, rms) in &r.rms_residual {
+        let noise = r.noise.get(c).copied().unwrap_or(f64::NAN);
+        let how = if r.noise_estimated.contains(c) {
+            "estimated"
+        } else {
+            "given"
+        };
+        println!("residual {c}: RMS {rms:.4e}, noise {noise:.4e} ({how})");
+    }
+    if let Some(d) = &r.damping {
+        println!(
+            "damping ratio {:.6} at {:.4} Hz from {} points",
+            d.damping_ratio, d.frequency_hz, d.points_used
+        );
+    }
+    for q in &r.quick {
+        match (&q.damping, q.c1_n_s_per_m, &q.error) {
+            (Some(d), Some(c1), _) => println!(
+                "quick {}: zeta {:.6} at {:.4} Hz -> c1 {c1:.6e} N s/m",
+                q.method.as_str(),
+                d.damping_ratio,
+                d.frequency_hz
+            ),
+            (_, _, Some(e)) => println!("quick {}: {e}", q.method.as_str()),
+            _ => {}
+        }
+    }
+    println!(
+        "{} iterations, {} ({}), {} residuals, {} of {} starts at the best fit",
+        r.iterations,
+        if r.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
+        r.stop_reason,
+        r.residual_count,
+        r.starts_at_best,
+        r.starts
+    );
+    for w in &r.warnings {
+        println!("warning: {w}");
     }
 }

@@ -797,3 +797,226 @@ fn dock_map_rows_over_y_and_bad_input() {
         assert!(err.contains(word), "{args:?}: {err}");
     }
 }
+
+/// `stewart calibrate --synthesize` then `--json`: the JSON shape, the true c1 and k4 within
+/// three reported standard errors, the written scenario carrying the estimates and their source.
+#[test]
+fn calibrate_json_contract_recovers_the_synthesized_truth() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-cal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = dir.join("test.csv");
+    let data = data.to_str().unwrap();
+    let (code, _, err) = stewart(&[
+        "calibrate",
+        "--synthesize",
+        data,
+        "--true",
+        "c1=2.2e4,k4=6.1e4",
+        "--experiment",
+        "chirp:1000,1,30,1.6",
+        "--outputs",
+        "x1,a1",
+        "--noise-fraction",
+        "0.02",
+        "--seed",
+        "7",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(data).unwrap();
+    assert!(
+        text.starts_with("t_s,fa_n,x1_m,a1_m_per_s2\n"),
+        "{}",
+        &text[..60]
+    );
+    assert_eq!(text.lines().count(), 2002);
+    let scenario_out = dir.join("calibrated.json");
+    let v = json(&[
+        "calibrate",
+        "--input",
+        data,
+        "--free",
+        "c1,k4",
+        "--json",
+        "--scenario-out",
+        scenario_out.to_str().unwrap(),
+    ]);
+    assert_eq!(v["method"], "least-squares");
+    assert_eq!(v["free"], serde_json::json!(["c1", "k4"]));
+    assert_eq!(v["converged"], true);
+    assert!(v["iterations"].as_u64().unwrap() > 0);
+    assert_eq!(v["warnings"], serde_json::json!([]));
+    for (name, truth) in [("c1", 2.2e4), ("k4", 6.1e4)] {
+        let p = &v["parameters"][name];
+        let (e, se) = (
+            p["estimate"].as_f64().unwrap(),
+            p["std_error"].as_f64().unwrap(),
+        );
+        assert!(
+            (e - truth).abs() < 3.0 * se,
+            "{name}: {e} +- {se} vs {truth}"
+        );
+        assert!(se < 0.05 * truth, "{name}: {se}");
+    }
+    assert_eq!(v["parameters"]["c1"]["initial"], 1e4);
+    let corr = &v["correlation"];
+    assert_eq!(corr[0][0], 1.0);
+    assert_eq!(corr[0][1], corr[1][0].clone());
+    // The noise added was 2 % of each channel's RMS: the residual RMS is that level.
+    let x1 = v["rms_residual"]["x1"].as_f64().unwrap();
+    assert!(x1 > 0.0 && v["rms_residual"]["a1"].as_f64().unwrap() > 0.0);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scenario_out).unwrap()).unwrap();
+    assert_eq!(s["parameters"]["c1"], v["parameters"]["c1"]["estimate"]);
+    let source = s["sources"]["c1"].as_str().unwrap();
+    assert!(
+        source.starts_with("calibrated from test.csv (least squares"),
+        "{source}"
+    );
+    // The scenario is read back by the other commands.
+    let (code, _, err) = stewart(&["modal", "--scenario", scenario_out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+}
+
+/// The quick methods through the CLI: a free decay and a frequency response, c1 within 3 % of a
+/// lightly damped truth; and the text report names the method.
+#[test]
+fn calibrate_quick_methods() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-quick-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let decay = dir.join("decay.csv");
+    let frf = dir.join("frf.csv");
+    let (d, f) = (decay.to_str().unwrap(), frf.to_str().unwrap());
+    assert_eq!(
+        stewart(&[
+            "calibrate",
+            "--synthesize",
+            d,
+            "--true",
+            "c1=5000",
+            "--outputs",
+            "x1",
+            "--noise-fraction",
+            "0.001",
+            "--t-end-s",
+            "3"
+        ])
+        .0,
+        0
+    );
+    assert_eq!(
+        stewart(&[
+            "calibrate",
+            "--synthesize",
+            f,
+            "--true",
+            "c1=5000",
+            "--frf",
+            "2:8:300",
+            "--noise-fraction",
+            "0"
+        ])
+        .0,
+        0
+    );
+    for (file, method) in [(d, "log-decrement"), (f, "half-power"), (f, "circle")] {
+        let v = json(&["calibrate", "--input", file, "--method", method, "--json"]);
+        assert_eq!(v["method"], method);
+        let c1 = v["parameters"]["c1"]["estimate"].as_f64().unwrap();
+        assert!((c1 / 5000.0 - 1.0).abs() < 0.03, "{method}: {c1}");
+        assert!(v["damping"]["damping_ratio"].as_f64().unwrap() > 0.0);
+    }
+    let (code, out, _) = stewart(&["calibrate", "--input", f, "--free", "c1"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("quick half-power") && out.contains("quick circle"),
+        "{out}"
+    );
+}
+
+/// Bad input: exit 2 and one line naming the problem.
+#[test]
+fn calibrate_refuses_bad_input_with_one_line() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-calbad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_owned()
+    };
+    let good = write(
+        "good.csv",
+        &(0..20)
+            .map(|k| format!("{},0,{}\n", f64::from(k) * 1e-3, f64::from(k) * 1e-6))
+            .fold("t,Fa,x1\n".to_owned(), |a, b| a + &b),
+    );
+    let uneven = write(
+        "uneven.csv",
+        "t,Fa,x1\n0,0,0\n0.001,0,0\n0.003,0,0\n0.004,0,0\n",
+    );
+    let nan = write("nan.csv", "t,Fa,x1\n0,0,0\n0.001,0,NaN\n");
+    let out_file = dir.join("x.csv").to_string_lossy().into_owned();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["calibrate", "--input", &uneven], "line 4"),
+        (vec!["calibrate", "--input", &nan], "line 3"),
+        (
+            vec!["calibrate", "--input", &good, "--free", "c9"],
+            "unknown parameter",
+        ),
+        (
+            vec!["calibrate", "--input", &good, "--method", "guess"],
+            "unknown method",
+        ),
+        (
+            vec!["calibrate", "--input", &good, "--noise", "x2=1e-6"],
+            "no channel x2",
+        ),
+        (
+            vec!["calibrate", "--input", &good, "--noise", "x1=-1"],
+            "noise x1",
+        ),
+        (
+            vec!["calibrate", "--input", &good, "--method", "half-power"],
+            "frequency response",
+        ),
+        (
+            vec!["calibrate", "--input", &good, "--starts", "0"],
+            "starts",
+        ),
+        (
+            vec![
+                "calibrate",
+                "--input",
+                &good,
+                "--free",
+                "k4",
+                "--set",
+                "k4=0",
+            ],
+            "above 0",
+        ),
+        (
+            vec!["calibrate", "--input", "/nonexistent.csv"],
+            "cannot read",
+        ),
+        (
+            vec!["calibrate", "--synthesize", &out_file, "--outputs", "x7"],
+            "unknown output",
+        ),
+        (
+            vec![
+                "calibrate",
+                "--synthesize",
+                &out_file,
+                "--experiment",
+                "impulse:5",
+            ],
+            "impulse",
+        ),
+    ];
+    for (args, needle) in cases {
+        let (code, out, err) = stewart(&args);
+        assert_eq!(code, 2, "{args:?}: {out} {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

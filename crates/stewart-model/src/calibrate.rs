@@ -26,6 +26,8 @@ pub const MAX_FREE: usize = 8;
 pub const MAX_STARTS: usize = 50;
 /// Above this |correlation| two estimates cannot be told apart.
 pub const CORRELATION_LIMIT: f64 = 0.995;
+/// Above this lag-1 autocorrelation the residuals of a channel are not noise.
+pub const WHITENESS_LIMIT: f64 = 0.5;
 /// Above this relative standard error an estimate is not reported.
 pub const UNDETERMINED_RELATIVE_ERROR: f64 = 1.0;
 
@@ -513,6 +515,22 @@ fn evaluate(
     }
 }
 
+/// `sum r_k r_(k+1) / sum r_k^2` about the mean: near 0 for white noise, near 1 for a misfit.
+pub fn lag1_autocorrelation(r: &[f64]) -> f64 {
+    if r.len() < 3 {
+        return 0.0;
+    }
+    let mean = r.iter().sum::<f64>() / r.len() as f64;
+    let den: f64 = r.iter().map(|v| (v - mean).powi(2)).sum();
+    if den == 0.0 {
+        return 0.0;
+    }
+    r.windows(2)
+        .map(|w| (w[0] - mean) * (w[1] - mean))
+        .sum::<f64>()
+        / den
+}
+
 fn accumulate(g: &mut DVector<f64>, h: &mut DMatrix<f64>, row: &[f64], r: f64) {
     let n = row.len();
     for i in 0..n {
@@ -706,15 +724,24 @@ fn least_squares(
         .clone()
         .pseudo_inverse(1e-13 * eig_max.max(f64::MIN_POSITIVE))
         .ok();
-    let cov =
-        inv_unit.map(|iu| DMatrix::from_fn(n, n, |i, j| s2 * iu[(i, j)] * scale[i] * scale[j]));
+    let cov = inv_unit.map(|iu| {
+        DMatrix::from_fn(n, n, |i, j| {
+            s2 * 0.5 * (iu[(i, j)] + iu[(j, i)]) * scale[i] * scale[j]
+        })
+    });
     let mut correlation = vec![vec![None; n]; n];
     if let Some(cov) = &cov {
         for i in 0..n {
-            for j in 0..n {
+            for j in 0..=i {
                 let d = (cov[(i, i)] * cov[(j, j)]).sqrt();
                 if d > 0.0 && !undetermined[i] && !undetermined[j] {
-                    correlation[i][j] = Some((cov[(i, j)] / d).clamp(-1.0, 1.0));
+                    let r = Some(if i == j {
+                        1.0
+                    } else {
+                        (cov[(i, j)] / d).clamp(-1.0, 1.0)
+                    });
+                    correlation[i][j] = r;
+                    correlation[j][i] = r;
                 }
             }
         }
@@ -799,6 +826,20 @@ fn least_squares(
             starts_at_best, settings.starts
         ));
     }
+    // Residuals that are not noise: a systematic misfit makes neighbouring residuals alike.
+    if let Measurement::Time(_) = data {
+        let q = with_theta(p, free, &best.theta);
+        if let Ok(res) = residuals(&q, data) {
+            for (c, r) in channels.iter().zip(&res) {
+                let rho = lag1_autocorrelation(r);
+                if rho > WHITENESS_LIMIT {
+                    warnings.push(format!(
+                        "The residuals of {c} are not noise (neighbouring residuals correlate {rho:.2}): the model does not explain these data (a fixed parameter is wrong, or a mechanism is missing), and the standard errors are then too small."
+                    ));
+                }
+            }
+        }
+    }
     let mut rms_residual = BTreeMap::new();
     let mut noise = BTreeMap::new();
     for (ci, c) in channels.iter().enumerate() {
@@ -832,4 +873,22 @@ fn least_squares(
         quick,
         calibrated,
     })
+}
+
+impl CalibrationReport {
+    /// The one line a scenario keeps about where `name`'s calibrated value came from:
+    /// `calibrated from FILE (least squares, 2.2e4 ± 1.1e2 N s/m)`.
+    pub fn source_text(&self, file: &str, name: ParamName) -> String {
+        let file: String = file.chars().filter(|c| !c.is_control()).take(120).collect();
+        let est = self.parameters.get(name.as_str());
+        let figure = match est.and_then(|e| e.estimate.map(|v| (v, e.std_error))) {
+            Some((v, Some(se))) => format!(", {v:.4e} ± {se:.2e} {}", name.unit()),
+            Some((v, None)) => format!(", {v:.4e} {}", name.unit()),
+            None => String::new(),
+        };
+        format!(
+            "calibrated from {file} ({}{figure})",
+            self.method.as_str().replace('-', " ")
+        )
+    }
 }

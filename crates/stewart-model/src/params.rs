@@ -140,7 +140,7 @@ impl Parameters {
 }
 
 /// The names of the seven parameters, as used in JSON, the CLI's `--set` and the app.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ParamName {
     /// m1 [kg]

@@ -7,13 +7,15 @@ use crate::derivation::DerivationInputs;
 use crate::docking::DockingSettings;
 use crate::error::ModelError;
 use crate::input::InputSignal;
-use crate::params::Parameters;
+use crate::params::{ParamName, Parameters};
 use crate::simulation::{InitialConditions, SimulationSettings};
 
 /// The scenario format version this build reads and writes.
 pub const SCENARIO_VERSION: u32 = 1;
 /// Largest scenario document accepted [bytes].
 pub const MAX_SCENARIO_BYTES: usize = 16 * 1024 * 1024;
+/// Longest parameter source text [bytes].
+pub const MAX_SOURCE_BYTES: usize = 300;
 /// Largest URL fragment accepted [bytes].
 pub const MAX_FRAGMENT_BYTES: usize = 256 * 1024;
 
@@ -39,6 +41,10 @@ pub struct Scenario {
     pub simulation: SimulationSettings,
     /// The docking test (vehicle, contact, facility); missing = the defaults.
     pub docking: DockingSettings,
+    /// Where a parameter's value came from when it is neither the paper's nor the default
+    /// assumption, by parameter name (`"c1": "calibrated from test.csv (least squares ...)"`).
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub sources: std::collections::BTreeMap<ParamName, String>,
 }
 
 impl Default for Scenario {
@@ -54,6 +60,7 @@ impl Default for Scenario {
             initial: InitialConditions::default(),
             simulation: SimulationSettings::default(),
             docking: DockingSettings::default(),
+            sources: std::collections::BTreeMap::new(),
         }
     }
 }
@@ -73,7 +80,21 @@ impl Scenario {
         self.input.validate()?;
         self.initial.validate()?;
         self.simulation.validate()?;
-        self.docking.validate()
+        self.docking.validate()?;
+        for (name, text) in &self.sources {
+            if text.len() > MAX_SOURCE_BYTES || text.chars().any(char::is_control) {
+                return Err(ModelError::parse(
+                    format!("sources.{name}"),
+                    format!("a one-line text of at most {MAX_SOURCE_BYTES} bytes"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Where `name`'s value came from, if the scenario records it.
+    pub fn source_of(&self, name: ParamName) -> Option<&str> {
+        self.sources.get(&name).map(String::as_str)
     }
 
     /// Parses and validates a JSON document; missing fields take their defaults.

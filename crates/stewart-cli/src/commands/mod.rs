@@ -1,5 +1,6 @@
 //! One module per subcommand: its arguments and a `run` that calls the engine and the output module.
 
+pub mod calibrate;
 pub mod chirp;
 pub mod derive;
 pub mod dock;

@@ -29,7 +29,7 @@ pub struct DampingEstimate {
 
 /// Logarithmic decrement over successive extrema, troughs included: the swings between neighbouring
 /// extrema `S_k = |y_k - y_(k+1)|` are free of the offset and shrink by `q = exp(-pi zeta /
-/// sqrt(1 - zeta^2))` per half period; `ln S_k` is fitted by a straight line in k. Uses the
+/// sqrt(1 - zeta^2))` per half period; `ln S_k` is fitted by a straight line in k (weighted by S_k^2). Uses the
 /// record from the last change of Fa on (the free decay), extrema refined by a parabola through
 /// three samples, and stops at swings below 20 times the noise of the first differences.
 pub fn log_decrement(t_s: &[f64], y: &[f64], fa_n: &[f64]) -> Result<DampingEstimate, ModelError> {
@@ -118,10 +118,12 @@ pub fn log_decrement(t_s: &[f64], y: &[f64], fa_n: &[f64]) -> Result<DampingEsti
             ),
         ));
     }
-    // Least-squares line through ln S_k against k.
+    // Least-squares line through ln S_k against k, weighted by S_k^2: noise of a fixed size
+    // moves ln S_k by about noise / S_k, so the small late swings count for less.
     let xs: Vec<f64> = (0..used).map(|k| k as f64).collect();
     let ls: Vec<f64> = swings[..used].iter().map(|s| s.ln()).collect();
-    let slope = line_slope(&xs, &ls);
+    let ws: Vec<f64> = swings[..used].iter().map(|s| s * s).collect();
+    let slope = weighted_line_slope(&xs, &ls, &ws);
     let delta_half = -slope;
     if !(delta_half > 0.0 && delta_half.is_finite()) {
         return Err(ModelError::parse(
@@ -174,6 +176,20 @@ fn quadratic_crossing(x: [f64; 3], y: [f64; 3], level: f64) -> Option<f64> {
     let q = -0.5 * (b + b.signum() * disc.sqrt());
     let r = if q != 0.0 { c / q } else { 0.0 };
     Some(x[0] + r)
+}
+
+fn weighted_line_slope(x: &[f64], y: &[f64], w: &[f64]) -> f64 {
+    let sw: f64 = w.iter().sum();
+    let mx = x.iter().zip(w).map(|(a, w)| a * w).sum::<f64>() / sw;
+    let my = y.iter().zip(w).map(|(a, w)| a * w).sum::<f64>() / sw;
+    let sxy: f64 = x
+        .iter()
+        .zip(y)
+        .zip(w)
+        .map(|((a, b), w)| w * (a - mx) * (b - my))
+        .sum();
+    let sxx: f64 = x.iter().zip(w).map(|(a, w)| w * (a - mx) * (a - mx)).sum();
+    sxy / sxx
 }
 
 fn line_slope(x: &[f64], y: &[f64]) -> f64 {
