@@ -1,6 +1,7 @@
 //! criterion benchmarks: simulation (1e4, 1e5, 1e6 steps), modal analysis, FRF (1e3, 1e5 frequencies),
 //! a 1000-point k4 sweep, what the app recomputes on each slider move, and the identification
-//! pipeline (chirp test, Welch H1, vector fit), and the docking test (one platform run, a 41 x 31 map).
+//! pipeline (chirp test, Welch H1, vector fit), the docking test (one platform run, a 41 x 31 map), and
+//! the calibration (c1 and k4 from 2,000 samples of two channels).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};
@@ -189,6 +190,46 @@ fn docking(c: &mut Criterion) {
     g.finish();
 }
 
+/// Calibrating c1 and k4 from 2,000 samples of two channels (x1, a1; a chirp, 2 % noise), with
+/// one model run (outputs and sensitivities) as the baseline of the ratio.
+fn calibration(c: &mut Criterion) {
+    use stewart_model::calibrate::synth::{Experiment, TestForce, synthesize_time};
+    use stewart_model::calibrate::{CalibrationSettings, Measurement, calibrate, model};
+    let mut truth = Parameters::paper();
+    truth.c1_n_s_per_m = 2.2e4;
+    truth.k4_n_per_m = 6.1e4;
+    let exp = Experiment {
+        force: TestForce::Signal {
+            signal: InputSignal::Chirp {
+                amplitude_n: 1000.0,
+                f0_hz: 1.0,
+                f1_hz: 30.0,
+                duration_s: 1.6,
+                sweep: Default::default(),
+            },
+        },
+        t_end_s: 1.999,
+        noise_fraction: 0.02,
+        ..Experiment::default()
+    };
+    let (record, _) = synthesize_time(&truth, &exp).unwrap();
+    let data = Measurement::Time(record.clone());
+    let start = Parameters::paper();
+    let free = vec![ParamName::C1, ParamName::K4];
+    let settings = CalibrationSettings {
+        free: free.clone(),
+        ..CalibrationSettings::default()
+    };
+    let mut g = c.benchmark_group("calibration");
+    g.bench_function("model_run_with_sensitivities_2000x2", |b| {
+        b.iter(|| black_box(model::predict_time(&start, &record, &free, true).unwrap()))
+    });
+    g.bench_function("least_squares_c1_k4_2000x2", |b| {
+        b.iter(|| black_box(calibrate(&start, &data, &settings).unwrap()))
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     simulation,
@@ -197,6 +238,7 @@ criterion_group!(
     sweep,
     slider_move,
     sysid,
-    docking
+    docking,
+    calibration
 );
 criterion_main!(benches);

@@ -264,6 +264,12 @@ fn bench(quick: bool) -> Result<(), String> {
         Command::new("bash")
             .current_dir(root())
             .arg("scripts/vf_compare.sh"),
+    )?;
+    run(
+        "compare the calibration with scipy's least_squares around lsim",
+        Command::new("bash")
+            .current_dir(root())
+            .arg("scripts/calibrate_compare.sh"),
     )
 }
 

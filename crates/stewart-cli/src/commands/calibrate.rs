@@ -138,7 +138,9 @@ pub fn run(a: &CalibrateArgs) -> Result<(), CliError> {
         output,
         ..CalibrationSettings::default()
     };
+    let started = web_time::Instant::now();
     let report = calibrate(&scenario.parameters, &data, &settings)?;
+    let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
     if let Some(out) = &a.scenario_out {
         let file = path.file_name().map_or_else(
             || path.display().to_string(),
@@ -155,7 +157,10 @@ pub fn run(a: &CalibrateArgs) -> Result<(), CliError> {
         output::write_text(&s.to_json(), Some(out))?;
     }
     if a.json {
-        output::print_json(&report)
+        // The report, plus the time the calibration took in-process (for the comparison script).
+        let mut v = serde_json::to_value(&report).map_err(|e| CliError::Io(e.to_string()))?;
+        v["elapsed_ms"] = serde_json::json!(elapsed_ms);
+        output::print_json(&v)
     } else {
         output::calibration_text(&report);
         Ok(())
