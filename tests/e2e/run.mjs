@@ -1,7 +1,7 @@
 // Browser end-to-end tests: the real web build in headless Chromium, driven through
 // window.stewartApp (eframe draws on a canvas, so widgets are not in the DOM).
 import { chromium } from "playwright-core";
-import { writeFileSync } from "node:fs";
+import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 
 const APP_URL = process.env.APP_URL;
@@ -295,9 +295,69 @@ try {
   await page.close();
   await dockContext.close();
 
+  // 8b. The calibrate view: a synthetic test (written by `stewart calibrate --synthesize`, true
+  // c1 = 2.6e4, k4 = 5.8e4) is loaded through the page's file input, as the file dialog would;
+  // the fit in the browser equals the CLI's (wasm against native) and lands within three
+  // standard errors of the truth; "apply to model" puts it in with its source.
+  const calContext = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  page = await calContext.newPage();
+  const calOpen = await open(page, APP_URL + "#view=calibrate");
+  check("calibrate: #view=calibrate opens it", (await app(page, () => window.stewartApp.view())) === "calibrate");
+  await page.waitForSelector("#stewart_file_input", { state: "attached", timeout: 10000 });
+  await page.setInputFiles("#stewart_file_input", { name: "bench-test.csv", mimeType: "text/csv", buffer: readFileSync(process.env.CAL_CSV) });
+  await page.waitForFunction(() => window.stewartApp.calibration_summary() != null, null, { timeout: 30000, polling: 100 });
+  const loadedCal = JSON.parse(await app(page, () => window.stewartApp.calibration_summary()));
+  check("calibrate: the file input loads the CSV", loadedCal.name === "bench-test.csv" && loadedCal.samples === 2001 && loadedCal.channels.join(",") === "x1,a1",
+    `${loadedCal.name}: ${loadedCal.samples} samples of ${loadedCal.channels}`);
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: join(OUT_DIR, "calibrate-loaded.png") });
+  await app(page, () => window.stewartApp.calibration_action("run"));
+  await page.waitForFunction(() => { const s = window.stewartApp.calibration_summary(); return s && JSON.parse(s).run; }, null, { timeout: 60000, polling: 100 });
+  const calRun = JSON.parse(await app(page, () => window.stewartApp.calibration_summary())).run;
+  metrics.calibrate_compute_ms = calRun.compute_ms;
+  const cliCal = JSON.parse(process.env.CLI_CAL || "{}");
+  const calDiffs = [];
+  for (const name of ["c1", "k4"]) {
+    const a = calRun.parameters[name], b = (cliCal.parameters || {})[name] || {};
+    for (const k of ["estimate", "std_error"]) {
+      if (!(typeof a[k] === "number" && Math.abs(a[k] - b[k]) <= 1e-9 * Math.abs(b[k]))) calDiffs.push(`${name}.${k}: app ${a[k]} vs CLI ${b[k]}`);
+    }
+  }
+  check("calibrate: the browser's estimates equal the CLI's (1e-9)", cliCal.parameters && calDiffs.length === 0,
+    calDiffs.join("; ") || `c1 ${calRun.parameters.c1.estimate} +- ${calRun.parameters.c1.std_error}, ${calRun.compute_ms.toFixed(1)} ms`);
+  const within = [["c1", 2.6e4], ["k4", 5.8e4]].every(([n, t]) => Math.abs(calRun.parameters[n].estimate - t) < 3 * calRun.parameters[n].std_error);
+  check("calibrate: the true c1 and k4 lie within three standard errors", within && calRun.converged && calRun.warnings.length === 0,
+    `c1 ${calRun.parameters.c1.estimate.toFixed(1)}, k4 ${calRun.parameters.k4.estimate.toFixed(1)}; warnings ${JSON.stringify(calRun.warnings)}`);
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: join(OUT_DIR, "calibrate-run.png") });
+  await app(page, () => window.stewartApp.calibration_action("apply"));
+  await page.waitForTimeout(300);
+  const calScenario = JSON.parse(await app(page, () => window.stewartApp.scenario()));
+  check("calibrate: apply puts c1 into the model with its source",
+    calScenario.parameters.c1 === calRun.parameters.c1.estimate && (calScenario.sources || {}).c1 && calScenario.sources.c1.startsWith("calibrated from bench-test.csv"),
+    `c1 ${calScenario.parameters.c1}; source ${JSON.stringify(calScenario.sources)}`);
+  await page.screenshot({ path: join(OUT_DIR, "calibrate-applied.png") });
+  const badLoad = await app(page, () => { window.stewartApp.calibration_load("broken.csv", "t,Fa,x1\n0,0,0\n0.001,0,abc\n"); return window.stewartApp.notices(); });
+  const keptCal = JSON.parse(await app(page, () => window.stewartApp.calibration_summary()));
+  check("calibrate: a broken CSV is refused naming its line, the data kept", badLoad.includes("broken.csv was not loaded") && badLoad.includes("line 3") && keptCal.name === "bench-test.csv", badLoad.split("\n").pop());
+  await app(page, () => window.stewartApp.calibration_action("experiment:7"));
+  await app(page, () => window.stewartApp.calibration_action("run"));
+  await app(page, () => window.stewartApp.calibration_action("reveal"));
+  await page.waitForTimeout(300);
+  const exp = JSON.parse(await app(page, () => window.stewartApp.calibration_summary()));
+  const expOk = exp.run && exp.truth && ["c1", "k4"].every((n) => Math.abs(exp.run.parameters[n].estimate - exp.truth[n]) < 4 * exp.run.parameters[n].std_error);
+  check("calibrate: a made experiment is fitted near its hidden truth", expOk,
+    exp.run ? `c1 ${exp.run.parameters.c1.estimate.toFixed(0)} vs ${exp.truth && exp.truth.c1.toFixed(0)}` : String(exp.error));
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: join(OUT_DIR, "calibrate-experiment.png") });
+  check("calibrate: no console errors", calOpen.problems.length === 0, calOpen.problems.join(" | "));
+  check("calibrate: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
+  await page.close();
+  await calContext.close();
+
   // 8. Every view's deep link, and what each draws: a picture of its own (more than a handful
   // of colours, and different from every other view's in a meaningful share of the canvas).
-  const views = ["time", "modes", "frf", "whatif", "derive", "motor", "sysid", "docking"];
+  const views = ["time", "modes", "frf", "whatif", "derive", "motor", "sysid", "docking", "calibrate"];
   const stats = {};
   for (const view of views) {
     page = await context.newPage();

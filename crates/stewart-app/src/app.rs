@@ -4,14 +4,19 @@
 //! frame at once, so no frame shows results older than its edits.
 
 use stewart_model::Parameters;
+use stewart_model::calibrate::{CalibrationSettings, Measurement};
 use stewart_model::chirp::{CsvKind, csv_kind};
 use stewart_model::scenario::{Scenario, parse_fragment};
 use stewart_model::series_csv::SeriesTable;
 use stewart_model::sysid::{InputKind, Session};
 use stewart_model::{InputSignal, ParamName};
 
-use crate::command::{AppCommand, Playback, StackMotion, SysidCommand};
+/// Where each parameter's value came from, when recorded (the scenario's `sources`).
+type Sources = std::collections::BTreeMap<ParamName, String>;
+
+use crate::command::{AppCommand, CalibrationCommand, Playback, StackMotion, SysidCommand};
 use crate::context::ViewCtx;
+use crate::results::calibration::{CalibrationSession, make_experiment};
 use crate::results::docking::{DockingData, MAP_FRAME_BUDGET_MS, MapState};
 use crate::results::motor::MotorData;
 use crate::results::sysid::{SysidRun, check_browser_size};
@@ -39,8 +44,8 @@ pub struct StewartApp {
     docking_dirty: bool,
     /// True once a frame with computed results has been drawn.
     pub ready: bool,
-    /// Parameters before each "apply to model", for undo.
-    undo: Vec<Parameters>,
+    /// Parameters and their sources before each "apply to model", for undo.
+    undo: Vec<(Parameters, Sources)>,
     /// Hide wall-clock figures (rendered snapshots must not depend on timing).
     pub hide_timing: bool,
     /// egui's context, to ask for a frame when something outside egui (the web handle)
@@ -314,10 +319,16 @@ impl StewartApp {
             AppCommand::ClearBaseline => self.results.baseline = None,
             AppCommand::ApplyDerivation => self.apply_derivation(),
             AppCommand::UndoApply => {
-                if let Some(p) = self.undo.pop() {
+                if let Some((p, sources)) = self.undo.pop() {
                     self.set_parameters(p);
+                    self.persisted.scenario.sources = sources;
                 }
             }
+            AppCommand::SetCalibrationChoices(c) => {
+                self.persisted.calibration = c;
+                self.unsaved = true;
+            }
+            AppCommand::Calibration(c) => self.calibration(c),
             AppCommand::LoadText { name, text } => self.load_text(&name, &text),
             AppCommand::Download {
                 filename,
@@ -337,7 +348,13 @@ impl StewartApp {
         }
     }
 
+    /// New parameters; a value that changes loses its recorded source (it is now the user's).
     fn set_parameters(&mut self, p: Parameters) {
+        let old = self.persisted.scenario.parameters;
+        self.persisted
+            .scenario
+            .sources
+            .retain(|name, _| old.get(*name) == p.get(*name));
         self.persisted.scenario.parameters = p;
         self.mark_changed();
     }
@@ -360,8 +377,117 @@ impl StewartApp {
             self.notice(format!("Not applied: {e}"));
             return;
         }
-        self.undo.push(self.persisted.scenario.parameters);
+        self.push_undo();
         self.set_parameters(p);
+    }
+
+    fn push_undo(&mut self) {
+        let s = &self.persisted.scenario;
+        self.undo.push((s.parameters, s.sources.clone()));
+    }
+
+    /// Runs a calibrate view action; a failure keeps what is shown and says why.
+    fn calibration(&mut self, command: CalibrationCommand) {
+        let model = self.persisted.scenario.parameters;
+        match command {
+            CalibrationCommand::Run => {
+                let choices = &self.persisted.calibration;
+                let settings = CalibrationSettings {
+                    free: choices.free.clone(),
+                    starts: choices.starts,
+                    ..CalibrationSettings::default()
+                };
+                let start = choices.start(&model);
+                match &mut self.results.calibration {
+                    Some(session) => session.run(&start, &settings),
+                    None => self.notice("Load a measurement first (open a CSV, drop or paste one, or make an experiment).".to_owned()),
+                }
+            }
+            CalibrationCommand::Apply => {
+                let Some(session) = &self.results.calibration else {
+                    return;
+                };
+                let Some(Ok(run)) = &session.run else {
+                    self.notice("Run the calibration first: there is nothing to apply.".to_owned());
+                    return;
+                };
+                let mut p = model;
+                let mut sources = self.persisted.scenario.sources.clone();
+                let mut applied = Vec::new();
+                for name in &run.report.free {
+                    if let Some(v) = run
+                        .report
+                        .parameters
+                        .get(name.as_str())
+                        .and_then(|e| e.estimate)
+                    {
+                        *p.get_mut(*name) = v;
+                        sources.insert(*name, run.report.source_text(&session.name, *name));
+                        applied.push(name.as_str());
+                    }
+                }
+                if applied.is_empty() {
+                    self.notice(
+                        "Nothing applied: the data determined none of the free parameters."
+                            .to_owned(),
+                    );
+                    return;
+                }
+                let msg = format!(
+                    "Applied {} from {} to the model (undo with \"undo apply\").",
+                    applied.join(", "),
+                    session.name
+                );
+                if let Err(e) = p.validate() {
+                    self.notice(format!("Not applied: {e}"));
+                    return;
+                }
+                self.push_undo();
+                self.set_parameters(p);
+                self.persisted.scenario.sources = sources;
+                self.notice(msg);
+            }
+            CalibrationCommand::MakeExperiment(seed) => match make_experiment(&model, seed) {
+                Ok((truth, data)) => {
+                    let name = format!("experiment {seed}");
+                    self.results.calibration =
+                        Some(CalibrationSession::new(name, data, Some(truth), &model));
+                }
+                Err(e) => self.notice(format!("The experiment was not made: {e}")),
+            },
+            CalibrationCommand::Reveal => {
+                if let Some(s) = &mut self.results.calibration {
+                    s.revealed = true;
+                }
+            }
+            CalibrationCommand::Clear => self.results.calibration = None,
+            CalibrationCommand::OpenFile => {
+                if let Err(e) = crate::platform::open_file_picker() {
+                    self.notice(e);
+                }
+            }
+        }
+    }
+
+    /// Loads a measurement for calibration (a `t,Fa,<outputs>` record or a frequency response).
+    fn load_calibration(&mut self, what: &str, text: &str) {
+        match Measurement::from_csv(text, None) {
+            Ok(data) => {
+                let n = data.len();
+                let channels: Vec<&str> = data.channels().iter().map(|c| c.as_str()).collect();
+                let msg = format!(
+                    "Loaded {n} samples of {} for calibration (from {what}).",
+                    channels.join(", ")
+                );
+                let model = self.persisted.scenario.parameters;
+                self.results.calibration =
+                    Some(CalibrationSession::new(what.to_owned(), data, None, &model));
+                self.persisted.view = View::Calibrate;
+                self.unsaved = true;
+                self.notice(msg);
+            }
+            Err(e) => self.notice(format!("{what} was not loaded: {e}")),
+        }
     }
 
     /// Runs an identification action; a failed one keeps the run shown (if any) and says why.
@@ -408,6 +534,14 @@ impl StewartApp {
     /// Loads a dropped or pasted text: identification data, a time series or force history, or a
     /// scenario JSON; a bad one keeps what there was and says why, naming the line.
     fn load_text(&mut self, what: &str, text: &str) {
+        use stewart_model::calibrate::data::{is_frequency_header, is_time_record_header};
+        let calibrating = self.persisted.view == View::Calibrate;
+        if is_time_record_header(text)
+            || (calibrating && (is_frequency_header(text) || !text.trim_start().starts_with('{')))
+        {
+            self.load_calibration(what, text);
+            return;
+        }
         match csv_kind(text) {
             CsvKind::Records | CsvKind::Response => {
                 let settings = &self.persisted.sysid;

@@ -64,6 +64,23 @@ pub enum SysidCommand {
     OrderScan,
 }
 
+/// The calibrate view's actions (on demand, never in the recompute).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CalibrationCommand {
+    /// Run the least squares on the loaded data.
+    Run,
+    /// Put the reported estimates into the model (undoable), with their source.
+    Apply,
+    /// Synthesise a practice experiment from hidden true values (this seed).
+    MakeExperiment(u64),
+    /// Show the hidden true values.
+    Reveal,
+    /// Forget the loaded data.
+    Clear,
+    /// Open the file picker (a browser file dialog).
+    OpenFile,
+}
+
 /// A change requested by a view (or by the web handle, or a dropped file).
 #[derive(Debug, Clone, PartialEq)]
 pub enum AppCommand {
@@ -95,6 +112,10 @@ pub enum AppCommand {
     SetDockingMap(DockingMapSettings),
     /// Start computing the docking map (spread over frames), or stop it.
     RunDockingMap(bool),
+    /// The calibrate view's choices.
+    SetCalibrationChoices(crate::state::CalibrationChoices),
+    /// A calibrate view action.
+    Calibration(CalibrationCommand),
     /// The animation and the time cursor.
     SetPlayback(Playback),
     /// Freeze the current scenario as baseline A.

@@ -1,4 +1,5 @@
-//! What differs between the browser and the desktop: downloads, the address bar's fragment.
+//! What differs between the browser and the desktop: downloads, the address bar's fragment,
+//! dropped files and the browser's file picker.
 
 /// Saves a text file for the user: a browser download, or a file in the working directory.
 #[cfg(not(target_arch = "wasm32"))]
@@ -101,10 +102,99 @@ thread_local! {
     static DROPPED: std::cell::RefCell<Vec<(String, Result<String, String>)>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// Texts of the files dropped on the window: `(name, text or error)`; read asynchronously in the
-/// browser, so a file shows up a frame or two after the drop.
+#[cfg(target_arch = "wasm32")]
+thread_local! {
+    static EGUI_CTX: std::cell::RefCell<Option<egui::Context>> = const { std::cell::RefCell::new(None) };
+}
+
+/// The id of the page's hidden file input (the browser tests set files on it).
+pub const FILE_INPUT_ID: &str = "stewart_file_input";
+
+/// The page's hidden `<input type=file>`, made on first use: a chosen file is read as text and
+/// arrives like a dropped one.
+#[cfg(target_arch = "wasm32")]
+fn file_input() -> Result<web_sys::HtmlInputElement, String> {
+    use wasm_bindgen::JsCast as _;
+    use wasm_bindgen::prelude::Closure;
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or("no document")?;
+    if let Some(el) = document.get_element_by_id(FILE_INPUT_ID) {
+        return el
+            .dyn_into()
+            .map_err(|_| "the file input is not an input".to_owned());
+    }
+    let input: web_sys::HtmlInputElement = document
+        .create_element("input")
+        .map_err(|e| format!("{e:?}"))?
+        .dyn_into()
+        .map_err(|_| "not an input".to_owned())?;
+    input.set_type("file");
+    input.set_id(FILE_INPUT_ID);
+    input.set_accept(".csv,.txt,.json,text/csv,text/plain,application/json");
+    let _ = input.set_attribute("style", "display:none");
+    let reader_input = input.clone();
+    let on_change = Closure::<dyn FnMut()>::new(move || {
+        let Some(files) = reader_input.files() else {
+            return;
+        };
+        for i in 0..files.length() {
+            let Some(file) = files.get(i) else { continue };
+            wasm_bindgen_futures::spawn_local(async move {
+                let name = file.name();
+                let text = wasm_bindgen_futures::JsFuture::from(file.text())
+                    .await
+                    .map_err(|e| format!("{e:?}"))
+                    .and_then(|v| v.as_string().ok_or_else(|| "not text".to_owned()));
+                DROPPED.with(|d| d.borrow_mut().push((name, text)));
+                EGUI_CTX.with(|c| {
+                    if let Some(ctx) = c.borrow().as_ref() {
+                        ctx.request_repaint();
+                    }
+                });
+            });
+        }
+        // Choosing the same file again must fire again.
+        reader_input.set_value("");
+    });
+    input.set_onchange(Some(on_change.as_ref().unchecked_ref()));
+    on_change.forget();
+    document
+        .body()
+        .ok_or("no body")?
+        .append_child(&input)
+        .map_err(|e| format!("{e:?}"))?;
+    Ok(input)
+}
+
+/// Opens the browser's file dialog; the chosen file arrives with the dropped ones.
+#[cfg(target_arch = "wasm32")]
+pub fn open_file_picker() -> Result<(), String> {
+    file_input()?.click();
+    Ok(())
+}
+
+/// Natively there is no dialog here: drop the file on the window, or paste its text.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn open_file_picker() -> Result<(), String> {
+    Err(
+        "Drop the file on the window, or paste its text (the desktop build has no file dialog)."
+            .to_owned(),
+    )
+}
+
+/// Texts of the files dropped on the window or chosen in the file dialog: `(name, text or
+/// error)`; read asynchronously in the browser, so a file shows up a frame or two later.
 #[cfg(target_arch = "wasm32")]
 pub fn dropped_texts(ctx: &egui::Context) -> Vec<(String, Result<String, String>)> {
+    EGUI_CTX.with(|c| {
+        let mut c = c.borrow_mut();
+        if c.is_none() {
+            *c = Some(ctx.clone());
+            // Made at start, so the page always has the input (the browser tests use it).
+            let _ = file_input();
+        }
+    });
     let dropped = ctx.input(|i| i.raw.dropped_files.clone());
     for f in dropped {
         let ctx = ctx.clone();

@@ -26,11 +26,13 @@ pub enum View {
     Sysid,
     /// The docking test and what the facility does to it.
     Docking,
+    /// Calibrating the model to a measured test.
+    Calibrate,
 }
 
 impl View {
     /// All views in menu order.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Time,
         Self::Modes,
         Self::Frf,
@@ -39,6 +41,7 @@ impl View {
         Self::Motor,
         Self::Sysid,
         Self::Docking,
+        Self::Calibrate,
     ];
 
     /// The `#view=` name.
@@ -52,6 +55,7 @@ impl View {
             Self::Motor => "motor",
             Self::Sysid => "sysid",
             Self::Docking => "docking",
+            Self::Calibrate => "calibrate",
         }
     }
 
@@ -66,6 +70,7 @@ impl View {
             Self::Motor => "Motor",
             Self::Sysid => "System ID",
             Self::Docking => "Docking",
+            Self::Calibrate => "Calibrate",
         }
     }
 
@@ -180,6 +185,41 @@ impl Default for DockingMapSettings {
     }
 }
 
+/// The calibrate view's choices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CalibrationChoices {
+    /// The free parameters.
+    pub free: Vec<stewart_model::ParamName>,
+    /// Starting values that differ from the model's [SI].
+    pub start_values: Vec<(stewart_model::ParamName, f64)>,
+    /// Least-squares starts.
+    pub starts: usize,
+}
+
+impl Default for CalibrationChoices {
+    fn default() -> Self {
+        Self {
+            free: crate::results::calibration::default_free(),
+            start_values: Vec::new(),
+            starts: 1,
+        }
+    }
+}
+
+impl CalibrationChoices {
+    /// The starting model: the scenario's parameters with the chosen starting values.
+    pub fn start(&self, model: &stewart_model::Parameters) -> stewart_model::Parameters {
+        let mut p = *model;
+        for (name, v) in &self.start_values {
+            if self.free.contains(name) {
+                *p.get_mut(*name) = *v;
+            }
+        }
+        p
+    }
+}
+
 /// Everything saved in the browser's storage on every change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -200,6 +240,8 @@ pub struct Persisted {
     pub sysid: stewart_model::sysid::SysidSettings,
     /// The docking view's map settings.
     pub docking_map: DockingMapSettings,
+    /// The calibrate view's choices.
+    pub calibration: CalibrationChoices,
 }
 
 impl Default for Persisted {
@@ -213,6 +255,7 @@ impl Default for Persisted {
             frf_db: false,
             sysid: stewart_model::sysid::SysidSettings::default(),
             docking_map: DockingMapSettings::default(),
+            calibration: CalibrationChoices::default(),
         }
     }
 }

@@ -5,7 +5,7 @@ use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
 use crate::app::StewartApp;
-use crate::command::{AppCommand, SysidCommand};
+use crate::command::{AppCommand, CalibrationCommand, SysidCommand};
 use crate::state::View;
 
 /// The handle exported to JavaScript as `window.stewartApp`.
@@ -174,6 +174,88 @@ impl WebHandle {
         value["compute_ms"] = serde_json::json!(m.compute_ms);
         value["error"] = serde_json::json!(m.error);
         Some(value.to_string())
+    }
+
+    /// Loads a measurement for calibration as a dropped or pasted file named `name` would be.
+    pub fn calibration_load(&self, name: &str, text: &str) {
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
+            app.run_commands([AppCommand::LoadText {
+                name: name.to_owned(),
+                text: text.to_owned(),
+            }]);
+        }
+        self.request_repaint();
+    }
+
+    /// Sets the free parameters (comma separated names); null, or the error message.
+    pub fn calibration_free(&self, names: &str) -> Option<String> {
+        let free: Result<Vec<_>, _> = names
+            .split(',')
+            .filter(|n| !n.trim().is_empty())
+            .map(stewart_model::ParamName::parse)
+            .collect();
+        let free = match free {
+            Ok(f) => f,
+            Err(e) => return Some(e.to_string()),
+        };
+        let mut app = self.runner.app_mut::<StewartApp>()?;
+        let mut choices = app.persisted().calibration.clone();
+        choices.free = free;
+        app.run_commands([AppCommand::SetCalibrationChoices(choices)]);
+        drop(app);
+        self.request_repaint();
+        None
+    }
+
+    /// Runs a calibrate view action: `run`, `apply`, `reveal`, `clear`, or `experiment:SEED`.
+    pub fn calibration_action(&self, action: &str) -> Option<String> {
+        let command = match action.split_once(':') {
+            None if action == "run" => CalibrationCommand::Run,
+            None if action == "apply" => CalibrationCommand::Apply,
+            None if action == "reveal" => CalibrationCommand::Reveal,
+            None if action == "clear" => CalibrationCommand::Clear,
+            Some(("experiment", seed)) => match seed.parse() {
+                Ok(s) => CalibrationCommand::MakeExperiment(s),
+                Err(_) => return Some(format!("bad seed '{seed}'")),
+            },
+            _ => return Some(format!("unknown action '{action}'")),
+        };
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
+            app.run_commands([AppCommand::Calibration(command)]);
+        }
+        self.request_repaint();
+        None
+    }
+
+    /// What the calibrate view holds: null when nothing is loaded; else the data's name, size and
+    /// channels, and the last run as `stewart calibrate --json` prints it (with `compute_ms`),
+    /// its error, and the true values once revealed.
+    pub fn calibration_summary(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let s = app.results.calibration.as_ref()?;
+        let channels: Vec<&str> = s.data.channels().iter().map(|c| c.as_str()).collect();
+        let mut v = serde_json::json!({
+            "name": s.name,
+            "samples": s.data.len(),
+            "channels": channels,
+            "run": null,
+            "error": null,
+            "truth": null,
+            "quick": s.quick,
+        });
+        match &s.run {
+            Some(Ok(run)) => {
+                let mut r = serde_json::to_value(&run.report).ok()?;
+                r["compute_ms"] = serde_json::json!(run.compute_ms);
+                v["run"] = r;
+            }
+            Some(Err(e)) => v["error"] = serde_json::json!(e),
+            None => {}
+        }
+        if s.revealed {
+            v["truth"] = serde_json::to_value(s.truth).ok()?;
+        }
+        Some(v.to_string())
     }
 
     /// The notices shown to the user, newline separated.

@@ -389,6 +389,33 @@ pub fn browser_tests() -> Result<(), String> {
     .ok_or("stewart dock --map failed")?;
     let out_dir = root().join("target/e2e");
     let _ = std::fs::create_dir_all(&out_dir);
+    // A synthetic test the browser loads through its file input, and the CLI's calibration of it.
+    let cal_csv = out_dir.join("bench-test.csv");
+    output(Command::new(root().join("target/release/stewart")).args([
+        "calibrate",
+        "--synthesize",
+        &cal_csv.to_string_lossy(),
+        "--true",
+        "c1=2.6e4,k4=5.8e4",
+        "--experiment",
+        "chirp:1000,1,30,1.6",
+        "--outputs",
+        "x1,a1",
+        "--noise-fraction",
+        "0.02",
+        "--seed",
+        "11",
+    ]))
+    .ok_or("stewart calibrate --synthesize failed")?;
+    let cal = output(Command::new(root().join("target/release/stewart")).args([
+        "calibrate",
+        "--input",
+        &cal_csv.to_string_lossy(),
+        "--free",
+        "c1,k4",
+        "--json",
+    ]))
+    .ok_or("stewart calibrate failed")?;
     let browser = run(
         "browser tests (headless Chromium, Playwright)",
         Command::new("node")
@@ -399,6 +426,8 @@ pub fn browser_tests() -> Result<(), String> {
             .env("CLI_MODAL", modal.trim())
             .env("CLI_DOCK", dock.trim())
             .env("CLI_DOCK_MAP", dock_map.trim())
+            .env("CLI_CAL", cal.trim())
+            .env("CAL_CSV", &cal_csv)
             .env("OUT_DIR", &out_dir)
             .env("CHROMIUM", "/usr/bin/chromium"),
     );

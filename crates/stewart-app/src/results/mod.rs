@@ -3,6 +3,7 @@
 //! Recomputed once per edit (by the app, after it has applied the frame's commands); views borrow it.
 
 pub mod analysis;
+pub mod calibration;
 pub mod docking;
 pub mod motor;
 pub mod sysid;
@@ -99,6 +100,8 @@ pub struct Results {
     pub docking: Option<Result<docking::DockingData, String>>,
     /// The docking map, computed on demand a few cells per frame.
     pub docking_map: Option<docking::MapState>,
+    /// The calibrate view's measurement and last run (on demand).
+    pub calibration: Option<calibration::CalibrationSession>,
 }
 
 impl Results {

@@ -2,6 +2,7 @@
 //! `fn ui(&mut self, ctx: &mut ViewCtx, ui: &mut egui::Ui)`: it reads what the context shares and
 //! sends `AppCommand`s for every change; none of them knows the app. `Views` lays them out.
 
+pub mod calibrate;
 pub mod derive;
 pub mod docking;
 pub mod frf;
@@ -50,6 +51,8 @@ pub struct Views {
     pub sysid: sysid::SysidView,
     /// The docking test.
     pub docking: docking::DockingView,
+    /// Calibration to a measured test.
+    pub calibrate: calibrate::CalibrateView,
 }
 
 impl Views {
@@ -77,6 +80,7 @@ impl Views {
                 View::Motor => self.motor.ui(ctx, ui),
                 View::Sysid => self.sysid.ui(ctx, ui),
                 View::Docking => self.docking.ui(ctx, ui),
+                View::Calibrate => self.calibrate.ui(ctx, ui),
             }
         });
     }

@@ -169,7 +169,14 @@ impl ParamsPanel {
             ui.add_space(4.0);
         }
         ui.separator();
-        ui.small("c1 is not given by the paper: it must be found by experiment. The default 1e4 N s/m is an assumption.");
+        match ctx.scenario().source_of(ParamName::C1) {
+            Some(src) => {
+                ui.small(format!("c1 is not given by the paper; this one was {src}."));
+            }
+            None => {
+                ui.small("c1 is not given by the paper: it must be found by experiment (the Calibrate view does that). The default 1e4 N s/m is an assumption.");
+            }
+        }
     }
 
     fn parameter_ui(
@@ -186,14 +193,19 @@ impl ParamsPanel {
         let paper = name.paper_value();
         let mut label_id = None;
         ui.horizontal(|ui| {
-            let label = if name == ParamName::C1 {
-                "c1 (assumed)".to_owned()
-            } else {
-                name.as_str().to_owned()
+            let source = ctx.scenario().source_of(name);
+            let label = match (source, name) {
+                (Some(_), _) => format!("{name} (calibrated)"),
+                (None, ParamName::C1) => "c1 (assumed)".to_owned(),
+                (None, _) => name.as_str().to_owned(),
+            };
+            let hover = match source {
+                Some(src) => format!("{}\n\nThis value: {src}.", name.description()),
+                None => name.description().to_owned(),
             };
             let label = ui
                 .label(egui::RichText::new(label).strong())
-                .on_hover_text(name.description());
+                .on_hover_text(hover);
             label_id = Some(label.id);
             let edit = ui.add(
                 egui::TextEdit::singleline(&mut self.fields.text[index])

@@ -1,0 +1,513 @@
+//! The calibrate view: load a measured test (file dialog, drop, paste) or make a practice
+//! experiment, choose the free parameters and their starting values, run the grey-box least
+//! squares, see measured against starting and calibrated model with the residuals, the estimates
+//! with their standard errors and correlations, the quick damping estimates beside, and apply the
+//! result to the model (undoable; the parameters then say where their values came from).
+
+use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
+use stewart_model::ParamName;
+use stewart_model::calibrate::{Measurement, Method};
+
+use crate::command::{AppCommand, CalibrationCommand};
+use crate::context::ViewCtx;
+use crate::results::calibration::{CalibrationSession, ChannelCurves};
+use crate::views::{ERROR_COLOR, NOTICE_COLOR};
+
+/// Measured data: grey dots' colour.
+const MEASURED: egui::Color32 = egui::Color32::from_rgb(150, 150, 150);
+/// The starting model.
+const START: egui::Color32 = egui::Color32::from_rgb(230, 120, 60);
+/// The calibrated model.
+const CALIBRATED: egui::Color32 = egui::Color32::from_rgb(70, 160, 240);
+
+/// The view's own state: pasted text and the starting-value fields being typed.
+#[derive(Debug, Default)]
+pub struct CalibrateView {
+    /// Text pasted for loading.
+    pub paste: String,
+    /// The experiment counter (each "make an experiment" uses a new seed).
+    experiments: u64,
+    /// Starting-value fields as typed, by parameter.
+    start_text: Vec<(ParamName, String)>,
+}
+
+fn eng(v: f64) -> String {
+    if v == 0.0 {
+        "0".to_owned()
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+impl CalibrateView {
+    /// Draws the view.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        ui.heading("Calibrate the model to a measured test");
+        ui.label("The paper leaves c1 to experiment. Bring a test (the actuator force Fa and what the sensors saw) and the model's free parameters are fitted to it by least squares on the exact model (Levenberg-Marquardt on a log scale, each channel weighted by its noise), with honest standard errors; the quick damping methods a lab course uses give c1 beside it.");
+        ui.add_space(4.0);
+        self.load_ui(ctx, ui);
+        ui.separator();
+        let Some(session) = ctx.results.calibration.as_ref() else {
+            ui.label("No data loaded. Open a CSV (t,Fa,x1,... or frequency_hz,re,im), drop one on the window, paste it below, or make an experiment.");
+            return;
+        };
+        data_summary(ui, session);
+        self.choices_ui(ctx, ui, session);
+        ui.separator();
+        let width = ui.available_width();
+        egui::ScrollArea::vertical()
+            .id_salt("calibrate_scroll")
+            .show(ui, |ui| {
+                ui.set_max_width(width);
+                match &session.run {
+                    Some(Ok(run)) => {
+                        results_ui(ctx, ui, session, run);
+                        ui.separator();
+                        quick_ui(ui, session);
+                        ui.separator();
+                        for c in &run.curves {
+                            curves_ui(ui, c, matches!(session.data, Measurement::Frequency(_)));
+                        }
+                    }
+                    Some(Err(e)) => {
+                        ui.colored_label(ERROR_COLOR, format!("The calibration failed: {e}"));
+                        quick_ui(ui, session);
+                        for c in &session.preview {
+                            curves_ui(ui, c, matches!(session.data, Measurement::Frequency(_)));
+                        }
+                    }
+                    None => {
+                        quick_ui(ui, session);
+                        ui.separator();
+                        for c in &session.preview {
+                            curves_ui(ui, c, matches!(session.data, Measurement::Frequency(_)));
+                        }
+                    }
+                }
+            });
+    }
+
+    fn load_ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            if ui
+                .button("Open CSV...")
+                .on_hover_text("t,Fa,<outputs> with outputs among x1 x2 x3 [m], v1 v2 v3 [m/s], a1 a2 a3 [m/s^2], f_sensor [N]; or frequency_hz,re,im (or magnitude,phase_deg) of x1 per Fa")
+                .clicked()
+            {
+                ctx.send(AppCommand::Calibration(CalibrationCommand::OpenFile));
+            }
+            if ui
+                .button("Make an experiment")
+                .on_hover_text("Synthesise a release test (hold 1 kN, let go: x1, a1 and the sensor force, 2 % noise) from hidden true values of c1 and k4, for practice: fit it, then reveal the truth")
+                .clicked()
+            {
+                self.experiments += 1;
+                let seed = web_time::SystemTime::now()
+                    .duration_since(web_time::SystemTime::UNIX_EPOCH)
+                    .map_or(self.experiments, |d| d.as_nanos() as u64 ^ self.experiments);
+                ctx.send(AppCommand::Calibration(CalibrationCommand::MakeExperiment(seed)));
+            }
+            if let Some(s) = &ctx.results.calibration {
+                if ui.button("Download data").on_hover_text("the loaded data as CSV").clicked() {
+                    ctx.send(AppCommand::Download {
+                        filename: "stewart-calibration-data.csv".to_owned(),
+                        mime: "text/csv",
+                        text: s.data.to_csv(),
+                    });
+                }
+                if ui.button("Clear").clicked() {
+                    ctx.send(AppCommand::Calibration(CalibrationCommand::Clear));
+                }
+            }
+        });
+        egui::CollapsingHeader::new("Paste CSV text")
+            .id_salt("calibrate_paste")
+            .show(ui, |ui| {
+                ui.add(
+                    egui::TextEdit::multiline(&mut self.paste)
+                        .desired_rows(4)
+                        .desired_width(f32::INFINITY)
+                        .hint_text("t,Fa,x1\n0,0,0\n0.001,10,1e-8\n..."),
+                );
+                if ui.button("Load pasted text").clicked() && !self.paste.trim().is_empty() {
+                    ctx.send(AppCommand::LoadText {
+                        name: "pasted text".to_owned(),
+                        text: std::mem::take(&mut self.paste),
+                    });
+                }
+            });
+    }
+
+    fn choices_ui(
+        &mut self,
+        ctx: &mut ViewCtx<'_>,
+        ui: &mut egui::Ui,
+        session: &CalibrationSession,
+    ) {
+        let model = ctx.scenario().parameters;
+        let mut c = ctx.persisted.calibration.clone();
+        let mut changed = false;
+        ui.horizontal_wrapped(|ui| {
+            ui.strong("Free:");
+            for name in ParamName::ALL {
+                let mut on = c.free.contains(&name);
+                if ui
+                    .checkbox(&mut on, name.as_str())
+                    .on_hover_text(name.description())
+                    .changed()
+                {
+                    if on {
+                        c.free.push(name);
+                        c.free.sort();
+                    } else {
+                        c.free.retain(|n| *n != name);
+                    }
+                    changed = true;
+                }
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Start:");
+            for name in c.free.clone() {
+                let current = c.start_values.iter().find(|(n, _)| *n == name).map_or(model.get(name), |(_, v)| *v);
+                let idx = match self.start_text.iter().position(|(n, _)| *n == name) {
+                    Some(i) => i,
+                    None => {
+                        self.start_text.push((name, eng(current)));
+                        self.start_text.len() - 1
+                    }
+                };
+                let label = ui.label(format!("{name} [{}]", name.unit()));
+                let edit = ui
+                    .add(egui::TextEdit::singleline(&mut self.start_text[idx].1).desired_width(80.0))
+                    .labelled_by(label.id);
+                if edit.lost_focus() {
+                    match stewart_model::input::parse_number(&self.start_text[idx].1).map(|v| name.check(v)) {
+                        Some(Ok(v)) if v > 0.0 => {
+                            c.start_values.retain(|(n, _)| *n != name);
+                            if v != model.get(name) {
+                                c.start_values.push((name, v));
+                            }
+                            changed = true;
+                        }
+                        _ => {
+                            ctx.notice(format!("Start of {name} not taken: {} (a value above 0 on the fit's log scale)", name.allowed()));
+                            self.start_text[idx].1 = eng(current);
+                        }
+                    }
+                } else if !edit.has_focus() {
+                    self.start_text[idx].1 = eng(current);
+                }
+            }
+            let label = ui.label("starts");
+            let mut starts = c.starts;
+            if ui
+                .add(egui::DragValue::new(&mut starts).range(1..=20))
+                .labelled_by(label.id)
+                .on_hover_text("more than 1 adds seeded random starts within a decade of the values above; the best fit is kept")
+                .changed()
+            {
+                c.starts = starts;
+                changed = true;
+            }
+        });
+        if changed {
+            ctx.send(AppCommand::SetCalibrationChoices(c));
+        }
+        ui.horizontal_wrapped(|ui| {
+            let run = ui.add_enabled(!ctx.persisted.calibration.free.is_empty(), egui::Button::new("Run calibration"));
+            if run.clicked() {
+                ctx.send(AppCommand::Calibration(CalibrationCommand::Run));
+            }
+            let can_apply = matches!(&session.run, Some(Ok(r)) if r.report.parameters.values().any(|e| e.estimate.is_some()));
+            if ui
+                .add_enabled(can_apply, egui::Button::new("Apply to model"))
+                .on_hover_text("put the estimates into the model: every view then uses them, and the parameters say where they came from (undoable)")
+                .clicked()
+            {
+                ctx.send(AppCommand::Calibration(CalibrationCommand::Apply));
+            }
+            if ui.add_enabled(ctx.can_undo, egui::Button::new("Undo apply")).clicked() {
+                ctx.send(AppCommand::UndoApply);
+            }
+            if session.truth.is_some() && !session.revealed && ui.button("Reveal the true values").clicked() {
+                ctx.send(AppCommand::Calibration(CalibrationCommand::Reveal));
+            }
+        });
+    }
+}
+
+fn data_summary(ui: &mut egui::Ui, s: &CalibrationSession) {
+    let channels: Vec<String> = s
+        .data
+        .channels()
+        .iter()
+        .map(|c| format!("{c} [{}]", c.unit()))
+        .collect();
+    let what = match &s.data {
+        Measurement::Time(r) => format!(
+            "{} samples at {} s, {:.3} s long",
+            r.t_s.len(),
+            eng(r.dt_s()),
+            r.t_s.last().copied().unwrap_or(0.0)
+        ),
+        Measurement::Frequency(r) => format!(
+            "{} frequencies, {} to {} Hz",
+            r.frequency_hz.len(),
+            eng(r.frequency_hz[0]),
+            eng(*r.frequency_hz.last().unwrap_or(&0.0))
+        ),
+    };
+    ui.label(format!(
+        "Data: {} - {what}; channels {}.",
+        s.name,
+        channels.join(", ")
+    ));
+    if s.truth.is_some() {
+        ui.small("A practice experiment: its true c1 and k4 are hidden until you reveal them. The other parameters are the model's.");
+    }
+}
+
+fn results_ui(
+    ctx: &ViewCtx<'_>,
+    ui: &mut egui::Ui,
+    s: &CalibrationSession,
+    run: &crate::results::calibration::CalibrationRun,
+) {
+    let r = &run.report;
+    let timing = if ctx.hide_timing {
+        String::new()
+    } else {
+        format!(", {:.1} ms", run.compute_ms)
+    };
+    let status = if r.converged {
+        format!("converged ({})", r.stop_reason)
+    } else {
+        format!("NOT converged ({})", r.stop_reason)
+    };
+    ui.label(format!(
+        "Least squares: {} iterations, {status}, {} residuals{timing}.",
+        r.iterations, r.residual_count
+    ));
+    egui::Grid::new("calibrate_estimates")
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("parameter");
+            ui.strong("start");
+            ui.strong("estimate ± 1 std error");
+            ui.strong("rel. error");
+            if s.revealed {
+                ui.strong("true value");
+            }
+            ui.end_row();
+            for name in &r.free {
+                let Some(e) = r.parameters.get(name.as_str()) else {
+                    continue;
+                };
+                ui.label(format!("{name} [{}]", name.unit()));
+                ui.label(eng(e.initial));
+                match (e.estimate, e.std_error) {
+                    (Some(v), Some(se)) => {
+                        ui.label(format!("{} ± {:.2e}", eng(v), se));
+                        ui.label(format!("{:.3} %", 100.0 * se / v));
+                    }
+                    (Some(v), None) => {
+                        ui.label(eng(v));
+                        ui.label("-");
+                    }
+                    _ => {
+                        ui.colored_label(NOTICE_COLOR, "not determined");
+                        ui.label("-");
+                    }
+                }
+                if s.revealed
+                    && let Some(t) = &s.truth
+                {
+                    let truth = t.get(*name);
+                    let text = match (e.estimate, e.std_error) {
+                        (Some(v), Some(se)) if se > 0.0 => {
+                            format!("{} ({:+.1} std errors)", eng(truth), (truth - v) / se)
+                        }
+                        _ => eng(truth),
+                    };
+                    ui.label(text);
+                }
+                ui.end_row();
+            }
+        });
+    if r.free.len() > 1 {
+        ui.label("Correlation of the estimates (near ±1: the data cannot tell them apart):");
+        egui::Grid::new("calibrate_correlation").show(ui, |ui| {
+            ui.label("");
+            for n in &r.free {
+                ui.strong(n.as_str());
+            }
+            ui.end_row();
+            for (i, row) in r.correlation.iter().enumerate() {
+                ui.strong(r.free[i].as_str());
+                for v in row {
+                    ui.label(v.map_or_else(|| "-".to_owned(), |v| format!("{v:+.3}")));
+                }
+                ui.end_row();
+            }
+        });
+    }
+    let residuals: Vec<String> = r
+        .rms_residual
+        .iter()
+        .map(|(c, v)| {
+            let how = if r.noise_estimated.contains(c) {
+                "noise estimated"
+            } else {
+                "noise given"
+            };
+            format!(
+                "{c}: RMS {v:.3e} ({how} {:.3e})",
+                r.noise.get(c).copied().unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    ui.label(format!("Residuals: {}.", residuals.join("; ")));
+    for w in &r.warnings {
+        ui.colored_label(NOTICE_COLOR, format!("Warning: {w}"));
+    }
+}
+
+fn quick_ui(ui: &mut egui::Ui, s: &CalibrationSession) {
+    if s.quick.is_empty() {
+        return;
+    }
+    ui.strong("Quick estimates of c1 (mode 1's damping ratio, turned into c1 through the model)");
+    egui::Grid::new("calibrate_quick")
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("method");
+            ui.strong("damping ratio");
+            ui.strong("frequency [Hz]");
+            ui.strong("c1 [N s/m]");
+            ui.end_row();
+            for q in &s.quick {
+                ui.label(match q.method {
+                    Method::LogDecrement => "logarithmic decrement",
+                    Method::HalfPower => "half-power bandwidth",
+                    Method::Circle => "circle fit (mobility)",
+                    Method::LeastSquares => "least squares",
+                });
+                match (&q.damping, q.c1_n_s_per_m) {
+                    (Some(d), Some(c1)) => {
+                        ui.label(format!("{:.5}", d.damping_ratio));
+                        ui.label(format!("{:.4}", d.frequency_hz));
+                        ui.label(eng(c1));
+                    }
+                    _ => {
+                        ui.colored_label(NOTICE_COLOR, "does not apply (below)");
+                        ui.label("");
+                        ui.label("");
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    for q in &s.quick {
+        if let Some(e) = &q.error {
+            ui.colored_label(NOTICE_COLOR, e);
+        }
+    }
+    ui.small("Why they differ: the decrement reads only the decay's peaks (noise biases the small late ones), the half-power formula is exact only for light damping (its error grows as zeta squared) and needs a fine frequency grid, the circle assumes one mode; the least squares uses every sample of every channel with the whole model, so it has the smallest error, and it says how large that error is.");
+}
+
+fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
+    let id = format!("calibrate_{}", c.name);
+    let width = ui.available_width().max(200.0);
+    let mut plot = Plot::new(format!("{id}_main"))
+        .height(170.0)
+        .width(width)
+        .legend(Legend::default().position(egui_plot::Corner::RightTop))
+        .x_axis_label(if frequency {
+            "frequency [Hz]"
+        } else {
+            "time [s]"
+        })
+        .y_axis_label(if frequency {
+            format!("|{}| [{}]", c.name, c.unit)
+        } else {
+            format!("{} [{}]", c.name, c.unit)
+        });
+    if frequency {
+        plot = plot
+            .x_grid_spacer(egui_plot::log_grid_spacer(10))
+            .y_grid_spacer(egui_plot::log_grid_spacer(10))
+            .custom_x_axes(vec![crate::plot_axes::decades_x()])
+            .custom_y_axes(vec![crate::plot_axes::decades_y()]);
+    }
+    plot.show(ui, |p| {
+        p.line(
+            Line::new("measured", PlotPoints::from(c.measured.clone()))
+                .color(MEASURED)
+                .width(1.0),
+        );
+        if !c.start.is_empty() {
+            p.line(
+                Line::new("start model", PlotPoints::from(c.start.clone()))
+                    .color(START)
+                    .style(LineStyle::dashed_loose()),
+            );
+        }
+        if !c.calibrated.is_empty() {
+            p.line(
+                Line::new("calibrated", PlotPoints::from(c.calibrated.clone()))
+                    .color(CALIBRATED)
+                    .width(1.5),
+            );
+        }
+    });
+    if frequency && !c.phase[0].is_empty() {
+        Plot::new(format!("{id}_phase"))
+            .height(110.0)
+            .width(width)
+            .x_axis_label("frequency [Hz]")
+            .y_axis_label("phase [deg]")
+            .x_grid_spacer(egui_plot::log_grid_spacer(10))
+            .custom_x_axes(vec![crate::plot_axes::decades_x()])
+            .show(ui, |p| {
+                p.line(Line::new("measured", PlotPoints::from(c.phase[0].clone())).color(MEASURED));
+                p.line(
+                    Line::new("start model", PlotPoints::from(c.phase[1].clone()))
+                        .color(START)
+                        .style(LineStyle::dashed_loose()),
+                );
+                if !c.phase[2].is_empty() {
+                    p.line(
+                        Line::new("calibrated", PlotPoints::from(c.phase[2].clone()))
+                            .color(CALIBRATED),
+                    );
+                }
+            });
+    }
+    if !c.residual.is_empty() {
+        Plot::new(format!("{id}_residual"))
+            .height(90.0)
+            .width(width)
+            .x_axis_label(if frequency {
+                "frequency [Hz]"
+            } else {
+                "time [s]"
+            })
+            .y_axis_label(if frequency {
+                "ln |model / data|".to_owned()
+            } else {
+                format!("residual [{}]", c.unit)
+            })
+            .show(ui, |p| {
+                p.line(
+                    Line::new(
+                        "calibrated - measured",
+                        PlotPoints::from(c.residual.clone()),
+                    )
+                    .color(CALIBRATED)
+                    .width(1.0),
+                );
+            });
+    }
+    ui.add_space(6.0);
+}

@@ -1,0 +1,183 @@
+//! The calibrate view driven natively: a loaded test is fitted (the true values come back within
+//! the reported uncertainty), "apply to model" puts the estimates in with their source and undo
+//! takes them out, a hand edit drops the source, bad text keeps what was loaded, a made
+//! experiment hides its truth until revealed; and a rendered snapshot.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use stewart_app::StewartApp;
+use stewart_app::command::{AppCommand, CalibrationCommand};
+use stewart_app::state::View;
+use stewart_model::calibrate::synth::{Experiment, TestForce, synthesize_time};
+use stewart_model::calibrate::{CalibrationSettings, Channel, Measurement, calibrate};
+use stewart_model::input::InputSignal;
+use stewart_model::{ParamName, Parameters};
+
+fn truth() -> Parameters {
+    let mut p = Parameters::paper();
+    p.c1_n_s_per_m = 2.6e4;
+    p.k4_n_per_m = 5.8e4;
+    p
+}
+
+fn test_csv() -> String {
+    let exp = Experiment {
+        force: TestForce::Signal {
+            signal: InputSignal::Chirp {
+                amplitude_n: 1000.0,
+                f0_hz: 1.0,
+                f1_hz: 30.0,
+                duration_s: 1.6,
+                sweep: Default::default(),
+            },
+        },
+        outputs: vec![Channel::X1, Channel::A1],
+        noise_fraction: 0.02,
+        seed: 11,
+        ..Experiment::default()
+    };
+    synthesize_time(&truth(), &exp).unwrap().0.to_csv()
+}
+
+fn loaded() -> Harness<'static, StewartApp> {
+    let mut h = common::view_harness(View::Time, 1400.0, 1500.0);
+    h.state_mut().run_commands([AppCommand::LoadText {
+        name: "bench-test.csv".to_owned(),
+        text: test_csv(),
+    }]);
+    h.run_steps(2);
+    h
+}
+
+fn run(h: &mut Harness<'static, StewartApp>) -> stewart_model::calibrate::CalibrationReport {
+    h.state_mut()
+        .run_commands([AppCommand::Calibration(CalibrationCommand::Run)]);
+    h.run_steps(2);
+    match &h.state().results.calibration.as_ref().unwrap().run {
+        Some(Ok(r)) => r.report.clone(),
+        other => panic!("no run: {other:?}"),
+    }
+}
+
+#[test]
+fn a_loaded_test_is_fitted_and_the_truth_lies_within_the_reported_error() {
+    let mut h = loaded();
+    assert_eq!(
+        h.state().persisted().view,
+        View::Calibrate,
+        "a t,Fa,x1 file opens the calibrate view"
+    );
+    let report = run(&mut h);
+    // The engine called directly on the same file and settings gives the same report.
+    let data = Measurement::from_csv(&test_csv(), None).unwrap();
+    let settings = CalibrationSettings {
+        free: vec![ParamName::C1, ParamName::K4],
+        ..Default::default()
+    };
+    let direct = calibrate(&Parameters::paper(), &data, &settings).unwrap();
+    assert_eq!(report, direct);
+    for (name, t) in [("c1", truth().c1_n_s_per_m), ("k4", truth().k4_n_per_m)] {
+        let e = &report.parameters[name];
+        let (v, se) = (e.estimate.unwrap(), e.std_error.unwrap());
+        assert!((v - t).abs() < 3.0 * se, "{name}: {v} +- {se} vs {t}");
+    }
+}
+
+#[test]
+fn apply_puts_the_estimates_in_with_their_source_and_undo_takes_them_out() {
+    let mut h = loaded();
+    let report = run(&mut h);
+    h.state_mut()
+        .run_commands([AppCommand::Calibration(CalibrationCommand::Apply)]);
+    h.run_steps(2);
+    let s = h.state().scenario().clone();
+    assert_eq!(
+        s.parameters.c1_n_s_per_m,
+        report.parameters["c1"].estimate.unwrap()
+    );
+    assert_eq!(
+        s.parameters.k4_n_per_m,
+        report.parameters["k4"].estimate.unwrap()
+    );
+    let src = s.source_of(ParamName::C1).unwrap();
+    assert!(
+        src.starts_with("calibrated from bench-test.csv (least squares"),
+        "{src}"
+    );
+    // The parameter panel says so, and the link carries it.
+    assert!(h.query_all_by_label("c1 (calibrated)").count() >= 1);
+    let fragment = h.state().link_fragment();
+    let back = stewart_model::scenario::parse_fragment(&fragment)
+        .unwrap()
+        .scenario
+        .unwrap();
+    assert_eq!(back.source_of(ParamName::C1), Some(src));
+    // Undo: the paper's assumed c1 again, no source.
+    h.state_mut().run_commands([AppCommand::UndoApply]);
+    h.run_steps(2);
+    assert_eq!(h.state().scenario().parameters.c1_n_s_per_m, 1e4);
+    assert!(h.state().scenario().sources.is_empty());
+    assert!(h.query_all_by_label("c1 (assumed)").count() >= 1);
+    // A hand edit after an apply drops that parameter's source only.
+    h.state_mut()
+        .run_commands([AppCommand::Calibration(CalibrationCommand::Apply)]);
+    h.state_mut()
+        .run_commands([AppCommand::SetParameter(ParamName::C1, 1.5e4)]);
+    h.run_steps(2);
+    assert_eq!(h.state().scenario().source_of(ParamName::C1), None);
+    assert!(h.state().scenario().source_of(ParamName::K4).is_some());
+}
+
+#[test]
+fn bad_text_keeps_what_was_loaded() {
+    let mut h = loaded();
+    let before = h.state().results.calibration.as_ref().unwrap().data.clone();
+    h.state_mut().run_commands([AppCommand::LoadText {
+        name: "broken.csv".to_owned(),
+        text: "t,Fa,x1\n0,0,0\n0.001,0,abc\n".to_owned(),
+    }]);
+    h.run_steps(2);
+    assert_eq!(h.state().results.calibration.as_ref().unwrap().data, before);
+    let notices = h.state().notices().join("\n");
+    assert!(
+        notices.contains("broken.csv was not loaded") && notices.contains("line 3"),
+        "{notices}"
+    );
+}
+
+#[test]
+fn a_made_experiment_hides_its_truth_until_revealed() {
+    let mut h = common::view_harness(View::Calibrate, 1400.0, 1500.0);
+    h.state_mut()
+        .run_commands([AppCommand::Calibration(CalibrationCommand::MakeExperiment(
+            42,
+        ))]);
+    h.run_steps(2);
+    let truth = h
+        .state()
+        .results
+        .calibration
+        .as_ref()
+        .unwrap()
+        .truth
+        .unwrap();
+    assert!(!h.state().results.calibration.as_ref().unwrap().revealed);
+    assert!((4e3..=4e4).contains(&truth.c1_n_s_per_m));
+    let report = run(&mut h);
+    for name in [ParamName::C1, ParamName::K4] {
+        let e = &report.parameters[name.as_str()];
+        assert!(
+            (e.estimate.unwrap() - truth.get(name)).abs() < 4.0 * e.std_error.unwrap(),
+            "{name}: {e:?} vs {}",
+            truth.get(name)
+        );
+    }
+    h.state_mut()
+        .run_commands([AppCommand::Calibration(CalibrationCommand::Reveal)]);
+    h.run_steps(2);
+    h.get_by_label("true value");
+    h.snapshot("calibrate_view");
+}
