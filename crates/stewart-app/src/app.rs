@@ -11,6 +11,9 @@ use stewart_model::series_csv::SeriesTable;
 use stewart_model::sysid::{InputKind, Session};
 use stewart_model::{InputSignal, ParamName};
 
+/// Most measured values (samples x channels) the app calibrates on (the CLI has no such limit).
+pub const BROWSER_MAX_RESIDUALS: usize = 400_000;
+
 /// Where each parameter's value came from, when recorded (the scenario's `sources`).
 type Sources = std::collections::BTreeMap<ParamName, String>;
 
@@ -399,6 +402,10 @@ impl StewartApp {
                 };
                 let start = choices.start(&model);
                 match &mut self.results.calibration {
+                    Some(session) if session.data.len() * session.data.channels().len() > BROWSER_MAX_RESIDUALS => {
+                        let n = session.data.len() * session.data.channels().len();
+                        self.notice(format!("{n} measured values are more than the app fits ({BROWSER_MAX_RESIDUALS}, to keep the page responsive): resample the record, or use `stewart calibrate`."));
+                    }
                     Some(session) => session.run(&start, &settings),
                     None => self.notice("Load a measurement first (open a CSV, drop or paste one, or make an experiment).".to_owned()),
                 }

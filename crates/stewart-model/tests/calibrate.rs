@@ -333,3 +333,75 @@ fn bad_files_name_the_line() {
         .to_string();
     assert!(e.contains("line 3"), "{e}");
 }
+
+mod hostile_input {
+    use proptest::prelude::*;
+    use stewart_model::calibrate::{CalibrationSettings, Measurement, Method, calibrate};
+    use stewart_model::{ParamName, Parameters};
+
+    fn field() -> impl Strategy<Value = String> {
+        prop_oneof![
+            Just("NaN".to_owned()),
+            Just("inf".to_owned()),
+            Just("".to_owned()),
+            Just("1e308".to_owned()),
+            Just("-0".to_owned()),
+            Just("abc".to_owned()),
+            (-1e3f64..1e3).prop_map(|v| v.to_string()),
+            (0u32..50).prop_map(|k| (f64::from(k) * 1e-3).to_string()),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// Any text, and any mix of good and bad fields under a valid header, is read or refused
+        /// with an error: never a panic. What is accepted calibrates or errors, never panics.
+        #[test]
+        fn no_csv_panics(
+            header in prop_oneof![Just("t,Fa,x1"), Just("t,Fa,x1,a1,f_sensor"), Just("frequency_hz,re,im"), Just("frequency_hz,magnitude,phase_deg"), Just("t,x1"), Just("")],
+            rows in proptest::collection::vec(proptest::collection::vec(field(), 0..6), 0..40),
+            junk in ".{0,200}",
+            method in 0usize..4,
+        ) {
+            let mut text = format!("{header}\n");
+            for r in &rows {
+                text.push_str(&r.join(","));
+                text.push('\n');
+            }
+            let _ = Measurement::from_csv(&junk, None);
+            if let Ok(data) = Measurement::from_csv(&text, None) {
+                let settings = CalibrationSettings {
+                    method: Method::ALL[method],
+                    free: vec![ParamName::C1, ParamName::K4],
+                    ..Default::default()
+                };
+                let _ = calibrate(&Parameters::paper(), &data, &settings);
+            }
+        }
+
+        /// Uniformly sampled records of arbitrary finite values, any free set and method: a report
+        /// with finite numbers or an error, never a panic.
+        #[test]
+        fn no_calibration_panics(
+            values in proptest::collection::vec((-1e4f64..1e4, -1e-2f64..1e-2, -1e3f64..1e3), 8..60),
+            free_mask in 1u8..=255,
+            method in 0usize..4,
+            dt in prop_oneof![Just(1e-3), Just(1e-5), Just(0.5)],
+        ) {
+            let mut text = String::from("t,Fa,x1,a1\n");
+            for (k, (f, x, a)) in values.iter().enumerate() {
+                text.push_str(&format!("{},{f},{x},{a}\n", k as f64 * dt));
+            }
+            let data = Measurement::from_csv(&text, None).unwrap();
+            let free: Vec<ParamName> = ParamName::ALL.into_iter().enumerate().filter(|(i, _)| free_mask & (1 << i) != 0).map(|(_, p)| p).collect();
+            let settings = CalibrationSettings { method: Method::ALL[method], free, max_iterations: 30, ..Default::default() };
+            let result = calibrate(&Parameters::paper(), &data, &settings);
+            if let Ok(r) = result {
+                for e in r.parameters.values() {
+                    prop_assert!(e.estimate.is_none_or(f64::is_finite));
+                    prop_assert!(e.std_error.is_none_or(f64::is_finite));
+                }
+            }
+        }
+    }
+}
