@@ -397,6 +397,44 @@ try {
     `curves in ${withCurves("motor")} bands (longest runs ${metrics.curve_bands.motor.join(" ")})`);
   check("the curve measure finds none in the derivation view", withCurves("derive") === 0,
     `longest runs ${metrics.curve_bands.derive.join(" ")}`);
+
+  // 9. Every screen: a phone (390 x 844, touch), a tablet-sized 1024 x 768 and 1920 x 1080. Every
+  // view opens with no panic and is on screen: on the phone two views give clearly different
+  // pictures, and the time view's plot curves are there (not only the top bar).
+  const sizes = [
+    { name: "phone", viewport: { width: 390, height: 844 }, touch: true },
+    { name: "1024", viewport: { width: 1024, height: 768 }, touch: false },
+    { name: "1920", viewport: { width: 1920, height: 1080 }, touch: false },
+  ];
+  metrics.screens = {};
+  for (const size of sizes) {
+    const sctx = await browser.newContext({ viewport: size.viewport, hasTouch: size.touch, isMobile: size.touch });
+    const problems = [];
+    for (const view of views) {
+      const spage = await sctx.newPage();
+      const opened = await open(spage, APP_URL + "#view=" + view);
+      problems.push(...opened.problems);
+      if (view === "sysid") {
+        await spage.waitForFunction(() => window.stewartApp.sysid_summary() != null, null, { timeout: 120000, polling: 200 });
+      }
+      await spage.waitForTimeout(700);
+      const png = await spage.screenshot({ path: join(OUT_DIR, `screen-${size.name}-${view}.png`) });
+      await keepShot(`${size.name}-${view}`, png);
+      if ((await app(spage, () => window.stewartApp.panic_message())) != null) problems.push(`${view}: panic`);
+      await spage.close();
+    }
+    check(`${size.name} (${size.viewport.width} x ${size.viewport.height}): every view opens, no console error or panic`, problems.length === 0, problems.join(" | "));
+    const timeStats = await shotStats(`${size.name}-time`);
+    const bands = await curveBands(`${size.name}-time`);
+    const curves = bands.filter((n) => n >= Math.min(150, size.viewport.width / 3)).length;
+    metrics.screens[size.name] = { time_colours: timeStats.colours, time_curve_bands: curves, time_vs_modes: Number((await shotDiff(`${size.name}-time`, `${size.name}-modes`)).toFixed(4)), time_vs_docking: Number((await shotDiff(`${size.name}-time`, `${size.name}-docking`)).toFixed(4)) };
+    check(`${size.name}: the time view's plots are on screen`, curves >= 1 && timeStats.colours >= MIN_COLOURS, `curves in ${curves} bands (${bands.join(" ")}), ${timeStats.colours} colours`);
+    if (size.touch) {
+      const d1 = metrics.screens[size.name].time_vs_modes, d2 = metrics.screens[size.name].time_vs_docking;
+      check("phone: two views give clearly different pictures", d1 >= 0.1 && d2 >= 0.1, `time vs modes ${(100 * d1).toFixed(1)} %, time vs docking ${(100 * d2).toFixed(1)} % of the pixels`);
+    }
+    await sctx.close();
+  }
 } catch (e) {
   check("browser test run", false, String(e && e.stack || e));
 } finally {

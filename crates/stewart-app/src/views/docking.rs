@@ -187,6 +187,8 @@ impl DockingView {
             ui.weak(format!("{}: {}", p.name, p.source));
         }
         ui.spacing_mut().slider_width = 90.0;
+        // Two sliders a row, one on a narrow screen (a phone).
+        let one_column = ui.available_width() < 640.0;
         egui::Grid::new("docking_settings")
             .num_columns(4)
             .spacing([10.0, 4.0])
@@ -199,6 +201,9 @@ impl DockingView {
                     false,
                     "IDSS: 0.05-0.10 m/s",
                 );
+                if one_column {
+                    ui.end_row();
+                }
                 slider(
                     ui,
                     "vehicle mass [kg] *",
@@ -216,6 +221,9 @@ impl DockingView {
                     true,
                     ASSUMED,
                 );
+                if one_column {
+                    ui.end_row();
+                }
                 slider(
                     ui,
                     "contact damping [N s/m] *",
@@ -226,6 +234,9 @@ impl DockingView {
                 );
                 ui.end_row();
                 slider(ui, "gap [m] *", &mut s.gap_m, 0.0..=0.02, false, ASSUMED);
+                if one_column {
+                    ui.end_row();
+                }
                 slider(
                     ui,
                     "capture stroke [m] *",
@@ -243,6 +254,9 @@ impl DockingView {
                     false,
                     ASSUMED,
                 );
+                if one_column {
+                    ui.end_row();
+                }
                 slider(
                     ui,
                     "control rate [Hz] *",
@@ -260,6 +274,9 @@ impl DockingView {
                     true,
                     "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
                 );
+                if one_column {
+                    ui.end_row();
+                }
                 slider(
                     ui,
                     "servo damping *",
@@ -277,6 +294,9 @@ impl DockingView {
                     true,
                     "",
                 );
+                if one_column {
+                    ui.end_row();
+                }
                 ui.label("contact on");
                 ui.horizontal(|ui| {
                     for (m, name) in [(1u8, "m1"), (2, "m2"), (3, "m3")] {
@@ -321,54 +341,60 @@ fn slider(
 fn results_table(ui: &mut egui::Ui, d: &DockingData) {
     ui.strong("Ideal against emulated, every facility (the same settings)");
     let ideal = &d.run.ideal;
-    egui::Grid::new("docking_table")
-        .striped(true)
-        .num_columns(7)
-        .spacing([14.0, 3.0])
+    egui::ScrollArea::horizontal()
+        .id_salt("docking_table_scroll")
         .show(ui, |ui| {
-            for h in [
-                "facility",
-                "restitution",
-                "peak [N]",
-                "duration [s]",
-                "energy out/in",
-                "touches",
-                "first touch [s]",
-            ] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for (f, m) in &d.facilities {
-                let name = if *f == d.settings.facility {
-                    format!("{f} *")
-                } else {
-                    f.to_string()
-                };
-                ui.label(name);
-                let text = restitution_text(m);
-                match (m.restitution, ideal.restitution) {
-                    (Some(e), Some(i)) if *f != Facility::Ideal && e > i + 1e-6 => {
-                        ui.colored_label(super::ERROR_COLOR, format!("{text} (+{:.4})", e - i))
+            egui::Grid::new("docking_table")
+                .striped(true)
+                .num_columns(7)
+                .spacing([14.0, 3.0])
+                .show(ui, |ui| {
+                    for h in [
+                        "facility",
+                        "restitution",
+                        "peak [N]",
+                        "duration [s]",
+                        "energy out/in",
+                        "touches",
+                        "first touch [s]",
+                    ] {
+                        ui.strong(h);
                     }
-                    (Some(e), Some(i)) if *f != Facility::Ideal => {
-                        ui.label(format!("{text} ({:+.4})", e - i))
+                    ui.end_row();
+                    for (f, m) in &d.facilities {
+                        let name = if *f == d.settings.facility {
+                            format!("{f} *")
+                        } else {
+                            f.to_string()
+                        };
+                        ui.label(name);
+                        let text = restitution_text(m);
+                        match (m.restitution, ideal.restitution) {
+                            (Some(e), Some(i)) if *f != Facility::Ideal && e > i + 1e-6 => ui
+                                .colored_label(
+                                    super::ERROR_COLOR,
+                                    format!("{text} (+{:.4})", e - i),
+                                ),
+                            (Some(e), Some(i)) if *f != Facility::Ideal => {
+                                ui.label(format!("{text} ({:+.4})", e - i))
+                            }
+                            _ => ui.label(text),
+                        };
+                        ui.label(format!("{:.1}", m.peak_contact_force_n));
+                        ui.label(format!("{:.4}", m.contact_duration_s));
+                        ui.label(format!("{:.4}", m.energy_ratio));
+                        ui.label(format!(
+                            "{}{}",
+                            m.touches,
+                            if m.diverged { " (diverged)" } else { "" }
+                        ));
+                        ui.label(
+                            m.first_contact_s
+                                .map_or("-".to_owned(), |t| format!("{t:.4}")),
+                        );
+                        ui.end_row();
                     }
-                    _ => ui.label(text),
-                };
-                ui.label(format!("{:.1}", m.peak_contact_force_n));
-                ui.label(format!("{:.4}", m.contact_duration_s));
-                ui.label(format!("{:.4}", m.energy_ratio));
-                ui.label(format!(
-                    "{}{}",
-                    m.touches,
-                    if m.diverged { " (diverged)" } else { "" }
-                ));
-                ui.label(
-                    m.first_contact_s
-                        .map_or("-".to_owned(), |t| format!("{t:.4}")),
-                );
-                ui.end_row();
-            }
+                });
         });
     ui.weak(
         "* the facility shown. Restitution: the vehicle's separation over its closing velocity \

@@ -53,36 +53,149 @@ pub struct Views {
     pub docking: docking::DockingView,
     /// Calibration to a measured test.
     pub calibrate: calibrate::CalibrateView,
+    /// The layout of the last frame.
+    pub layout: Option<Layout>,
+    /// The narrow layout's pane.
+    pub pane: Pane,
+    /// The medium layout's parameter panel is open.
+    pub params_open: bool,
+    /// The view of the last frame (a new one brings the narrow layout's view pane forward).
+    last_view: Option<View>,
+}
+
+/// Widest window [points] drawn as one column (a phone).
+pub const NARROW_MAX_WIDTH: f32 = 700.0;
+/// Widest window [points] drawn with collapsible parameters (a tablet); wider is the full layout.
+pub const MEDIUM_MAX_WIDTH: f32 = 1200.0;
+
+/// The layout chosen by the window's width.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// Parameters, the view and the stack side by side.
+    Wide,
+    /// The parameters collapsible (closed at first), a narrower stack beside the view.
+    Medium,
+    /// One column: a bar chooses the parameters, the view or the stack; touch-sized controls.
+    Narrow,
+}
+
+impl Layout {
+    /// The layout for a window `width` points wide.
+    pub fn for_width(width: f32) -> Self {
+        if width <= NARROW_MAX_WIDTH {
+            Self::Narrow
+        } else if width <= MEDIUM_MAX_WIDTH {
+            Self::Medium
+        } else {
+            Self::Wide
+        }
+    }
+}
+
+/// What the one column of the narrow layout shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pane {
+    /// The parameter panel.
+    Parameters,
+    /// The open view.
+    #[default]
+    View,
+    /// The animated stack.
+    Stack,
+}
+
+/// Touch-sized controls: taller rows, wider padding.
+fn touch_sized(ui: &mut egui::Ui) {
+    let s = ui.style_mut();
+    s.spacing.interact_size.y = 36.0;
+    s.spacing.button_padding = egui::vec2(10.0, 8.0);
+    s.spacing.item_spacing = egui::vec2(10.0, 8.0);
+    s.spacing.slider_width = s.spacing.slider_width.max(160.0);
 }
 
 impl Views {
-    /// Draws every panel and the open view.
+    /// Draws every panel and the open view, laid out for the window's width.
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-        egui::Panel::top("top_bar").show(ui, |ui| self.top_bar.ui(ctx, ui));
-        egui::Panel::left("parameters")
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.params.ui(ctx, ui));
-            });
-        egui::Panel::right("stack")
-            .resizable(true)
-            .default_size(260.0)
-            .show(ui, |ui| self.stack.ui(ctx, ui));
+        let layout = Layout::for_width(ui.ctx().content_rect().width());
+        self.layout = Some(layout);
+        if layout == Layout::Narrow {
+            self.narrow_ui(ctx, ui);
+            return;
+        }
+        egui::Panel::top("top_bar").show(ui, |ui| {
+            self.top_bar.ui(ctx, ui, layout, &mut self.params_open)
+        });
+        if layout == Layout::Wide || self.params_open {
+            egui::Panel::left("parameters")
+                .resizable(true)
+                .default_size(if layout == Layout::Wide { 330.0 } else { 300.0 })
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| self.params.ui(ctx, ui));
+                });
+        }
+        egui::Panel::right(if layout == Layout::Wide {
+            "stack"
+        } else {
+            "stack_medium"
+        })
+        .resizable(true)
+        .default_size(if layout == Layout::Wide { 260.0 } else { 210.0 })
+        .show(ui, |ui| self.stack.ui(ctx, ui));
         egui::CentralPanel::default().show(ui, |ui| {
             notices_ui(ctx, ui);
-            match ctx.persisted.view {
-                View::Time => self.time.ui(ctx, ui),
-                View::Modes => self.modes.ui(ctx, ui),
-                View::Frf => self.frf.ui(ctx, ui),
-                View::Whatif => self.whatif.ui(ctx, ui),
-                View::Derive => self.derive.ui(ctx, ui),
-                View::Motor => self.motor.ui(ctx, ui),
-                View::Sysid => self.sysid.ui(ctx, ui),
-                View::Docking => self.docking.ui(ctx, ui),
-                View::Calibrate => self.calibrate.ui(ctx, ui),
+            self.view_ui(ctx, ui);
+        });
+    }
+
+    /// The phone layout: the top bar, a bar of three panes, and the chosen pane full width.
+    fn narrow_ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        if self.last_view.is_some_and(|v| v != ctx.persisted.view) {
+            self.pane = Pane::View;
+        }
+        self.last_view = Some(ctx.persisted.view);
+        egui::Panel::top("top_bar_narrow").show(ui, |ui| {
+            touch_sized(ui);
+            self.top_bar
+                .ui(ctx, ui, Layout::Narrow, &mut self.params_open);
+            ui.horizontal(|ui| {
+                for (pane, title) in [
+                    (Pane::Parameters, "Parameters"),
+                    (Pane::View, ctx.persisted.view.title()),
+                    (Pane::Stack, "Stack"),
+                ] {
+                    if ui.selectable_label(self.pane == pane, title).clicked() {
+                        self.pane = pane;
+                    }
+                }
+            });
+        });
+        egui::CentralPanel::default().show(ui, |ui| {
+            touch_sized(ui);
+            notices_ui(ctx, ui);
+            match self.pane {
+                Pane::Parameters => {
+                    egui::ScrollArea::vertical()
+                        .id_salt("narrow_params")
+                        .show(ui, |ui| self.params.ui(ctx, ui));
+                }
+                Pane::View => self.view_ui(ctx, ui),
+                Pane::Stack => self.stack.ui(ctx, ui),
             }
         });
+    }
+
+    fn view_ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        match ctx.persisted.view {
+            View::Time => self.time.ui(ctx, ui),
+            View::Modes => self.modes.ui(ctx, ui),
+            View::Frf => self.frf.ui(ctx, ui),
+            View::Whatif => self.whatif.ui(ctx, ui),
+            View::Derive => self.derive.ui(ctx, ui),
+            View::Motor => self.motor.ui(ctx, ui),
+            View::Sysid => self.sysid.ui(ctx, ui),
+            View::Docking => self.docking.ui(ctx, ui),
+            View::Calibrate => self.calibrate.ui(ctx, ui),
+        }
     }
 }
 

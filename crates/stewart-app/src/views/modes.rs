@@ -35,74 +35,83 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     };
     let m = &a.modal;
     let base = ctx.baseline().map(|b| &b.analysis.modal);
-    egui::Grid::new("modes_table")
-        .striped(true)
-        .num_columns(6)
+    // Scrolls sideways when the window is narrower than the table (nothing is cut off).
+    egui::ScrollArea::horizontal()
+        .id_salt("modes_table_scroll")
         .show(ui, |ui| {
-            for h in ["mode", "", "f_n [Hz]", "f_d [Hz]", "zeta", "what it is"] {
-                ui.strong(h);
-            }
-            if base.is_some() {
-                ui.strong("baseline A f_n [Hz]");
-            }
-            ui.end_row();
-            for i in 0..3 {
-                ui.label(format!("{}", i + 1));
-                let animating = ctx.playback.motion == StackMotion::Mode(i);
-                if ui
-                    .selectable_label(animating, format!("animate mode {}", i + 1))
-                    .clicked()
-                {
-                    let mut pb = *ctx.playback;
-                    pb.motion = if animating {
-                        StackMotion::Time
-                    } else {
-                        StackMotion::Mode(i)
-                    };
-                    pb.playing = true;
-                    ctx.send(AppCommand::SetPlayback(pb));
-                }
-                ui.label(format!("{:.4}", m.natural_frequencies_hz[i]));
-                ui.label(format!("{:.4}", m.damped_frequencies_hz[i]));
-                ui.label(format!("{:.3e}", m.damping_ratios[i]));
-                ui.label(m.describe(i));
-                if let Some(b) = &base {
-                    let d = m.natural_frequencies_hz[i] - b.natural_frequencies_hz[i];
-                    ui.label(format!(
-                        "{:.4} ({:+.4}, {:+.3} %)",
-                        b.natural_frequencies_hz[i],
-                        d,
-                        100.0 * d / b.natural_frequencies_hz[i]
-                    ));
-                }
-                ui.end_row();
-            }
+            egui::Grid::new("modes_table")
+                .striped(true)
+                .num_columns(6)
+                .show(ui, |ui| {
+                    for h in ["mode", "", "f_n [Hz]", "f_d [Hz]", "zeta", "what it is"] {
+                        ui.strong(h);
+                    }
+                    if base.is_some() {
+                        ui.strong("baseline A f_n [Hz]");
+                    }
+                    ui.end_row();
+                    for i in 0..3 {
+                        ui.label(format!("{}", i + 1));
+                        let animating = ctx.playback.motion == StackMotion::Mode(i);
+                        if ui
+                            .selectable_label(animating, format!("animate mode {}", i + 1))
+                            .clicked()
+                        {
+                            let mut pb = *ctx.playback;
+                            pb.motion = if animating {
+                                StackMotion::Time
+                            } else {
+                                StackMotion::Mode(i)
+                            };
+                            pb.playing = true;
+                            ctx.send(AppCommand::SetPlayback(pb));
+                        }
+                        ui.label(format!("{:.4}", m.natural_frequencies_hz[i]));
+                        ui.label(format!("{:.4}", m.damped_frequencies_hz[i]));
+                        ui.label(format!("{:.3e}", m.damping_ratios[i]));
+                        ui.label(m.describe(i));
+                        if let Some(b) = &base {
+                            let d = m.natural_frequencies_hz[i] - b.natural_frequencies_hz[i];
+                            ui.label(format!(
+                                "{:.4} ({:+.4}, {:+.3} %)",
+                                b.natural_frequencies_hz[i],
+                                d,
+                                100.0 * d / b.natural_frequencies_hz[i]
+                            ));
+                        }
+                        ui.end_row();
+                    }
+                });
         });
     ui.add_space(4.0);
-    egui::Grid::new("shapes_table")
-        .striped(true)
-        .num_columns(4)
+    egui::ScrollArea::horizontal()
+        .id_salt("shapes_table_scroll")
         .show(ui, |ui| {
-            for h in ["mode", "x1", "x2", "x3"] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for i in 0..3 {
-                ui.label(format!("{} undamped", i + 1));
-                for v in m.mode_shapes[i] {
-                    ui.label(format!("{v:+.5}"));
-                }
-                ui.end_row();
-                ui.label(format!("{} damped |u|, phase", i + 1));
-                for c in m.damped[i].shape {
-                    ui.label(format!(
-                        "{:.5} at {:+.3} deg",
-                        (c.re * c.re + c.im * c.im).sqrt(),
-                        c.im.atan2(c.re).to_degrees()
-                    ));
-                }
-                ui.end_row();
-            }
+            egui::Grid::new("shapes_table")
+                .striped(true)
+                .num_columns(4)
+                .show(ui, |ui| {
+                    for h in ["mode", "x1", "x2", "x3"] {
+                        ui.strong(h);
+                    }
+                    ui.end_row();
+                    for i in 0..3 {
+                        ui.label(format!("{} undamped", i + 1));
+                        for v in m.mode_shapes[i] {
+                            ui.label(format!("{v:+.5}"));
+                        }
+                        ui.end_row();
+                        ui.label(format!("{} damped |u|, phase", i + 1));
+                        for c in m.damped[i].shape {
+                            ui.label(format!(
+                                "{:.5} at {:+.3} deg",
+                                (c.re * c.re + c.im * c.im).sqrt(),
+                                c.im.atan2(c.re).to_degrees()
+                            ));
+                        }
+                        ui.end_row();
+                    }
+                });
         });
     ui.add_space(6.0);
     ui.label("Mode shapes over the masses (largest entry +1):");

@@ -5,6 +5,7 @@ use stewart_model::series_csv;
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::state::View;
+use crate::views::Layout;
 
 /// The top bar's own state: the text area for pasting.
 #[derive(Debug, Default)]
@@ -14,15 +15,47 @@ pub struct TopBar {
 }
 
 impl TopBar {
-    /// Draws the bar.
-    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+    /// Draws the bar: view tabs (a menu on a phone), the medium layout's parameter toggle, the
+    /// link, the file menu, the recompute time.
+    pub fn ui(
+        &mut self,
+        ctx: &mut ViewCtx<'_>,
+        ui: &mut egui::Ui,
+        layout: Layout,
+        params_open: &mut bool,
+    ) {
         ui.horizontal_wrapped(|ui| {
             ui.strong("Stewart Dock");
             ui.separator();
-            for view in View::ALL {
-                let selected = ctx.persisted.view == view;
-                if ui.selectable_label(selected, view.title()).clicked() && !selected {
+            if layout == Layout::Medium {
+                let label = if *params_open {
+                    "Hide parameters"
+                } else {
+                    "Show parameters"
+                };
+                if ui.selectable_label(*params_open, label).clicked() {
+                    *params_open = !*params_open;
+                }
+                ui.separator();
+            }
+            if layout == Layout::Narrow {
+                let mut view = ctx.persisted.view;
+                egui::ComboBox::from_label("view")
+                    .selected_text(view.title())
+                    .show_ui(ui, |ui| {
+                        for v in View::ALL {
+                            ui.selectable_value(&mut view, v, v.title());
+                        }
+                    });
+                if view != ctx.persisted.view {
                     ctx.send(AppCommand::SetView(view));
+                }
+            } else {
+                for view in View::ALL {
+                    let selected = ctx.persisted.view == view;
+                    if ui.selectable_label(selected, view.title()).clicked() && !selected {
+                        ctx.send(AppCommand::SetView(view));
+                    }
                 }
             }
             ui.separator();
@@ -38,7 +71,7 @@ impl TopBar {
                 ctx.notice("Link copied to the clipboard (and put in the address bar).");
             }
             ui.menu_button("File", |ui| self.file_menu_ui(ctx, ui));
-            if !ctx.hide_timing {
+            if !ctx.hide_timing && layout != Layout::Narrow {
                 ui.separator();
                 ui.label(format!("recompute {:.2} ms", ctx.results.recompute_ms))
                     .on_hover_text(
