@@ -398,6 +398,26 @@ try {
   check("the curve measure finds none in the derivation view", withCurves("derive") === 0,
     `longest runs ${metrics.curve_bands.derive.join(" ")}`);
 
+  // 8c. Every lesson link opens its step (its view, its computed text) with no console error.
+  const lessonViews = ["time", "modes", "frf", "whatif", "docking", "docking"];
+  const lessonProblems = [];
+  for (let n = 1; n <= lessonViews.length; n++) {
+    const lctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const lpage = await lctx.newPage();
+    const lo = await open(lpage, APP_URL + "#lesson=" + n);
+    await lpage.waitForTimeout(400);
+    const lesson = JSON.parse(await app(lpage, () => window.stewartApp.lesson()) || "null");
+    const shownView = await app(lpage, () => window.stewartApp.view());
+    if (!lesson || lesson.step !== n || shownView !== lessonViews[n - 1] || !(lesson.text.length > 100) || lesson.text.includes("cannot be computed")) {
+      lessonProblems.push(`#lesson=${n}: ${JSON.stringify(lesson)} in view ${shownView}`);
+    }
+    lessonProblems.push(...lo.problems.map((p) => `#lesson=${n}: ${p}`));
+    if ((await app(lpage, () => window.stewartApp.panic_message())) != null) lessonProblems.push(`#lesson=${n}: panic`);
+    await lpage.screenshot({ path: join(OUT_DIR, `lesson-${n}.png`) });
+    await lctx.close();
+  }
+  check("every lesson link opens its step with its view and text, no console error", lessonProblems.length === 0, lessonProblems.join(" | "));
+
   // 9. Every screen: a phone (390 x 844, touch), a tablet-sized 1024 x 768 and 1920 x 1080. Every
   // view opens with no panic and is on screen: on the phone two views give clearly different
   // pictures, and the time view's plot curves are there (not only the top bar).

@@ -51,6 +51,10 @@ pub struct StewartApp {
     undo: Vec<(Parameters, Sources)>,
     /// Hide wall-clock figures (rendered snapshots must not depend on timing).
     pub hide_timing: bool,
+    /// The open lesson step (0-based), and its text for the scenario on screen.
+    lesson: Option<(usize, String)>,
+    /// The lesson's text must be written again (the scenario or the step changed).
+    lesson_dirty: bool,
     /// egui's context, to ask for a frame when something outside egui (the web handle)
     /// changed the state.
     egui_ctx: Option<egui::Context>,
@@ -77,6 +81,8 @@ impl StewartApp {
             ready: false,
             undo: Vec::new(),
             hide_timing: false,
+            lesson: None,
+            lesson_dirty: false,
             egui_ctx: None,
         };
         app.recompute_if_needed();
@@ -134,6 +140,11 @@ impl StewartApp {
         }
     }
 
+    /// The open lesson step (0-based) and its text.
+    pub fn lesson(&self) -> Option<(usize, &str)> {
+        self.lesson.as_ref().map(|(i, t)| (*i, t.as_str()))
+    }
+
     /// True when an "apply to model" can be undone.
     pub fn can_undo(&self) -> bool {
         !self.undo.is_empty()
@@ -148,6 +159,11 @@ impl StewartApp {
         match parse_fragment(trimmed) {
             Ok(f) => {
                 let mut commands = Vec::new();
+                if let Some(n) = f.lesson {
+                    self.apply([AppCommand::Lesson(Some(n.saturating_sub(1)))]);
+                    self.recompute_if_needed();
+                    return;
+                }
                 if let Some(s) = f.scenario {
                     commands.push(AppCommand::SetScenario(Box::new(s)));
                 }
@@ -332,6 +348,21 @@ impl StewartApp {
                 self.unsaved = true;
             }
             AppCommand::Calibration(c) => self.calibration(c),
+            AppCommand::Lesson(None) => self.lesson = None,
+            AppCommand::Lesson(Some(i)) => match crate::lessons::LESSONS.get(i) {
+                Some(l) => {
+                    self.set_scenario((l.scenario)());
+                    self.apply_one(AppCommand::SetView(l.view));
+                    self.lesson = Some((i, String::new()));
+                    self.lesson_dirty = true;
+                    crate::platform::set_location_fragment(&format!("#lesson={}", i + 1));
+                }
+                None => self.notice(format!(
+                    "There is no lesson step {}: the steps are 1 to {}.",
+                    i + 1,
+                    crate::lessons::LESSONS.len()
+                )),
+            },
             AppCommand::LoadText { name, text } => self.load_text(&name, &text),
             AppCommand::Download {
                 filename,
@@ -612,6 +643,12 @@ impl StewartApp {
     /// Recomputes everything the views show, if anything changed; computes the motor and
     /// identification data the first time their view is open.
     pub fn recompute_if_needed(&mut self) {
+        if let Some((i, text)) = &mut self.lesson
+            && (self.lesson_dirty || self.dirty || self.docking_dirty)
+        {
+            *text = crate::lessons::text(*i, &self.persisted.scenario);
+            self.lesson_dirty = false;
+        }
         if self.dirty {
             self.results.recompute(&self.persisted);
             self.dirty = false;
@@ -671,6 +708,7 @@ impl StewartApp {
             );
             ctx.can_undo = !self.undo.is_empty();
             ctx.hide_timing = self.hide_timing;
+            ctx.lesson = self.lesson.as_ref().map(|(i, t)| (*i, t.as_str()));
             self.views.ui(&mut ctx, ui);
         }
         if self.apply(commands) {

@@ -116,6 +116,8 @@ pub enum AppCommand {
     SetCalibrationChoices(crate::state::CalibrationChoices),
     /// A calibrate view action.
     Calibration(CalibrationCommand),
+    /// Open lesson step i (0-based), or close the lessons.
+    Lesson(Option<usize>),
     /// The animation and the time cursor.
     SetPlayback(Playback),
     /// Freeze the current scenario as baseline A.

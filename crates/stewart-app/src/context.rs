@@ -22,6 +22,8 @@ pub struct ViewCtx<'a> {
     pub can_undo: bool,
     /// Hide wall-clock figures (rendered snapshots must not depend on timing).
     pub hide_timing: bool,
+    /// The open lesson step (0-based) and its text.
+    pub lesson: Option<(usize, &'a str)>,
     commands: &'a mut Vec<AppCommand>,
 }
 
@@ -41,6 +43,7 @@ impl<'a> ViewCtx<'a> {
             notices,
             can_undo: false,
             hide_timing: false,
+            lesson: None,
             commands,
         }
     }
@@ -68,6 +71,13 @@ impl<'a> ViewCtx<'a> {
     /// The end of the shared timeline [s] (the docking run's in the docking view).
     pub fn timeline_end_s(&self) -> f64 {
         crate::app::timeline_end_s(self.persisted)
+    }
+
+    /// The parameter the open lesson step highlights.
+    pub fn highlight(&self) -> Option<stewart_model::ParamName> {
+        self.lesson
+            .and_then(|(i, _)| crate::lessons::LESSONS.get(i))
+            .and_then(|l| l.highlight)
     }
 
     /// The frozen baseline A, if any.

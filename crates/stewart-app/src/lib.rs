@@ -8,6 +8,7 @@ pub mod app;
 pub mod command;
 pub mod context;
 pub mod fonts;
+pub mod lessons;
 pub mod platform;
 pub mod plot_axes;
 pub mod results;

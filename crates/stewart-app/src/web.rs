@@ -258,6 +258,17 @@ impl WebHandle {
         Some(v.to_string())
     }
 
+    /// The open lesson step as `{"step" (1-based), "title", "view", "text"}`, or null.
+    pub fn lesson(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let (i, text) = app.lesson()?;
+        let l = crate::lessons::LESSONS.get(i)?;
+        Some(
+            serde_json::json!({"step": i + 1, "title": l.title, "view": l.view.name(), "text": text})
+                .to_string(),
+        )
+    }
+
     /// The notices shown to the user, newline separated.
     pub fn notices(&self) -> String {
         self.runner

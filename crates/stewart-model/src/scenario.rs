@@ -162,9 +162,11 @@ pub struct Fragment {
     pub scenario: Option<Scenario>,
     /// The view name, if given.
     pub view: Option<String>,
+    /// A lesson step (1-based), if given.
+    pub lesson: Option<usize>,
 }
 
-/// Parses `#scenario=...&view=...` (either part optional). Never panics; bad input is an error.
+/// Parses `#scenario=...&view=...&lesson=N` (each part optional). Never panics; bad input is an error.
 pub fn parse_fragment(fragment: &str) -> Result<Fragment, ModelError> {
     if fragment.len() > MAX_FRAGMENT_BYTES {
         return Err(ModelError::TooLarge {
@@ -200,11 +202,20 @@ pub fn parse_fragment(fragment: &str) -> Result<Fragment, ModelError> {
                 }
                 out.view = Some(value.to_owned());
             }
+            "lesson" => match value.parse::<usize>() {
+                Ok(n) if (1..=99).contains(&n) && value.len() <= 2 => out.lesson = Some(n),
+                _ => {
+                    return Err(ModelError::parse(
+                        "URL fragment",
+                        "lesson must be a step number such as 1",
+                    ));
+                }
+            },
             other => {
                 return Err(ModelError::parse(
                     "URL fragment",
                     format!(
-                        "unknown key '{}': expected scenario or view",
+                        "unknown key '{}': expected scenario, view or lesson",
                         other.chars().take(32).collect::<String>()
                     ),
                 ));

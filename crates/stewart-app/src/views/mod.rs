@@ -142,6 +142,7 @@ impl Views {
         .default_size(if layout == Layout::Wide { 260.0 } else { 210.0 })
         .show(ui, |ui| self.stack.ui(ctx, ui));
         egui::CentralPanel::default().show(ui, |ui| {
+            lesson_ui(ctx, ui);
             notices_ui(ctx, ui);
             self.view_ui(ctx, ui);
         });
@@ -171,6 +172,9 @@ impl Views {
         });
         egui::CentralPanel::default().show(ui, |ui| {
             touch_sized(ui);
+            if self.pane == Pane::View {
+                lesson_ui(ctx, ui);
+            }
             notices_ui(ctx, ui);
             match self.pane {
                 Pane::Parameters => {
@@ -197,6 +201,47 @@ impl Views {
             View::Calibrate => self.calibrate.ui(ctx, ui),
         }
     }
+}
+
+/// The open lesson step: its title, its text (numbers computed for the model on screen), back,
+/// next, close, and the link to the step.
+fn lesson_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+    let Some((i, text)) = ctx.lesson else {
+        return;
+    };
+    let Some(lesson) = crate::lessons::LESSONS.get(i) else {
+        return;
+    };
+    let n = crate::lessons::LESSONS.len();
+    egui::Frame::group(ui.style())
+        .stroke(egui::Stroke::new(1.5, MARKER_COLOR))
+        .show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                ui.strong(format!("Lesson {} of {n}: {}", i + 1, lesson.title));
+            });
+            ui.label(text);
+            ui.horizontal_wrapped(|ui| {
+                if ui.add_enabled(i > 0, egui::Button::new("< Back")).clicked() {
+                    ctx.send(AppCommand::Lesson(Some(i - 1)));
+                }
+                if ui
+                    .add_enabled(i + 1 < n, egui::Button::new("Next >"))
+                    .clicked()
+                {
+                    ctx.send(AppCommand::Lesson(Some(i + 1)));
+                }
+                if ui.button("Close the lesson").clicked() {
+                    ctx.send(AppCommand::Lesson(None));
+                }
+                if let Some(name) = lesson.highlight {
+                    ui.weak(format!(
+                        "(the highlighted control: {name}, in the parameters)"
+                    ));
+                }
+                ui.weak(format!("link to this step: #lesson={}", i + 1));
+            });
+        });
+    ui.add_space(4.0);
 }
 
 /// The notices (each dismissable) and the recompute error, if any.

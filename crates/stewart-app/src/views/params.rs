@@ -192,7 +192,8 @@ impl ParamsPanel {
         let value = p.get(name);
         let paper = name.paper_value();
         let mut label_id = None;
-        ui.horizontal(|ui| {
+        let highlighted = ctx.highlight() == Some(name);
+        let row = ui.horizontal(|ui| {
             let source = ctx.scenario().source_of(name);
             let label = match (source, name) {
                 (Some(_), _) => format!("{name} (calibrated)"),
@@ -232,6 +233,15 @@ impl ParamsPanel {
                 ctx.send(AppCommand::SetParameter(name, paper));
             }
         });
+        if highlighted {
+            // The open lesson points at this parameter.
+            ui.painter().rect_stroke(
+                row.response.rect.expand(3.0),
+                4.0,
+                egui::Stroke::new(2.0, super::MARKER_COLOR),
+                egui::StrokeKind::Outside,
+            );
+        }
         if let Some(e) = &self.fields.error[index] {
             ui.colored_label(super::ERROR_COLOR, e);
         }

@@ -71,6 +71,14 @@ impl TopBar {
                 ctx.notice("Link copied to the clipboard (and put in the address bar).");
             }
             ui.menu_button("File", |ui| self.file_menu_ui(ctx, ui));
+            ui.menu_button("Lessons", |ui| {
+                for (i, l) in crate::lessons::LESSONS.iter().enumerate() {
+                    if ui.button(format!("{}. {}", i + 1, l.title)).clicked() {
+                        ctx.send(AppCommand::Lesson(Some(i)));
+                        ui.close();
+                    }
+                }
+            });
             if !ctx.hide_timing && layout != Layout::Narrow {
                 ui.separator();
                 ui.label(format!("recompute {:.2} ms", ctx.results.recompute_ms))

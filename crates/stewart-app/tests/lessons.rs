@@ -1,0 +1,106 @@
+//! The guided lessons: every step opens its view with its scenario, its text carries numbers
+//! computed for the model on screen (and they follow an edit), the links `#lesson=N` open their
+//! step, a bad step number keeps the page with a notice; and a rendered snapshot of step 1.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use egui_kittest::kittest::Queryable as _;
+use stewart_app::command::AppCommand;
+use stewart_app::lessons::LESSONS;
+use stewart_app::state::View;
+use stewart_model::ParamName;
+use stewart_model::modal::ModalAnalysis;
+
+#[test]
+fn every_step_opens_its_view_with_computed_text() {
+    let mut h = common::view_harness(View::Time, 1280.0, 800.0);
+    for (i, l) in LESSONS.iter().enumerate() {
+        h.state_mut().run_commands([AppCommand::Lesson(Some(i))]);
+        h.run_steps(2);
+        let (step, text) = h.state().lesson().map(|(s, t)| (s, t.to_owned())).unwrap();
+        assert_eq!(step, i);
+        assert_eq!(h.state().persisted().view, l.view, "step {}", i + 1);
+        assert!(
+            text.len() > 100 && !text.contains("cannot be computed"),
+            "step {}: {text}",
+            i + 1
+        );
+        h.get_by_label(&format!(
+            "Lesson {} of {}: {}",
+            i + 1,
+            LESSONS.len(),
+            l.title
+        ));
+    }
+    h.state_mut().run_commands([AppCommand::Lesson(None)]);
+    h.run_steps(1);
+    assert!(h.state().lesson().is_none());
+}
+
+#[test]
+fn the_numbers_follow_the_model() {
+    let mut h = common::view_harness(View::Time, 1280.0, 800.0);
+    h.state_mut().run_commands([AppCommand::Lesson(Some(0))]);
+    h.run_steps(2);
+    let fd = |p: &stewart_model::Parameters| {
+        format!(
+            "{:.2} Hz",
+            ModalAnalysis::new(p).unwrap().damped[0].damped_frequency_hz
+        )
+    };
+    let before = fd(&h.state().scenario().parameters);
+    assert!(h.state().lesson().unwrap().1.contains(&before), "{before}");
+    h.state_mut()
+        .run_commands([AppCommand::SetParameter(ParamName::K1, 3.0e6)]);
+    h.run_steps(2);
+    let after = fd(&h.state().scenario().parameters);
+    assert_ne!(before, after);
+    let text = h.state().lesson().unwrap().1.to_owned();
+    assert!(
+        text.contains(&after) && !text.contains(&before),
+        "{after}: {text}"
+    );
+    // The delayed-impact step against first-order theory's formula, computed here.
+    h.state_mut().run_commands([AppCommand::Lesson(Some(4))]);
+    h.run_steps(2);
+    let d = h.state().scenario().docking;
+    let w = (d.contact_stiffness_n_per_m / d.vehicle_mass_kg).sqrt();
+    let theory = (1.0 + std::f64::consts::PI * w * (d.delay_s + 0.5 / d.control_rate_hz)).sqrt();
+    assert!(
+        h.state()
+            .lesson()
+            .unwrap()
+            .1
+            .contains(&format!("{theory:.3}"))
+    );
+}
+
+#[test]
+fn lesson_links_open_their_step_and_bad_ones_keep_the_page() {
+    let mut h = common::view_harness(View::Time, 1280.0, 800.0);
+    h.state_mut().open_fragment("#lesson=3");
+    h.run_steps(2);
+    assert_eq!(h.state().lesson().unwrap().0, 2);
+    assert_eq!(h.state().persisted().view, View::Frf);
+    // The highlighted control: c1 in the parameter panel.
+    assert_eq!(LESSONS[2].highlight, Some(ParamName::C1));
+    for bad in ["#lesson=0", "#lesson=7", "#lesson=abc", "#lesson=100000"] {
+        h.state_mut().open_fragment(bad);
+        h.run_steps(1);
+        assert!(!h.state().notices().is_empty(), "{bad}");
+    }
+    assert_eq!(
+        h.state().lesson().unwrap().0,
+        2,
+        "a bad link keeps the step"
+    );
+}
+
+#[test]
+fn step_one_on_screen() {
+    let mut h = common::view_harness(View::Time, 1280.0, 800.0);
+    h.state_mut().open_fragment("#lesson=1");
+    h.run_steps(2);
+    h.snapshot("lesson_1");
+}
