@@ -1,5 +1,5 @@
 // Offline support: cache the app's files on first visit, serve from the cache when offline.
-const CACHE = "stewart-dock-v1";
+const CACHE = "stewart-dock-v2";
 self.addEventListener("install", (event) => {
   event.waitUntil(caches.open(CACHE).then((c) => c.addAll(["./", "./index.html", "./manifest.json", "./favicon.svg"])));
   self.skipWaiting();
@@ -9,6 +9,15 @@ self.addEventListener("activate", (event) => {
     caches.keys().then((keys) => Promise.all(keys.filter((k) => k !== CACHE).map((k) => caches.delete(k))))
   );
   self.clients.claim();
+});
+// The page sends the files it loaded (the wasm and its loader have hashed names): cache them.
+self.addEventListener("message", (event) => {
+  const urls = ((event.data && event.data.cache) || []).filter((u) => {
+    try { return new URL(u).origin === self.location.origin; } catch (e) { return false; }
+  });
+  event.waitUntil(
+    caches.open(CACHE).then((c) => Promise.all(urls.map((u) => fetch(u).then((r) => (r.ok ? c.put(u, r) : null)).catch(() => null))))
+  );
 });
 self.addEventListener("fetch", (event) => {
   const request = event.request;

@@ -15,6 +15,19 @@
     return;
   }
   if ("serviceWorker" in navigator && location.protocol !== "file:") {
-    navigator.serviceWorker.register("sw.js").catch(function () { /* offline use is optional */ });
+    // The app's files have hashed names the worker cannot know in advance: once it runs, hand it
+    // every same-origin file this page loaded, so the next visit also works offline.
+    navigator.serviceWorker.register("sw.js").then(function () {
+      return navigator.serviceWorker.ready;
+    }).then(function (registration) {
+      function send() {
+        var urls = performance.getEntriesByType("resource").map(function (e) { return e.name; })
+          .filter(function (u) { return u.indexOf(location.origin) === 0; });
+        urls.push(location.href.split("#")[0]);
+        if (registration.active) { registration.active.postMessage({ cache: urls }); }
+      }
+      var later = function () { setTimeout(send, 2000); setTimeout(send, 10000); };
+      if (document.readyState === "complete") { later(); } else { window.addEventListener("load", later); }
+    }).catch(function () { /* offline use is optional */ });
   }
 })();

@@ -218,3 +218,48 @@ fn a_change_from_outside_a_frame_asks_for_one() {
     h.state().request_repaint();
     assert!(h.ctx.has_requested_repaint());
 }
+
+/// The keyboard: Escape puts back the model's value (nothing applied), Enter applies, Tab moves
+/// on from a field to the next control and the focus is on it.
+#[test]
+fn escape_reverts_a_field_and_enter_applies_it() {
+    let mut h = harness();
+    h.run_steps(2);
+    let field = |h: &Harness<'static, StewartApp>| {
+        h.get_by_role_and_label(egui::accesskit::Role::TextInput, "k4")
+            .value()
+            .unwrap_or_default()
+    };
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "k4")
+        .click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "k4")
+        .type_text("123");
+    h.run_steps(1);
+    assert_eq!(field(&h), "123");
+    h.key_press(egui::Key::Escape);
+    h.run_steps(3);
+    assert_eq!(
+        h.state().scenario().parameters.k4_n_per_m,
+        50_787.0,
+        "Escape applies nothing"
+    );
+    assert_eq!(field(&h), "50787", "Escape puts back the model's value");
+    field_replace(&mut h, "k4", "70000");
+    assert_eq!(h.state().scenario().parameters.k4_n_per_m, 70_000.0);
+    // Tab from the m1 field: the focus leaves it for the next control.
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "m1")
+        .click();
+    h.run_steps(1);
+    assert!(
+        h.get_by_role_and_label(egui::accesskit::Role::TextInput, "m1")
+            .is_focused()
+    );
+    h.key_press(egui::Key::Tab);
+    h.run_steps(2);
+    assert!(
+        !h.get_by_role_and_label(egui::accesskit::Role::TextInput, "m1")
+            .is_focused()
+    );
+}

@@ -28,10 +28,11 @@ fn main() -> ExitCode {
         Some("wasm") => wasm_check(),
         Some("serve") => web::serve(),
         Some("web") => web::build_web().map(|_| ()),
+        Some("publish") => web::publish(args.get(1).map(PathBuf::from)),
         Some("e2e") => web::browser_tests(),
         Some("wasm-size") => web::check_wasm_size(),
         _ => Err(
-            "usage: cargo xtask <test | serve | web | e2e | wasm-size | bench [--quick] | wasm>"
+            "usage: cargo xtask <test | serve | web | publish [DIR] | e2e | wasm-size | bench [--quick] | wasm>"
                 .to_owned(),
         ),
     };

@@ -282,10 +282,16 @@ fn handle(mut stream: TcpStream, dist: &Path) {
     let path = request_line.split_whitespace().nth(1).unwrap_or("/");
     let path = path.split(['?', '#']).next().unwrap_or("/");
     let relative = path.trim_start_matches('/');
+    // A directory serves its index.html, as static hosts do (the app on a sub-path).
     let file = if relative.is_empty() {
         dist.join("index.html")
     } else {
         dist.join(relative)
+    };
+    let file = if file.is_dir() {
+        file.join("index.html")
+    } else {
+        file
     };
     let safe = !relative.split('/').any(|c| c == "..");
     let (status, body, ctype) = match (safe, std::fs::File::open(&file)) {
@@ -325,6 +331,39 @@ pub fn spawn_server(dist: PathBuf, port: u16) -> Result<u16, String> {
     Ok(port)
 }
 
+/// Copies a directory tree (the built app) to `to`, replacing what was there.
+pub fn copy_tree(from: &Path, to: &Path) -> Result<(), String> {
+    let _ = std::fs::remove_dir_all(to);
+    std::fs::create_dir_all(to).map_err(|e| format!("{}: {e}", to.display()))?;
+    for entry in std::fs::read_dir(from).map_err(|e| format!("{}: {e}", from.display()))? {
+        let entry = entry.map_err(|e| e.to_string())?;
+        let (src, dst) = (entry.path(), to.join(entry.file_name()));
+        if src.is_dir() {
+            copy_tree(&src, &dst)?;
+        } else {
+            std::fs::copy(&src, &dst).map_err(|e| format!("{}: {e}", src.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// `cargo xtask publish [DIR]`: the folder a teacher copies to any static host (default
+/// `target/publish/stewart-dock`): the release build with relative paths, so it works from any
+/// sub-path, and the service worker that keeps it running offline after the first visit.
+pub fn publish(dir: Option<PathBuf>) -> Result<(), String> {
+    let dist = build_web()?;
+    let out = dir.unwrap_or_else(|| root().join("target/publish/stewart-dock"));
+    copy_tree(&dist, &out)?;
+    let files = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
+    println!(
+        "xtask: the app is in {} ({files} files). Copy that folder to any static web host, at any \
+         path (for example https://example.edu/courses/dynamics/stewart-dock/); it needs no server \
+         code, and after the first visit it also runs offline.",
+        out.display()
+    );
+    Ok(())
+}
+
 /// `cargo xtask serve`: build and serve on http://127.0.0.1:8080/ until interrupted.
 pub fn serve() -> Result<(), String> {
     let dist = build_web()?;
@@ -339,6 +378,10 @@ pub fn serve() -> Result<(), String> {
 pub fn browser_tests() -> Result<(), String> {
     ensure_apt(&["chromium"], "the browser tests")?;
     let dist = build_web()?;
+    // The published folder on a sub-path of another site, as a teacher would host it.
+    let site = root().join("target/e2e/site");
+    copy_tree(&dist, &site.join("courses/dynamics/stewart-dock"))?;
+    let site_port = spawn_server(site, 0)?;
     let port = spawn_server(dist, 0)?;
     let e2e = root().join("tests/e2e");
     if !e2e.join("node_modules/playwright-core").exists() {
@@ -422,6 +465,10 @@ pub fn browser_tests() -> Result<(), String> {
             .current_dir(&e2e)
             .arg("run.mjs")
             .env("APP_URL", format!("http://127.0.0.1:{port}/"))
+            .env(
+                "SUBPATH_URL",
+                format!("http://127.0.0.1:{site_port}/courses/dynamics/stewart-dock/"),
+            )
             .env("CLI_LINK", link.trim())
             .env("CLI_MODAL", modal.trim())
             .env("CLI_DOCK", dock.trim())

@@ -99,6 +99,13 @@ impl ParamsPanel {
         }
     }
 
+    /// Puts back into field `index` the model's value (what Escape does), and clears its error.
+    pub fn revert_field(&mut self, p: &Parameters, units: Units, index: usize) {
+        let fresh = Fields::from_params(p, units);
+        self.fields.text[index] = fresh.text[index].clone();
+        self.fields.error[index] = None;
+    }
+
     /// Applies the text typed into field `index`, like pressing Enter in it: a number in range
     /// is sent to the app; otherwise the field keeps the text and shows why (the model keeps
     /// the old value).
@@ -217,7 +224,12 @@ impl ParamsPanel {
                 .labelled_by(label.id)
                 .on_hover_text(format!("{} Accepts 5.08e4 or 50.8k.", name.description()));
             if edit.lost_focus() {
-                self.commit_field(ctx, index);
+                // Enter (or moving on) applies; Escape puts back the value the model has.
+                if ui.input(|i| i.key_pressed(egui::Key::Escape)) {
+                    self.revert_field(&p, units, index);
+                } else {
+                    self.commit_field(ctx, index);
+                }
             }
             ui.label(q.unit(units));
             let at_paper = (value - paper).abs() <= 1e-12 * paper.abs();
