@@ -11,8 +11,9 @@ use stewart_model::series_csv::SeriesTable;
 use stewart_model::sysid::{InputKind, Session};
 use stewart_model::{InputSignal, ParamName};
 
-/// Most measured values (samples x channels) the app calibrates on (the CLI has no such limit).
-pub const BROWSER_MAX_RESIDUALS: usize = 400_000;
+/// Most measured values x starts x free parameters the app calibrates at once (the fit runs on
+/// the page's thread; the CLI has no such limit). 2,000 samples x 2 channels x 2 free: 8,000.
+pub const BROWSER_MAX_WORK: usize = 800_000;
 
 /// Where each parameter's value came from, when recorded (the scenario's `sources`).
 type Sources = std::collections::BTreeMap<ParamName, String>;
@@ -433,9 +434,9 @@ impl StewartApp {
                 };
                 let start = choices.start(&model);
                 match &mut self.results.calibration {
-                    Some(session) if session.data.len() * session.data.channels().len() > BROWSER_MAX_RESIDUALS => {
+                    Some(session) if session.data.len() * session.data.channels().len() * settings.starts * settings.free.len().max(1) > BROWSER_MAX_WORK => {
                         let n = session.data.len() * session.data.channels().len();
-                        self.notice(format!("{n} measured values are more than the app fits ({BROWSER_MAX_RESIDUALS}, to keep the page responsive): resample the record, or use `stewart calibrate`."));
+                        self.notice(format!("{n} measured values x {} starts x {} free parameters is more than the app fits at once ({BROWSER_MAX_WORK}, to keep the page responsive): fewer starts or free parameters, resample the record, or use `stewart calibrate`.", settings.starts, settings.free.len()));
                     }
                     Some(session) => session.run(&start, &settings),
                     None => self.notice("Load a measurement first (open a CSV, drop or paste one, or make an experiment).".to_owned()),

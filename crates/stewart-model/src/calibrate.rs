@@ -136,7 +136,8 @@ pub struct CalibrationSettings {
     pub method: Method,
     /// The free parameters (least squares; the quick methods find c1).
     pub free: Vec<ParamName>,
-    /// Noise standard deviations given per channel [channel unit]; the others are estimated.
+    /// Noise standard deviations given per channel [channel unit; for a frequency response, of
+    /// ln H, without unit]; the others are estimated.
     pub noise: Vec<(Channel, f64)>,
     /// Starts of the least squares (1 = from the model's values only; more add seeded random
     /// starts within a decade of them).
@@ -192,7 +193,10 @@ impl CalibrationSettings {
                 return Err(ModelError::out_of_range(
                     format!("noise {c}"),
                     *s,
-                    format!("a standard deviation above 0 {}", c.unit()),
+                    format!(
+                        "a standard deviation above 0 (in {}; of ln H, without unit, for a frequency response)",
+                        c.unit()
+                    ),
                 ));
             }
         }
@@ -341,7 +345,10 @@ pub fn calibrate(
                         calibrated,
                     })
                 }
-                _ => Err(ModelError::parse(m.as_str(), q.error.unwrap_or_default())),
+                _ => Err(ModelError::parse(
+                    "calibration data",
+                    q.error.unwrap_or_default(),
+                )),
             }
         }
     }
@@ -349,14 +356,29 @@ pub fn calibrate(
 
 /// The channel a quick method reads: the one asked for, else the first displacement, velocity,
 /// acceleration.
-fn quick_channel(data: &Measurement, asked: Option<Channel>) -> Option<Channel> {
+fn quick_channel(data: &Measurement, asked: Option<Channel>) -> Result<Channel, ModelError> {
     let channels = data.channels();
-    asked.filter(|c| channels.contains(c)).or_else(|| {
-        Channel::ALL
+    match asked {
+        Some(c) if channels.contains(&c) => Ok(c),
+        Some(c) => Err(ModelError::parse(
+            format!("output {c}"),
+            format!(
+                "the data have no channel {c} (they have {})",
+                channels
+                    .iter()
+                    .map(|c| c.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )),
+        None => Channel::ALL
             .into_iter()
             .filter(|c| *c != Channel::FSensor)
             .find(|c| channels.contains(c))
-    })
+            .ok_or_else(|| {
+                ModelError::parse("log decrement", "needs a motion channel (x, v or a)")
+            }),
+    }
 }
 
 /// One quick method on `data`: its damping estimate and the c1 that gives it.
@@ -371,13 +393,10 @@ pub fn quick_estimate(
         .map(|m| m.damped[0].natural_frequency_hz);
     let damping = match (method, data) {
         (Method::LogDecrement, Measurement::Time(r)) => {
-            match quick_channel(data, output).and_then(|c| r.channel(c)) {
+            quick_channel(data, output).and_then(|c| match r.channel(c) {
                 Some(y) => quick::log_decrement(&r.t_s, y, &r.fa_n),
-                None => Err(ModelError::parse(
-                    "log decrement",
-                    "needs a motion channel (x, v or a)",
-                )),
-            }
+                None => Err(ModelError::parse("log decrement", "needs a motion channel")),
+            })
         }
         (Method::HalfPower, Measurement::Frequency(r)) => {
             quick::half_power(&r.frequency_hz, &r.response, near)
@@ -425,7 +444,8 @@ pub fn quick_methods_for(data: &Measurement) -> &'static [Method] {
 fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
     let mut q = *p;
     for (name, t) in free.iter().zip(theta) {
-        *q.get_mut(*name) = t.exp();
+        // exp(ln 1e13) can round just above the allowed range.
+        *q.get_mut(*name) = t.exp().clamp(MIN_MAGNITUDE, MAX_MAGNITUDE);
     }
     q
 }
@@ -433,6 +453,27 @@ fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
 /// The weighted residuals' normal equations at `theta` for the given per-channel sigmas, and the
 /// raw residual sum of squares per channel.
 fn evaluate(
+    p: &Parameters,
+    data: &Measurement,
+    free: &[ParamName],
+    theta: &[f64],
+    sigma: &[f64],
+) -> Result<(lm::Evaluation, Vec<f64>, Vec<usize>), ModelError> {
+    let out = evaluate_unchecked(p, data, free, theta, sigma)?;
+    let e = &out.0;
+    if e.cost.is_finite()
+        && e.gradient.iter().all(|v| v.is_finite())
+        && e.hessian.iter().all(|v| v.is_finite())
+    {
+        Ok(out)
+    } else {
+        Err(ModelError::Numerical(
+            "the least-squares normal equations are not finite (a noise level too small for these data?)".to_owned(),
+        ))
+    }
+}
+
+fn evaluate_unchecked(
     p: &Parameters,
     data: &Measurement,
     free: &[ParamName],
@@ -650,11 +691,12 @@ fn least_squares(
         )
     };
     let mut outcomes = Vec::with_capacity(starts.len());
+    let mut starts_failed = 0usize;
     for s in &starts {
         match run(s, &sigma) {
             Ok(o) => outcomes.push(o),
             Err(e) if starts.len() == 1 => return Err(e),
-            Err(_) => {}
+            Err(_) => starts_failed += 1,
         }
     }
     let best_of = |outcomes: &[lm::LmOutcome]| -> Option<usize> {
@@ -687,9 +729,11 @@ fn least_squares(
     let mut new_sigma = sigma.clone();
     for (ci, c) in channels.iter().enumerate() {
         if given(*c).is_none() {
+            // Floored at 1e-9 of the first pass's scale: an exact fit (no noise) must not give
+            // weights that overflow.
             new_sigma[ci] = (ssr[ci] / (counts[ci] as f64 * dof))
                 .sqrt()
-                .max(f64::MIN_POSITIVE);
+                .max(1e-9 * sigma[ci]);
             estimated.push(c.as_str().to_owned());
         }
     }
@@ -701,6 +745,9 @@ fn least_squares(
     }
     let (eval, ssr, counts) = evaluate(p, data, free, &best.theta, &sigma)?;
     let s2 = 2.0 * eval.cost / (total - n) as f64;
+    // The standard errors are scaled by the residual variance s^2 (chi^2 per degree of freedom).
+    // With every noise level given, s^2 also checks them: near 1 when they are right.
+    let all_given = channels.iter().all(|c| given(*c).is_some());
 
     // Covariance of theta = ln p: s^2 (J'J)^-1, through the unit-diagonal (correlation-scaled) form.
     let hdiag: Vec<f64> = (0..n).map(|j| eval.hessian[(j, j)]).collect();
@@ -718,6 +765,12 @@ fn least_squares(
         .map(|d| if *d > 0.0 { 1.0 / d.sqrt() } else { 0.0 })
         .collect();
     let unit = DMatrix::from_fn(n, n, |i, j| eval.hessian[(i, j)] * scale[i] * scale[j]);
+    // Never decompose a non-finite matrix (nalgebra's SVD would not stop).
+    if !unit.iter().all(|v| v.is_finite()) || !s2.is_finite() {
+        return Err(ModelError::Numerical(
+            "the normal matrix at the optimum is not finite".to_owned(),
+        ));
+    }
     let eig = unit.clone().symmetric_eigen();
     let eig_max = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
     let inv_unit = unit
@@ -797,7 +850,7 @@ fn least_squares(
             }
         }
         if best.at_bound[j] {
-            warnings.push(format!("{name} stopped at its bound (1000 times from its start): the start is far off, or the data do not hold it."));
+            warnings.push(format!("{name} stopped at its bound (1000 times from its start, or the end of its allowed range): the start is far off, or the data do not hold it."));
         }
         let report = !undetermined[j];
         if report {
@@ -814,16 +867,29 @@ fn least_squares(
             },
         );
     }
+    if all_given && !(0.25..=4.0).contains(&s2) {
+        warnings.push(format!(
+            "The given noise levels do not match the residuals (chi-square per degree of freedom {s2:.3}, near 1 when they are right); the standard errors are scaled by it."
+        ));
+    }
     if !best.converged {
         warnings.push(format!(
             "The least squares did not converge ({}): the estimates are where it stopped.",
             best.reason
         ));
     }
-    if settings.starts > 1 && starts_at_best < settings.starts {
+    if starts_failed > 0 {
         warnings.push(format!(
-            "{} of {} starts reached the best fit; the others stopped in other minima.",
-            starts_at_best, settings.starts
+            "{starts_failed} of {} starts could not be computed (the model failed there) and were left out.",
+            settings.starts
+        ));
+    }
+    if settings.starts > 1 && starts_at_best + starts_failed < settings.starts {
+        warnings.push(format!(
+            "{} of {} starts reached the best fit; {} stopped in other minima.",
+            starts_at_best,
+            settings.starts,
+            settings.starts - starts_at_best - starts_failed
         ));
     }
     // Residuals that are not noise: a systematic misfit makes neighbouring residuals alike.
@@ -849,7 +915,7 @@ fn least_squares(
     let quick = if free.contains(&ParamName::C1) {
         quick_methods_for(data)
             .iter()
-            .map(|m| quick_estimate(p, data, *m, settings.output))
+            .map(|m| quick_estimate(&calibrated, data, *m, settings.output))
             .collect()
     } else {
         Vec::new()

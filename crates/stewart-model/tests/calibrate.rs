@@ -309,6 +309,89 @@ fn quick_methods_find_c1_on_the_three_mass_model() {
     }
 }
 
+/// Review findings: an exact fit (zero residual) with three free parameters neither hangs nor
+/// calls them undetermined; a start at the top of the allowed range works; wrong given noise
+/// levels are said to be wrong; the log decrement reads a release whose measured Fa is noisy.
+#[test]
+fn edge_cases_found_in_review() {
+    let p = truth();
+    let frf = synthesize_frequency(&p, Channel::X1, 1.0, 100.0, 200, 0.0, 1).unwrap();
+    let settings = CalibrationSettings {
+        free: vec![ParamName::K1, ParamName::K4, ParamName::C1],
+        ..Default::default()
+    };
+    let r = calibrate(&p, &Measurement::Frequency(frf), &settings).unwrap();
+    for name in ["k1", "k4", "c1"] {
+        let e = &r.parameters[name];
+        assert!(
+            (e.estimate.unwrap() / e.initial - 1.0).abs() < 1e-9,
+            "{name}: {e:?}"
+        );
+    }
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("do not depend")),
+        "{:?}",
+        r.warnings
+    );
+    // A start at 1e13 (the top of the range): exp(ln 1e13) must not fall outside it.
+    let mut stiff = p;
+    stiff.k2_n_per_m = 1e13;
+    let (rec, _) = synthesize_time(&stiff, &chirp_experiment(0.01, 3, 400)).unwrap();
+    let r = calibrate(
+        &stiff,
+        &Measurement::Time(rec),
+        &CalibrationSettings {
+            free: vec![ParamName::K2, ParamName::C1],
+            ..Default::default()
+        },
+    );
+    assert!(r.is_ok(), "{r:?}");
+    // Given noise ten times too small: said so.
+    let (rec, sig) = synthesize_time(&p, &chirp_experiment(0.02, 4, 400)).unwrap();
+    let noise = vec![(Channel::X1, sig[0] / 10.0), (Channel::A1, sig[1] / 10.0)];
+    let r = calibrate(
+        &p,
+        &Measurement::Time(rec),
+        &CalibrationSettings {
+            free: vec![ParamName::C1],
+            noise,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("given noise levels do not match")),
+        "{:?}",
+        r.warnings
+    );
+    // A release whose measured Fa carries load-cell noise at every sample.
+    let mut lightly = p;
+    lightly.c1_n_s_per_m = 5e3;
+    let exp = Experiment {
+        outputs: vec![Channel::X1],
+        noise_fraction: 0.0,
+        t_end_s: 3.0,
+        ..Experiment::default()
+    };
+    let (mut rec, _) = synthesize_time(&lightly, &exp).unwrap();
+    for (k, f) in rec.fa_n.iter_mut().enumerate() {
+        *f += if k % 2 == 0 { 0.5 } else { -0.5 };
+    }
+    let r = calibrate(
+        &p,
+        &Measurement::Time(rec),
+        &CalibrationSettings {
+            method: Method::LogDecrement,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let c1 = r.parameters["c1"].estimate.unwrap();
+    assert!((c1 / 5e3 - 1.0).abs() < 0.02, "{c1}");
+}
+
 /// Bad files: each error names its line.
 #[test]
 fn bad_files_name_the_line() {
@@ -397,10 +480,11 @@ mod hostile_input {
             let settings = CalibrationSettings { method: Method::ALL[method], free, max_iterations: 30, ..Default::default() };
             let result = calibrate(&Parameters::paper(), &data, &settings);
             if let Ok(r) = result {
+                // Every optimum inside the bounds: 1000 times either side of the start.
                 for e in r.parameters.values() {
-                    prop_assert!(e.estimate.is_none_or(f64::is_finite));
-                    prop_assert!(e.std_error.is_none_or(f64::is_finite));
+                    prop_assert!(e.best_fit >= e.initial * 0.999e-3 && e.best_fit <= e.initial * 1.001e3, "{e:?}");
                 }
+                prop_assert!(r.calibrated.validate().is_ok());
             }
         }
     }

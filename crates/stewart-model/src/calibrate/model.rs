@@ -74,12 +74,13 @@ pub struct Prediction {
 }
 
 fn check_step(a: &Mat6, h: f64) -> Result<(), ModelError> {
+    // The simulator's limit: the exponential stays accurate with scaling and squaring below it.
     let norm = a.norm() * h;
-    if norm.is_finite() && norm < 1e6 {
+    if norm.is_finite() && crate::simulation::check_exponent_norm(norm, h).is_ok() {
         Ok(())
     } else {
         Err(ModelError::Numerical(format!(
-            "the model's step propagator over {h:e} s is too stiff to compute (||A|| h = {norm:e})"
+            "the sample step {h:e} s is far too long for the model's fastest modes (||A|| h = {norm:e}): resample the record finer"
         )))
     }
 }

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::data::{Channel, ChannelKind};
 use crate::error::ModelError;
 use crate::modal::ModalAnalysis;
-use crate::params::Parameters;
+use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, Parameters};
 
 /// A damping ratio estimated from data, and what it was read from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,12 +37,16 @@ pub fn log_decrement(t_s: &[f64], y: &[f64], fa_n: &[f64]) -> Result<DampingEsti
     if n < 8 {
         return Err(ModelError::parse("log decrement", "too few samples"));
     }
-    // The free decay starts after the last sample where Fa changes.
-    let f_scale = fa_n.iter().fold(0.0_f64, |m, f| m.max(f.abs())).max(1e-300);
-    let start = (1..n)
+    // The free decay starts after the last sample where Fa is more than 2 % of its largest
+    // departure away from its final value (a measured Fa carries noise at every sample).
+    let f_end = fa_n[n - 1];
+    let departure = fa_n[..n]
+        .iter()
+        .fold(0.0_f64, |m, f| m.max((f - f_end).abs()));
+    let start = (0..n)
         .rev()
-        .find(|&k| (fa_n[k] - fa_n[k - 1]).abs() > 1e-9 * f_scale)
-        .unwrap_or(0);
+        .find(|&k| (fa_n[k] - f_end).abs() > 0.02 * departure)
+        .map_or(0, |k| k + 1);
     let (t, y) = (&t_s[start..n], &y[start..n]);
     if t.len() < 8 {
         return Err(ModelError::parse(
@@ -430,34 +434,41 @@ pub fn c1_for_damping_ratio(p: &Parameters, zeta: f64) -> Result<f64, ModelError
             "a ratio between 0 and 1",
         ));
     }
-    let zeta_of = |c1: f64| -> Result<f64, ModelError> {
-        let mut q = *p;
-        q.c1_n_s_per_m = c1;
-        Ok(ModalAnalysis::new(&q)?.damped[0].damping_ratio)
+    let unreachable = || {
+        ModelError::parse(
+            "c1 from damping",
+            "no c1 in the allowed range gives mode 1 that much damping",
+        )
     };
-    let (mut lo, mut hi) = (-6.0_f64, 6.0_f64);
-    // Bracket: raise hi (in decades) until mode 1's damping passes zeta.
-    let scale = (p.k1_n_per_m.max(p.k4_n_per_m).max(1.0) * (p.m1_kg + p.m2_kg + p.m3_kg)).sqrt();
-    let (s_lo, mut s_hi) = (scale * 10f64.powf(lo), scale * 10f64.powf(hi));
-    if zeta_of(s_lo)? > zeta {
+    let zeta_of = |log_c1: f64| -> Result<f64, ModelError> {
+        let mut q = *p;
+        q.c1_n_s_per_m = 10f64.powf(log_c1).clamp(MIN_MAGNITUDE, MAX_MAGNITUDE);
+        ModalAnalysis::new(&q)
+            .map(|m| m.damped[0].damping_ratio)
+            .map_err(|_| unreachable())
+    };
+    // Bracket in log10 c1 around sqrt(k m), inside the allowed range [1e-6, 1e13].
+    let scale = (p.k1_n_per_m.max(p.k4_n_per_m).max(1.0) * (p.m1_kg + p.m2_kg + p.m3_kg))
+        .sqrt()
+        .log10();
+    let (min, max) = (MIN_MAGNITUDE.log10(), MAX_MAGNITUDE.log10());
+    let mut lo = (scale - 6.0).max(min);
+    let mut hi = (scale + 6.0).min(max);
+    if zeta_of(lo)? > zeta {
         return Err(ModelError::parse(
             "c1 from damping",
             "the other parameters alone give mode 1 more damping than that",
         ));
     }
-    while zeta_of(s_hi)? < zeta {
-        hi += 1.0;
-        s_hi = scale * 10f64.powf(hi);
-        if hi > 12.0 {
-            return Err(ModelError::parse(
-                "c1 from damping",
-                "no c1 gives mode 1 that much damping",
-            ));
+    while zeta_of(hi)? < zeta {
+        if hi >= max {
+            return Err(unreachable());
         }
+        hi = (hi + 1.0).min(max);
     }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if zeta_of(scale * 10f64.powf(mid))? < zeta {
+        if zeta_of(mid)? < zeta {
             lo = mid;
         } else {
             hi = mid;
@@ -466,7 +477,9 @@ pub fn c1_for_damping_ratio(p: &Parameters, zeta: f64) -> Result<f64, ModelError
             break;
         }
     }
-    Ok(scale * 10f64.powf(0.5 * (lo + hi)))
+    Ok(10f64
+        .powf(0.5 * (lo + hi))
+        .clamp(MIN_MAGNITUDE, MAX_MAGNITUDE))
 }
 
 #[cfg(test)]
