@@ -11,13 +11,6 @@ use stewart_model::series_csv::SeriesTable;
 use stewart_model::sysid::{InputKind, Session};
 use stewart_model::{InputSignal, ParamName};
 
-/// Most measured values x starts x free parameters the app calibrates at once (the fit runs on
-/// the page's thread; the CLI has no such limit). 2,000 samples x 2 channels x 2 free: 8,000.
-pub const BROWSER_MAX_WORK: usize = 800_000;
-
-/// Where each parameter's value came from, when recorded (the scenario's `sources`).
-type Sources = std::collections::BTreeMap<ParamName, String>;
-
 use crate::command::{AppCommand, CalibrationCommand, Playback, StackMotion, SysidCommand};
 use crate::context::ViewCtx;
 use crate::results::calibration::{CalibrationSession, make_experiment};
@@ -27,6 +20,13 @@ use crate::results::sysid::{SysidRun, check_browser_size};
 use crate::results::{Baseline, Results};
 use crate::state::{Persisted, STORAGE_KEY, View};
 use crate::views::Views;
+
+/// Most measured values x starts x free parameters the app calibrates at once (the fit runs on
+/// the page's thread; the CLI has no such limit). 2,000 samples x 2 channels x 2 free: 8,000.
+pub const BROWSER_MAX_WORK: usize = 800_000;
+
+/// Where each parameter's value came from, when recorded (the scenario's `sources`).
+type Sources = std::collections::BTreeMap<ParamName, String>;
 
 /// The app.
 pub struct StewartApp {

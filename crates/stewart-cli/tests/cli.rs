@@ -936,13 +936,7 @@ fn calibrate_quick_methods() {
 /// Bad input: exit 2 and one line naming the problem.
 #[test]
 fn calibrate_refuses_bad_input_with_one_line() {
-    let dir = std::env::temp_dir().join(format!("stewart-cli-calbad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let write = |name: &str, text: &str| {
-        let p = dir.join(name);
-        std::fs::write(&p, text).unwrap();
-        p.to_str().unwrap().to_owned()
-    };
+    let write = temp_file;
     let good = write(
         "good.csv",
         &(0..20)
@@ -954,7 +948,7 @@ fn calibrate_refuses_bad_input_with_one_line() {
         "t,Fa,x1\n0,0,0\n0.001,0,0\n0.003,0,0\n0.004,0,0\n",
     );
     let nan = write("nan.csv", "t,Fa,x1\n0,0,0\n0.001,0,NaN\n");
-    let out_file = dir.join("x.csv").to_string_lossy().into_owned();
+    let out_file = temp_file("x.csv", "");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["calibrate", "--input", &uneven], "line 4"),
         (vec!["calibrate", "--input", &nan], "line 3"),

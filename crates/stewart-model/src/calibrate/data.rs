@@ -119,17 +119,9 @@ impl Channel {
 
     fn from_column(name: &str) -> Option<Self> {
         let n = name.trim().trim_matches('"').to_ascii_lowercase();
-        Self::ALL.into_iter().find(|c| {
-            let base = c.as_str();
-            n == base
-                || n == format!(
-                    "{base}_{}",
-                    c.unit()
-                        .replace("m/s^2", "m_per_s2")
-                        .replace("m/s", "m_per_s")
-                        .to_lowercase()
-                )
-        })
+        Self::ALL
+            .into_iter()
+            .find(|c| n == c.as_str() || n == column_name(*c))
     }
 }
 
@@ -170,6 +162,12 @@ impl TimeRecord {
 
     /// Checks the shape: at least 8 samples, uniform increasing times, finite values, lengths equal.
     pub fn validate(&self) -> Result<(), ModelError> {
+        self.check_counts()?;
+        check_uniform(&self.t_s, 2)
+    }
+
+    /// The checks other than the times': enough samples, equal lengths, an output.
+    fn check_counts(&self) -> Result<(), ModelError> {
         let n = self.t_s.len();
         if n < 8 {
             return Err(ModelError::parse(
@@ -189,12 +187,11 @@ impl TimeRecord {
                 "no measured output: add a column x1, x2, x3, v1, v2, v3, a1, a2, a3 or f_sensor",
             ));
         }
-        check_uniform(&self.t_s, 2)
+        Ok(())
     }
 
     /// Reads `t,Fa,<outputs>` CSV (header first; unit suffixes `_s`, `_n`, `_m` ... accepted).
     pub fn from_csv(text: &str) -> Result<Self, ModelError> {
-        let mut reader = csv_reader(text);
         let mut columns: Vec<Column> = Vec::new();
         let mut record = Self {
             t_s: Vec::new(),
@@ -202,13 +199,8 @@ impl TimeRecord {
             channels: Vec::new(),
         };
         let mut header_line = 0;
-        for (index, row) in reader.records().enumerate() {
-            let line = index + 1;
-            let row =
-                row.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
-            if row.iter().all(str::is_empty) {
-                continue;
-            }
+        for row in rows(text) {
+            let (line, row) = row?;
             if columns.is_empty() {
                 header_line = line;
                 columns = time_header(&row, line)?;
@@ -265,9 +257,9 @@ impl TimeRecord {
                 "the file is empty: expected a header t,Fa,<outputs>",
             ));
         }
-        let first_data = header_line + 1;
-        check_uniform(&record.t_s, first_data)?;
-        record.validate()?;
+        // The times first, with the file's line numbers; then the rest of `validate`.
+        check_uniform(&record.t_s, header_line + 1)?;
+        record.check_counts()?;
         Ok(record)
     }
 
@@ -348,20 +340,14 @@ impl FrequencyRecord {
 
     /// Reads `frequency_hz,re,im` or `frequency_hz,magnitude,phase_deg` CSV of `output` per Fa.
     pub fn from_csv(text: &str, output: Channel) -> Result<Self, ModelError> {
-        let mut reader = csv_reader(text);
         let mut polar: Option<bool> = None;
         let mut rec = Self {
             output,
             frequency_hz: Vec::new(),
             response: Vec::new(),
         };
-        for (index, row) in reader.records().enumerate() {
-            let line = index + 1;
-            let row =
-                row.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
-            if row.iter().all(str::is_empty) {
-                continue;
-            }
+        for row in rows(text) {
+            let (line, row) = row?;
             let Some(is_polar) = polar else {
                 let names: Vec<String> = row.iter().map(|f| f.to_ascii_lowercase()).collect();
                 let names: Vec<&str> = names.iter().map(String::as_str).collect();
@@ -542,6 +528,25 @@ fn time_header(row: &csv::StringRecord, line: usize) -> Result<Vec<Column>, Mode
         }
     }
     Ok(columns)
+}
+
+/// The non-empty rows of a CSV text with their line numbers (a malformed row is an error naming
+/// its line).
+fn rows(text: &str) -> impl Iterator<Item = Result<(usize, csv::StringRecord), ModelError>> + '_ {
+    csv_reader(text)
+        .into_records()
+        .enumerate()
+        .filter_map(|(index, row)| {
+            let line = index + 1;
+            match row {
+                Err(e) => Some(Err(ModelError::parse(
+                    format!("CSV line {line}"),
+                    e.to_string(),
+                ))),
+                Ok(r) if r.iter().all(str::is_empty) => None,
+                Ok(r) => Some(Ok((line, r))),
+            }
+        })
 }
 
 fn number(field: &str, line: usize, name: &str) -> Result<f64, ModelError> {

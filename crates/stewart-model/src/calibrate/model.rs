@@ -76,13 +76,11 @@ pub struct Prediction {
 fn check_step(a: &Mat6, h: f64) -> Result<(), ModelError> {
     // The simulator's limit: the exponential stays accurate with scaling and squaring below it.
     let norm = a.norm() * h;
-    if norm.is_finite() && crate::simulation::check_exponent_norm(norm, h).is_ok() {
-        Ok(())
-    } else {
-        Err(ModelError::Numerical(format!(
+    crate::simulation::check_exponent_norm(norm, h).map_err(|_| {
+        ModelError::Numerical(format!(
             "the sample step {h:e} s is far too long for the model's fastest modes (||A|| h = {norm:e}): resample the record finer"
-        )))
-    }
+        ))
+    })
 }
 
 fn output_value(ch: Channel, p: &Parameters, a: &Mat6, b: &State6, s: &State6, fa: f64) -> f64 {
@@ -135,18 +133,15 @@ pub fn predict_time(
     let slope = |k: usize| (record.fa_n[k + 1] - record.fa_n[k]) / h;
 
     let mut outputs = vec![Vec::with_capacity(n); channels.len()];
-    let mut states = Vec::with_capacity(if sensitivities && !free.is_empty() {
-        n
-    } else {
-        0
-    });
+    let keep_states = sensitivities && !free.is_empty();
+    let mut states = Vec::with_capacity(if keep_states { n } else { 0 });
     let mut s = s0;
     for k in 0..n {
         let fa = record.fa_n[k];
         for (ci, ch) in channels.iter().enumerate() {
             outputs[ci].push(output_value(*ch, p, &a, &b, &s, fa));
         }
-        if states.capacity() > 0 {
+        if keep_states {
             states.push(s);
         }
         if k + 1 < n {
@@ -159,7 +154,7 @@ pub fn predict_time(
         ));
     }
     let mut sens = Vec::new();
-    if sensitivities && !free.is_empty() {
+    if keep_states {
         sens = vec![vec![Vec::with_capacity(n); free.len()]; channels.len()];
         for (j, name) in free.iter().enumerate() {
             let (da, db) = state_derivatives(p, *name);

@@ -299,6 +299,12 @@ pub fn mobility(
     h: &[Complex64],
 ) -> Result<Vec<Complex64>, ModelError> {
     let kind = output.kind();
+    if kind == ChannelKind::SensorForce {
+        return Err(ModelError::parse(
+            "circle fit",
+            "needs a motion output (x, v or a): the sensor force is not a mobility",
+        ));
+    }
     Ok(f_hz
         .iter()
         .zip(h)
@@ -306,22 +312,11 @@ pub fn mobility(
             let iw = Complex64::new(0.0, TAU * f);
             match kind {
                 ChannelKind::Displacement(_) => h * iw,
-                ChannelKind::Velocity(_) => *h,
                 ChannelKind::Acceleration(_) => h / iw,
-                ChannelKind::SensorForce => Complex64::new(f64::NAN, 0.0),
+                ChannelKind::Velocity(_) | ChannelKind::SensorForce => *h,
             }
         })
-        .collect::<Vec<_>>())
-    .and_then(|v: Vec<Complex64>| {
-        if matches!(kind, ChannelKind::SensorForce) {
-            Err(ModelError::parse(
-                "circle fit",
-                "needs a motion output (x, v or a): the sensor force is not a mobility",
-            ))
-        } else {
-            Ok(v)
-        }
-    })
+        .collect())
 }
 
 /// Circle fit of the mobility around the peak nearest `near_hz`: the points inside the half-power
