@@ -439,6 +439,69 @@ try {
   }
   check("every lesson link opens its step with its view and text, no console error", lessonProblems.length === 0, lessonProblems.join(" | "));
 
+  // 10. Figures: plots saved as their Export menu saves them (SVG, PNG drawn by the browser from
+  // that SVG, CSV), caught as downloads; the SVG parsed by the browser's own XML parser.
+  {
+    const fctx = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+    const fpage = await fctx.newPage();
+    const fo = await open(fpage, APP_URL + "#view=frf");
+    const figProblems = [...fo.problems];
+    const saveFig = async (id, format) => {
+      const download = fpage.waitForEvent("download", { timeout: 30000 });
+      const err = await fpage.evaluate(([i, f]) => window.stewartApp.save_figure(i, f), [id, format]);
+      if (err != null) { download.catch(() => {}); throw new Error(`${id}.${format}: ${err}`); }
+      const d = await download;
+      return { name: d.suggestedFilename(), bytes: readFileSync(await d.path()) };
+    };
+    const svgFacts = (text) => fpage.evaluate((t) => {
+      const doc = new DOMParser().parseFromString(t, "image/svg+xml");
+      if (doc.getElementsByTagName("parsererror").length) return { error: "parse error" };
+      const paths = [...doc.querySelectorAll("path.series")].map((p) => ({ name: p.getAttribute("data-name"), points: (p.getAttribute("d").match(/[ML]/g) || []).length }));
+      return { root: doc.documentElement.localName, paths, x: doc.querySelector(".x-label").textContent, y: doc.querySelector(".y-label").textContent, width: Number(doc.documentElement.getAttribute("width")), height: Number(doc.documentElement.getAttribute("height")) };
+    }, text);
+    try {
+      await fpage.waitForTimeout(500);
+      const ids = JSON.parse(await app(fpage, () => window.stewartApp.figures()));
+      check("figures: the frequency response view lists its plots", ids.includes("frf_mag") && ids.includes("frf_phase"), ids.join(", "));
+      const frfPoints = await fpage.evaluate(() => JSON.parse(window.stewartApp.modal_summary()).frf_points);
+      const svg = await saveFig("frf_mag", "svg");
+      writeFileSync(join(OUT_DIR, svg.name), svg.bytes);
+      const f = await svgFacts(svg.bytes.toString("utf8"));
+      const names = (f.paths || []).map((p) => p.name).join(",");
+      check("figures: the Bode magnitude saves as SVG with one path per curve and units on its axes",
+        svg.name === "stewart-frf_mag.svg" && f.root === "svg" && names === "X1/Fa,X2/Fa,X3/Fa,transmissibility" && f.paths.every((p) => p.points === f.paths[0].points && p.points > 100) && f.paths[0].points === frfPoints && f.x === "frequency [Hz]" && f.y.includes("[µm / N]"),
+        JSON.stringify({ name: svg.name, names, points: (f.paths || []).map((p) => p.points), frfPoints, x: f.x, y: f.y, error: f.error }));
+      const png = await saveFig("frf_mag", "png");
+      writeFileSync(join(OUT_DIR, png.name), png.bytes);
+      const sig = png.bytes.subarray(0, 8).toString("hex");
+      const pw = png.bytes.readUInt32BE(16), ph = png.bytes.readUInt32BE(20);
+      check("figures: the PNG is the SVG drawn at twice its size", png.name === "stewart-frf_mag.png" && sig === "89504e470d0a1a0a" && pw === 2 * f.width && ph === 2 * f.height,
+        `${png.name}: ${pw} x ${ph} px (SVG ${f.width} x ${f.height}), ${png.bytes.length} bytes`);
+      const csv = (await saveFig("frf_mag", "csv")).bytes.toString("utf8").split("\n");
+      check("figures: the CSV has units in its header and a row per point", csv[0] === "frequency [Hz],X1/Fa [µm / N],X2/Fa [µm / N],X3/Fa [µm / N],transmissibility [-]" && csv.filter((l) => l.length).length === f.paths[0].points + 1, csv[0]);
+      const bad = await fpage.evaluate(() => window.stewartApp.save_figure("no_such_plot", "svg"));
+      check("figures: an unknown plot is refused in a sentence", typeof bad === "string" && bad.includes("no plot 'no_such_plot'"), bad);
+      for (const [view, id] of [["time", "time_x"], ["modes", "mode_shapes"], ["whatif", "pole_map"]]) {
+        await fpage.evaluate((v) => window.stewartApp.set_view(v), view);
+        await fpage.waitForTimeout(600);
+        const s2 = await saveFig(id, "svg");
+        writeFileSync(join(OUT_DIR, s2.name), s2.bytes);
+        const f2 = await svgFacts(s2.bytes.toString("utf8"));
+        if (f2.error || !(f2.paths.length > 0) || !f2.x.includes("[") || !f2.y.includes("[")) figProblems.push(`${id}: ${JSON.stringify(f2)}`);
+      }
+      // What a report gets: the saved SVG shown on its own page.
+      const show = await fctx.newPage();
+      await show.setContent(`<html><body style="margin:0;background:white">${svg.bytes.toString("utf8")}</body></html>`);
+      await show.screenshot({ path: join(OUT_DIR, "figure-frf_mag-svg.png") });
+      await show.close();
+    } catch (e) {
+      figProblems.push(String(e).split("\n")[0]);
+    }
+    if ((await app(fpage, () => window.stewartApp.panic_message())) != null) figProblems.push("panic");
+    check("figures: time, mode shape and pole map plots save as SVG with units, no console error", figProblems.length === 0, figProblems.join(" | "));
+    await fctx.close();
+  }
+
   // 9. Every screen: a phone (390 x 844, touch), a tablet-sized 1024 x 768 and 1920 x 1080. Every
   // view opens with no panic and is on screen: on the phone two views give clearly different
   // pictures, and the time view's plot curves are there (not only the top bar).

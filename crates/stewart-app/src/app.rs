@@ -59,6 +59,10 @@ pub struct StewartApp {
     /// egui's context, to ask for a frame when something outside egui (the web handle)
     /// changed the state.
     egui_ctx: Option<egui::Context>,
+    /// The last figure or data file saved (the tests read it).
+    pub last_export: Option<crate::figure_ui::Export>,
+    /// Keep saved figures in `last_export` only, without writing files (for tests).
+    pub dry_run_saves: bool,
 }
 
 impl Default for StewartApp {
@@ -85,6 +89,8 @@ impl StewartApp {
             lesson: None,
             lesson_dirty: false,
             egui_ctx: None,
+            last_export: None,
+            dry_run_saves: false,
         };
         app.recompute_if_needed();
         app
@@ -374,6 +380,7 @@ impl StewartApp {
                     .unwrap_or_else(|e| format!("Download failed: {e}"));
                 self.notices.push(msg);
             }
+            AppCommand::SaveFigure(e) => self.save_figure(*e),
             AppCommand::Notice(text) => self.notice(text),
             AppCommand::DismissNotice(i) => {
                 if i < self.notices.len() {
@@ -381,6 +388,47 @@ impl StewartApp {
                 }
             }
         }
+    }
+
+    /// The ids of the plots drawn in the last frame (each has an "Export" menu).
+    pub fn figures_drawn(&self) -> Vec<String> {
+        self.egui_ctx
+            .as_ref()
+            .map(crate::figure_ui::drawn)
+            .unwrap_or_default()
+    }
+
+    /// Saves plot `id` as its "Export" menu would, when it is next drawn; an unknown id or format
+    /// is an error naming the ones there are.
+    pub fn request_figure(&self, id: &str, format: &str) -> Result<(), String> {
+        let Some(format) = crate::figure_ui::Format::parse(format) else {
+            return Err(format!("unknown figure format '{format}': svg, png or csv"));
+        };
+        let drawn = self.figures_drawn();
+        if !drawn.iter().any(|d| d == id) {
+            return Err(format!(
+                "no plot '{id}' on screen; the plots are: {}",
+                drawn.join(", ")
+            ));
+        }
+        let ctx = self.egui_ctx.as_ref().ok_or("the app has not drawn yet")?;
+        crate::figure_ui::request(ctx, id, format);
+        Ok(())
+    }
+
+    /// Saves a figure (a browser download, or a file natively) and keeps it as the last export.
+    fn save_figure(&mut self, e: crate::figure_ui::Export) {
+        use crate::figure_ui::Format;
+        if !self.dry_run_saves {
+            let result = match e.format {
+                Format::Svg => crate::platform::download(&e.filename, "image/svg+xml", &e.text),
+                Format::Csv => crate::platform::download(&e.filename, "text/csv", &e.text),
+                Format::Png => crate::platform::download_png(&e.filename, &e.text, e.size),
+            };
+            self.notices
+                .push(result.unwrap_or_else(|err| format!("Saving {} failed: {err}", e.filename)));
+        }
+        self.last_export = Some(e);
     }
 
     /// New parameters; a value that changes loses its recorded source (it is now the user's).
@@ -698,7 +746,13 @@ impl StewartApp {
                 Ok(text) => AppCommand::LoadText { name, text },
                 Err(e) => AppCommand::Notice(format!("{name} could not be read as text: {e}")),
             })
+            .chain(
+                crate::platform::late_notices()
+                    .into_iter()
+                    .map(AppCommand::Notice),
+            )
             .collect();
+        crate::figure_ui::begin_frame(ui.ctx());
         {
             let mut ctx = ViewCtx::new(
                 &self.persisted,
@@ -712,6 +766,11 @@ impl StewartApp {
             ctx.lesson = self.lesson.as_ref().map(|(i, t)| (*i, t.as_str()));
             self.views.ui(&mut ctx, ui);
         }
+        commands.extend(
+            crate::figure_ui::take_exports(ui.ctx())
+                .into_iter()
+                .map(|e| AppCommand::SaveFigure(Box::new(e))),
+        );
         if self.apply(commands) {
             self.recompute_if_needed();
             // Draw this frame again with the new state, so no frame shows stale results.

@@ -145,6 +145,8 @@ pub enum AppCommand {
         /// Contents.
         text: String,
     },
+    /// Save a plot as a figure or its data (from its "Export" menu).
+    SaveFigure(Box<crate::figure_ui::Export>),
     /// A one-line notice for the user.
     Notice(String),
     /// Dismiss notice i.

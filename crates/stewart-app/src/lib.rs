@@ -7,6 +7,8 @@
 pub mod app;
 pub mod command;
 pub mod context;
+pub mod figure;
+pub mod figure_ui;
 pub mod fonts;
 pub mod lessons;
 pub mod platform;

@@ -32,6 +32,112 @@ pub fn download(filename: &str, mime: &str, text: &str) -> Result<String, String
     Ok(format!("Downloaded {filename}."))
 }
 
+/// Natively there is no rasteriser here: the SVG is the figure.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn download_png(_filename: &str, _svg: &str, _size: [f64; 2]) -> Result<String, String> {
+    Err("PNG figures are drawn by the browser; here, save the SVG (any browser or Inkscape turns it into a PNG).".to_owned())
+}
+
+/// Draws the SVG at twice its size on a canvas and downloads that as PNG; the browser decodes
+/// the SVG asynchronously, so a failure after this returns reaches the user as a late notice.
+#[cfg(target_arch = "wasm32")]
+pub fn download_png(filename: &str, svg: &str, size: [f64; 2]) -> Result<String, String> {
+    use wasm_bindgen::JsCast as _;
+    use wasm_bindgen::prelude::Closure;
+    let fail = |e: wasm_bindgen::JsValue| format!("{e:?}");
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let parts = js_sys::Array::of1(&wasm_bindgen::JsValue::from_str(svg));
+    let options = web_sys::BlobPropertyBag::new();
+    options.set_type("image/svg+xml");
+    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &options).map_err(fail)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(fail)?;
+    let image = web_sys::HtmlImageElement::new().map_err(fail)?;
+    let (w, h) = (size[0].max(1.0), size[1].max(1.0));
+    let scale = 2.0;
+    let name = filename.to_owned();
+    let img = image.clone();
+    let svg_url = url.clone();
+    let on_load = Closure::once(move || {
+        let draw = || -> Result<(), String> {
+            let canvas: web_sys::HtmlCanvasElement = document
+                .create_element("canvas")
+                .map_err(fail)?
+                .dyn_into()
+                .map_err(|_| "not a canvas".to_owned())?;
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            {
+                canvas.set_width((w * scale).round() as u32);
+                canvas.set_height((h * scale).round() as u32);
+            }
+            let ctx: web_sys::CanvasRenderingContext2d = canvas
+                .get_context("2d")
+                .map_err(fail)?
+                .ok_or("no 2d context")?
+                .dyn_into()
+                .map_err(|_| "not a 2d context".to_owned())?;
+            ctx.draw_image_with_html_image_element_and_dw_and_dh(
+                &img,
+                0.0,
+                0.0,
+                w * scale,
+                h * scale,
+            )
+            .map_err(fail)?;
+            let data_url = canvas.to_data_url_with_type("image/png").map_err(fail)?;
+            let anchor: web_sys::HtmlAnchorElement = document
+                .create_element("a")
+                .map_err(fail)?
+                .dyn_into()
+                .map_err(|_| "not an anchor".to_owned())?;
+            anchor.set_href(&data_url);
+            anchor.set_download(&name);
+            anchor.click();
+            Ok(())
+        };
+        if let Err(e) = draw() {
+            late_notice(format!("Saving {name} failed: {e}"));
+        }
+        let _ = web_sys::Url::revoke_object_url(&svg_url);
+    });
+    let on_error = Closure::once(move || {
+        late_notice("The browser could not draw the figure as PNG; save it as SVG.".to_owned());
+    });
+    image.set_onload(Some(on_load.as_ref().unchecked_ref()));
+    image.set_onerror(Some(on_error.as_ref().unchecked_ref()));
+    on_load.forget();
+    on_error.forget();
+    image.set_src(&url);
+    Ok(format!("Downloading {filename}."))
+}
+
+#[cfg(target_arch = "wasm32")]
+thread_local! {
+    static LATE_NOTICES: std::cell::RefCell<Vec<String>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+#[cfg(target_arch = "wasm32")]
+fn late_notice(text: String) {
+    LATE_NOTICES.with(|n| n.borrow_mut().push(text));
+    EGUI_CTX.with(|c| {
+        if let Some(ctx) = c.borrow().as_ref() {
+            ctx.request_repaint();
+        }
+    });
+}
+
+/// Notices from work that finished after its frame (a PNG drawn by the browser).
+#[cfg(target_arch = "wasm32")]
+pub fn late_notices() -> Vec<String> {
+    LATE_NOTICES.with(|n| std::mem::take(&mut *n.borrow_mut()))
+}
+
+/// Notices from work that finished after its frame (none natively).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn late_notices() -> Vec<String> {
+    Vec::new()
+}
+
 /// The page's URL fragment (`#...`), if any.
 #[cfg(target_arch = "wasm32")]
 pub fn location_fragment() -> Option<String> {

@@ -75,8 +75,10 @@ impl WebHandle {
     /// What the modes view shows, as JSON: natural frequencies, damping ratios, static deflection.
     pub fn modal_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let m = &app.results.analysis.as_ref()?.modal;
+        let a = app.results.analysis.as_ref()?;
+        let m = &a.modal;
         let value = serde_json::json!({
+            "frf_points": a.frf.frequency_hz.len(),
             "natural_frequencies_hz": m.natural_frequencies_hz,
             "damping_ratios": m.damping_ratios,
             "static_deflection_m_per_n": m.static_deflection_m_per_n,
@@ -267,6 +269,23 @@ impl WebHandle {
             serde_json::json!({"step": i + 1, "title": l.title, "view": l.view.name(), "text": text})
                 .to_string(),
         )
+    }
+
+    /// The ids of the plots on screen, as a JSON array.
+    pub fn figures(&self) -> String {
+        let ids = self
+            .runner
+            .app_mut::<StewartApp>()
+            .map(|a| a.figures_drawn())
+            .unwrap_or_default();
+        serde_json::to_string(&ids).unwrap_or_default()
+    }
+
+    /// Saves plot `id` as "svg", "png" or "csv" (a download, as its Export menu does); null, or
+    /// the error message.
+    pub fn save_figure(&self, id: &str, format: &str) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        app.request_figure(id, format).err()
     }
 
     /// The notices shown to the user, newline separated.

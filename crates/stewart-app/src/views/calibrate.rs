@@ -4,12 +4,12 @@
 //! with their standard errors and correlations, the quick damping estimates beside, and apply the
 //! result to the model (undoable; the parameters then say where their values came from).
 
-use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
 use stewart_model::ParamName;
 use stewart_model::calibrate::{Measurement, Method};
 
 use crate::command::{AppCommand, CalibrationCommand};
 use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure};
 use crate::results::calibration::{CalibrationSession, ChannelCurves};
 use crate::views::{ERROR_COLOR, NOTICE_COLOR};
 
@@ -419,95 +419,61 @@ fn quick_ui(ui: &mut egui::Ui, s: &CalibrationSession) {
 fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
     let id = format!("calibrate_{}", c.name);
     let width = ui.available_width().max(200.0);
-    let mut plot = Plot::new(format!("{id}_main"))
-        .height(170.0)
-        .width(width)
-        .legend(Legend::default().position(egui_plot::Corner::RightTop))
-        .x_axis_label(if frequency {
-            "frequency [Hz]"
-        } else {
-            "time [s]"
-        })
-        .y_axis_label(if frequency {
-            format!("|{}| [{}]", c.name, c.unit)
-        } else {
-            format!("{} [{}]", c.name, c.unit)
-        });
-    if frequency {
-        plot = plot
-            .x_grid_spacer(egui_plot::log_grid_spacer(10))
-            .y_grid_spacer(egui_plot::log_grid_spacer(10))
-            .custom_x_axes(vec![crate::plot_axes::decades_x()])
-            .custom_y_axes(vec![crate::plot_axes::decades_y()]);
-    }
-    plot.show(ui, |p| {
-        p.line(
-            Line::new("measured", PlotPoints::from(c.measured.clone()))
-                .color(MEASURED)
-                .width(1.0),
-        );
-        if !c.start.is_empty() {
-            p.line(
-                Line::new("start model", PlotPoints::from(c.start.clone()))
-                    .color(START)
-                    .style(LineStyle::dashed_loose()),
-            );
+    let x_axis = if frequency {
+        Axis::new("frequency", "Hz").log10()
+    } else {
+        Axis::new("time", "s")
+    };
+    let y_axis = if frequency {
+        Axis::new(format!("|{}|", c.name), c.unit.clone()).log10()
+    } else {
+        Axis::new(c.name.clone(), c.unit.clone())
+    };
+    let three = |fig: &mut Figure, curves: [&Vec<[f64; 2]>; 3]| {
+        fig.line("measured", curves[0].clone()).color = MEASURED;
+        if !curves[1].is_empty() {
+            let s = fig.line("start model", curves[1].clone());
+            s.color = START;
+            s.dashed = true;
         }
-        if !c.calibrated.is_empty() {
-            p.line(
-                Line::new("calibrated", PlotPoints::from(c.calibrated.clone()))
-                    .color(CALIBRATED)
-                    .width(1.5),
-            );
+        if !curves[2].is_empty() {
+            fig.line("calibrated", curves[2].clone()).color = CALIBRATED;
         }
-    });
+    };
+    let mut main = Figure::new(
+        format!("{id}_main"),
+        format!("{}: measured and models", c.name),
+        x_axis.clone(),
+        y_axis,
+    );
+    three(&mut main, [&c.measured, &c.start, &c.calibrated]);
+    crate::figure_ui::show(ui, &main, |p| p.height(170.0).width(width), |_| ());
     if frequency && !c.phase[0].is_empty() {
-        Plot::new(format!("{id}_phase"))
-            .height(110.0)
-            .width(width)
-            .x_axis_label("frequency [Hz]")
-            .y_axis_label("phase [deg]")
-            .x_grid_spacer(egui_plot::log_grid_spacer(10))
-            .custom_x_axes(vec![crate::plot_axes::decades_x()])
-            .show(ui, |p| {
-                p.line(Line::new("measured", PlotPoints::from(c.phase[0].clone())).color(MEASURED));
-                p.line(
-                    Line::new("start model", PlotPoints::from(c.phase[1].clone()))
-                        .color(START)
-                        .style(LineStyle::dashed_loose()),
-                );
-                if !c.phase[2].is_empty() {
-                    p.line(
-                        Line::new("calibrated", PlotPoints::from(c.phase[2].clone()))
-                            .color(CALIBRATED),
-                    );
-                }
-            });
+        let mut phase = Figure::new(
+            format!("{id}_phase"),
+            format!("{}: phase", c.name),
+            x_axis.clone(),
+            Axis::new("phase", "deg"),
+        );
+        three(&mut phase, [&c.phase[0], &c.phase[1], &c.phase[2]]);
+        crate::figure_ui::show(ui, &phase, |p| p.height(110.0).width(width), |_| ());
     }
     if !c.residual.is_empty() {
-        Plot::new(format!("{id}_residual"))
-            .height(90.0)
-            .width(width)
-            .x_axis_label(if frequency {
-                "frequency [Hz]"
-            } else {
-                "time [s]"
-            })
-            .y_axis_label(if frequency {
-                "ln |model / data|".to_owned()
-            } else {
-                format!("residual [{}]", c.unit)
-            })
-            .show(ui, |p| {
-                p.line(
-                    Line::new(
-                        "calibrated - measured",
-                        PlotPoints::from(c.residual.clone()),
-                    )
-                    .color(CALIBRATED)
-                    .width(1.0),
-                );
-            });
+        let y = if frequency {
+            Axis::new("ln |model / data|", "")
+        } else {
+            Axis::new("residual", c.unit.clone())
+        };
+        let mut res = Figure::new(
+            format!("{id}_residual"),
+            format!("{}: residual", c.name),
+            x_axis,
+            y,
+        );
+        let s = res.line("calibrated - measured", c.residual.clone());
+        s.color = CALIBRATED;
+        s.width = 1.0;
+        crate::figure_ui::show(ui, &res, |p| p.height(90.0).width(width), |_| ());
     }
     ui.add_space(6.0);
 }

@@ -1,13 +1,13 @@
 //! The docking view: the settings with presets, ideal against emulated for every facility, the latched loop's stability, the contact force, vehicle velocity and platform motion over time, and the map as a heat map.
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, pos2, vec2};
-use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
 use stewart_model::docking::{
     ContactMetrics, DockingMap, DockingSettings, Facility, MapAxis, MapVariable,
 };
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure, HeatMap, Mark, Marker};
 use crate::results::docking::DockingData;
 use crate::state::MapQuantity;
 
@@ -430,114 +430,92 @@ fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
     }
 }
 
-fn series_points(t: &[f64], v: &[f64], scale: f64) -> PlotPoints<'static> {
-    PlotPoints::from(
-        t.iter()
-            .zip(v)
-            .map(|(&t, &v)| [t, v * scale])
-            .collect::<Vec<_>>(),
-    )
+fn series_points(t: &[f64], v: &[f64], scale: f64) -> Vec<[f64; 2]> {
+    t.iter().zip(v).map(|(&t, &v)| [t, v * scale]).collect()
+}
+
+/// The three figures over time: contact force, vehicle velocity, platform motion.
+pub fn figures(d: &DockingData, cursor_t: f64) -> Option<[Figure; 3]> {
+    let s = d.run.series.as_ref()?;
+    let f = d.settings.facility;
+    let t = Axis::new("t", "s");
+    let cursor = Mark::VLine {
+        x: cursor_t,
+        color: super::MARKER_COLOR,
+    };
+    let mut force = Figure::new(
+        "docking_force",
+        "Contact force",
+        t.clone(),
+        Axis::new("contact force", "N"),
+    );
+    force.line(
+        format!("{f}"),
+        series_points(&s.t_s, &s.contact_force_n, 1.0),
+    );
+    force
+        .line(
+            "ideal",
+            series_points(&s.t_s, &s.ideal_contact_force_n, 1.0),
+        )
+        .dashed = true;
+    force.line(
+        "force on the vehicle",
+        series_points(&s.t_s, &s.vehicle_force_n, -1.0),
+    );
+    let mut velocity = Figure::new(
+        "docking_velocity",
+        "Vehicle velocity",
+        t.clone(),
+        Axis::new("vehicle velocity", "m/s"),
+    );
+    velocity.line(
+        format!("{f}"),
+        series_points(&s.t_s, &s.vehicle_velocity_m_s, 1.0),
+    );
+    if let Some(i) = &d.run.ideal_series {
+        velocity
+            .line("ideal", series_points(&i.t_s, &i.vehicle_velocity_m_s, 1.0))
+            .dashed = true;
+    }
+    let mut motion = Figure::new(
+        "docking_motion",
+        "Platform motion",
+        t,
+        Axis::new("position", "mm"),
+    );
+    motion
+        .line("vehicle", series_points(&s.t_s, &s.vehicle_position_m, 1e3))
+        .dashed = true;
+    for (k, x) in s.x_m.iter().enumerate() {
+        motion.line(format!("x{}", k + 1), series_points(&s.t_s, x, 1e3));
+    }
+    for fig in [&mut force, &mut velocity, &mut motion] {
+        fig.mark(cursor.clone());
+    }
+    Some([force, velocity, motion])
 }
 
 /// The three plots; returns a time the user clicked.
 fn plots_ui(ui: &mut egui::Ui, d: &DockingData, cursor_t: f64) -> Option<f64> {
-    let s = d.run.series.as_ref()?;
+    let figs = figures(d, cursor_t)?;
     let link = egui::Id::unique("docking_plots");
-    let height = 150.0;
     let mut clicked = None;
-    let mut plot = |ui: &mut egui::Ui,
-                    id: &str,
-                    unit: &str,
-                    lines: Vec<(String, PlotPoints<'static>, bool)>| {
-        let r = Plot::new(id)
-            .height(height)
-            .legend(Legend::default().position(egui_plot::Corner::RightTop))
-            .link_axis(link, [true, false])
-            .link_cursor(link, [true, false])
-            .x_axis_label("t [s]")
-            .y_axis_label(unit)
-            .show(ui, |p| {
-                for (name, pts, dashed) in lines {
-                    let line = Line::new(name, pts);
-                    p.line(if dashed {
-                        line.style(egui_plot::LineStyle::dashed_loose())
-                    } else {
-                        line
-                    });
-                }
-                p.vline(VLine::new("", cursor_t).color(super::MARKER_COLOR));
-                p.pointer_coordinate()
-            });
+    for fig in &figs {
+        let r = crate::figure_ui::show(
+            ui,
+            fig,
+            |p| {
+                p.height(150.0)
+                    .link_axis(link, [true, false])
+                    .link_cursor(link, [true, false])
+            },
+            |p| p.pointer_coordinate(),
+        );
         if r.response.clicked() || r.response.dragged() {
             clicked = r.inner.map(|p| p.x);
         }
-    };
-    let f = d.settings.facility;
-    ui.strong("Contact force");
-    plot(
-        ui,
-        "docking_force",
-        "contact force [N]",
-        vec![
-            (
-                format!("{f}"),
-                series_points(&s.t_s, &s.contact_force_n, 1.0),
-                false,
-            ),
-            (
-                "ideal".to_owned(),
-                series_points(&s.t_s, &s.ideal_contact_force_n, 1.0),
-                true,
-            ),
-            (
-                "force on the vehicle".to_owned(),
-                series_points(&s.t_s, &s.vehicle_force_n, -1.0),
-                false,
-            ),
-        ],
-    );
-    ui.strong("Vehicle velocity");
-    let mut lines = vec![(
-        format!("{f}"),
-        series_points(&s.t_s, &s.vehicle_velocity_m_s, 1.0),
-        false,
-    )];
-    if let Some(i) = &d.run.ideal_series {
-        lines.push((
-            "ideal".to_owned(),
-            series_points(&i.t_s, &i.vehicle_velocity_m_s, 1.0),
-            true,
-        ));
     }
-    plot(ui, "docking_velocity", "vehicle velocity [m/s]", lines);
-    ui.strong("Platform motion");
-    plot(
-        ui,
-        "docking_motion",
-        "position [mm]",
-        vec![
-            (
-                "vehicle".to_owned(),
-                series_points(&s.t_s, &s.vehicle_position_m, 1e3),
-                true,
-            ),
-            (
-                "x1".to_owned(),
-                series_points(&s.t_s, &s.x_m[0], 1e3),
-                false,
-            ),
-            (
-                "x2".to_owned(),
-                series_points(&s.t_s, &s.x_m[1], 1e3),
-                false,
-            ),
-            (
-                "x3".to_owned(),
-                series_points(&s.t_s, &s.x_m[2], 1e3),
-                false,
-            ),
-        ],
-    );
     ui.weak(
         "The force on the vehicle (sign turned to compare) is what the vehicle simulation applies: \
          the sensor's reading, sampled and late. Click a plot to move the stack's time cursor.",
@@ -755,6 +733,93 @@ fn colour_scale(map: &DockingMap, q: MapQuantity) -> (f64, f64) {
     (centre - m, centre + m)
 }
 
+/// A map variable's axis: its name and unit, log10 when the values are log spaced.
+fn map_axis(name: &str, view: &AxisView) -> Axis {
+    let (quantity, unit) = match MapVariable::parse(name) {
+        Ok(MapVariable::Delay) => ("delay", "s"),
+        Ok(MapVariable::ContactStiffness) => ("contact stiffness", "N/m"),
+        Ok(MapVariable::VehicleMass) => ("vehicle mass", "kg"),
+        Ok(MapVariable::ClosingVelocity) => ("closing velocity", "m/s"),
+        Ok(MapVariable::ServoBandwidth) => ("servo bandwidth", "Hz"),
+        Err(_) => (name, ""),
+    };
+    let axis = Axis::new(quantity, unit);
+    if view.log { axis.log10() } else { axis }
+}
+
+/// The heat map as a figure: its cells with their values and colours, the unstable cells and
+/// the current case as markers.
+fn map_figure(
+    map: &DockingMap,
+    axes: &(AxisView, AxisView),
+    q: MapQuantity,
+    here: &DockingSettings,
+) -> Figure {
+    let (xa, ya) = (
+        map_axis(&map.x_name, &axes.0),
+        map_axis(&map.y_name, &axes.1),
+    );
+    let coord = |a: &Axis, v: f64| {
+        if a.scale == crate::figure::Scale::Log10 {
+            v.log10()
+        } else {
+            v
+        }
+    };
+    let (lo, hi) = colour_scale(map, q);
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let mut values = Vec::new();
+    let mut colors = Vec::new();
+    let mut unstable = Vec::new();
+    for r in 0..map.y.len() {
+        for c in 0..map.x.len() {
+            let v = quantity_of(map, q, r, c).filter(|v| v.is_finite());
+            values.push(v);
+            colors.push(v.map_or(Color32::from_gray(70), |v| diverging((v - mid) / half)));
+            if !map.stable[r][c] {
+                unstable.push([coord(&xa, map.x[c]), coord(&ya, map.y[r])]);
+            }
+        }
+    }
+    let mut fig = Figure::new(
+        "docking_map",
+        format!("{} over {} and {}", q.label(), xa.name, ya.name),
+        xa.clone(),
+        ya.clone(),
+    );
+    fig.heat_map = Some(HeatMap {
+        quantity: format!("{} [-]", q.label()),
+        x: map.x.iter().map(|v| coord(&xa, *v)).collect(),
+        y: map.y.iter().map(|v| coord(&ya, *v)).collect(),
+        values,
+        colors,
+    });
+    fig.points("unstable when latched", unstable, Marker::Dot, 2.0)
+        .color = Color32::from_gray(20);
+    if let (Some(xv), Some(yv)) = (map_value(&map.x_name, here), map_value(&map.y_name, here)) {
+        fig.points(
+            "current case",
+            vec![[coord(&xa, xv), coord(&ya, yv)]],
+            Marker::Ring,
+            6.0,
+        )
+        .color = super::MARKER_COLOR;
+    }
+    fig
+}
+
+/// The current settings' value of a map variable.
+fn map_value(name: &str, here: &DockingSettings) -> Option<f64> {
+    match MapVariable::parse(name) {
+        Ok(MapVariable::Delay) => Some(here.delay_s),
+        Ok(MapVariable::ContactStiffness) => Some(here.contact_stiffness_n_per_m),
+        Ok(MapVariable::VehicleMass) => Some(here.vehicle_mass_kg),
+        Ok(MapVariable::ClosingVelocity) => Some(here.closing_velocity_m_s),
+        Ok(MapVariable::ServoBandwidth) => Some(here.servo_bandwidth_hz),
+        Err(_) => None,
+    }
+}
+
 /// The heat map; returns the (column, row) clicked.
 fn heat_map(
     ui: &mut egui::Ui,
@@ -767,6 +832,7 @@ fn heat_map(
     if cols == 0 || rows == 0 {
         return None;
     }
+    crate::figure_ui::header(ui, &map_figure(map, axes, q, here));
     let width = ui.available_width().clamp(300.0, 640.0);
     let (response, painter) = ui.allocate_painter(vec2(width, 340.0), Sense::click());
     let outer = response.rect;
@@ -881,15 +947,7 @@ fn heat_map(
         );
     }
     // The current case.
-    let value = |name: &str| match MapVariable::parse(name) {
-        Ok(MapVariable::Delay) => Some(here.delay_s),
-        Ok(MapVariable::ContactStiffness) => Some(here.contact_stiffness_n_per_m),
-        Ok(MapVariable::VehicleMass) => Some(here.vehicle_mass_kg),
-        Ok(MapVariable::ClosingVelocity) => Some(here.closing_velocity_m_s),
-        Ok(MapVariable::ServoBandwidth) => Some(here.servo_bandwidth_hz),
-        Err(_) => None,
-    };
-    if let (Some(xv), Some(yv)) = (value(&map.x_name), value(&map.y_name))
+    if let (Some(xv), Some(yv)) = (map_value(&map.x_name, here), map_value(&map.y_name, here))
         && let (Some(xi), Some(yi)) = (axes.0.index_of(xv), axes.1.index_of(yv))
     {
         #[allow(clippy::cast_possible_truncation)]

@@ -2,11 +2,10 @@
 //! base-reaction transmissibility on log axes, resonance markers, and the operating deflection
 //! shape in the stack at a clicked frequency.
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, Text, VLine};
-
 use crate::command::{AppCommand, StackMotion};
 use crate::context::ViewCtx;
-use crate::plot_axes::decade_label as log_ticks;
+use crate::figure::{Anchor, Axis, Figure, Mark};
+use crate::results::analysis::Analysis;
 use crate::units::Quantity;
 
 /// The FRF view (no state of its own).
@@ -46,8 +45,6 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         }
     });
     let db = ctx.persisted.frf_db;
-    let f = &a.frf.frequency_hz;
-    let lx: Vec<f64> = f.iter().map(|v| v.log10()).collect();
     // Receptance in display units per display force: m/N -> (display length)/(display force).
     let rec = Quantity::Displacement.factor(units) / Quantity::Force.factor(units);
     let mag_unit = format!(
@@ -67,113 +64,106 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         _ => None,
     };
     let link = egui::Id::unique("frf_plots");
-    let half = ((ui.available_height() - 20.0) / 2.0).max(150.0);
+    let half = ((ui.available_height() - 60.0) / 2.0).max(150.0);
     let baseline = ctx.baseline().map(|b| &b.analysis);
-    let mut clicked = None;
     let names = ["X1/Fa", "X2/Fa", "X3/Fa", "transmissibility"];
-    let mag = Plot::new("frf_mag")
-        .height(half)
-        .legend(Legend::default())
-        .link_axis(link, [true, false])
-        .link_cursor(link, [true, false])
-        .x_axis_formatter(|m, _| log_ticks(m))
-        .y_axis_formatter(move |m, _| {
-            if db {
-                format!("{:.0}", m.value)
-            } else {
-                log_ticks(m)
+    let x_axis = Axis::new("frequency", "Hz").log10();
+    let y_mag = if db {
+        Axis::new("magnitude", format!("dB re 1 {mag_unit}"))
+            .labelled(format!("dB re 1 {mag_unit} (transmissibility: dB re 1)"))
+    } else {
+        Axis::new("|X/Fa|", mag_unit.clone())
+            .log10()
+            .labelled(format!("|X/Fa| [{mag_unit}], |T| [-]"))
+    };
+    let t_unit = if db { "dB re 1" } else { "-" };
+    let mut mag = Figure::new(
+        "frf_mag",
+        "Frequency response: magnitude",
+        x_axis.clone(),
+        y_mag,
+    );
+    let mut phase = Figure::new(
+        "frf_phase",
+        "Frequency response: phase",
+        x_axis,
+        Axis::new("phase", "deg"),
+    );
+    let add = |fig: &mut Figure, a: &Analysis, prefix: &str, magnitude: bool| {
+        let lx: Vec<f64> = a.frf.frequency_hz.iter().map(|v| v.log10()).collect();
+        for (i, name) in names.iter().enumerate() {
+            let pts: Vec<[f64; 2]> = lx
+                .iter()
+                .enumerate()
+                .map(|(k, x)| {
+                    let y = if magnitude {
+                        to_y(a.bode[i].magnitude[k], if i < 3 { rec } else { 1.0 })
+                    } else {
+                        a.bode[i].phase_deg[k]
+                    };
+                    [*x, y]
+                })
+                .collect();
+            let color = fig.series.get(i).map(|s| s.color);
+            let s = fig.line(format!("{prefix}{name}"), pts);
+            if i == 3 && magnitude {
+                s.unit = Some(t_unit.to_owned());
             }
-        })
-        .x_axis_label("frequency [Hz]")
-        .y_axis_label(if db {
-            format!("dB re 1 {mag_unit} (transmissibility: dB re 1)")
-        } else {
-            format!("|X/Fa| [{mag_unit}], |T| [-]")
-        })
-        .show(ui, |plot_ui| {
-            for (i, name) in names.iter().enumerate() {
-                let scale = if i < 3 { rec } else { 1.0 };
-                let pts: Vec<[f64; 2]> = lx
-                    .iter()
-                    .zip(&a.bode[i].magnitude)
-                    .map(|(x, m)| [*x, to_y(*m, scale)])
-                    .collect();
-                plot_ui.line(Line::new(*name, PlotPoints::from(pts)));
+            if let Some(c) = color.filter(|_| !prefix.is_empty()) {
+                s.color = c;
+                s.dashed = true;
             }
-            if let Some(b) = baseline {
-                let bx: Vec<f64> = b.frf.frequency_hz.iter().map(|v| v.log10()).collect();
-                for (i, name) in names.iter().enumerate() {
-                    let scale = if i < 3 { rec } else { 1.0 };
-                    let pts: Vec<[f64; 2]> = bx
-                        .iter()
-                        .zip(&b.bode[i].magnitude)
-                        .map(|(x, m)| [*x, to_y(*m, scale)])
-                        .collect();
-                    plot_ui.line(
-                        Line::new(format!("A: {name}"), PlotPoints::from(pts))
-                            .style(egui_plot::LineStyle::dashed_loose()),
-                    );
-                }
-            }
-            for (mode, d) in a.modal.damped.iter().enumerate() {
-                let (fp, m3) = a.peaks[mode][2];
-                if fp > 0.0 && m3 > 0.0 {
-                    plot_ui.text(Text::new(
-                        "",
-                        egui_plot::PlotPoint::new(fp.log10(), to_y(m3, rec)),
-                        format!(
-                            "{:.2} Hz, zeta {:.1e}",
-                            d.natural_frequency_hz, d.damping_ratio
-                        ),
-                    ));
-                }
-            }
-            if let Some(x) = marker {
-                plot_ui.vline(VLine::new("", x).color(super::MARKER_COLOR));
-            }
-            plot_ui.pointer_coordinate()
-        });
-    if mag.response.clicked() {
-        clicked = mag.inner.map(|p| p.x);
+        }
+    };
+    add(&mut mag, a, "", true);
+    add(&mut phase, a, "", false);
+    if let Some(b) = baseline {
+        add(&mut mag, b, "A: ", true);
+        add(&mut phase, b, "A: ", false);
     }
-    let phase = Plot::new("frf_phase")
-        .height(half)
-        .legend(Legend::default())
-        .link_axis(link, [true, false])
-        .link_cursor(link, [true, false])
-        .x_axis_formatter(|m, _| log_ticks(m))
-        .x_axis_label("frequency [Hz]")
-        .y_axis_label("phase [deg]")
-        .show(ui, |plot_ui| {
-            for (i, name) in names.iter().enumerate() {
-                let pts: Vec<[f64; 2]> = lx
-                    .iter()
-                    .zip(&a.bode[i].phase_deg)
-                    .map(|(x, p)| [*x, *p])
-                    .collect();
-                plot_ui.line(Line::new(*name, PlotPoints::from(pts)));
-            }
-            if let Some(b) = baseline {
-                let bx: Vec<f64> = b.frf.frequency_hz.iter().map(|v| v.log10()).collect();
-                for (i, name) in names.iter().enumerate() {
-                    let pts: Vec<[f64; 2]> = bx
-                        .iter()
-                        .zip(&b.bode[i].phase_deg)
-                        .map(|(x, p)| [*x, *p])
-                        .collect();
-                    plot_ui.line(
-                        Line::new(format!("A: {name}"), PlotPoints::from(pts))
-                            .style(egui_plot::LineStyle::dashed_loose()),
-                    );
+    for (mode, d) in a.modal.damped.iter().enumerate() {
+        let (fp, m3) = a.peaks[mode][2];
+        if fp > 0.0 && m3 > 0.0 {
+            mag.mark(Mark::Text {
+                x: fp.log10(),
+                y: to_y(m3, rec),
+                text: format!(
+                    "{:.2} Hz, zeta {:.1e}",
+                    d.natural_frequency_hz, d.damping_ratio
+                ),
+                anchor: Anchor::Start,
+            });
+        }
+    }
+    if let Some(x) = marker {
+        for fig in [&mut mag, &mut phase] {
+            fig.mark(Mark::VLine {
+                x,
+                color: super::MARKER_COLOR,
+            });
+        }
+    }
+    let mut clicked = None;
+    for fig in [&mag, &phase] {
+        let r = crate::figure_ui::show(
+            ui,
+            fig,
+            |p| {
+                let p = p
+                    .height(half)
+                    .link_axis(link, [true, false])
+                    .link_cursor(link, [true, false]);
+                if db && fig.id == "frf_mag" {
+                    p.y_axis_formatter(|m, _| format!("{:.0}", m.value))
+                } else {
+                    p
                 }
-            }
-            if let Some(x) = marker {
-                plot_ui.vline(VLine::new("", x).color(super::MARKER_COLOR));
-            }
-            plot_ui.pointer_coordinate()
-        });
-    if phase.response.clicked() {
-        clicked = phase.inner.map(|p| p.x);
+            },
+            |plot_ui| plot_ui.pointer_coordinate(),
+        );
+        if r.response.clicked() {
+            clicked = r.inner.map(|p| p.x);
+        }
     }
     if let Some(x) = clicked {
         let fr = 10f64.powf(x).clamp(

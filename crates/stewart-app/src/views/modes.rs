@@ -1,10 +1,9 @@
 //! The modes view: natural and damped frequencies, damping ratios, mode shapes over the three
 //! masses (with the complex modes' phases), plain-words descriptions, and the stack in each mode.
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
-
 use crate::command::{AppCommand, StackMotion};
 use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure, Marker};
 
 /// One color per mode, shared by its line and its points.
 const MODE_COLORS: [egui::Color32; 3] = [
@@ -114,46 +113,29 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                 });
         });
     ui.add_space(6.0);
-    ui.label("Mode shapes over the masses (largest entry +1):");
-    let height = (ui.available_height() - 20.0).max(160.0);
-    Plot::new("mode_shapes")
-        .height(height)
-        .legend(Legend::default())
-        .x_axis_label("mass (1 = m1, 2 = m2, 3 = m3)")
-        .y_axis_label("relative displacement")
-        .include_x(0.8)
-        .include_x(3.2)
-        .include_y(-1.1)
-        .include_y(1.1)
-        .show(ui, |plot_ui| {
-            for i in 0..3 {
-                let s = m.mode_shapes[i];
-                #[allow(clippy::cast_precision_loss)]
-                let pts: Vec<[f64; 2]> = (0..3).map(|k| [(k + 1) as f64, s[k]]).collect();
-                let name = format!("mode {} ({:.2} Hz)", i + 1, m.natural_frequencies_hz[i]);
-                let color = MODE_COLORS[i];
-                plot_ui.line(
-                    Line::new(name.clone(), PlotPoints::from(pts.clone()))
-                        .width(2.0)
-                        .color(color),
-                );
-                plot_ui.points(
-                    Points::new(name, PlotPoints::from(pts))
-                        .radius(4.0)
-                        .color(color),
-                );
-            }
-            if let Some(b) = base {
-                for i in 0..3 {
-                    let s = b.mode_shapes[i];
-                    #[allow(clippy::cast_precision_loss)]
-                    let pts: Vec<[f64; 2]> = (0..3).map(|k| [(k + 1) as f64, s[k]]).collect();
-                    plot_ui.line(
-                        Line::new(format!("A: mode {}", i + 1), PlotPoints::from(pts))
-                            .color(MODE_COLORS[i])
-                            .style(egui_plot::LineStyle::dashed_loose()),
-                    );
-                }
-            }
-        });
+    let mut fig = Figure::new(
+        "mode_shapes",
+        "Mode shapes over the masses (largest entry +1)",
+        Axis::new("mass (1 = m1, 2 = m2, 3 = m3)", ""),
+        Axis::new("relative displacement", ""),
+    );
+    fig.include = vec![[0.8, -1.1], [3.2, 1.1]];
+    #[allow(clippy::cast_precision_loss)]
+    let shape = |s: [f64; 3]| -> Vec<[f64; 2]> { (0..3).map(|k| [(k + 1) as f64, s[k]]).collect() };
+    for i in 0..3 {
+        let name = format!("mode {} ({:.2} Hz)", i + 1, m.natural_frequencies_hz[i]);
+        let s = fig.line(name, shape(m.mode_shapes[i]));
+        s.color = MODE_COLORS[i];
+        s.width = 2.0;
+        s.marker = Some((Marker::Dot, 4.0));
+    }
+    if let Some(b) = base {
+        for i in 0..3 {
+            let s = fig.line(format!("A: mode {}", i + 1), shape(b.mode_shapes[i]));
+            s.color = MODE_COLORS[i];
+            s.dashed = true;
+        }
+    }
+    let height = (ui.available_height() - 24.0).max(160.0);
+    crate::figure_ui::show(ui, &fig, |p| p.height(height), |_| ());
 }

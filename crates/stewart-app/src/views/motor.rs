@@ -1,10 +1,10 @@
 //! The motor view: the Table III transfer function's Bode plot, step response, and poles and zeros
 //! with its right-half-plane zeros pointed out.
 
-use egui_plot::{Legend, Line, MarkerShape, Plot, PlotPoints, Points, Text, VLine};
 use stewart_model::motor::{TABLE_III_A, TABLE_III_B};
 
 use crate::context::ViewCtx;
+use crate::figure::{Anchor, Axis, Figure, Mark, Marker};
 
 /// The pole-zero plot's coordinates: (Re, Im) in rad/s.
 fn complex_points(v: &[stewart_model::modal::ComplexValue]) -> Vec<[f64; 2]> {
@@ -66,129 +66,123 @@ fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     }
     let h = ((ui.available_height() - 30.0) / 2.0).max(160.0);
     let w = (ui.available_width() / 2.0 - 8.0).max(200.0);
+    let freq = Axis::new("frequency", "Hz").log10();
+    let mut mag = Figure::new(
+        "motor_mag",
+        "Motor T(s): magnitude (lines: the poles' frequencies)",
+        freq.clone(),
+        Axis::new("|T|", "encoder units / N m").log10(),
+    );
+    mag.line(
+        "|T|",
+        data.log_f
+            .iter()
+            .zip(&data.magnitude)
+            .map(|(x, m)| [*x, m.log10()])
+            .collect(),
+    );
+    for p in &data.report.poles {
+        let f = p.re.hypot(p.im) / (2.0 * std::f64::consts::PI);
+        if f > 0.0 {
+            mag.mark(Mark::VLine {
+                x: f.log10(),
+                color: egui::Color32::from_rgb(120, 120, 200),
+            });
+        }
+    }
+    let mut phase = Figure::new(
+        "motor_phase",
+        "Motor T(s): phase",
+        freq,
+        Axis::new("phase", "deg"),
+    );
+    phase.line(
+        "phase",
+        data.log_f
+            .iter()
+            .zip(&data.phase_deg)
+            .map(|(x, p)| [*x, *p])
+            .collect(),
+    );
+    let mut step = Figure::new(
+        "motor_step",
+        "Motor T(s): response to a 1 N m step (u: encoder units)",
+        Axis::new("time", "s"),
+        Axis::new("response", "").labelled("position [u], velocity [u/s]"),
+    );
+    step.line("position (ramps: the integrator)", data.step.clone())
+        .unit = Some("encoder units".to_owned());
+    step.line("velocity", data.step_velocity.clone()).unit = Some("encoder units/s".to_owned());
+    let extent = data
+        .report
+        .zeros
+        .iter()
+        .chain(&data.report.poles)
+        .map(|c| c.re.abs().max(c.im.abs()))
+        .fold(1.0, f64::max)
+        * 1.25;
+    let mut pz = Figure::new(
+        "motor_pz",
+        "Motor T(s): poles and zeros",
+        Axis::new("Re", "rad/s"),
+        Axis::new("Im", "rad/s"),
+    );
+    pz.include = vec![[-extent, -extent], [extent, extent]];
+    pz.points(
+        "poles",
+        complex_points(&data.report.poles),
+        Marker::Cross,
+        6.0,
+    );
+    let lhp: Vec<_> = data
+        .report
+        .zeros
+        .iter()
+        .filter(|z| z.re <= 0.0)
+        .copied()
+        .collect();
+    pz.points("zeros", complex_points(&lhp), Marker::Ring, 6.0);
+    pz.points(
+        "right-half-plane zeros",
+        complex_points(&data.report.right_half_plane_zeros),
+        Marker::Ring,
+        7.0,
+    )
+    .color = egui::Color32::from_rgb(230, 70, 50);
+    if let Some(z) = data.report.right_half_plane_zeros.first() {
+        pz.mark(Mark::Text {
+            x: z.re,
+            y: z.im.abs() * 1.12,
+            text: "RHP zeros (non-minimum phase)".to_owned(),
+            anchor: Anchor::End,
+        });
+    }
+    pz.mark(Mark::VLine {
+        x: 0.0,
+        color: egui::Color32::GRAY,
+    });
+    let ph = h / 2.0 - 26.0;
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(w);
             let link = egui::Id::unique("motor_bode");
-            Plot::new("motor_mag")
-                .height(h / 2.0 - 4.0)
-                .link_axis(link, [true, false])
-                .x_grid_spacer(egui_plot::log_grid_spacer(10))
-                .custom_x_axes(vec![crate::plot_axes::decades_x()])
-                .y_grid_spacer(egui_plot::log_grid_spacer(10))
-                .custom_y_axes(vec![crate::plot_axes::decades_y()])
-                .x_axis_label("frequency [Hz]")
-                .y_axis_label("|T| (log)")
-                .show(ui, |plot_ui| {
-                    let pts: Vec<[f64; 2]> = data
-                        .log_f
-                        .iter()
-                        .zip(&data.magnitude)
-                        .map(|(x, m)| [*x, m.log10()])
-                        .collect();
-                    plot_ui.line(Line::new("|T|", PlotPoints::from(pts)));
-                    for p in &data.report.poles {
-                        let f = p.re.hypot(p.im) / (2.0 * std::f64::consts::PI);
-                        if f > 0.0 {
-                            plot_ui.vline(
-                                VLine::new("pole", f.log10())
-                                    .color(egui::Color32::from_rgb(120, 120, 200)),
-                            );
-                        }
-                    }
-                });
-            Plot::new("motor_phase")
-                .height(h / 2.0 - 4.0)
-                .link_axis(link, [true, false])
-                .x_grid_spacer(egui_plot::log_grid_spacer(10))
-                .custom_x_axes(vec![crate::plot_axes::decades_x()])
-                .x_axis_label("frequency [Hz]")
-                .y_axis_label("phase [deg]")
-                .show(ui, |plot_ui| {
-                    let pts: Vec<[f64; 2]> = data
-                        .log_f
-                        .iter()
-                        .zip(&data.phase_deg)
-                        .map(|(x, p)| [*x, *p])
-                        .collect();
-                    plot_ui.line(Line::new("phase", PlotPoints::from(pts)));
-                });
+            crate::figure_ui::show(
+                ui,
+                &mag,
+                |p| p.height(ph).link_axis(link, [true, false]),
+                |_| (),
+            );
+            crate::figure_ui::show(
+                ui,
+                &phase,
+                |p| p.height(ph).link_axis(link, [true, false]),
+                |_| (),
+            );
         });
         ui.vertical(|ui| {
             ui.set_width(w);
-            Plot::new("motor_step")
-                .height(h / 2.0 - 4.0)
-                .legend(Legend::default())
-                .x_axis_label("time [s]")
-                .y_axis_label("response to a 1 N m step")
-                .show(ui, |plot_ui| {
-                    plot_ui.line(Line::new(
-                        "position (ramps: the integrator)",
-                        data.step.iter().copied().collect::<PlotPoints<'_>>(),
-                    ));
-                    plot_ui.line(Line::new(
-                        "velocity [per s]",
-                        data.step_velocity
-                            .iter()
-                            .copied()
-                            .collect::<PlotPoints<'_>>(),
-                    ));
-                });
-            let extent = data
-                .report
-                .zeros
-                .iter()
-                .chain(&data.report.poles)
-                .map(|c| c.re.abs().max(c.im.abs()))
-                .fold(1.0, f64::max)
-                * 1.25;
-            Plot::new("motor_pz")
-                .height(h / 2.0 - 4.0)
-                .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
-                .include_x(-extent)
-                .include_x(extent)
-                .include_y(-extent)
-                .include_y(extent)
-                .x_axis_label("Re [rad/s]")
-                .y_axis_label("Im [rad/s]")
-                .show(ui, |plot_ui| {
-                    plot_ui.points(
-                        Points::new("poles", complex_points(&data.report.poles))
-                            .shape(MarkerShape::Cross)
-                            .radius(6.0),
-                    );
-                    let lhp: Vec<_> = data
-                        .report
-                        .zeros
-                        .iter()
-                        .filter(|z| z.re <= 0.0)
-                        .copied()
-                        .collect();
-                    plot_ui.points(
-                        Points::new("zeros", complex_points(&lhp))
-                            .shape(MarkerShape::Circle)
-                            .filled(false)
-                            .radius(6.0),
-                    );
-                    plot_ui.points(
-                        Points::new(
-                            "right-half-plane zeros",
-                            complex_points(&data.report.right_half_plane_zeros),
-                        )
-                        .shape(MarkerShape::Circle)
-                        .filled(false)
-                        .radius(7.0)
-                        .color(egui::Color32::from_rgb(230, 70, 50)),
-                    );
-                    if let Some(z) = data.report.right_half_plane_zeros.first() {
-                        plot_ui.text(Text::new(
-                            "",
-                            egui_plot::PlotPoint::new(z.re, z.im.abs() * 1.12),
-                            "RHP zeros (non-minimum phase)",
-                        ));
-                    }
-                    plot_ui.vline(VLine::new("", 0.0).color(egui::Color32::GRAY));
-                });
+            crate::figure_ui::show(ui, &step, |p| p.height(ph), |_| ());
+            crate::figure_ui::show(ui, &pz, |p| p.height(ph), |_| ());
         });
     });
     egui::CollapsingHeader::new("Poles and zeros")

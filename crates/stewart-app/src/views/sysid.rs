@@ -3,7 +3,6 @@
 //! order by vector fitting, compare the fit with the data and the truth, export the coefficients.
 //! The pipeline is the engine's (`sysid::Session`); the app runs it on this view's commands.
 
-use egui_plot::{Legend, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points};
 use stewart_model::input::ChirpSweep;
 use stewart_model::motor::{TABLE_III_A, TABLE_III_B};
 use stewart_model::sysid::{DataSource, EstimateWeighting, default_selection};
@@ -11,6 +10,7 @@ use stewart_model::vectfit::OriginPole;
 
 use crate::command::{AppCommand, SysidCommand};
 use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure, Marker};
 use crate::results::sysid::SysidRun;
 
 /// The view's own state: the text pasted for loading.
@@ -254,19 +254,19 @@ impl SysidView {
         }
         pole_table_ui(run, ui);
         if let Some(scan) = &run.scan {
-            Plot::new("sysid_scan")
-                .height(140.0)
-                .x_axis_label("poles")
-                .y_axis_label("log10 relative RMS error")
-                .show(ui, |plot_ui| {
-                    let pts: Vec<[f64; 2]> = scan
-                        .iter()
-                        .filter(|p| p.rms_error.is_finite() && p.rms_error > 0.0)
-                        .map(|p| [p.poles as f64, p.rms_error.log10()])
-                        .collect();
-                    plot_ui.line(Line::new("error", PlotPoints::from(pts.clone())));
-                    plot_ui.points(Points::new("", pts).radius(4.0));
-                });
+            let pts: Vec<[f64; 2]> = scan
+                .iter()
+                .filter(|p| p.rms_error.is_finite() && p.rms_error > 0.0)
+                .map(|p| [p.poles as f64, p.rms_error.log10()])
+                .collect();
+            let mut fig = Figure::new(
+                "sysid_scan",
+                "Order aid: fit error against the number of poles",
+                Axis::new("poles", ""),
+                Axis::new("relative RMS error", "").log10(),
+            );
+            fig.line("error", pts).marker = Some((Marker::Dot, 4.0));
+            crate::figure_ui::show(ui, &fig, |p| p.height(140.0), |_| ());
         }
     }
 
@@ -379,116 +379,110 @@ fn records_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
         return;
     };
     let link = egui::Id::unique("sysid_records");
-    Plot::new("sysid_torque")
-        .height(h / 2.0 - 4.0)
-        .link_axis(link, [true, false])
-        .x_axis_label("time [s]")
-        .y_axis_label("commanded torque [N m]")
-        .show(ui, |plot_ui| {
-            plot_ui.line(Line::new(
-                "torque",
-                torque.iter().copied().collect::<PlotPoints<'_>>(),
-            ));
-        });
-    Plot::new("sysid_position")
-        .height(h / 2.0 - 4.0)
-        .link_axis(link, [true, false])
-        .x_axis_label("time [s]")
-        .y_axis_label("encoder position")
-        .show(ui, |plot_ui| {
-            plot_ui.line(Line::new(
-                "encoder",
-                position.iter().copied().collect::<PlotPoints<'_>>(),
-            ));
-        });
-    Plot::new("sysid_coherence")
-        .height(h * 0.3)
-        .x_grid_spacer(egui_plot::log_grid_spacer(10))
-        .custom_x_axes(vec![crate::plot_axes::decades_x()])
-        .include_y(0.0)
-        .include_y(1.0)
-        .x_axis_label("frequency [Hz]")
-        .y_axis_label("coherence")
-        .show(ui, |plot_ui| {
-            let pts: Vec<[f64; 2]> = o
-                .estimate_plot
-                .iter()
-                .filter(|p| p[3].is_finite())
-                .map(|p| [p[0], p[3]])
-                .collect();
-            plot_ui.line(Line::new("coherence", PlotPoints::from(pts)));
-        });
+    let t = Axis::new("time", "s");
+    let mut tq = Figure::new(
+        "sysid_torque",
+        "Commanded torque (the chirp)",
+        t.clone(),
+        Axis::new("torque", "N m"),
+    );
+    tq.line("torque", torque.clone());
+    let mut pos = Figure::new(
+        "sysid_position",
+        "Measured encoder position",
+        t,
+        Axis::new("position", "encoder units"),
+    );
+    pos.line("encoder", position.clone());
+    let mut coh = Figure::new(
+        "sysid_coherence",
+        "Coherence",
+        Axis::new("frequency", "Hz").log10(),
+        Axis::new("coherence", ""),
+    );
+    coh.include = vec![[f64::NAN, 0.0], [f64::NAN, 1.0]];
+    coh.line(
+        "coherence",
+        o.estimate_plot
+            .iter()
+            .filter(|p| p[3].is_finite())
+            .map(|p| [p[0], p[3]])
+            .collect(),
+    );
+    let rh = h / 2.0 - 26.0;
+    crate::figure_ui::show(
+        ui,
+        &tq,
+        |p| p.height(rh).link_axis(link, [true, false]),
+        |_| (),
+    );
+    crate::figure_ui::show(
+        ui,
+        &pos,
+        |p| p.height(rh).link_axis(link, [true, false]),
+        |_| (),
+    );
+    crate::figure_ui::show(ui, &coh, |p| p.height(h * 0.3), |_| ());
 }
 
 fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
     let link = egui::Id::unique("sysid_frf");
     let fit = o.fitted();
-    Plot::new("sysid_mag")
-        .height(h * 0.6)
-        .legend(Legend::default())
-        .link_axis(link, [true, false])
-        .x_grid_spacer(egui_plot::log_grid_spacer(10))
-        .custom_x_axes(vec![crate::plot_axes::decades_x()])
-        .y_grid_spacer(egui_plot::log_grid_spacer(10))
-        .custom_y_axes(vec![crate::plot_axes::decades_y()])
-        .x_axis_label("frequency [Hz]")
-        .y_axis_label("|H| (log)")
-        .show(ui, |plot_ui| {
-            let est: Vec<[f64; 2]> = o.estimate_plot.iter().map(|p| [p[0], p[1]]).collect();
-            plot_ui.line(
-                Line::new("estimate (H1)", PlotPoints::from(est))
-                    .color(egui::Color32::from_gray(150)),
-            );
-            if let Some(f) = fit {
-                let used: Vec<[f64; 2]> = f
-                    .data
-                    .frequency_hz
-                    .iter()
-                    .zip(&f.data.response)
-                    .map(|(x, h)| [x.log10(), h.norm().log10()])
-                    .collect();
-                plot_ui.points(
-                    Points::new("samples fitted", used)
-                        .radius(1.5)
-                        .shape(MarkerShape::Circle),
-                );
-                let c: Vec<[f64; 2]> = o.fit_curve.iter().map(|p| [p[0], p[1]]).collect();
-                plot_ui.line(Line::new("fit", PlotPoints::from(c)).width(2.0));
-            }
-            if !o.truth_curve.is_empty() {
-                let t: Vec<[f64; 2]> = o.truth_curve.iter().map(|p| [p[0], p[1]]).collect();
-                plot_ui.line(
-                    Line::new("truth (Table III)", PlotPoints::from(t))
-                        .style(LineStyle::dashed_loose()),
-                );
-            }
-        });
-    Plot::new("sysid_phase")
-        .height(h * 0.4 + h * 0.3)
-        .legend(Legend::default())
-        .link_axis(link, [true, false])
-        .x_grid_spacer(egui_plot::log_grid_spacer(10))
-        .custom_x_axes(vec![crate::plot_axes::decades_x()])
-        .x_axis_label("frequency [Hz]")
-        .y_axis_label("phase [deg]")
-        .show(ui, |plot_ui| {
-            let est: Vec<[f64; 2]> = o.estimate_plot.iter().map(|p| [p[0], p[2]]).collect();
-            plot_ui.line(
-                Line::new("estimate (H1)", PlotPoints::from(est))
-                    .color(egui::Color32::from_gray(150)),
-            );
-            if fit.is_some() {
-                let c: Vec<[f64; 2]> = o.fit_curve.iter().map(|p| [p[0], p[2]]).collect();
-                plot_ui.line(Line::new("fit", PlotPoints::from(c)).width(2.0));
-            }
-            if !o.truth_curve.is_empty() {
-                let t: Vec<[f64; 2]> = o.truth_curve.iter().map(|p| [p[0], p[2]]).collect();
-                plot_ui.line(
-                    Line::new("truth (Table III)", PlotPoints::from(t))
-                        .style(LineStyle::dashed_loose()),
-                );
-            }
-        });
+    let freq = Axis::new("frequency", "Hz").log10();
+    let mut mag = Figure::new(
+        "sysid_mag",
+        "Chirp identification: magnitude (estimate, fit, truth)",
+        freq.clone(),
+        Axis::new("|H|", "encoder units / N m").log10(),
+    );
+    let mut phase = Figure::new(
+        "sysid_phase",
+        "Chirp identification: phase",
+        freq,
+        Axis::new("phase", "deg"),
+    );
+    for (fig, k) in [(&mut mag, 1), (&mut phase, 2)] {
+        let est = fig.line(
+            "estimate (H1)",
+            o.estimate_plot.iter().map(|p| [p[0], p[k]]).collect(),
+        );
+        est.color = crate::figure_ui::REFERENCE_GREY;
+        if k == 1
+            && let Some(f) = fit
+        {
+            let used: Vec<[f64; 2]> = f
+                .data
+                .frequency_hz
+                .iter()
+                .zip(&f.data.response)
+                .map(|(x, h)| [x.log10(), h.norm().log10()])
+                .collect();
+            fig.points("samples fitted", used, Marker::Dot, 1.5);
+        }
+        if fit.is_some() {
+            fig.line("fit", o.fit_curve.iter().map(|p| [p[0], p[k]]).collect())
+                .width = 2.0;
+        }
+        if !o.truth_curve.is_empty() {
+            fig.line(
+                "truth (Table III)",
+                o.truth_curve.iter().map(|p| [p[0], p[k]]).collect(),
+            )
+            .dashed = true;
+        }
+    }
+    crate::figure_ui::show(
+        ui,
+        &mag,
+        |p| p.height(h * 0.6 - 26.0).link_axis(link, [true, false]),
+        |_| (),
+    );
+    crate::figure_ui::show(
+        ui,
+        &phase,
+        |p| p.height(h * 0.7 - 26.0).link_axis(link, [true, false]),
+        |_| (),
+    );
 }
 
 fn pole_table_ui(o: &SysidRun, ui: &mut egui::Ui) {

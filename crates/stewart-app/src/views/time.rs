@@ -1,50 +1,81 @@
 //! The time response view: x1..x3 with Fa, optional velocities, accelerations, element forces and
 //! energies (with the balance check), the input editor, t_end, dt and initial conditions.
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
 use stewart_model::input::{ChirpSweep, InputSignal};
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure, Mark};
 use crate::results::time_plot::{Channel, PlotData};
 use crate::units::{Quantity, Units};
 
-fn plot_ui(
-    ui: &mut egui::Ui,
+/// The title and the quantity of a group of channels.
+fn group_title(id: &str) -> (&'static str, &'static str) {
+    match id {
+        "x" => ("Displacements of the masses", "displacement"),
+        "fa" => ("Actuator force Fa", "force"),
+        "v" => ("Velocities", "velocity"),
+        "a" => ("Accelerations", "acceleration"),
+        "forces" => ("Forces in the elements", "force"),
+        "energy" => ("Energy balance", "energy"),
+        _ => ("Energy in each element", "energy"),
+    }
+}
+
+/// The figure of one group of channels, baseline A dashed in the colour of the same channel.
+pub fn figure(
     id: &str,
     channels: &[Channel],
     baseline: &[Channel],
     units: Units,
-    height: f32,
     cursor_t: f64,
-) -> Option<f64> {
+) -> Option<Figure> {
     let first = channels.first()?;
-    let q = first.quantity;
+    let (title, name) = group_title(id);
+    let mut fig = Figure::new(
+        format!("time_{id}"),
+        title,
+        Axis::new("t", "s"),
+        Axis::new(name, first.quantity.unit(units)),
+    );
+    let scaled = |c: &Channel| -> Vec<[f64; 2]> {
+        let f = c.quantity.factor(units);
+        c.points.iter().map(|p| [p[0], p[1] / f]).collect()
+    };
+    for c in channels {
+        fig.line(c.name, scaled(c));
+    }
+    for c in baseline {
+        let color = fig
+            .series
+            .iter()
+            .find(|s| s.name == c.name)
+            .map(|s| s.color);
+        let s = fig.line(format!("A: {}", c.name), scaled(c));
+        s.dashed = true;
+        if let Some(color) = color {
+            s.color = color;
+        }
+    }
+    fig.mark(Mark::VLine {
+        x: cursor_t,
+        color: super::MARKER_COLOR,
+    });
+    Some(fig)
+}
+
+fn plot_ui(ui: &mut egui::Ui, fig: &Figure, height: f32) -> Option<f64> {
     let link = egui::Id::unique("time_plots");
-    let response = Plot::new(id)
-        .height(height)
-        .legend(Legend::default())
-        .link_axis(link, [true, false])
-        .link_cursor(link, [true, false])
-        .x_axis_label("t [s]")
-        .y_axis_label(q.unit(units))
-        .show(ui, |plot_ui| {
-            for c in channels {
-                let f = c.quantity.factor(units);
-                let pts: Vec<[f64; 2]> = c.points.iter().map(|p| [p[0], p[1] / f]).collect();
-                plot_ui.line(Line::new(c.name, PlotPoints::from(pts)));
-            }
-            for c in baseline {
-                let f = c.quantity.factor(units);
-                let pts: Vec<[f64; 2]> = c.points.iter().map(|p| [p[0], p[1] / f]).collect();
-                plot_ui.line(
-                    Line::new(format!("A: {}", c.name), PlotPoints::from(pts))
-                        .style(egui_plot::LineStyle::dashed_loose()),
-                );
-            }
-            plot_ui.vline(VLine::new("", cursor_t).color(super::MARKER_COLOR));
-            plot_ui.pointer_coordinate()
-        });
+    let response = crate::figure_ui::show(
+        ui,
+        fig,
+        |p| {
+            p.height(height)
+                .link_axis(link, [true, false])
+                .link_cursor(link, [true, false])
+        },
+        |plot_ui| plot_ui.pointer_coordinate(),
+    );
     if response.response.clicked() || response.response.dragged() {
         return response.inner.map(|p| p.x);
     }
@@ -92,7 +123,7 @@ impl TimeView {
             ids.push("energy_elements");
         }
         #[allow(clippy::cast_precision_loss)]
-        let height = ((ui.available_height() - 10.0) / ids.len() as f32 - 8.0).max(120.0);
+        let height = ((ui.available_height() - 10.0) / ids.len() as f32 - 30.0).max(120.0);
         let cursor = ctx.playback.t_s;
         let empty = PlotData::default();
         let baseline = ctx.baseline().map_or(&empty, |b| &b.plot);
@@ -100,9 +131,11 @@ impl TimeView {
         egui::ScrollArea::vertical().show(ui, |ui| {
             for (i, id) in ids.iter().enumerate() {
                 let h = if i == 1 { height * 0.6 } else { height };
-                if let Some(t) =
-                    plot_ui(ui, id, data.group(id), baseline.group(id), units, h, cursor)
-                {
+                let Some(fig) = figure(id, data.group(id), baseline.group(id), units, cursor)
+                else {
+                    continue;
+                };
+                if let Some(t) = plot_ui(ui, &fig, h) {
                     new_cursor = Some(t);
                 }
             }

@@ -2,12 +2,12 @@
 //! ratios, static deflection and peak response against it; freeze a baseline A and compare it with
 //! the live B in a difference table; the poles in the s-plane, trailing as a slider moves.
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 use stewart_model::ParamName;
 use stewart_model::sweep::Sweep;
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure, Mark, Marker};
 use crate::results::analysis::Analysis;
 use crate::results::{Baseline, pole_points};
 use crate::units::{Quantity, Units, format_eng};
@@ -72,19 +72,19 @@ fn sweep_lines(sweep: &Sweep, units: Units) -> [Vec<(String, Vec<f64>)>; 4] {
     [
         per(&|i| {
             (
-                format!("f{} [Hz]", i + 1),
+                format!("f{}", i + 1),
                 sweep.natural_frequencies_hz.iter().map(|v| v[i]).collect(),
             )
         }),
         per(&|i| {
             (
-                format!("log10 zeta{}", i + 1),
+                format!("zeta{}", i + 1),
                 sweep.damping_ratios.iter().map(|v| v[i]).collect(),
             )
         }),
         per(&|i| {
             (
-                format!("x{} per kN [{}]", i + 1, dq.unit(units)),
+                format!("x{} per kN", i + 1),
                 sweep
                     .static_deflection_m_per_n
                     .iter()
@@ -94,7 +94,7 @@ fn sweep_lines(sweep: &Sweep, units: Units) -> [Vec<(String, Vec<f64>)>; 4] {
         }),
         per(&|i| {
             (
-                format!("log10 peak |X{}/Fa| [m/N]", i + 1),
+                format!("peak |X{}/Fa|", i + 1),
                 sweep.peak_receptance_m_per_n.iter().map(|v| v[i]).collect(),
             )
         }),
@@ -227,89 +227,99 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         .filter(|b| b.parameter == sweep.parameter);
     let base_x = base_sweep.map(xs).unwrap_or_default();
     let base_lines = base_sweep.map(|b| sweep_lines(b, units));
-    let x_label = format!("log10 {} [{}]", sweep.parameter.as_str(), q.unit(units));
-    let h = ((ui.available_height() - 30.0) / 2.0).max(140.0);
+    let x_axis = Axis::new(sweep.parameter.as_str(), q.unit(units)).log10();
+    let h = ((ui.available_height() - 70.0) / 2.0).max(140.0);
     let plot_w = (ui.available_width() / 2.0 - 8.0).max(200.0);
     let mut dragged_to = None;
     let link = egui::Id::unique("whatif_plots");
     let to_y = |v: f64, log_y: bool| if log_y { v.max(1e-300).log10() } else { v };
-    let series_plot = |ui: &mut egui::Ui, id: &str, y_label: &str, k: usize, log_y: bool| {
-        let lines = &sweep_lines(sweep, units)[k];
-        let r = Plot::new(id)
-            .height(h)
-            .width(plot_w)
-            .legend(Legend::default())
-            .link_axis(link, [true, false])
-            .x_axis_label(x_label.clone())
-            .y_axis_label(y_label)
-            .allow_drag(false)
-            .show(ui, |plot_ui| {
-                for (name, ys) in lines {
-                    let pts: Vec<[f64; 2]> = x
+    let lines = sweep_lines(sweep, units);
+    let dq = Quantity::Displacement;
+    let specs = [
+        (
+            "whatif_f",
+            "Natural frequencies",
+            Axis::new("natural frequency", "Hz"),
+        ),
+        (
+            "whatif_zeta",
+            "Damping ratios",
+            Axis::new("damping ratio", "").log10(),
+        ),
+        (
+            "whatif_static",
+            "Static deflection per kN",
+            Axis::new("static deflection per kN", dq.unit(units)),
+        ),
+        (
+            "whatif_peak",
+            "Peak receptance",
+            Axis::new("peak receptance", "m/N").log10(),
+        ),
+    ];
+    let figures: Vec<Figure> = specs
+        .into_iter()
+        .enumerate()
+        .map(|(k, (id, title, y))| {
+            let log_y = y.scale == crate::figure::Scale::Log10;
+            let mut fig = Figure::new(id, title, x_axis.clone(), y);
+            for (name, ys) in &lines[k] {
+                let pts = x
+                    .iter()
+                    .zip(ys)
+                    .map(|(a, b)| [*a, to_y(*b, log_y)])
+                    .collect();
+                fig.line(name.clone(), pts);
+            }
+            if let Some(base) = &base_lines {
+                for (i, (name, ys)) in base[k].iter().enumerate() {
+                    let pts = base_x
                         .iter()
                         .zip(ys)
                         .map(|(a, b)| [*a, to_y(*b, log_y)])
                         .collect();
-                    plot_ui.line(Line::new(name.clone(), PlotPoints::from(pts)));
+                    let color = fig.series[i].color;
+                    let s = fig.line(format!("A: {name}"), pts);
+                    s.color = color;
+                    s.dashed = true;
                 }
-                if let Some(base) = &base_lines {
-                    for (name, ys) in &base[k] {
-                        let pts: Vec<[f64; 2]> = base_x
-                            .iter()
-                            .zip(ys)
-                            .map(|(a, b)| [*a, to_y(*b, log_y)])
-                            .collect();
-                        plot_ui.line(
-                            Line::new(format!("A: {name}"), PlotPoints::from(pts))
-                                .style(egui_plot::LineStyle::dashed_loose()),
-                        );
-                    }
-                }
-                plot_ui.vline(
-                    VLine::new("", current)
-                        .color(super::MARKER_COLOR)
-                        .width(2.0),
-                );
-                plot_ui.pointer_coordinate()
+            }
+            fig.mark(Mark::VLine {
+                x: current,
+                color: super::MARKER_COLOR,
             });
-        if r.response.dragged() || r.response.clicked() {
-            r.inner.map(|p| p.x)
-        } else {
-            None
-        }
+            fig
+        })
+        .collect();
+    let series_plot = |ui: &mut egui::Ui, fig: &Figure| {
+        ui.vertical(|ui| {
+            ui.set_width(plot_w);
+            let r = crate::figure_ui::show(
+                ui,
+                fig,
+                |p| {
+                    p.height(h)
+                        .width(plot_w)
+                        .link_axis(link, [true, false])
+                        .allow_drag(false)
+                },
+                |plot_ui| plot_ui.pointer_coordinate(),
+            );
+            if r.response.dragged() || r.response.clicked() {
+                r.inner.map(|p| p.x)
+            } else {
+                None
+            }
+        })
+        .inner
     };
-    ui.horizontal(|ui| {
-        dragged_to = dragged_to.or(series_plot(
-            ui,
-            "whatif_f",
-            "natural frequency [Hz]",
-            0,
-            false,
-        ));
-        dragged_to = dragged_to.or(series_plot(
-            ui,
-            "whatif_zeta",
-            "log10 damping ratio",
-            1,
-            true,
-        ));
-    });
-    ui.horizontal(|ui| {
-        dragged_to = dragged_to.or(series_plot(
-            ui,
-            "whatif_static",
-            "static deflection per kN",
-            2,
-            false,
-        ));
-        dragged_to = dragged_to.or(series_plot(
-            ui,
-            "whatif_peak",
-            "log10 peak receptance",
-            3,
-            true,
-        ));
-    });
+    for pair in figures.chunks(2) {
+        ui.horizontal(|ui| {
+            for fig in pair {
+                dragged_to = dragged_to.or(series_plot(ui, fig));
+            }
+        });
+    }
     pole_map_ui(ctx, ui);
     if let Some(lx) = dragged_to {
         let v = q.to_si(units, 10f64.powf(lx));
@@ -322,35 +332,22 @@ fn pole_map_ui(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     let trail = &ctx.results.pole_trail;
     let current = ctx.results.analysis.as_ref().map(|a| &a.modal.damped);
     let base = ctx.baseline().map(|b| &b.analysis.modal.damped);
-    Plot::new("pole_map")
-        .height(ui.available_height().max(160.0))
-        .legend(Legend::default())
-        .x_axis_label("Re(lambda) [1/s]")
-        .y_axis_label("Im(lambda) / 2pi [Hz]")
-        .show(ui, |plot_ui| {
-            for mode in 0..3 {
-                let pts: Vec<[f64; 2]> = trail.iter().map(|p| [p[mode][0], p[mode][1]]).collect();
-                plot_ui.points(
-                    Points::new(format!("trail mode {}", mode + 1), PlotPoints::from(pts))
-                        .radius(1.5),
-                );
-            }
-            if let Some(d) = current {
-                let pts: Vec<[f64; 2]> = pole_points(d).to_vec();
-                plot_ui.points(
-                    Points::new("poles now", PlotPoints::from(pts))
-                        .radius(5.0)
-                        .shape(egui_plot::MarkerShape::Cross),
-                );
-            }
-            if let Some(d) = base {
-                let pts: Vec<[f64; 2]> = pole_points(d).to_vec();
-                plot_ui.points(
-                    Points::new("A: poles", PlotPoints::from(pts))
-                        .radius(5.0)
-                        .shape(egui_plot::MarkerShape::Circle)
-                        .filled(false),
-                );
-            }
-        });
+    let mut fig = Figure::new(
+        "pole_map",
+        "Poles in the s-plane",
+        Axis::new("Re(lambda)", "1/s"),
+        Axis::new("Im(lambda) / 2pi", "Hz"),
+    );
+    for mode in 0..3 {
+        let pts: Vec<[f64; 2]> = trail.iter().map(|p| [p[mode][0], p[mode][1]]).collect();
+        fig.points(format!("trail mode {}", mode + 1), pts, Marker::Dot, 1.5);
+    }
+    if let Some(d) = current {
+        fig.points("poles now", pole_points(d).to_vec(), Marker::Cross, 5.0);
+    }
+    if let Some(d) = base {
+        fig.points("A: poles", pole_points(d).to_vec(), Marker::Ring, 5.0);
+    }
+    let height = (ui.available_height() - 24.0).max(160.0);
+    crate::figure_ui::show(ui, &fig, |p| p.height(height), |_| ());
 }

@@ -1,0 +1,308 @@
+//! Draws a `Figure` on screen (egui_plot) under a header with its title, its legend (outside the
+//! plot, so it covers no data) and the one "Export" menu every plot has: SVG, PNG, CSV.
+
+use egui::{Color32, Id, Stroke, Ui};
+use egui_plot::{
+    Line, LineStyle, MarkerShape, Plot, PlotPoints, PlotResponse, PlotUi, Points, Text, VLine,
+};
+
+use crate::figure::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series};
+
+/// What a figure is saved as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Vector figure.
+    Svg,
+    /// The SVG rasterised at twice its size (in the browser).
+    Png,
+    /// The data.
+    Csv,
+}
+
+impl Format {
+    /// Every format, in menu order.
+    pub const ALL: [Self; 3] = [Self::Svg, Self::Png, Self::Csv];
+
+    /// The file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Svg => "svg",
+            Self::Png => "png",
+            Self::Csv => "csv",
+        }
+    }
+
+    /// Parses "svg", "png" or "csv".
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.extension() == s)
+    }
+}
+
+/// A figure saved by the user: the file's name and, for SVG and CSV, its text; for PNG the SVG
+/// to rasterise and its size [px].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Export {
+    /// The file name.
+    pub filename: String,
+    /// The format.
+    pub format: Format,
+    /// SVG or CSV text (PNG: the SVG it is drawn from).
+    pub text: String,
+    /// The SVG's size [px].
+    pub size: [f64; 2],
+}
+
+/// The saves asked for this frame, drained by the app.
+#[derive(Clone, Default)]
+struct Queue(Vec<Export>);
+
+/// A save asked for by id (the browser tests, a keyboard shortcut): done when that plot draws.
+#[derive(Clone)]
+struct Request(String, Format);
+
+/// The ids of the figures drawn this frame.
+#[derive(Clone, Default)]
+struct Drawn(Vec<String>);
+
+fn queue_id() -> Id {
+    Id::unique("figure_export_queue")
+}
+fn request_id() -> Id {
+    Id::unique("figure_export_request")
+}
+fn drawn_id() -> Id {
+    Id::unique("figures_drawn")
+}
+fn bounds_id(fig: &Figure) -> Id {
+    Id::unique(("figure_bounds", &fig.id))
+}
+
+/// The saves the user asked for since the last call.
+pub fn take_exports(ctx: &egui::Context) -> Vec<Export> {
+    ctx.data_mut(|d| std::mem::take(&mut d.get_temp_mut_or_default::<Queue>(queue_id()).0))
+}
+
+/// Asks for plot `id` to be saved the next time it is drawn.
+pub fn request(ctx: &egui::Context, id: &str, format: Format) {
+    ctx.data_mut(|d| d.insert_temp(request_id(), Request(id.to_owned(), format)));
+    ctx.request_repaint();
+}
+
+/// The ids of the figures drawn in the last frame; `begin_frame` starts a new list.
+pub fn drawn(ctx: &egui::Context) -> Vec<String> {
+    ctx.data(|d| d.get_temp::<Drawn>(drawn_id()).unwrap_or_default().0)
+}
+
+/// Starts a frame's list of drawn figures.
+pub fn begin_frame(ctx: &egui::Context) {
+    ctx.data_mut(|d| d.insert_temp(drawn_id(), Drawn::default()));
+}
+
+/// The file a figure becomes in a format, showing `bounds` (its data's when None).
+pub fn export(fig: &Figure, format: Format, bounds: Option<Bounds>) -> Export {
+    let svg = || fig.to_svg(bounds);
+    let text = match format {
+        Format::Svg | Format::Png => svg(),
+        Format::Csv => fig.to_csv(),
+    };
+    let size = svg_size(&text);
+    Export {
+        filename: fig.file_name(format.extension()),
+        format,
+        text,
+        size,
+    }
+}
+
+fn svg_size(svg: &str) -> [f64; 2] {
+    let attr = |name: &str| {
+        svg.split_once(&format!(" {name}=\""))
+            .and_then(|(_, rest)| rest.split_once('"'))
+            .and_then(|(v, _)| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    [attr("width"), attr("height")]
+}
+
+/// The header above a plot: "Export" menu, title, legend. Saves what it is asked to.
+pub fn header(ui: &mut Ui, fig: &Figure) {
+    let bounds: Option<Bounds> = ui.data(|d| d.get_temp(bounds_id(fig)));
+    let mut chosen = None;
+    ui.horizontal_wrapped(|ui| {
+        ui.spacing_mut().item_spacing.x = 6.0;
+        ui.menu_button("Export", |ui| {
+            for (f, what) in [
+                (Format::Svg, "Figure as SVG (vector)"),
+                (Format::Png, "Figure as PNG (picture)"),
+                (Format::Csv, "Data as CSV"),
+            ] {
+                if ui.button(what).clicked() {
+                    chosen = Some(f);
+                    ui.close();
+                }
+            }
+        })
+        .response
+        .on_hover_text("Save this plot as a figure (SVG or PNG, as shown) or its data (CSV)");
+        ui.strong(&fig.title);
+        for s in fig.series.iter().filter(|s| !s.name.is_empty()) {
+            legend_entry(ui, s);
+        }
+    });
+    let asked = ui.data_mut(|d| {
+        let r = d.get_temp::<Request>(request_id());
+        match r {
+            Some(Request(id, f)) if id == fig.id => {
+                d.remove::<Request>(request_id());
+                Some(f)
+            }
+            _ => None,
+        }
+    });
+    if let Some(f) = chosen.or(asked) {
+        let e = export(fig, f, bounds);
+        ui.data_mut(|d| d.get_temp_mut_or_default::<Queue>(queue_id()).0.push(e));
+    }
+    ui.data_mut(|d| {
+        d.get_temp_mut_or_default::<Drawn>(drawn_id())
+            .0
+            .push(fig.id.clone())
+    });
+}
+
+/// One legend entry as a single widget (swatch and name), so a wrapped row never parts them.
+fn legend_entry(ui: &mut Ui, s: &Series) {
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let text_color = ui.visuals().text_color();
+    let galley = ui
+        .painter()
+        .layout_no_wrap(s.name.clone(), font, text_color);
+    let swatch = egui::vec2(22.0, 12.0);
+    let size = egui::vec2(
+        swatch.x + 3.0 + galley.size().x,
+        swatch.y.max(galley.size().y),
+    );
+    let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
+    let p = ui.painter();
+    let sw =
+        egui::Rect::from_min_size(rect.left_center() - egui::vec2(0.0, swatch.y / 2.0), swatch);
+    let c = sw.center();
+    if s.width > 0.0 {
+        let stroke = Stroke::new(2.0, s.color);
+        if s.dashed {
+            p.add(egui::Shape::dashed_line(
+                &[sw.left_center(), sw.right_center()],
+                stroke,
+                5.0,
+                3.0,
+            ));
+        } else {
+            p.line_segment([sw.left_center(), sw.right_center()], stroke);
+        }
+    }
+    if let Some((m, r)) = s.marker {
+        let r = r.clamp(2.0, 4.5);
+        match m {
+            Marker::Dot => {
+                p.circle_filled(c, r, s.color);
+            }
+            Marker::Ring => {
+                p.circle_stroke(c, r, Stroke::new(1.5, s.color));
+            }
+            Marker::Cross => {
+                let st = Stroke::new(1.5, s.color);
+                let d = egui::vec2(r, r) * std::f32::consts::FRAC_1_SQRT_2;
+                p.line_segment([c - d, c + d], st);
+                p.line_segment([c + egui::vec2(-d.x, d.y), c + egui::vec2(d.x, -d.y)], st);
+            }
+        }
+    }
+    let text_pos = egui::pos2(sw.right() + 3.0, rect.center().y - galley.size().y / 2.0);
+    p.galley(text_pos, galley, text_color);
+}
+
+/// Draws the header and the figure as an egui_plot `Plot` (configured further by `configure`:
+/// height, links), then `extra` inside the plot; remembers the plot's bounds for a save.
+pub fn show<'a, R>(
+    ui: &mut Ui,
+    fig: &'a Figure,
+    configure: impl FnOnce(Plot<'a>) -> Plot<'a>,
+    extra: impl FnOnce(&mut PlotUi<'a>) -> R + 'a,
+) -> PlotResponse<R> {
+    header(ui, fig);
+    let mut plot = Plot::new(fig.id.as_str());
+    if fig.x.scale == Scale::Log10 {
+        plot = plot
+            .x_grid_spacer(egui_plot::log_grid_spacer(10))
+            .custom_x_axes(vec![crate::plot_axes::decades_x()]);
+    }
+    if fig.y.scale == Scale::Log10 {
+        plot = plot
+            .y_grid_spacer(egui_plot::log_grid_spacer(10))
+            .custom_y_axes(vec![crate::plot_axes::decades_y()]);
+    }
+    plot = plot.x_axis_label(fig.x.label()).y_axis_label(fig.y.label());
+    for p in &fig.include {
+        if p[0].is_finite() {
+            plot = plot.include_x(p[0]);
+        }
+        if p[1].is_finite() {
+            plot = plot.include_y(p[1]);
+        }
+    }
+    let response = configure(plot).show(ui, |plot_ui| {
+        for s in &fig.series {
+            draw_series(plot_ui, s);
+        }
+        for m in &fig.marks {
+            match m {
+                Mark::VLine { x, color } => plot_ui.vline(VLine::new("", *x).color(*color)),
+                Mark::Text { x, y, text, anchor } => plot_ui.text(
+                    Text::new("", egui_plot::PlotPoint::new(*x, *y), text.clone()).anchor(
+                        match anchor {
+                            Anchor::Start => egui::Align2::LEFT_BOTTOM,
+                            Anchor::End => egui::Align2::RIGHT_BOTTOM,
+                        },
+                    ),
+                ),
+            }
+        }
+        extra(plot_ui)
+    });
+    let b = response.transform.bounds();
+    let bounds = Bounds {
+        x: [b.min()[0], b.max()[0]],
+        y: [b.min()[1], b.max()[1]],
+    };
+    ui.data_mut(|d| d.insert_temp(bounds_id(fig), bounds));
+    response
+}
+
+fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series) {
+    if s.width > 0.0 {
+        let mut line = Line::new(s.name.clone(), PlotPoints::from(s.points.clone()))
+            .color(s.color)
+            .width(s.width);
+        if s.dashed {
+            line = line.style(LineStyle::dashed_loose());
+        }
+        plot_ui.line(line);
+    }
+    if let Some((m, r)) = s.marker {
+        let (shape, filled) = match m {
+            Marker::Dot => (MarkerShape::Circle, true),
+            Marker::Ring => (MarkerShape::Circle, false),
+            Marker::Cross => (MarkerShape::Cross, true),
+        };
+        plot_ui.points(
+            Points::new(s.name.clone(), PlotPoints::from(s.points.clone()))
+                .color(s.color)
+                .radius(r)
+                .shape(shape)
+                .filled(filled),
+        );
+    }
+}
+
+/// A grey for reference curves (an estimate under its fit).
+pub const REFERENCE_GREY: Color32 = Color32::from_gray(150);

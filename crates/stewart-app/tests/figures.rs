@@ -1,0 +1,487 @@
+//! Saved figures: the SVG parses (quick-xml), holds one path per plotted series with as many
+//! points as the plot, and its axis labels carry the units; the CSV's numbers are the engine's
+//! (a simulation, a receptance solved here by Cramer's rule); one plot of each kind (lines over
+//! time, log-log Bode, lines with markers, markers only, a heat map). Ticks against hand values.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use egui_kittest::Harness;
+use quick_xml::Reader;
+use quick_xml::events::Event;
+use stewart_app::StewartApp;
+use stewart_app::command::AppCommand;
+use stewart_app::figure::{Axis, Figure, Scale, ticks};
+use stewart_app::figure_ui::{Export, Format, request};
+use stewart_app::state::View;
+
+/// What a saved SVG holds, read by an XML parser.
+#[derive(Debug, Default)]
+struct Svg {
+    /// (data-name, points in d) of every `<path class="series">`.
+    paths: Vec<(String, usize)>,
+    x_label: String,
+    y_label: String,
+    legend: Vec<String>,
+    cells: usize,
+    tick_labels: usize,
+}
+
+fn points_in(d: &str) -> usize {
+    // Every point is "M x y" or "L x y".
+    d.split(['M', 'L']).filter(|p| !p.trim().is_empty()).count()
+}
+
+fn parse_svg(text: &str) -> Svg {
+    let mut r = Reader::from_str(text);
+    let mut out = Svg::default();
+    let mut stack: Vec<String> = Vec::new();
+    let mut text_class: Option<String> = None;
+    let mut root_seen = false;
+    let mut text = String::new();
+    loop {
+        let event = r.read_event().expect("the SVG is well-formed XML");
+        let (e, opens) = match &event {
+            Event::Start(e) => (Some(e.clone()), true),
+            Event::Empty(e) => (Some(e.clone()), false),
+            _ => (None, false),
+        };
+        if let Some(e) = e {
+            let name = String::from_utf8(e.name().as_ref().to_vec()).unwrap();
+            if !root_seen {
+                assert_eq!(name, "svg", "the root element");
+                let ns = e.try_get_attribute("xmlns").unwrap().unwrap();
+                assert_eq!(&*ns.value, b"http://www.w3.org/2000/svg");
+                root_seen = true;
+            }
+            let attr = |k: &str| {
+                e.try_get_attribute(k).unwrap().map(|a| {
+                    a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                        .unwrap()
+                        .into_owned()
+                })
+            };
+            let class = attr("class");
+            if name == "path" && class.as_deref() == Some("series") {
+                out.paths
+                    .push((attr("data-name").unwrap(), points_in(&attr("d").unwrap())));
+            }
+            if name == "rect" && class.as_deref() == Some("cell") {
+                out.cells += 1;
+            }
+            if name == "text" {
+                text.clear();
+                text_class = class.clone().or_else(|| {
+                    stack
+                        .last()
+                        .cloned()
+                        .filter(|g| g == "legend" || g == "tick-labels")
+                });
+            }
+            if name == "g" && opens {
+                stack.push(class.unwrap_or_default());
+            }
+            continue;
+        }
+        match event {
+            Event::Text(t) => text.push_str(&t.decode().unwrap()),
+            Event::GeneralRef(r) => text.push(match &*r.decode().unwrap() {
+                "lt" => '<',
+                "gt" => '>',
+                "amp" => '&',
+                "quot" => '"',
+                "apos" => '\'',
+                other => panic!("unexpected entity {other}"),
+            }),
+            Event::End(e) => {
+                if e.name().as_ref() == b"g" {
+                    stack.pop();
+                }
+                if let Some(c) = text_class.take() {
+                    let s = std::mem::take(&mut text);
+                    match c.as_str() {
+                        "x-label" => out.x_label = s,
+                        "y-label" => out.y_label = s,
+                        "legend" => out.legend.push(s),
+                        "tick-labels" => out.tick_labels += 1,
+                        _ => {}
+                    }
+                }
+                text.clear();
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    assert!(root_seen, "an <svg> root");
+    out
+}
+
+fn harness(view: View) -> Harness<'static, StewartApp> {
+    let mut h = common::view_harness(view, 1400.0, 1600.0);
+    h.state_mut().dry_run_saves = true;
+    h
+}
+
+/// Saves plot `id` as a user would from its menu (through the same request path) and returns it.
+fn save(h: &mut Harness<'static, StewartApp>, id: &str, format: Format) -> Export {
+    h.state_mut().last_export = None;
+    request(&h.ctx, id, format);
+    h.run_steps(2);
+    let e = h
+        .state()
+        .last_export
+        .clone()
+        .unwrap_or_else(|| panic!("plot {id} was not saved"));
+    assert_eq!(e.filename, format!("stewart-{id}.{}", format.extension()));
+    e
+}
+
+fn csv_rows(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let head = r.headers().unwrap().iter().map(str::to_owned).collect();
+    let rows = r
+        .records()
+        .map(|rec| {
+            rec.unwrap()
+                .iter()
+                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    (head, rows)
+}
+
+#[test]
+fn a_time_plot_saves_one_path_per_channel_with_every_plotted_point() {
+    let mut h = harness(View::Time);
+    let svg = parse_svg(&save(&mut h, "time_x", Format::Svg).text);
+    let channels = h.state().results.plot.group("x").to_vec();
+    assert_eq!(channels.len(), 3);
+    assert_eq!(
+        svg.paths,
+        channels
+            .iter()
+            .map(|c| (c.name.to_owned(), c.points.len()))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(svg.legend, ["x1", "x2", "x3"]);
+    assert_eq!(svg.x_label, "t [s]");
+    assert_eq!(svg.y_label, "displacement [µm]");
+    assert!(svg.tick_labels >= 6, "ticks on both axes");
+    // The CSV holds the simulation's samples in display units (µm), read back at each time.
+    let (head, rows) = csv_rows(&save(&mut h, "time_x", Format::Csv).text);
+    // Min-max decimation keeps each channel's own peaks, so each has its own t column.
+    assert_eq!(
+        head,
+        [
+            "t [s] (x1)",
+            "x1 [µm]",
+            "t [s] (x2)",
+            "x2 [µm]",
+            "t [s] (x3)",
+            "x3 [µm]"
+        ]
+    );
+    let s = h.state().scenario().clone();
+    let sim =
+        stewart_model::simulation::simulate(&s.parameters, &s.input, &s.initial, &s.simulation)
+            .unwrap();
+    assert!(sim.t_s.len() > rows.len(), "the plot is decimated");
+    let dt = s.simulation.dt_s;
+    assert_eq!(rows.len(), channels[0].points.len());
+    for i in 0..3 {
+        let scale = sim.x_m[i].iter().fold(0.0f64, |m, v| m.max(v.abs())) * 1e6;
+        for row in rows.iter().filter(|r| r[2 * i].is_finite()) {
+            let t = row[2 * i];
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let k = (t / dt).round() as usize;
+            assert!((sim.t_s[k] - t).abs() <= 1e-12 * (1.0 + t));
+            let want = sim.x_m[i][k] * 1e6;
+            assert!(
+                (row[2 * i + 1] - want).abs() <= 1e-9 * scale,
+                "x{} at t = {t}: {} vs {want}",
+                i + 1,
+                row[2 * i + 1]
+            );
+        }
+    }
+}
+
+/// |X_i / Fa| by Cramer's rule on (K - w^2 M + j w C) X = e1, written out here.
+fn receptance_magnitudes(p: &stewart_model::Parameters, f_hz: f64) -> [f64; 3] {
+    use num_complex::Complex64 as C;
+    let w = 2.0 * std::f64::consts::PI * f_hz;
+    let d1 = C::new(
+        p.k1_n_per_m + p.k2_n_per_m - w * w * p.m1_kg,
+        w * p.c1_n_s_per_m,
+    );
+    let d2 = C::new(p.k2_n_per_m + p.k3_n_per_m - w * w * p.m2_kg, 0.0);
+    let d3 = C::new(p.k3_n_per_m + p.k4_n_per_m - w * w * p.m3_kg, 0.0);
+    let (k2, k3) = (p.k2_n_per_m, p.k3_n_per_m);
+    // det of [[d1, -k2, 0], [-k2, d2, -k3], [0, -k3, d3]].
+    let det = d1 * (d2 * d3 - k3 * k3) - k2 * k2 * d3;
+    // Column 1 of the inverse: cofactors over det.
+    let x1 = (d2 * d3 - k3 * k3) / det;
+    let x2 = (k2 * d3) / det;
+    let x3 = (k2 * k3) / det;
+    [x1.norm(), x2.norm(), x3.norm()]
+}
+
+#[test]
+fn a_bode_plot_saves_log_axes_its_four_curves_and_the_receptance() {
+    let mut h = harness(View::Frf);
+    let svg = parse_svg(&save(&mut h, "frf_mag", Format::Svg).text);
+    let n = h
+        .state()
+        .results
+        .analysis
+        .as_ref()
+        .unwrap()
+        .frf
+        .frequency_hz
+        .len();
+    assert!(n > 100);
+    let names: Vec<&str> = svg.paths.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["X1/Fa", "X2/Fa", "X3/Fa", "transmissibility"]);
+    assert!(svg.paths.iter().all(|(_, k)| *k == n), "{n} points each");
+    assert_eq!(svg.x_label, "frequency [Hz]");
+    assert_eq!(svg.y_label, "|X/Fa| [µm / N], |T| [-]");
+    // The CSV is in Hz and µm/N (not their logarithms), each point the receptance.
+    let (head, rows) = csv_rows(&save(&mut h, "frf_mag", Format::Csv).text);
+    assert_eq!(
+        head,
+        [
+            "frequency [Hz]",
+            "X1/Fa [µm / N]",
+            "X2/Fa [µm / N]",
+            "X3/Fa [µm / N]",
+            "transmissibility [-]"
+        ]
+    );
+    assert_eq!(rows.len(), n);
+    let p = h.state().scenario().parameters;
+    for row in rows.iter().step_by(7) {
+        let want = receptance_magnitudes(&p, row[0]);
+        for i in 0..3 {
+            let got = row[i + 1] * 1e-6; // µm/N -> m/N
+            assert!(
+                (got - want[i]).abs() <= 1e-8 * want[i],
+                "X{}/Fa at {} Hz: {got} vs {}",
+                i + 1,
+                row[0],
+                want[i]
+            );
+        }
+    }
+    // The phase plot: same grid, in degrees.
+    let phase = parse_svg(&save(&mut h, "frf_phase", Format::Svg).text);
+    assert_eq!(phase.paths.len(), 4);
+    assert_eq!(phase.y_label, "phase [deg]");
+}
+
+#[test]
+fn mode_shapes_and_the_pole_map_save_their_markers() {
+    let mut h = harness(View::Modes);
+    let text = save(&mut h, "mode_shapes", Format::Svg).text;
+    let svg = parse_svg(&text);
+    assert_eq!(svg.paths.len(), 3);
+    assert!(svg.paths.iter().all(|(_, k)| *k == 3), "three masses each");
+    assert!(
+        text.matches("marker-mid=").count() == 3,
+        "markers on each mode"
+    );
+    assert_eq!(svg.y_label, "relative displacement [-]");
+    // Each mode's shape in the CSV is the modal analysis's, largest entry +1.
+    let (head, rows) = csv_rows(&save(&mut h, "mode_shapes", Format::Csv).text);
+    assert_eq!(head.len(), 4);
+    let modal = &h.state().results.analysis.as_ref().unwrap().modal;
+    for i in 0..3 {
+        for (k, row) in rows.iter().enumerate() {
+            assert!((row[i + 1] - modal.mode_shapes[i][k]).abs() < 1e-12);
+        }
+    }
+    let mut h = harness(View::Whatif);
+    let svg = parse_svg(&save(&mut h, "pole_map", Format::Svg).text);
+    let now = svg.paths.iter().find(|(n, _)| n == "poles now").unwrap();
+    assert_eq!(now.1, 3, "one pole per mode (upper half plane)");
+    assert_eq!(svg.x_label, "Re(lambda) [1/s]");
+    assert_eq!(svg.y_label, "Im(lambda) / 2pi [Hz]");
+    // The sweeps: log10 x (the parameter) written back as values in the CSV.
+    let (head, rows) = csv_rows(&save(&mut h, "whatif_f", Format::Csv).text);
+    assert_eq!(head[1], "f1 [Hz]");
+    let sweep = h
+        .state()
+        .results
+        .analysis
+        .as_ref()
+        .unwrap()
+        .sweep
+        .clone()
+        .unwrap();
+    assert!(head[0].starts_with(sweep.parameter.as_str()));
+    assert_eq!(rows.len(), sweep.values.len());
+    for (row, v) in rows.iter().zip(&sweep.values) {
+        assert!((row[0] - v).abs() <= 1e-12 * v.abs(), "{} vs {v}", row[0]);
+    }
+}
+
+#[test]
+fn the_heat_map_saves_every_cell() {
+    let mut h = harness(View::Docking);
+    let mut m = h.state().persisted().docking_map;
+    m.x.points = 5;
+    m.y.points = 4;
+    h.state_mut().run_commands([
+        AppCommand::SetDockingMap(m),
+        AppCommand::RunDockingMap(true),
+    ]);
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state().results.docking_map.as_ref().unwrap().done {
+            break;
+        }
+    }
+    let text = save(&mut h, "docking_map", Format::Svg).text;
+    let svg = parse_svg(&text);
+    assert_eq!(svg.cells, 20);
+    assert!(svg.x_label.ends_with("[s]"), "{}", svg.x_label);
+    assert!(svg.y_label.ends_with("[N/m]"), "{}", svg.y_label);
+    let (head, rows) = csv_rows(&save(&mut h, "docking_map", Format::Csv).text);
+    assert_eq!(head[0], svg.x_label);
+    let map = h
+        .state()
+        .results
+        .docking_map
+        .as_ref()
+        .unwrap()
+        .map()
+        .clone();
+    let cells: Vec<&Vec<f64>> = rows.iter().take(20).collect();
+    for (k, row) in cells.iter().enumerate() {
+        let (r, c) = (k / 5, k % 5);
+        assert!((row[0] - map.x[c]).abs() <= 1e-12 * map.x[c].abs().max(1e-30));
+        assert!((row[1] - map.y[r]).abs() <= 1e-12 * map.y[r].abs());
+        match map.restitution_error[r][c] {
+            Some(v) => assert!((row[2] - v).abs() <= 1e-12 * v.abs().max(1e-12)),
+            None => assert!(row[2].is_nan()),
+        }
+    }
+    // The docking time plots.
+    let svg = parse_svg(&save(&mut h, "docking_force", Format::Svg).text);
+    let n = match &h.state().results.docking {
+        Some(Ok(d)) => d.run.series.as_ref().unwrap().len(),
+        _ => panic!("no docking run"),
+    };
+    assert_eq!(svg.paths.len(), 3);
+    assert!(svg.paths.iter().all(|(_, k)| *k == n));
+    assert_eq!(svg.y_label, "contact force [N]");
+}
+
+#[test]
+fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
+    for view in [
+        View::Time,
+        View::Frf,
+        View::Modes,
+        View::Whatif,
+        View::Motor,
+        View::Sysid,
+        View::Docking,
+    ] {
+        let mut h = harness(view);
+        let ids = stewart_app::figure_ui::drawn(&h.ctx);
+        assert!(!ids.is_empty(), "{view:?} draws figures");
+        for id in ids {
+            let svg = parse_svg(&save(&mut h, &id, Format::Svg).text);
+            assert!(
+                svg.x_label.contains('[') && svg.x_label.ends_with(']'),
+                "{id}: {}",
+                svg.x_label
+            );
+            assert!(svg.y_label.contains('['), "{id}: {}", svg.y_label);
+            assert!(!svg.paths.is_empty() || svg.cells > 0, "{id} has data");
+            let (head, _) = csv_rows(&save(&mut h, &id, Format::Csv).text);
+            assert!(head.iter().all(|c| c.contains('[')), "{id}: {head:?}");
+            // PNG is drawn from the same SVG (by the browser).
+            let png = save(&mut h, &id, Format::Png);
+            assert!(png.size[0] > 0.0 && png.size[1] > 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_series_with_a_gap_saves_two_subpaths_and_the_legend_sits_outside() {
+    let mut f = Figure::new("t", "gap", Axis::new("t", "s"), Axis::new("y", "m"));
+    f.line(
+        "a",
+        vec![
+            [0.0, 1.0],
+            [1.0, 2.0],
+            [2.0, f64::NAN],
+            [3.0, 1.0],
+            [4.0, 0.0],
+        ],
+    );
+    let text = f.to_svg(None);
+    let svg = parse_svg(&text);
+    assert_eq!(svg.paths, [("a".to_owned(), 4)]);
+    let d = text
+        .split(" d=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    assert_eq!(d.matches('M').count(), 2, "{d}");
+    // The legend's text starts right of the plot area (720 px wide).
+    let legend_x: f64 = text
+        .split("<g class=\"legend\">")
+        .nth(1)
+        .unwrap()
+        .split("<text x=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(legend_x > stewart_app::figure::SVG_PLOT_WIDTH, "{legend_x}");
+    // Text is escaped.
+    let mut g = Figure::new("u", "a < b & c", Axis::new("t", "s"), Axis::new("y", "m"));
+    g.line("\"q\" <x>", vec![[0.0, 0.0], [1.0, 1.0]]);
+    assert_eq!(parse_svg(&g.to_svg(None)).paths[0].0, "\"q\" <x>");
+}
+
+#[test]
+fn ticks_are_round_numbers_and_decades() {
+    let at = |t: &[stewart_app::figure::Tick]| -> Vec<String> {
+        t.iter().filter_map(|t| t.label.clone()).collect()
+    };
+    assert_eq!(
+        at(&ticks([0.0, 1.0], Scale::Linear)),
+        ["0", "0.2", "0.4", "0.6", "0.8", "1.0"]
+    );
+    assert_eq!(
+        at(&ticks([-3.0, 27.0], Scale::Linear)),
+        ["0", "5", "10", "15", "20", "25"]
+    );
+    assert_eq!(
+        at(&ticks([1.2e6, 2.1e6], Scale::Linear)).first().unwrap(),
+        "1.2e6"
+    );
+    // Log: decades 0.1 .. 100 labelled, 2..9 between unlabelled.
+    let log = ticks([-1.0, 2.0], Scale::Log10);
+    assert_eq!(at(&log), ["0.1", "1", "10", "100"]);
+    assert_eq!(log.len(), 3 * 9 + 1);
+    assert!((log[1].at - 2f64.log10() + 1.0).abs() < 1e-12);
+    // Less than two decades: 2 and 5 labelled too.
+    assert_eq!(at(&ticks([0.0, 1.0], Scale::Log10)), ["1", "2", "5", "10"]);
+    assert_eq!(
+        at(&ticks([-9.0, -7.0], Scale::Log10)),
+        ["1e-9", "1e-8", "1e-7"]
+    );
+}
