@@ -124,21 +124,34 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     egui::ScrollArea::both().show(ui, |ui| {
         egui::Grid::new("derivation")
             .striped(true)
-            .num_columns(6)
+            .num_columns(5)
             .show(ui, |ui| {
                 for h in [
-                    "symbol",
+                    "symbol (and its formula)",
                     "value",
                     "unit",
                     "paper prints",
                     "verdict",
-                    "formula",
                 ] {
                     ui.strong(h);
                 }
                 ui.end_row();
                 for step in &derivation.steps {
-                    let label = ui.label(&step.symbol);
+                    // The formula sits under its symbol, wrapped, so that the table fits beside
+                    // the stack at 1024 points and up (it scrolls sideways below that).
+                    let label = ui
+                        .vertical(|ui| {
+                            ui.set_max_width(FORMULA_WIDTH);
+                            let label = ui.label(&step.symbol);
+                            if step.formula != "input" {
+                                ui.add(
+                                    egui::Label::new(egui::RichText::new(&step.formula).small())
+                                        .wrap(),
+                                );
+                            }
+                            label
+                        })
+                        .inner;
                     let label_id = label.id;
                     if let Some(n) = &step.note {
                         label.on_hover_text(n);
@@ -180,7 +193,6 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                         Agreement::NotPrinted => (String::new(), egui::Color32::GRAY),
                     };
                     ui.colored_label(color, text);
-                    ui.label(&step.formula);
                     ui.end_row();
                 }
             });
@@ -189,3 +201,6 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         ctx.send(AppCommand::SetDerivationInputs(inputs));
     }
 }
+
+/// The width a formula wraps at under its symbol [points].
+const FORMULA_WIDTH: f32 = 230.0;

@@ -35,6 +35,7 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let m = &a.modal;
     let base = ctx.baseline().map(|b| &b.analysis.modal);
     // Scrolls sideways when the window is narrower than the table (nothing is cut off).
+    let right_edge = ui.max_rect().right();
     egui::ScrollArea::horizontal()
         .id_salt("modes_table_scroll")
         .show(ui, |ui| {
@@ -42,12 +43,13 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                 .striped(true)
                 .num_columns(6)
                 .show(ui, |ui| {
-                    for h in ["mode", "", "f_n [Hz]", "f_d [Hz]", "zeta", "what it is"] {
+                    for h in ["mode", "", "f_n [Hz]", "f_d [Hz]", "zeta"] {
                         ui.strong(h);
                     }
                     if base.is_some() {
                         ui.strong("baseline A f_n [Hz]");
                     }
+                    ui.strong("what it is");
                     ui.end_row();
                     for i in 0..3 {
                         ui.label(format!("{}", i + 1));
@@ -68,7 +70,6 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                         ui.label(format!("{:.4}", m.natural_frequencies_hz[i]));
                         ui.label(format!("{:.4}", m.damped_frequencies_hz[i]));
                         ui.label(format!("{:.3e}", m.damping_ratios[i]));
-                        ui.label(m.describe(i));
                         if let Some(b) = &base {
                             let d = m.natural_frequencies_hz[i] - b.natural_frequencies_hz[i];
                             ui.label(format!(
@@ -78,6 +79,12 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                                 100.0 * d / b.natural_frequencies_hz[i]
                             ));
                         }
+                        // The description wraps within the visible width (it never runs
+                        // under the stack); the table scrolls only below 220 points for it.
+                        let w = (right_edge - ui.cursor().left()).max(220.0);
+                        ui.allocate_ui(egui::vec2(w, 0.0), |ui| {
+                            ui.add(egui::Label::new(m.describe(i)).wrap());
+                        });
                         ui.end_row();
                     }
                 });
