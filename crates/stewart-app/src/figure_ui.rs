@@ -241,7 +241,10 @@ pub fn show<'a, R>(
             .y_grid_spacer(egui_plot::log_grid_spacer(10))
             .custom_y_axes(vec![crate::plot_axes::decades_y()]);
     }
-    plot = plot.x_axis_label(fig.x.label()).y_axis_label(fig.y.label());
+    plot = plot
+        .x_axis_label(fig.x.label())
+        .y_axis_label(fig.y.label())
+        .label_formatter(hover_label(fig));
     for p in &fig.include {
         if p[0].is_finite() {
             plot = plot.include_x(p[0]);
@@ -276,6 +279,46 @@ pub fn show<'a, R>(
     };
     ui.data_mut(|d| d.insert_temp(bounds_id(fig), bounds));
     response
+}
+
+/// The hover read-out in the quantities themselves (a log axis shows the value, not its log10),
+/// with their units: the nearest series' name (when there is one), x and y.
+pub fn hover_text(fig: &Figure, series: Option<&str>, p: [f64; 2]) -> String {
+    let with_unit = |v: f64, u: &str| {
+        let v = crate::units::format_eng(v);
+        if u.is_empty() { v } else { format!("{v} {u}") }
+    };
+    let (x, y) = (&fig.x, &fig.y);
+    let xs = format!("{} = {}", x.name, with_unit(x.value(p[0]), &x.unit));
+    match series.filter(|n| !n.is_empty()) {
+        Some(n) => {
+            let unit = fig
+                .series
+                .iter()
+                .find(|s| s.name == n)
+                .and_then(|s| s.unit.as_deref())
+                .unwrap_or(&y.unit);
+            format!("{n}\n{xs}\n{}", with_unit(y.value(p[1]), unit))
+        }
+        None => format!("{xs}\n{} = {}", y.name, with_unit(y.value(p[1]), &y.unit)),
+    }
+}
+
+fn hover_label<'a>(
+    fig: &'a Figure,
+) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> + 'a {
+    move |pos| {
+        Some(match pos {
+            egui_plot::HoverPosition::NearDataPoint {
+                plot_name,
+                position,
+                ..
+            } => hover_text(fig, Some(plot_name), [position.x, position.y]),
+            egui_plot::HoverPosition::Elsewhere { position } => {
+                hover_text(fig, None, [position.x, position.y])
+            }
+        })
+    }
 }
 
 fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series) {

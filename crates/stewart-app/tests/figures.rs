@@ -7,6 +7,7 @@
 mod common;
 
 use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
 use quick_xml::Reader;
 use quick_xml::events::Event;
 use stewart_app::StewartApp;
@@ -484,4 +485,44 @@ fn ticks_are_round_numbers_and_decades() {
         at(&ticks([-9.0, -7.0], Scale::Log10)),
         ["1e-9", "1e-8", "1e-7"]
     );
+}
+
+#[test]
+fn the_export_menu_saves_the_plot_it_sits_on() {
+    let mut h = harness(View::Frf);
+    h.get_all_by_label("Export").next().unwrap().click();
+    h.run_steps(2);
+    h.snapshot("export_menu");
+    h.get_by_label("Figure as SVG (vector)").click();
+    h.run_steps(2);
+    let e = h.state().last_export.clone().expect("saved");
+    assert_eq!(e.filename, "stewart-frf_mag.svg");
+    assert_eq!(parse_svg(&e.text).paths.len(), 4);
+    // The second plot's menu saves the second plot.
+    h.get_all_by_label("Export").nth(1).unwrap().click();
+    h.run_steps(2);
+    h.get_by_label("Data as CSV").click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().last_export.as_ref().unwrap().filename,
+        "stewart-frf_phase.csv"
+    );
+}
+
+#[test]
+fn the_hover_read_out_gives_values_with_units_on_log_axes() {
+    let mut f = Figure::new(
+        "b",
+        "bode",
+        Axis::new("frequency", "Hz").log10(),
+        Axis::new("|X/Fa|", "µm / N").log10(),
+    );
+    f.line("X1/Fa", vec![[0.0, 0.0], [2.0, -3.0]]);
+    f.line("T", vec![[0.0, 0.0]]).unit = Some("-".to_owned());
+    let t = stewart_app::figure_ui::hover_text(&f, Some("X1/Fa"), [2.0, -3.0]);
+    assert_eq!(t, "X1/Fa\nfrequency = 100 Hz\n0.001 µm / N");
+    let t = stewart_app::figure_ui::hover_text(&f, Some("T"), [1.0, 0.0]);
+    assert_eq!(t, "T\nfrequency = 10 Hz\n1 -");
+    let t = stewart_app::figure_ui::hover_text(&f, None, [0.0, 1.0]);
+    assert_eq!(t, "frequency = 1 Hz\n|X/Fa| = 10 µm / N");
 }
