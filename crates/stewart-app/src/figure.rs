@@ -739,6 +739,9 @@ pub fn ticks(range: [f64; 2], scale: Scale) -> Vec<Tick> {
     match scale {
         Scale::Linear => {
             let step = nice_step((hi - lo) / 6.0);
+            if !(step.is_finite() && step > 0.0) {
+                return Vec::new();
+            }
             let first = (lo / step).ceil() as i64;
             let last = (hi / step).floor() as i64;
             (first..=last)
@@ -752,6 +755,11 @@ pub fn ticks(range: [f64; 2], scale: Scale) -> Vec<Tick> {
                 .collect()
         }
         Scale::Log10 => {
+            // Beyond f64's decades there is nothing to label (and the loop stays short).
+            let (lo, hi) = (lo.max(-330.0), hi.min(310.0));
+            if hi <= lo {
+                return Vec::new();
+            }
             let (d0, d1) = (lo.floor() as i64, hi.ceil() as i64);
             let decades = hi - lo;
             let every = ((decades / 8.0).ceil() as i64).max(1);

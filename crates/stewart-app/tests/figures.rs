@@ -11,7 +11,7 @@ use egui_kittest::kittest::Queryable as _;
 use quick_xml::Reader;
 use quick_xml::events::Event;
 use stewart_app::StewartApp;
-use stewart_app::command::AppCommand;
+use stewart_app::command::{AppCommand, CalibrationCommand};
 use stewart_app::figure::{Axis, Figure, Scale, ticks};
 use stewart_app::figure_ui::{Export, Format, request};
 use stewart_app::state::View;
@@ -391,8 +391,17 @@ fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
         View::Motor,
         View::Sysid,
         View::Docking,
+        View::Calibrate,
     ] {
         let mut h = harness(view);
+        if view == View::Calibrate {
+            // A made experiment, fitted: measured, start and calibrated curves, residuals.
+            h.state_mut().run_commands([
+                AppCommand::Calibration(CalibrationCommand::MakeExperiment(42)),
+                AppCommand::Calibration(CalibrationCommand::Run),
+            ]);
+            h.run_steps(2);
+        }
         let ids = stewart_app::figure_ui::drawn(&h.ctx);
         assert!(!ids.is_empty(), "{view:?} draws figures");
         for id in ids {
@@ -525,4 +534,51 @@ fn the_hover_read_out_gives_values_with_units_on_log_axes() {
     assert_eq!(t, "T\nfrequency = 10 Hz\n1 -");
     let t = stewart_app::figure_ui::hover_text(&f, None, [0.0, 1.0]);
     assert_eq!(t, "frequency = 1 Hz\n|X/Fa| = 10 µm / N");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Hostile data (NaN, infinities, huge and tiny values, empty series, odd names) on either
+    /// scale and any shown bounds: the SVG still parses with one path per series and the CSV
+    /// still reads, never a panic.
+    #[test]
+    fn any_data_gives_a_parsable_figure(
+        series in proptest::collection::vec(
+            proptest::collection::vec(
+                (proptest::num::f64::ANY, proptest::num::f64::ANY),
+                0..40,
+            ),
+            0..4,
+        ),
+        log_x in proptest::bool::ANY,
+        log_y in proptest::bool::ANY,
+        bounds in proptest::option::of((
+            proptest::num::f64::ANY,
+            proptest::num::f64::ANY,
+            proptest::num::f64::ANY,
+            proptest::num::f64::ANY,
+        )),
+        name in "\\PC{0,12}",
+    ) {
+        let mut x = Axis::new("x", "s");
+        let mut y = Axis::new(name.clone(), "m");
+        if log_x { x = x.log10(); }
+        if log_y { y = y.log10(); }
+        let mut f = Figure::new("p", name.clone(), x, y);
+        for (i, pts) in series.iter().enumerate() {
+            f.line(format!("{name}{i}"), pts.iter().map(|p| [p.0, p.1]).collect());
+        }
+        let b = bounds.map(|(a, b, c, d)| stewart_app::figure::Bounds { x: [a, b], y: [c, d] });
+        let svg = parse_svg(&f.to_svg(b));
+        proptest::prop_assert_eq!(svg.paths.len(), series.len());
+        for ((_, n), pts) in svg.paths.iter().zip(&series) {
+            let finite = pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).count();
+            proptest::prop_assert_eq!(*n, finite);
+        }
+        let csv = f.to_csv();
+        let mut r = csv::ReaderBuilder::new().flexible(true).has_headers(false).from_reader(csv.as_bytes());
+        for rec in r.records() {
+            proptest::prop_assert!(rec.is_ok());
+        }
+    }
 }
