@@ -60,6 +60,10 @@ struct Queue(Vec<Export>);
 #[derive(Clone)]
 struct Request(String, Format);
 
+/// The names of the series the user hid, per figure.
+#[derive(Clone, Default)]
+struct Hidden(Vec<String>);
+
 /// The ids of the figures drawn this frame.
 #[derive(Clone, Default)]
 struct Drawn(Vec<String>);
@@ -72,6 +76,9 @@ fn request_id() -> Id {
 }
 fn drawn_id() -> Id {
     Id::unique("figures_drawn")
+}
+fn hidden_id(fig: &Figure) -> Id {
+    Id::unique(("figure_hidden", &fig.id))
 }
 fn bounds_id(fig: &Figure) -> Id {
     Id::unique(("figure_bounds", &fig.id))
@@ -125,8 +132,15 @@ fn svg_size(svg: &str) -> [f64; 2] {
 }
 
 /// The header above a plot: "Export" menu, title, legend. Saves what it is asked to.
-pub fn header(ui: &mut Ui, fig: &Figure) {
+/// Returns the names of the series the user hid (a click on a legend entry hides or shows it;
+/// a saved figure leaves them out too, as the plot does).
+pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
     let bounds: Option<Bounds> = ui.data(|d| d.get_temp(bounds_id(fig)));
+    let mut hidden: Vec<String> =
+        ui.data(|d| d.get_temp::<Hidden>(hidden_id(fig)).unwrap_or_default().0);
+    let before = hidden.len();
+    hidden.retain(|n| fig.series.iter().any(|s| &s.name == n));
+    let mut changed = hidden.len() != before;
     let mut chosen = None;
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 6.0;
@@ -146,9 +160,21 @@ pub fn header(ui: &mut Ui, fig: &Figure) {
         .on_hover_text("Save this plot as a figure (SVG or PNG, as shown) or its data (CSV)");
         ui.strong(&fig.title);
         for s in fig.series.iter().filter(|s| !s.name.is_empty()) {
-            legend_entry(ui, s);
+            let off = hidden.contains(&s.name);
+            if legend_entry(ui, s, off).clicked() {
+                if off {
+                    hidden.retain(|n| n != &s.name);
+                } else {
+                    hidden.push(s.name.clone());
+                }
+                changed = true;
+            }
         }
     });
+    if changed {
+        let h = Hidden(hidden.clone());
+        ui.data_mut(|d| d.insert_temp(hidden_id(fig), h));
+    }
     let asked = ui.data_mut(|d| {
         let r = d.get_temp::<Request>(request_id());
         match r {
@@ -160,7 +186,13 @@ pub fn header(ui: &mut Ui, fig: &Figure) {
         }
     });
     if let Some(f) = chosen.or(asked) {
-        let e = export(fig, f, bounds);
+        let e = if hidden.is_empty() {
+            export(fig, f, bounds)
+        } else {
+            let mut shown = fig.clone();
+            shown.series.retain(|s| !hidden.contains(&s.name));
+            export(&shown, f, bounds)
+        };
         ui.data_mut(|d| d.get_temp_mut_or_default::<Queue>(queue_id()).0.push(e));
     }
     ui.data_mut(|d| {
@@ -168,12 +200,22 @@ pub fn header(ui: &mut Ui, fig: &Figure) {
             .0
             .push(fig.id.clone())
     });
+    hidden
 }
 
 /// One legend entry as a single widget (swatch and name), so a wrapped row never parts them.
-fn legend_entry(ui: &mut Ui, s: &Series) {
+fn legend_entry(ui: &mut Ui, s: &Series, hidden: bool) -> egui::Response {
     let font = egui::TextStyle::Small.resolve(ui.style());
-    let text_color = ui.visuals().text_color();
+    let text_color = if hidden {
+        ui.visuals().weak_text_color()
+    } else {
+        ui.visuals().text_color()
+    };
+    let color = if hidden {
+        s.color.gamma_multiply(0.3)
+    } else {
+        s.color
+    };
     let galley = ui
         .painter()
         .layout_no_wrap(s.name.clone(), font, text_color);
@@ -182,13 +224,17 @@ fn legend_entry(ui: &mut Ui, s: &Series) {
         swatch.x + 3.0 + galley.size().x,
         swatch.y.max(galley.size().y),
     );
-    let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
+    let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click());
+    let name = s.name.clone();
+    response.widget_info(|| {
+        egui::WidgetInfo::selected(egui::Role::CheckBox, ui.is_enabled(), !hidden, &name)
+    });
     let p = ui.painter();
     let sw =
         egui::Rect::from_min_size(rect.left_center() - egui::vec2(0.0, swatch.y / 2.0), swatch);
     let c = sw.center();
     if s.width > 0.0 {
-        let stroke = Stroke::new(2.0, s.color);
+        let stroke = Stroke::new(2.0, color);
         if s.dashed {
             p.add(egui::Shape::dashed_line(
                 &[sw.left_center(), sw.right_center()],
@@ -204,13 +250,13 @@ fn legend_entry(ui: &mut Ui, s: &Series) {
         let r = r.clamp(2.0, 4.5);
         match m {
             Marker::Dot => {
-                p.circle_filled(c, r, s.color);
+                p.circle_filled(c, r, color);
             }
             Marker::Ring => {
-                p.circle_stroke(c, r, Stroke::new(1.5, s.color));
+                p.circle_stroke(c, r, Stroke::new(1.5, color));
             }
             Marker::Cross => {
-                let st = Stroke::new(1.5, s.color);
+                let st = Stroke::new(1.5, color);
                 let d = egui::vec2(r, r) * std::f32::consts::FRAC_1_SQRT_2;
                 p.line_segment([c - d, c + d], st);
                 p.line_segment([c + egui::vec2(-d.x, d.y), c + egui::vec2(d.x, -d.y)], st);
@@ -219,6 +265,11 @@ fn legend_entry(ui: &mut Ui, s: &Series) {
     }
     let text_pos = egui::pos2(sw.right() + 3.0, rect.center().y - galley.size().y / 2.0);
     p.galley(text_pos, galley, text_color);
+    response.on_hover_text(if hidden {
+        "hidden: click to show it"
+    } else {
+        "click to hide it"
+    })
 }
 
 /// Draws the header and the figure as an egui_plot `Plot` (configured further by `configure`:
@@ -229,7 +280,7 @@ pub fn show<'a, R>(
     configure: impl FnOnce(Plot<'a>) -> Plot<'a>,
     extra: impl FnOnce(&mut PlotUi<'a>) -> R + 'a,
 ) -> PlotResponse<R> {
-    header(ui, fig);
+    let hidden = header(ui, fig);
     let mut plot = Plot::new(fig.id.as_str());
     if fig.x.scale == Scale::Log10 {
         plot = plot
@@ -253,8 +304,8 @@ pub fn show<'a, R>(
             plot = plot.include_y(p[1]);
         }
     }
-    let response = configure(plot).show(ui, |plot_ui| {
-        for s in &fig.series {
+    let response = configure(plot).show(ui, move |plot_ui| {
+        for s in fig.series.iter().filter(|s| !hidden.contains(&s.name)) {
             draw_series(plot_ui, s);
         }
         for m in &fig.marks {

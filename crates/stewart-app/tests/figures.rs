@@ -582,3 +582,37 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn a_click_on_a_legend_entry_hides_its_series_on_screen_and_in_the_figure() {
+    let mut h = harness(View::Frf);
+    // The magnitude plot's entry (the phase plot has one of the same name after it).
+    h.get_all_by_label("transmissibility")
+        .next()
+        .unwrap()
+        .click();
+    h.run_steps(2);
+    let svg = parse_svg(&save(&mut h, "frf_mag", Format::Svg).text);
+    let names: Vec<&str> = svg.paths.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["X1/Fa", "X2/Fa", "X3/Fa"]);
+    let (head, _) = csv_rows(&save(&mut h, "frf_mag", Format::Csv).text);
+    assert_eq!(head.len(), 4);
+    // The phase plot keeps its own.
+    assert_eq!(
+        parse_svg(&save(&mut h, "frf_phase", Format::Svg).text)
+            .paths
+            .len(),
+        4
+    );
+    h.get_all_by_label("transmissibility")
+        .next()
+        .unwrap()
+        .click();
+    h.run_steps(2);
+    assert_eq!(
+        parse_svg(&save(&mut h, "frf_mag", Format::Svg).text)
+            .paths
+            .len(),
+        4
+    );
+}

@@ -794,8 +794,7 @@ fn map_figure(
         values,
         colors,
     });
-    fig.points("unstable when latched", unstable, Marker::Dot, 2.0)
-        .color = Color32::from_gray(20);
+    fig.points(UNSTABLE, unstable, Marker::Dot, 2.0).color = Color32::from_gray(20);
     if let (Some(xv), Some(yv)) = (map_value(&map.x_name, here), map_value(&map.y_name, here)) {
         fig.points(
             "current case",
@@ -807,6 +806,10 @@ fn map_figure(
     }
     fig
 }
+
+/// The heat map's legend names of its markers.
+const UNSTABLE: &str = "unstable when latched";
+const CURRENT: &str = "current case";
 
 /// The current settings' value of a map variable.
 fn map_value(name: &str, here: &DockingSettings) -> Option<f64> {
@@ -832,7 +835,9 @@ fn heat_map(
     if cols == 0 || rows == 0 {
         return None;
     }
-    crate::figure_ui::header(ui, &map_figure(map, axes, q, here));
+    let hidden = crate::figure_ui::header(ui, &map_figure(map, axes, q, here));
+    let show_unstable = !hidden.iter().any(|n| n == UNSTABLE);
+    let show_current = !hidden.iter().any(|n| n == CURRENT);
     let width = ui.available_width().clamp(300.0, 640.0);
     let (response, painter) = ui.allocate_painter(vec2(width, 340.0), Sense::click());
     let outer = response.rect;
@@ -857,7 +862,7 @@ fn heat_map(
                 _ => Color32::from_gray(70),
             };
             painter.rect_filled(cell_rect(c, r), 0.0, colour);
-            if !map.stable[r][c] {
+            if show_unstable && !map.stable[r][c] {
                 painter.circle_filled(
                     cell_rect(c, r).center(),
                     (cw.min(ch) * 0.15).max(1.0),
@@ -955,7 +960,7 @@ fn heat_map(
             plot.left() + cw * (xi as f32 + 0.5),
             plot.bottom() - ch * (yi as f32 + 0.5),
         );
-        if plot.expand(2.0).contains(p) {
+        if show_current && plot.expand(2.0).contains(p) {
             painter.circle_stroke(p, 6.0, Stroke::new(2.0, super::MARKER_COLOR));
             painter.circle_stroke(p, 8.0, Stroke::new(1.0, Color32::BLACK));
         }

@@ -121,6 +121,12 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         add(&mut mag, b, "A: ", true);
         add(&mut phase, b, "A: ", false);
     }
+    // A label in the right half of the band ends at its peak, so it stays inside the plot.
+    let f = &a.frf.frequency_hz;
+    let mid = f
+        .first()
+        .zip(f.last())
+        .map_or(0.0, |(lo, hi)| 0.5 * (lo.log10() + hi.log10()));
     for (mode, d) in a.modal.damped.iter().enumerate() {
         let (fp, m3) = a.peaks[mode][2];
         if fp > 0.0 && m3 > 0.0 {
@@ -131,7 +137,11 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     "{:.2} Hz, zeta {:.1e}",
                     d.natural_frequency_hz, d.damping_ratio
                 ),
-                anchor: Anchor::Start,
+                anchor: if fp.log10() > mid {
+                    Anchor::End
+                } else {
+                    Anchor::Start
+                },
             });
         }
     }
