@@ -137,6 +137,18 @@ pub enum Anchor {
     End,
 }
 
+/// How a heat map's values map to colours: `ramp` runs from `lo` to `hi` (values beyond are
+/// drawn at the ends).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColourScale {
+    /// The value of the first colour.
+    pub lo: f64,
+    /// The value of the last colour.
+    pub hi: f64,
+    /// Colours from lo to hi, evenly spaced.
+    pub ramp: Vec<Color32>,
+}
+
 /// A grid of coloured cells (a map over two parameters).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeatMap {
@@ -150,6 +162,8 @@ pub struct HeatMap {
     pub values: Vec<Option<f64>>,
     /// The cells' colours, in the same order.
     pub colors: Vec<Color32>,
+    /// The colour bar drawn beside the map.
+    pub scale: Option<ColourScale>,
 }
 
 /// The rectangle shown, in plot coordinates.
@@ -269,8 +283,8 @@ impl Figure {
         format!("stewart-{stem}.{extension}")
     }
 
-    /// The rectangle holding every finite point, the heat map's cells, the marks' x and the
-    /// included coordinates, widened by 5 % (a unit either side when it is flat).
+    /// The rectangle holding every finite point, the heat map's cells and the included
+    /// coordinates, widened by 5 % (relative to the value when flat); always finite and wide.
     pub fn data_bounds(&self) -> Bounds {
         let mut x = [f64::INFINITY, f64::NEG_INFINITY];
         let mut y = x;
@@ -308,11 +322,16 @@ impl Figure {
             }
         }
         let widen = |r: [f64; 2], margin: bool| {
-            if !(r[0].is_finite() && r[1].is_finite()) {
+            // Half of f64's range either way, so that spans and margins stay finite.
+            let r = [r[0].max(-f64::MAX / 4.0), r[1].min(f64::MAX / 4.0)];
+            if !(r[0].is_finite() && r[1].is_finite() && r[1] >= r[0]) {
                 return [0.0, 1.0];
             }
-            if r[1] - r[0] <= f64::EPSILON * r[0].abs().max(1e-300) {
-                return [r[0] - 1.0, r[1] + 1.0];
+            let flat = (r[0].abs().max(r[1].abs()) * 1e-9).max(1e-300);
+            if r[1] - r[0] <= flat {
+                let c = 0.5 * (r[0] + r[1]);
+                let d = (c.abs() * 0.05).clamp(1.0, f64::MAX / 4.0);
+                return [c - d, c + d];
             }
             let m = if margin { 0.05 * (r[1] - r[0]) } else { 0.0 };
             [r[0] - m, r[1] + m]
@@ -328,7 +347,10 @@ impl Figure {
     /// column when every series has the same x; otherwise an x column before each series.
     /// Log10 axes are written as the values themselves. A heat map is written as x, y, value rows.
     pub fn to_csv(&self) -> String {
-        let mut w = csv::Writer::from_writer(Vec::new());
+        // Flexible: a heat map's three columns and the series' columns share the file.
+        let mut w = csv::WriterBuilder::new()
+            .flexible(true)
+            .from_writer(Vec::new());
         let x_head = self.x.label();
         let y_unit = |s: &Series| {
             let u = s.unit.as_deref().unwrap_or(&self.y.unit);
@@ -405,11 +427,27 @@ impl Figure {
     /// series (its points in order, a new subpath after a non-finite one), the marks, and the
     /// legend outside the plot area, to the right.
     pub fn to_svg(&self, bounds: Option<Bounds>) -> String {
+        let usable = |b: &Bounds| {
+            let span = |r: [f64; 2]| r[1] - r[0];
+            b.x.iter().chain(&b.y).all(|v| v.is_finite())
+                && span(b.x).is_finite()
+                && span(b.y).is_finite()
+                && span(b.x) > b.x[0].abs().max(b.x[1].abs()) * 1e-12
+                && span(b.y) > b.y[0].abs().max(b.y[1].abs()) * 1e-12
+        };
         let b = bounds
-            .filter(|b| {
-                b.x[1] > b.x[0] && b.y[1] > b.y[0] && b.x.iter().chain(&b.y).all(|v| v.is_finite())
-            })
-            .unwrap_or_else(|| self.data_bounds());
+            .filter(usable)
+            .or_else(|| Some(self.data_bounds()).filter(usable))
+            .unwrap_or(Bounds {
+                x: [0.0, 1.0],
+                y: [0.0, 1.0],
+            });
+        // Ids unique to this figure, so several figures can share one HTML page.
+        let uid: String = self
+            .id
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
         let legend: Vec<&Series> = self.series.iter().filter(|s| !s.name.is_empty()).collect();
         let legend_w = if legend.is_empty() {
             0.0
@@ -421,11 +459,20 @@ impl Figure {
                 .unwrap_or(0);
             (40.0 + 6.5 * longest as f64).clamp(90.0, 260.0)
         };
-        let (w, h) = (SVG_PLOT_WIDTH + legend_w, SVG_HEIGHT);
+        let bar_w = if self.heat_map.as_ref().is_some_and(|m| m.scale.is_some()) {
+            90.0
+        } else {
+            0.0
+        };
+        #[allow(clippy::cast_precision_loss)]
+        let legend_h = 34.0 + 18.0 * legend.len() as f64 + 16.0;
+        let (w, h) = (SVG_PLOT_WIDTH + bar_w + legend_w, SVG_HEIGHT.max(legend_h));
         let (left, top) = (78.0, 34.0);
         let (pw, ph) = (SVG_PLOT_WIDTH - left - 16.0, h - top - 52.0);
-        let sx = |x: f64| left + (x - b.x[0]) / (b.x[1] - b.x[0]) * pw;
-        let sy = |y: f64| top + (b.y[1] - y) / (b.y[1] - b.y[0]) * ph;
+        // Far outside points are held a little beyond the frame (the clip hides them), so
+        // every coordinate written is a finite number.
+        let sx = |x: f64| (left + (x - b.x[0]) / (b.x[1] - b.x[0]) * pw).clamp(-1e4, 1e4);
+        let sy = |y: f64| (top + (b.y[1] - y) / (b.y[1] - b.y[0]) * ph).clamp(-1e4, 1e4);
         let mut o = String::with_capacity(
             4096 + 16 * self.series.iter().map(|s| s.points.len()).sum::<usize>(),
         );
@@ -443,8 +490,20 @@ impl Figure {
         );
         let _ = writeln!(
             o,
-            r#"<defs><clipPath id="plot-area"><rect x="{left:.1}" y="{top:.1}" width="{pw:.1}" height="{ph:.1}"/></clipPath></defs>"#
+            r#"<defs><clipPath id="{uid}-plot-area"><rect x="{left:.1}" y="{top:.1}" width="{pw:.1}" height="{ph:.1}"/></clipPath>"#
         );
+        for (i, s) in self.series.iter().enumerate() {
+            if let Some((m, r)) = s.marker {
+                let _ = writeln!(
+                    o,
+                    "<marker id=\"{uid}-m{i}\" viewBox=\"{0} {0} {1} {1}\" refX=\"0\" refY=\"0\" markerWidth=\"{1}\" markerHeight=\"{1}\" markerUnits=\"userSpaceOnUse\" overflow=\"visible\">{2}</marker>",
+                    -f64::from(r) - 1.0,
+                    2.0 * f64::from(r) + 2.0,
+                    marker_svg(m, f64::from(r), s.color)
+                );
+            }
+        }
+        o.push_str("</defs>\n");
         // Grid and ticks.
         let xt = ticks(b.x, self.x.scale);
         let yt = ticks(b.y, self.y.scale);
@@ -528,20 +587,11 @@ impl Figure {
             xml(&self.y.label())
         );
         // The data, clipped to the plot area.
-        o.push_str("<g clip-path=\"url(#plot-area)\">\n");
+        let _ = writeln!(o, "<g clip-path=\"url(#{uid}-plot-area)\">");
         if let Some(hm) = &self.heat_map {
             heat_map_svg(&mut o, hm, &sx, &sy);
         }
         for (i, s) in self.series.iter().enumerate() {
-            if let Some((m, r)) = s.marker {
-                let _ = writeln!(
-                    o,
-                    "<marker id=\"m{i}\" viewBox=\"{0} {0} {1} {1}\" refX=\"0\" refY=\"0\" markerWidth=\"{1}\" markerHeight=\"{1}\" markerUnits=\"userSpaceOnUse\" overflow=\"visible\">{2}</marker>",
-                    -f64::from(r) - 1.0,
-                    2.0 * f64::from(r) + 2.0,
-                    marker_svg(m, f64::from(r), s.color)
-                );
-            }
             let mut d = String::with_capacity(16 * s.points.len());
             let mut pen_down = false;
             for p in &s.points {
@@ -576,7 +626,7 @@ impl Figure {
             };
             let markers = if s.marker.is_some() {
                 format!(
-                    r#" marker-start="url(#m{i})" marker-mid="url(#m{i})" marker-end="url(#m{i})""#
+                    r#" marker-start="url(#{uid}-m{i})" marker-mid="url(#{uid}-m{i})" marker-end="url(#{uid}-m{i})""#
                 )
             } else {
                 String::new()
@@ -589,6 +639,13 @@ impl Figure {
             );
         }
         for m in &self.marks {
+            let finite = match m {
+                Mark::VLine { x, .. } => x.is_finite(),
+                Mark::Text { x, y, .. } => x.is_finite() && y.is_finite(),
+            };
+            if !finite {
+                continue;
+            }
             match m {
                 Mark::VLine { x, color } => {
                     let _ = writeln!(
@@ -615,10 +672,17 @@ impl Figure {
             }
         }
         o.push_str("</g>\n");
+        if let Some((hm, scale)) = self
+            .heat_map
+            .as_ref()
+            .and_then(|m| Some((m, m.scale.as_ref()?)))
+        {
+            colour_bar_svg(&mut o, hm, scale, SVG_PLOT_WIDTH + 8.0, top, ph);
+        }
         // The legend, outside the plot area so that it covers no data.
         if !legend.is_empty() {
             o.push_str("<g class=\"legend\">\n");
-            let lx = SVG_PLOT_WIDTH;
+            let lx = SVG_PLOT_WIDTH + bar_w;
             for (k, s) in legend.iter().enumerate() {
                 let y = top + 8.0 + 18.0 * k as f64;
                 let dash = if s.dashed {
@@ -702,6 +766,50 @@ fn heat_map_svg(o: &mut String, h: &HeatMap, sx: &dyn Fn(f64) -> f64, sy: &dyn F
     o.push_str("</g>\n");
 }
 
+/// The colour bar of a heat map: the ramp from lo (bottom) to hi (top), its values at the ends and
+/// the middle, and the quantity along it.
+fn colour_bar_svg(o: &mut String, h: &HeatMap, c: &ColourScale, x: f64, top: f64, height: f64) {
+    let n = c.ramp.len().max(1);
+    #[allow(clippy::cast_precision_loss)]
+    let step = height / n as f64;
+    let _ = writeln!(o, "<g class=\"colour-bar\">");
+    for (i, colour) in c.ramp.iter().enumerate() {
+        #[allow(clippy::cast_precision_loss)]
+        let y = top + height - step * (i + 1) as f64;
+        let _ = writeln!(
+            o,
+            r#"<rect x="{x:.1}" y="{y:.2}" width="14" height="{:.2}" fill="{}"/>"#,
+            step + 0.3,
+            hex(*colour)
+        );
+    }
+    let _ = writeln!(
+        o,
+        r#"<rect x="{x:.1}" y="{top:.1}" width="14" height="{height:.1}" fill="none" stroke="black"/>"#
+    );
+    for (v, y) in [
+        (c.hi, top),
+        (0.5 * (c.lo + c.hi), top + height / 2.0),
+        (c.lo, top + height),
+    ] {
+        let _ = writeln!(
+            o,
+            r#"<text x="{:.1}" y="{:.1}" font-size="11">{}</text>"#,
+            x + 18.0,
+            y + 4.0,
+            xml(&format!("{v:.3}"))
+        );
+    }
+    let _ = writeln!(
+        o,
+        r#"<text x="0" y="0" font-size="11" text-anchor="middle" transform="translate({:.1} {:.1}) rotate(-90)">{}</text>"#,
+        x + 74.0,
+        top + height / 2.0,
+        xml(&h.quantity)
+    );
+    o.push_str("</g>\n");
+}
+
 fn marker_svg(m: Marker, r: f64, color: Color32) -> String {
     let c = hex(color);
     match m {
@@ -730,7 +838,8 @@ pub struct Tick {
 
 /// Ticks over a range: 1-2-5 steps on a linear axis (4 to 10 of them); on a log10 axis a labelled
 /// tick at every decade (every few decades when there are many) with minor ticks at 2..9, and
-/// labels at 2 and 5 too when fewer than two decades are in range.
+/// labels at 2 and 5 too when fewer than two decades are in range (and 1-2-5 steps of the values
+/// when even those give fewer than two labels).
 pub fn ticks(range: [f64; 2], scale: Scale) -> Vec<Tick> {
     let [lo, hi] = range;
     if !(lo.is_finite() && hi.is_finite() && hi > lo) {
@@ -756,7 +865,7 @@ pub fn ticks(range: [f64; 2], scale: Scale) -> Vec<Tick> {
         }
         Scale::Log10 => {
             // Beyond f64's decades there is nothing to label (and the loop stays short).
-            let (lo, hi) = (lo.max(-330.0), hi.min(310.0));
+            let (lo, hi) = (lo.max(-307.0), hi.min(308.0));
             if hi <= lo {
                 return Vec::new();
             }
@@ -782,7 +891,20 @@ pub fn ticks(range: [f64; 2], scale: Scale) -> Vec<Tick> {
                     });
                 }
             }
-            out
+            if out.iter().filter(|t| t.label.is_some()).count() >= 2 {
+                return out;
+            }
+            // Under a decade with fewer than two of 1, 2, 5 in view: 1-2-5 steps of the values
+            // themselves, placed at their logarithms.
+            let (vlo, vhi) = (10f64.powf(lo), 10f64.powf(hi));
+            ticks([vlo, vhi], Scale::Linear)
+                .into_iter()
+                .filter(|t| t.at > 0.0)
+                .map(|t| Tick {
+                    at: t.at.log10(),
+                    label: t.label,
+                })
+                .collect()
         }
     }
 }
@@ -809,7 +931,7 @@ fn linear_label(v: f64, step: f64) -> String {
     let big = v.abs().log10().floor() as i32;
     if big >= 6 || e <= -5 {
         // Mantissa digits enough to tell neighbouring ticks apart.
-        let digits = (big - e).clamp(0, 6) as usize;
+        let digits = (big - e).clamp(0, 16) as usize;
         format!("{v:.digits$e}")
     } else {
         let decimals = (-e).max(0) as usize;
@@ -850,7 +972,10 @@ fn xml(s: &str) -> String {
             '>' => o.push_str("&gt;"),
             '"' => o.push_str("&quot;"),
             '\'' => o.push_str("&apos;"),
-            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => {}
+            // Not allowed in XML 1.0.
+            c if ((c as u32) < 0x20 && c != '\n' && c != '\t')
+                || c == '\u{fffe}'
+                || c == '\u{ffff}' => {}
             c => o.push(c),
         }
     }

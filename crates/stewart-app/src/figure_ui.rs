@@ -56,9 +56,11 @@ pub struct Export {
 #[derive(Clone, Default)]
 struct Queue(Vec<Export>);
 
-/// A save asked for by id (the browser tests, a keyboard shortcut): done when that plot draws.
-#[derive(Clone)]
-struct Request(String, Format);
+/// Saves asked for by id (the browser tests): each is done when that plot next draws, and
+/// dropped if it is not drawn within two frames (so it never fires later, unexpectedly). Holds
+/// the pass it was asked in.
+#[derive(Clone, Default)]
+struct Requests(Vec<(String, Format, u64)>);
 
 /// The names of the series the user hid, per figure.
 #[derive(Clone, Default)]
@@ -91,7 +93,12 @@ pub fn take_exports(ctx: &egui::Context) -> Vec<Export> {
 
 /// Asks for plot `id` to be saved the next time it is drawn.
 pub fn request(ctx: &egui::Context, id: &str, format: Format) {
-    ctx.data_mut(|d| d.insert_temp(request_id(), Request(id.to_owned(), format)));
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| {
+        d.get_temp_mut_or_default::<Requests>(request_id())
+            .0
+            .push((id.to_owned(), format, pass));
+    });
     ctx.request_repaint();
 }
 
@@ -102,7 +109,13 @@ pub fn drawn(ctx: &egui::Context) -> Vec<String> {
 
 /// Starts a frame's list of drawn figures.
 pub fn begin_frame(ctx: &egui::Context) {
-    ctx.data_mut(|d| d.insert_temp(drawn_id(), Drawn::default()));
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| {
+        d.insert_temp(drawn_id(), Drawn::default());
+        d.get_temp_mut_or_default::<Requests>(request_id())
+            .0
+            .retain(|r| r.2 + 3 > pass);
+    });
 }
 
 /// The file a figure becomes in a format, showing `bounds` (its data's when None).
@@ -175,17 +188,14 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
         let h = Hidden(hidden.clone());
         ui.data_mut(|d| d.insert_temp(hidden_id(fig), h));
     }
-    let asked = ui.data_mut(|d| {
-        let r = d.get_temp::<Request>(request_id());
-        match r {
-            Some(Request(id, f)) if id == fig.id => {
-                d.remove::<Request>(request_id());
-                Some(f)
-            }
-            _ => None,
-        }
+    let mut asked: Vec<Format> = ui.data_mut(|d| {
+        let r = d.get_temp_mut_or_default::<Requests>(request_id());
+        let mine = r.0.iter().filter(|q| q.0 == fig.id).map(|q| q.1).collect();
+        r.0.retain(|q| q.0 != fig.id);
+        mine
     });
-    if let Some(f) = chosen.or(asked) {
+    asked.extend(chosen);
+    for f in asked {
         let e = if hidden.is_empty() {
             export(fig, f, bounds)
         } else {
@@ -233,6 +243,11 @@ fn legend_entry(ui: &mut Ui, s: &Series, hidden: bool) -> egui::Response {
     let sw =
         egui::Rect::from_min_size(rect.left_center() - egui::vec2(0.0, swatch.y / 2.0), swatch);
     let c = sw.center();
+    // A near-black series (the heat map's boundary) on a dark theme gets a light backing.
+    let dark = u16::from(s.color.r()) + u16::from(s.color.g()) + u16::from(s.color.b()) < 180;
+    if dark && ui.visuals().dark_mode {
+        p.rect_filled(sw.expand(1.0), 2.0, Color32::from_gray(170));
+    }
     if s.width > 0.0 {
         let stroke = Stroke::new(2.0, color);
         if s.dashed {
@@ -272,16 +287,21 @@ fn legend_entry(ui: &mut Ui, s: &Series, hidden: bool) -> egui::Response {
     })
 }
 
-/// Draws the header and the figure as an egui_plot `Plot` (configured further by `configure`:
-/// height, links), then `extra` inside the plot; remembers the plot's bounds for a save.
+/// Draws the header and the figure as an egui_plot `Plot` in `height` points for both (the plot
+/// gets what the header, however many lines it wraps to, leaves; configured further by
+/// `configure`: width, links), then `extra` inside the plot; remembers the plot's bounds for a
+/// save.
 pub fn show<'a, R>(
     ui: &mut Ui,
     fig: &'a Figure,
+    height: f32,
     configure: impl FnOnce(Plot<'a>) -> Plot<'a>,
     extra: impl FnOnce(&mut PlotUi<'a>) -> R + 'a,
 ) -> PlotResponse<R> {
+    let top = ui.cursor().top();
     let hidden = header(ui, fig);
-    let mut plot = Plot::new(fig.id.as_str());
+    let used = ui.cursor().top() - top;
+    let mut plot = Plot::new(fig.id.as_str()).height((height - used).max(MIN_PLOT_HEIGHT));
     if fig.x.scale == Scale::Log10 {
         plot = plot
             .x_grid_spacer(egui_plot::log_grid_spacer(10))
@@ -337,7 +357,12 @@ pub fn show<'a, R>(
 pub fn hover_text(fig: &Figure, series: Option<&str>, p: [f64; 2]) -> String {
     let with_unit = |v: f64, u: &str| {
         let v = crate::units::format_eng(v);
-        if u.is_empty() { v } else { format!("{v} {u}") }
+        // A pure number shows no unit ("-" is for headers and axis labels).
+        if u.is_empty() || u == "-" {
+            v
+        } else {
+            format!("{v} {u}")
+        }
     };
     let (x, y) = (&fig.x, &fig.y);
     let xs = format!("{} = {}", x.name, with_unit(x.value(p[0]), &x.unit));
@@ -397,6 +422,9 @@ fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series) {
         );
     }
 }
+
+/// The least height of a plot under its header [points].
+pub const MIN_PLOT_HEIGHT: f32 = 80.0;
 
 /// A grey for reference curves (an estimate under its fit).
 pub const REFERENCE_GREY: Color32 = Color32::from_gray(150);

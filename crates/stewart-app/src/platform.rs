@@ -58,7 +58,7 @@ pub fn download_png(filename: &str, svg: &str, size: [f64; 2]) -> Result<String,
     let name = filename.to_owned();
     let img = image.clone();
     let svg_url = url.clone();
-    let on_load = Closure::once(move || {
+    let on_load = Closure::once_into_js(move || {
         let draw = || -> Result<(), String> {
             let canvas: web_sys::HtmlCanvasElement = document
                 .create_element("canvas")
@@ -100,13 +100,14 @@ pub fn download_png(filename: &str, svg: &str, size: [f64; 2]) -> Result<String,
         }
         let _ = web_sys::Url::revoke_object_url(&svg_url);
     });
-    let on_error = Closure::once(move || {
+    let error_url = url.clone();
+    let on_error = Closure::once_into_js(move || {
         late_notice("The browser could not draw the figure as PNG; save it as SVG.".to_owned());
+        let _ = web_sys::Url::revoke_object_url(&error_url);
     });
-    image.set_onload(Some(on_load.as_ref().unchecked_ref()));
-    image.set_onerror(Some(on_error.as_ref().unchecked_ref()));
-    on_load.forget();
-    on_error.forget();
+    // Each closure frees itself when called (the other one is left to the page's life).
+    image.set_onload(Some(on_load.unchecked_ref()));
+    image.set_onerror(Some(on_error.unchecked_ref()));
     image.set_src(&url);
     Ok(format!("Downloading {filename}."))
 }

@@ -350,8 +350,52 @@ fn the_heat_map_saves_every_cell() {
     assert_eq!(svg.cells, 20);
     assert!(svg.x_label.ends_with("[s]"), "{}", svg.x_label);
     assert!(svg.y_label.ends_with("[N/m]"), "{}", svg.y_label);
-    let (head, rows) = csv_rows(&save(&mut h, "docking_map", Format::Csv).text);
+    let csv_text = save(&mut h, "docking_map", Format::Csv).text;
+    let (head, rows) = csv_rows(&csv_text);
     assert_eq!(head[0], svg.x_label);
+    // After the cells, the markers and the boundary: every line a record, the series' header
+    // with units, each series' rows as long as its points.
+    let records: Vec<csv::StringRecord> = csv::ReaderBuilder::new()
+        .flexible(true)
+        .has_headers(false)
+        .from_reader(csv_text.as_bytes())
+        .records()
+        .map(Result::unwrap)
+        .collect();
+    let series_head = &records[22];
+    assert!(
+        series_head.iter().any(|f| f == "current case [N/m]"),
+        "{series_head:?}"
+    );
+    let map_now = h
+        .state()
+        .results
+        .docking_map
+        .as_ref()
+        .unwrap()
+        .map()
+        .clone();
+    let unstable = map_now.stable.iter().flatten().filter(|s| !**s).count();
+    let mut edges = 0;
+    for r in 0..4 {
+        for c in 0..5 {
+            edges += usize::from(c + 1 < 5 && map_now.stable[r][c] != map_now.stable[r][c + 1]);
+            edges += usize::from(r + 1 < 4 && map_now.stable[r][c] != map_now.stable[r + 1][c]);
+        }
+    }
+    // Header, 20 cells, the separator, the series' header, then the longest series.
+    assert_eq!(records.len(), 23 + unstable.max(1).max(3 * edges));
+    assert_eq!(
+        svg.paths
+            .iter()
+            .filter(|(n, _)| n == "current case")
+            .count(),
+        1
+    );
+    assert!(
+        text.contains("class=\"colour-bar\""),
+        "the colour scale is in the figure"
+    );
     let map = h
         .state()
         .results
@@ -361,6 +405,7 @@ fn the_heat_map_saves_every_cell() {
         .map()
         .clone();
     let cells: Vec<&Vec<f64>> = rows.iter().take(20).collect();
+    assert!(cells.iter().all(|r| r.len() == 3));
     for (k, row) in cells.iter().enumerate() {
         let (r, c) = (k / 5, k % 5);
         assert!((row[0] - map.x[c]).abs() <= 1e-12 * map.x[c].abs().max(1e-30));
@@ -531,7 +576,7 @@ fn the_hover_read_out_gives_values_with_units_on_log_axes() {
     let t = stewart_app::figure_ui::hover_text(&f, Some("X1/Fa"), [2.0, -3.0]);
     assert_eq!(t, "X1/Fa\nfrequency = 100 Hz\n0.001 µm / N");
     let t = stewart_app::figure_ui::hover_text(&f, Some("T"), [1.0, 0.0]);
-    assert_eq!(t, "T\nfrequency = 10 Hz\n1 -");
+    assert_eq!(t, "T\nfrequency = 10 Hz\n1");
     let t = stewart_app::figure_ui::hover_text(&f, None, [0.0, 1.0]);
     assert_eq!(t, "frequency = 1 Hz\n|X/Fa| = 10 µm / N");
 }
@@ -566,11 +611,31 @@ proptest::proptest! {
         if log_y { y = y.log10(); }
         let mut f = Figure::new("p", name.clone(), x, y);
         for (i, pts) in series.iter().enumerate() {
-            f.line(format!("{name}{i}"), pts.iter().map(|p| [p.0, p.1]).collect());
+            let s = f.line(format!("{name}{i}"), pts.iter().map(|p| [p.0, p.1]).collect());
+            if i == 1 {
+                s.marker = Some((stewart_app::figure::Marker::Cross, 4.0));
+            }
+            if let Some(p) = pts.first() {
+                f.mark(stewart_app::figure::Mark::VLine { x: p.0, color: egui::Color32::RED });
+                f.mark(stewart_app::figure::Mark::Text {
+                    x: p.0,
+                    y: p.1,
+                    text: name.clone(),
+                    anchor: stewart_app::figure::Anchor::End,
+                });
+            }
         }
         let b = bounds.map(|(a, b, c, d)| stewart_app::figure::Bounds { x: [a, b], y: [c, d] });
-        let svg = parse_svg(&f.to_svg(b));
+        let text = f.to_svg(b);
+        let svg = parse_svg(&text);
         proptest::prop_assert_eq!(svg.paths.len(), series.len());
+        // Every coordinate written is a finite number near the figure.
+        for attr in text.split(['"', ' ']).filter_map(|t| t.strip_prefix('M').or(Some(t))) {
+            if let Ok(v) = attr.parse::<f64>() {
+                proptest::prop_assert!(v.is_finite() && v.abs() <= 1e4 + 100.0, "{} in the SVG", v);
+            }
+        }
+        proptest::prop_assert!(!text.contains("NaN") && !text.contains("inf"));
         for ((_, n), pts) in svg.paths.iter().zip(&series) {
             let finite = pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).count();
             proptest::prop_assert_eq!(*n, finite);
@@ -615,4 +680,95 @@ fn a_click_on_a_legend_entry_hides_its_series_on_screen_and_in_the_figure() {
             .len(),
         4
     );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(400))]
+    /// Ticks over any range: at least two labels, no label twice, every tick inside the range,
+    /// and each label reads back as the value at its position (linear: within a thousandth of
+    /// a step; log: within 1e-6 of the value).
+    #[test]
+    fn tick_labels_read_back_as_their_positions(
+        lo in -1e7f64..1e7,
+        span_exp in -6f64..8.0,
+        log in proptest::bool::ANY,
+    ) {
+        let (lo, span) = if log { (lo / 1e7 * 280.0, 10f64.powf(span_exp / 4.0)) } else { (lo, 10f64.powf(span_exp)) };
+        let hi = lo + span;
+        proptest::prop_assume!(span > lo.abs() * 1e-9);
+        let scale = if log { Scale::Log10 } else { Scale::Linear };
+        let t = ticks([lo, hi], scale);
+        let labelled: Vec<(f64, String)> = t.iter().filter_map(|t| t.label.clone().map(|l| (t.at, l))).collect();
+        proptest::prop_assert!(labelled.len() >= 2, "{:?} over [{}, {}]", labelled, lo, hi);
+        let mut seen = std::collections::HashSet::new();
+        for (at, label) in &labelled {
+            proptest::prop_assert!(seen.insert(label.clone()), "{} twice over [{}, {}]", label, lo, hi);
+            proptest::prop_assert!(*at >= lo - 1e-9 * span && *at <= hi + 1e-9 * span);
+            let v: f64 = label.parse().map_err(|_| proptest::test_runner::TestCaseError::fail(format!("label {label}")))?;
+            if log {
+                let want = 10f64.powf(*at);
+                proptest::prop_assert!((v - want).abs() <= 1e-6 * want, "{} at 10^{}", label, at);
+            } else {
+                let step = labelled[1].0 - labelled[0].0;
+                proptest::prop_assert!((v - at).abs() <= 1e-3 * step, "{} at {} (step {})", label, at, step);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_zoomed_plot_saves_what_it_shows_and_a_long_legend_fits() {
+    let mut f = Figure::new(
+        "z",
+        "zoomed",
+        Axis::new("frequency", "Hz").log10(),
+        Axis::new("y", "m"),
+    );
+    for i in 0..30 {
+        f.line(format!("s{i}"), vec![[0.0, 0.0], [3.0, 1.0]]);
+    }
+    // 61 to 99 Hz: under a decade, no 1-2-5 decade tick inside, so 1-2-5 steps of the values.
+    let b = stewart_app::figure::Bounds {
+        x: [61f64.log10(), 99f64.log10()],
+        y: [0.0, 1.0],
+    };
+    let text = f.to_svg(Some(b));
+    let labels: Vec<&str> = text
+        .split("<g class=\"tick-labels\" fill=\"black\">")
+        .nth(1)
+        .unwrap()
+        .split("</g>")
+        .next()
+        .unwrap()
+        .split("text-anchor=\"middle\">")
+        .skip(1)
+        .map(|t| t.split('<').next().unwrap())
+        .collect();
+    assert_eq!(labels, ["70", "80", "90"]);
+    // The 30th legend entry is inside the figure.
+    let height: f64 = text
+        .split("height=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let last_y: f64 = text
+        .split("<g class=\"legend\">")
+        .nth(1)
+        .unwrap()
+        .rsplit("<text x=\"")
+        .next()
+        .unwrap()
+        .split("y=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(last_y < height, "{last_y} in {height}");
 }

@@ -447,7 +447,7 @@ fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
         y_axis,
     );
     three(&mut main, [&c.measured, &c.start, &c.calibrated]);
-    crate::figure_ui::show(ui, &main, |p| p.height(170.0).width(width), |_| ());
+    crate::figure_ui::show(ui, &main, 196.0, |p| p.width(width), |_| ());
     if frequency && !c.phase[0].is_empty() {
         let mut phase = Figure::new(
             format!("{id}_phase"),
@@ -456,7 +456,7 @@ fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
             Axis::new("phase", "deg"),
         );
         three(&mut phase, [&c.phase[0], &c.phase[1], &c.phase[2]]);
-        crate::figure_ui::show(ui, &phase, |p| p.height(110.0).width(width), |_| ());
+        crate::figure_ui::show(ui, &phase, 136.0, |p| p.width(width), |_| ());
     }
     if !c.residual.is_empty() {
         let y = if frequency {
@@ -473,7 +473,7 @@ fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
         let s = res.line("calibrated - measured", c.residual.clone());
         s.color = CALIBRATED;
         s.width = 1.0;
-        crate::figure_ui::show(ui, &res, |p| p.height(90.0).width(width), |_| ());
+        crate::figure_ui::show(ui, &res, 116.0, |p| p.width(width), |_| ());
     }
     ui.add_space(6.0);
 }

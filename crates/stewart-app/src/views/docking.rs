@@ -7,7 +7,7 @@ use stewart_model::docking::{
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
-use crate::figure::{Axis, Figure, HeatMap, Mark, Marker};
+use crate::figure::{Axis, ColourScale, Figure, HeatMap, Mark, Marker};
 use crate::results::docking::DockingData;
 use crate::state::MapQuantity;
 
@@ -505,9 +505,9 @@ fn plots_ui(ui: &mut egui::Ui, d: &DockingData, cursor_t: f64) -> Option<f64> {
         let r = crate::figure_ui::show(
             ui,
             fig,
+            176.0,
             |p| {
-                p.height(150.0)
-                    .link_axis(link, [true, false])
+                p.link_axis(link, [true, false])
                     .link_cursor(link, [true, false])
             },
             |p| p.pointer_coordinate(),
@@ -793,7 +793,43 @@ fn map_figure(
         y: map.y.iter().map(|v| coord(&ya, *v)).collect(),
         values,
         colors,
+        scale: Some(ColourScale {
+            lo,
+            hi,
+            ramp: (0..40)
+                .map(|i| diverging(f64::from(i) / 40.0 * 2.0 - 1.0))
+                .collect(),
+        }),
     });
+    // The latched loop's stability boundary: every edge between a stable and an unstable cell,
+    // one segment each (separated by a gap in the series).
+    let xs: Vec<f64> = map.x.iter().map(|v| coord(&xa, *v)).collect();
+    let ys: Vec<f64> = map.y.iter().map(|v| coord(&ya, *v)).collect();
+    let half = |c: &[f64], i: usize| {
+        let n = c.len();
+        let d = if n > 1 {
+            (c[n - 1] - c[0]) / (n - 1) as f64
+        } else {
+            1.0
+        };
+        (c[i] - d / 2.0, c[i] + d / 2.0)
+    };
+    let mut boundary = Vec::new();
+    for r in 0..map.y.len() {
+        for c in 0..map.x.len() {
+            let (x0, x1) = half(&xs, c);
+            let (y0, y1) = half(&ys, r);
+            if c + 1 < map.x.len() && map.stable[r][c] != map.stable[r][c + 1] {
+                boundary.extend([[x1, y0], [x1, y1], [f64::NAN, f64::NAN]]);
+            }
+            if r + 1 < map.y.len() && map.stable[r][c] != map.stable[r + 1][c] {
+                boundary.extend([[x0, y1], [x1, y1], [f64::NAN, f64::NAN]]);
+            }
+        }
+    }
+    let b = fig.line(BOUNDARY, boundary);
+    b.color = Color32::BLACK;
+    b.width = 2.5;
     fig.points(UNSTABLE, unstable, Marker::Dot, 2.0).color = Color32::from_gray(20);
     if let (Some(xv), Some(yv)) = (map_value(&map.x_name, here), map_value(&map.y_name, here)) {
         fig.points(
@@ -809,6 +845,7 @@ fn map_figure(
 
 /// The heat map's legend names of its markers.
 const UNSTABLE: &str = "unstable when latched";
+const BOUNDARY: &str = "stability boundary (latched)";
 const CURRENT: &str = "current case";
 
 /// The current settings' value of a map variable.
@@ -838,6 +875,7 @@ fn heat_map(
     let hidden = crate::figure_ui::header(ui, &map_figure(map, axes, q, here));
     let show_unstable = !hidden.iter().any(|n| n == UNSTABLE);
     let show_current = !hidden.iter().any(|n| n == CURRENT);
+    let show_boundary = !hidden.iter().any(|n| n == BOUNDARY);
     let width = ui.available_width().clamp(300.0, 640.0);
     let (response, painter) = ui.allocate_painter(vec2(width, 340.0), Sense::click());
     let outer = response.rect;
@@ -873,7 +911,7 @@ fn heat_map(
     }
     // The stability boundary: every edge between a stable and an unstable cell.
     let edge = Stroke::new(2.5, Color32::BLACK);
-    for r in 0..rows {
+    for r in (0..rows).filter(|_| show_boundary) {
         for c in 0..cols {
             let rect = cell_rect(c, r);
             if c + 1 < cols && map.stable[r][c] != map.stable[r][c + 1] {

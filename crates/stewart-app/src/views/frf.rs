@@ -64,7 +64,7 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         _ => None,
     };
     let link = egui::Id::unique("frf_plots");
-    let half = ((ui.available_height() - 60.0) / 2.0).max(150.0);
+    let half = ((ui.available_height() - 12.0) / 2.0).max(176.0);
     let baseline = ctx.baseline().map(|b| &b.analysis);
     let names = ["X1/Fa", "X2/Fa", "X3/Fa", "transmissibility"];
     let x_axis = Axis::new("frequency", "Hz").log10();
@@ -92,18 +92,21 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let add = |fig: &mut Figure, a: &Analysis, prefix: &str, magnitude: bool| {
         let lx: Vec<f64> = a.frf.frequency_hz.iter().map(|v| v.log10()).collect();
         for (i, name) in names.iter().enumerate() {
-            let pts: Vec<[f64; 2]> = lx
-                .iter()
-                .enumerate()
-                .map(|(k, x)| {
-                    let y = if magnitude {
-                        to_y(a.bode[i].magnitude[k], if i < 3 { rec } else { 1.0 })
-                    } else {
-                        a.bode[i].phase_deg[k]
-                    };
-                    [*x, y]
-                })
-                .collect();
+            let Some(bode) = a.bode.get(i) else {
+                continue;
+            };
+            let pts: Vec<[f64; 2]> = if magnitude {
+                let scale = if i < 3 { rec } else { 1.0 };
+                lx.iter()
+                    .zip(&bode.magnitude)
+                    .map(|(x, m)| [*x, to_y(*m, scale)])
+                    .collect()
+            } else {
+                lx.iter()
+                    .zip(&bode.phase_deg)
+                    .map(|(x, p)| [*x, *p])
+                    .collect()
+            };
             let color = fig.series.get(i).map(|s| s.color);
             let s = fig.line(format!("{prefix}{name}"), pts);
             if i == 3 && magnitude {
@@ -158,9 +161,9 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         let r = crate::figure_ui::show(
             ui,
             fig,
+            half,
             |p| {
                 let p = p
-                    .height(half)
                     .link_axis(link, [true, false])
                     .link_cursor(link, [true, false]);
                 if db && fig.id == "frf_mag" {

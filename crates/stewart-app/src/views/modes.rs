@@ -143,6 +143,6 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             s.dashed = true;
         }
     }
-    let height = (ui.available_height() - 24.0).max(160.0);
-    crate::figure_ui::show(ui, &fig, |p| p.height(height), |_| ());
+    let height = (ui.available_height() - 4.0).max(186.0);
+    crate::figure_ui::show(ui, &fig, height, |p| p, |_| ());
 }

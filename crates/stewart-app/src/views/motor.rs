@@ -161,28 +161,18 @@ fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
         x: 0.0,
         color: egui::Color32::GRAY,
     });
-    let ph = h / 2.0 - 26.0;
+    let ph = h / 2.0 - 4.0;
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(w);
             let link = egui::Id::unique("motor_bode");
-            crate::figure_ui::show(
-                ui,
-                &mag,
-                |p| p.height(ph).link_axis(link, [true, false]),
-                |_| (),
-            );
-            crate::figure_ui::show(
-                ui,
-                &phase,
-                |p| p.height(ph).link_axis(link, [true, false]),
-                |_| (),
-            );
+            crate::figure_ui::show(ui, &mag, ph, |p| p.link_axis(link, [true, false]), |_| ());
+            crate::figure_ui::show(ui, &phase, ph, |p| p.link_axis(link, [true, false]), |_| ());
         });
         ui.vertical(|ui| {
             ui.set_width(w);
-            crate::figure_ui::show(ui, &step, |p| p.height(ph), |_| ());
-            crate::figure_ui::show(ui, &pz, |p| p.height(ph), |_| ());
+            crate::figure_ui::show(ui, &step, ph, |p| p, |_| ());
+            crate::figure_ui::show(ui, &pz, ph, |p| p, |_| ());
         });
     });
     egui::CollapsingHeader::new("Poles and zeros")

@@ -266,7 +266,7 @@ impl SysidView {
                 Axis::new("relative RMS error", "").log10(),
             );
             fig.line("error", pts).marker = Some((Marker::Dot, 4.0));
-            crate::figure_ui::show(ui, &fig, |p| p.height(140.0), |_| ());
+            crate::figure_ui::show(ui, &fig, 166.0, |p| p, |_| ());
         }
     }
 
@@ -409,20 +409,10 @@ fn records_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
             .map(|p| [p[0], p[3]])
             .collect(),
     );
-    let rh = h / 2.0 - 26.0;
-    crate::figure_ui::show(
-        ui,
-        &tq,
-        |p| p.height(rh).link_axis(link, [true, false]),
-        |_| (),
-    );
-    crate::figure_ui::show(
-        ui,
-        &pos,
-        |p| p.height(rh).link_axis(link, [true, false]),
-        |_| (),
-    );
-    crate::figure_ui::show(ui, &coh, |p| p.height(h * 0.3), |_| ());
+    let rh = h / 2.0 - 4.0;
+    crate::figure_ui::show(ui, &tq, rh, |p| p.link_axis(link, [true, false]), |_| ());
+    crate::figure_ui::show(ui, &pos, rh, |p| p.link_axis(link, [true, false]), |_| ());
+    crate::figure_ui::show(ui, &coh, h * 0.3, |p| p, |_| ());
 }
 
 fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
@@ -447,6 +437,12 @@ fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
             o.estimate_plot.iter().map(|p| [p[0], p[k]]).collect(),
         );
         est.color = crate::figure_ui::REFERENCE_GREY;
+        // The same colour for the same curve in both linked plots.
+        let [samples, fitted, truth] = [
+            crate::figure::auto_color(0),
+            crate::figure::auto_color(1),
+            crate::figure::auto_color(2),
+        ];
         if k == 1
             && let Some(f) = fit
         {
@@ -457,30 +453,34 @@ fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
                 .zip(&f.data.response)
                 .map(|(x, h)| [x.log10(), h.norm().log10()])
                 .collect();
-            fig.points("samples fitted", used, Marker::Dot, 1.5);
+            fig.points("samples fitted", used, Marker::Dot, 1.5).color = samples;
         }
         if fit.is_some() {
-            fig.line("fit", o.fit_curve.iter().map(|p| [p[0], p[k]]).collect())
-                .width = 2.0;
+            let f = fig.line("fit", o.fit_curve.iter().map(|p| [p[0], p[k]]).collect());
+            f.width = 2.0;
+            f.color = fitted;
         }
         if !o.truth_curve.is_empty() {
-            fig.line(
+            let t = fig.line(
                 "truth (Table III)",
                 o.truth_curve.iter().map(|p| [p[0], p[k]]).collect(),
-            )
-            .dashed = true;
+            );
+            t.dashed = true;
+            t.color = truth;
         }
     }
     crate::figure_ui::show(
         ui,
         &mag,
-        |p| p.height(h * 0.6 - 26.0).link_axis(link, [true, false]),
+        h * 0.6,
+        |p| p.link_axis(link, [true, false]),
         |_| (),
     );
     crate::figure_ui::show(
         ui,
         &phase,
-        |p| p.height(h * 0.7 - 26.0).link_axis(link, [true, false]),
+        h * 0.7,
+        |p| p.link_axis(link, [true, false]),
         |_| (),
     );
 }

@@ -69,9 +69,9 @@ fn plot_ui(ui: &mut egui::Ui, fig: &Figure, height: f32) -> Option<f64> {
     let response = crate::figure_ui::show(
         ui,
         fig,
+        height,
         |p| {
-            p.height(height)
-                .link_axis(link, [true, false])
+            p.link_axis(link, [true, false])
                 .link_cursor(link, [true, false])
         },
         |plot_ui| plot_ui.pointer_coordinate(),
@@ -123,7 +123,7 @@ impl TimeView {
             ids.push("energy_elements");
         }
         #[allow(clippy::cast_precision_loss)]
-        let height = ((ui.available_height() - 10.0) / ids.len() as f32 - 30.0).max(120.0);
+        let height = ((ui.available_height() - 10.0) / ids.len() as f32 - 8.0).max(146.0);
         let cursor = ctx.playback.t_s;
         let empty = PlotData::default();
         let baseline = ctx.baseline().map_or(&empty, |b| &b.plot);

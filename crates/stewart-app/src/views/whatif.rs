@@ -228,11 +228,20 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let base_x = base_sweep.map(xs).unwrap_or_default();
     let base_lines = base_sweep.map(|b| sweep_lines(b, units));
     let x_axis = Axis::new(sweep.parameter.as_str(), q.unit(units)).log10();
-    let h = ((ui.available_height() - 70.0) / 2.0).max(140.0);
+    let h = ((ui.available_height() - 20.0) / 2.0).max(166.0);
     let plot_w = (ui.available_width() / 2.0 - 8.0).max(200.0);
     let mut dragged_to = None;
     let link = egui::Id::unique("whatif_plots");
-    let to_y = |v: f64, log_y: bool| if log_y { v.max(1e-300).log10() } else { v };
+    // A log axis leaves out what is not positive (a gap, not a made-up tiny value).
+    let to_y = |v: f64, log_y: bool| {
+        if !log_y {
+            v
+        } else if v > 0.0 {
+            v.log10()
+        } else {
+            f64::NAN
+        }
+    };
     let lines = sweep_lines(sweep, units);
     let dq = Quantity::Displacement;
     let specs = [
@@ -278,9 +287,11 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                         .zip(ys)
                         .map(|(a, b)| [*a, to_y(*b, log_y)])
                         .collect();
-                    let color = fig.series[i].color;
+                    let color = fig.series.get(i).map(|s| s.color);
                     let s = fig.line(format!("A: {name}"), pts);
-                    s.color = color;
+                    if let Some(c) = color {
+                        s.color = c;
+                    }
                     s.dashed = true;
                 }
             }
@@ -297,9 +308,9 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             let r = crate::figure_ui::show(
                 ui,
                 fig,
+                h,
                 |p| {
-                    p.height(h)
-                        .width(plot_w)
+                    p.width(plot_w)
                         .link_axis(link, [true, false])
                         .allow_drag(false)
                 },
@@ -348,6 +359,6 @@ fn pole_map_ui(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     if let Some(d) = base {
         fig.points("A: poles", pole_points(d).to_vec(), Marker::Ring, 5.0);
     }
-    let height = (ui.available_height() - 24.0).max(160.0);
-    crate::figure_ui::show(ui, &fig, |p| p.height(height), |_| ());
+    let height = (ui.available_height() - 4.0).max(186.0);
+    crate::figure_ui::show(ui, &fig, height, |p| p, |_| ());
 }
