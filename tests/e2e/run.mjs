@@ -290,6 +290,27 @@ try {
     `${mapDiffs} of ${cells} cells differ; ${map.compute_ms.toFixed(0)} ms computing, ${metrics.docking_map_wall_ms} ms on the clock`);
   await page.waitForTimeout(500);
   await page.screenshot({ path: join(OUT_DIR, "docking-map.png"), fullPage: true });
+  {
+    // The heat map saved as a figure: every cell, the colour bar, parsed by the browser.
+    const dl = page.waitForEvent("download", { timeout: 30000 });
+    const err = await page.evaluate(() => window.stewartApp.save_figure("docking_map", "svg"));
+    let facts = { error: err };
+    if (err == null) {
+      const txt = readFileSync(await (await dl).path(), "utf8");
+      writeFileSync(join(OUT_DIR, "stewart-docking_map.svg"), txt);
+      facts = await page.evaluate((t) => {
+        const doc = new DOMParser().parseFromString(t, "image/svg+xml");
+        return { parse_errors: doc.getElementsByTagName("parsererror").length, cells: doc.querySelectorAll("rect.cell").length, colour_bars: doc.querySelectorAll("g.colour-bar").length };
+      }, txt);
+      const show = await dockContext.newPage();
+      await show.setContent(`<html><body style="margin:0;background:white">${txt}</body></html>`);
+      await show.screenshot({ path: join(OUT_DIR, "figure-docking_map-svg.png") });
+      await show.close();
+    } else {
+      dl.catch(() => {});
+    }
+    check("docking: the heat map saves as an SVG with every cell and its colour bar", facts.parse_errors === 0 && facts.cells === 41 * 31 && facts.colour_bars === 1, JSON.stringify(facts));
+  }
   check("docking: no console errors", dock.problems.length === 0, dock.problems.join(" | "));
   check("docking: no panic", (await app(page, () => window.stewartApp.panic_message())) == null);
   await page.close();

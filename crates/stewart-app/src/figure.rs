@@ -737,7 +737,7 @@ fn heat_map_svg(o: &mut String, h: &HeatMap, sx: &dyn Fn(f64) -> f64, sy: &dyn F
     let (dx, dy) = (step(&h.x), step(&h.y));
     let _ = writeln!(
         o,
-        "<g class=\"heat-map\" data-quantity=\"{}\">",
+        "<g class=\"heat-map\" shape-rendering=\"crispEdges\" data-quantity=\"{}\">",
         xml(&h.quantity)
     );
     for (r, yc) in h.y.iter().enumerate() {
@@ -940,7 +940,7 @@ fn linear_label(v: f64, step: f64) -> String {
 }
 
 fn decade_label(d: i64, m: u32) -> String {
-    if (-3..=4).contains(&d) {
+    if (-3..=3).contains(&d) {
         let v = f64::from(m) * 10f64.powi(d as i32);
         let decimals = (-d).max(0) as usize;
         format!("{v:.decimals$}")

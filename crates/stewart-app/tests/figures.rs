@@ -533,6 +533,11 @@ fn ticks_are_round_numbers_and_decades() {
     assert_eq!(at(&log), ["0.1", "1", "10", "100"]);
     assert_eq!(log.len(), 3 * 9 + 1);
     assert!((log[1].at - 2f64.log10() + 1.0).abs() < 1e-12);
+    // Plain numbers from 0.001 to 1000, powers of ten beyond.
+    assert_eq!(
+        at(&ticks([2.0, 5.0], Scale::Log10)),
+        ["100", "1000", "1e4", "1e5"]
+    );
     // Less than two decades: 2 and 5 labelled too.
     assert_eq!(at(&ticks([0.0, 1.0], Scale::Log10)), ["1", "2", "5", "10"]);
     assert_eq!(
