@@ -114,6 +114,8 @@ pub enum Mark {
         x: f64,
         /// Its colour.
         color: Color32,
+        /// Its width [px].
+        width: f32,
     },
     /// A text at a point (plot coordinates), its baseline there.
     Text {
@@ -647,13 +649,14 @@ impl Figure {
                 continue;
             }
             match m {
-                Mark::VLine { x, color } => {
+                Mark::VLine { x, color, width } => {
                     let _ = writeln!(
                         o,
-                        r#"<line class="mark" x1="{0:.2}" y1="{top:.1}" x2="{0:.2}" y2="{1:.1}" stroke="{2}" stroke-width="1.5"/>"#,
+                        r#"<line class="mark" x1="{0:.2}" y1="{top:.1}" x2="{0:.2}" y2="{1:.1}" stroke="{2}" stroke-width="{3:.1}"/>"#,
                         sx(*x),
                         top + ph,
-                        hex(*color)
+                        hex(*color),
+                        width
                     );
                 }
                 Mark::Text { x, y, text, anchor } => {

@@ -330,7 +330,9 @@ pub fn show<'a, R>(
         }
         for m in &fig.marks {
             match m {
-                Mark::VLine { x, color } => plot_ui.vline(VLine::new("", *x).color(*color)),
+                Mark::VLine { x, color, width } => {
+                    plot_ui.vline(VLine::new("", *x).color(*color).width(*width));
+                }
                 Mark::Text { x, y, text, anchor } => plot_ui.text(
                     Text::new("", egui_plot::PlotPoint::new(*x, *y), text.clone()).anchor(
                         match anchor {

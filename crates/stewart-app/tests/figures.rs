@@ -621,7 +621,7 @@ proptest::proptest! {
                 s.marker = Some((stewart_app::figure::Marker::Cross, 4.0));
             }
             if let Some(p) = pts.first() {
-                f.mark(stewart_app::figure::Mark::VLine { x: p.0, color: egui::Color32::RED });
+                f.mark(stewart_app::figure::Mark::VLine { x: p.0, color: egui::Color32::RED, width: 1.0 });
                 f.mark(stewart_app::figure::Mark::Text {
                     x: p.0,
                     y: p.1,

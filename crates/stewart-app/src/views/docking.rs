@@ -442,6 +442,7 @@ pub fn figures(d: &DockingData, cursor_t: f64) -> Option<[Figure; 3]> {
     let cursor = Mark::VLine {
         x: cursor_t,
         color: super::MARKER_COLOR,
+        width: 1.0,
     };
     let mut force = Figure::new(
         "docking_force",

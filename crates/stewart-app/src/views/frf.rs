@@ -153,6 +153,7 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             fig.mark(Mark::VLine {
                 x,
                 color: super::MARKER_COLOR,
+                width: 1.0,
             });
         }
     }

@@ -87,6 +87,7 @@ fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
             mag.mark(Mark::VLine {
                 x: f.log10(),
                 color: egui::Color32::from_rgb(120, 120, 200),
+                width: 1.0,
             });
         }
     }
@@ -160,6 +161,7 @@ fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     pz.mark(Mark::VLine {
         x: 0.0,
         color: egui::Color32::GRAY,
+        width: 1.0,
     });
     let ph = h / 2.0 - 4.0;
     ui.horizontal(|ui| {

@@ -60,6 +60,7 @@ pub fn figure(
     fig.mark(Mark::VLine {
         x: cursor_t,
         color: super::MARKER_COLOR,
+        width: 1.0,
     });
     Some(fig)
 }

@@ -298,6 +298,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             fig.mark(Mark::VLine {
                 x: current,
                 color: super::MARKER_COLOR,
+                width: 2.0,
             });
             fig
         })
