@@ -251,16 +251,10 @@ impl Figure {
         marker: Marker,
         radius: f32,
     ) -> &mut Series {
-        let color = self.next_color();
-        self.push(Series {
-            name: name.into(),
-            unit: None,
-            points,
-            color,
-            width: 0.0,
-            dashed: false,
-            marker: Some((marker, radius)),
-        })
+        let s = self.line(name, points);
+        s.width = 0.0;
+        s.marker = Some((marker, radius));
+        s
     }
 
     /// Adds a series as given.
@@ -277,12 +271,46 @@ impl Figure {
 
     /// The saved file's name for a format's extension.
     pub fn file_name(&self, extension: &str) -> String {
-        let stem: String = self
-            .id
+        format!("stewart-{}.{extension}", self.slug())
+    }
+
+    /// The id with everything but ASCII letters and digits turned into `_` (file names, SVG ids).
+    fn slug(&self) -> String {
+        self.id
             .chars()
             .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-            .collect();
-        format!("stewart-{stem}.{extension}")
+            .collect()
+    }
+
+    /// The SVG's widths (legend, colour bar) and size [px]: the plot area's 720 x 420, a colour
+    /// bar beside a heat map, the legend to the right, taller when the legend needs it.
+    fn svg_layout(&self) -> SvgLayout {
+        let legend = self.series.iter().filter(|s| !s.name.is_empty());
+        let (count, longest) = legend.fold((0usize, 0usize), |(n, l), s| {
+            (n + 1, l.max(s.name.chars().count()))
+        });
+        #[allow(clippy::cast_precision_loss)]
+        let legend_w = if count == 0 {
+            0.0
+        } else {
+            (40.0 + 6.5 * longest as f64).clamp(90.0, 260.0)
+        };
+        let bar_w = if self.heat_map.as_ref().is_some_and(|m| m.scale.is_some()) {
+            90.0
+        } else {
+            0.0
+        };
+        #[allow(clippy::cast_precision_loss)]
+        let legend_h = 34.0 + 18.0 * count as f64 + 16.0;
+        SvgLayout {
+            bar_w,
+            size: [SVG_PLOT_WIDTH + bar_w + legend_w, SVG_HEIGHT.max(legend_h)],
+        }
+    }
+
+    /// The size of the figure's SVG [px] (a PNG has twice as many pixels each way).
+    pub fn svg_size(&self) -> [f64; 2] {
+        self.svg_layout().size
     }
 
     /// The rectangle holding every finite point, the heat map's cells and the included
@@ -445,30 +473,12 @@ impl Figure {
                 y: [0.0, 1.0],
             });
         // Ids unique to this figure, so several figures can share one HTML page.
-        let uid: String = self
-            .id
-            .chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-            .collect();
+        let uid = self.slug();
         let legend: Vec<&Series> = self.series.iter().filter(|s| !s.name.is_empty()).collect();
-        let legend_w = if legend.is_empty() {
-            0.0
-        } else {
-            let longest = legend
-                .iter()
-                .map(|s| s.name.chars().count())
-                .max()
-                .unwrap_or(0);
-            (40.0 + 6.5 * longest as f64).clamp(90.0, 260.0)
-        };
-        let bar_w = if self.heat_map.as_ref().is_some_and(|m| m.scale.is_some()) {
-            90.0
-        } else {
-            0.0
-        };
-        #[allow(clippy::cast_precision_loss)]
-        let legend_h = 34.0 + 18.0 * legend.len() as f64 + 16.0;
-        let (w, h) = (SVG_PLOT_WIDTH + bar_w + legend_w, SVG_HEIGHT.max(legend_h));
+        let SvgLayout {
+            bar_w,
+            size: [w, h],
+        } = self.svg_layout();
         let (left, top) = (78.0, 34.0);
         let (pw, ph) = (SVG_PLOT_WIDTH - left - 16.0, h - top - 52.0);
         // Far outside points are held a little beyond the frame (the clip hides them), so
@@ -722,6 +732,14 @@ impl Figure {
         o.push_str("</svg>\n");
         o
     }
+}
+
+/// Where the parts of an SVG figure go.
+struct SvgLayout {
+    /// The colour bar's width [px] (0 without one).
+    bar_w: f64,
+    /// Width and height [px].
+    size: [f64; 2],
 }
 
 /// The SVG's size without the legend [px] (PNG pixels are twice these).

@@ -125,23 +125,12 @@ pub fn export(fig: &Figure, format: Format, bounds: Option<Bounds>) -> Export {
         Format::Svg | Format::Png => svg(),
         Format::Csv => fig.to_csv(),
     };
-    let size = svg_size(&text);
     Export {
         filename: fig.file_name(format.extension()),
         format,
         text,
-        size,
+        size: fig.svg_size(),
     }
-}
-
-fn svg_size(svg: &str) -> [f64; 2] {
-    let attr = |name: &str| {
-        svg.split_once(&format!(" {name}=\""))
-            .and_then(|(_, rest)| rest.split_once('"'))
-            .and_then(|(v, _)| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
-    [attr("width"), attr("height")]
 }
 
 /// The header above a plot: "Export" menu, title, legend. Saves what it is asked to.
@@ -195,15 +184,24 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
         mine
     });
     asked.extend(chosen);
-    for f in asked {
-        let e = if hidden.is_empty() {
-            export(fig, f, bounds)
+    if !asked.is_empty() {
+        // What the plot shows: without the series the user hid.
+        let shown = if hidden.is_empty() {
+            std::borrow::Cow::Borrowed(fig)
         } else {
-            let mut shown = fig.clone();
-            shown.series.retain(|s| !hidden.contains(&s.name));
-            export(&shown, f, bounds)
+            let mut f = fig.clone();
+            f.series.retain(|s| !hidden.contains(&s.name));
+            std::borrow::Cow::Owned(f)
         };
-        ui.data_mut(|d| d.get_temp_mut_or_default::<Queue>(queue_id()).0.push(e));
+        let saves: Vec<Export> = asked
+            .into_iter()
+            .map(|f| export(&shown, f, bounds))
+            .collect();
+        ui.data_mut(|d| {
+            d.get_temp_mut_or_default::<Queue>(queue_id())
+                .0
+                .extend(saves)
+        });
     }
     ui.data_mut(|d| {
         d.get_temp_mut_or_default::<Drawn>(drawn_id())

@@ -106,19 +106,7 @@ fn bad_settings_keep_the_last_run_and_say_why() {
 #[test]
 fn the_map_fills_over_frames_and_equals_single_runs() {
     let mut h = harness();
-    let mut m = h.state().persisted().docking_map;
-    m.x.points = 6;
-    m.y.points = 4;
-    h.state_mut().run_commands([
-        AppCommand::SetDockingMap(m),
-        AppCommand::RunDockingMap(true),
-    ]);
-    for _ in 0..200 {
-        h.run_steps(1);
-        if h.state().results.docking_map.as_ref().unwrap().done {
-            break;
-        }
-    }
+    common::compute_map(&mut h, 6, 4);
     let state = h.state().results.docking_map.as_ref().unwrap();
     assert!(state.done && state.error.is_none());
     let map = state.map().clone();

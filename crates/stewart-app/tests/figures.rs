@@ -332,19 +332,7 @@ fn mode_shapes_and_the_pole_map_save_their_markers() {
 #[test]
 fn the_heat_map_saves_every_cell() {
     let mut h = harness(View::Docking);
-    let mut m = h.state().persisted().docking_map;
-    m.x.points = 5;
-    m.y.points = 4;
-    h.state_mut().run_commands([
-        AppCommand::SetDockingMap(m),
-        AppCommand::RunDockingMap(true),
-    ]);
-    for _ in 0..200 {
-        h.run_steps(1);
-        if h.state().results.docking_map.as_ref().unwrap().done {
-            break;
-        }
-    }
+    common::compute_map(&mut h, 5, 4);
     let text = save(&mut h, "docking_map", Format::Svg).text;
     let svg = parse_svg(&text);
     assert_eq!(svg.cells, 20);
@@ -367,7 +355,7 @@ fn the_heat_map_saves_every_cell() {
         series_head.iter().any(|f| f == "current case [N/m]"),
         "{series_head:?}"
     );
-    let map_now = h
+    let map = h
         .state()
         .results
         .docking_map
@@ -375,12 +363,12 @@ fn the_heat_map_saves_every_cell() {
         .unwrap()
         .map()
         .clone();
-    let unstable = map_now.stable.iter().flatten().filter(|s| !**s).count();
+    let unstable = map.stable.iter().flatten().filter(|s| !**s).count();
     let mut edges = 0;
     for r in 0..4 {
         for c in 0..5 {
-            edges += usize::from(c + 1 < 5 && map_now.stable[r][c] != map_now.stable[r][c + 1]);
-            edges += usize::from(r + 1 < 4 && map_now.stable[r][c] != map_now.stable[r + 1][c]);
+            edges += usize::from(c + 1 < 5 && map.stable[r][c] != map.stable[r][c + 1]);
+            edges += usize::from(r + 1 < 4 && map.stable[r][c] != map.stable[r + 1][c]);
         }
     }
     // Header, 20 cells, the separator, the series' header, then the longest series.
@@ -396,14 +384,6 @@ fn the_heat_map_saves_every_cell() {
         text.contains("class=\"colour-bar\""),
         "the colour scale is in the figure"
     );
-    let map = h
-        .state()
-        .results
-        .docking_map
-        .as_ref()
-        .unwrap()
-        .map()
-        .clone();
     let cells: Vec<&Vec<f64>> = rows.iter().take(20).collect();
     assert!(cells.iter().all(|r| r.len() == 3));
     for (k, row) in cells.iter().enumerate() {

@@ -873,7 +873,15 @@ fn heat_map(
     if cols == 0 || rows == 0 {
         return None;
     }
-    let hidden = crate::figure_ui::header(ui, &map_figure(map, axes, q, here));
+    // The figure is what is painted: its cells' colours and its colour bar.
+    let fig = map_figure(map, axes, q, here);
+    let hidden = crate::figure_ui::header(ui, &fig);
+    let (Some(cells), Some(scale)) = (
+        fig.heat_map.as_ref(),
+        fig.heat_map.as_ref().and_then(|h| h.scale.as_ref()),
+    ) else {
+        return None;
+    };
     let show_unstable = !hidden.iter().any(|n| n == UNSTABLE);
     let show_current = !hidden.iter().any(|n| n == CURRENT);
     let show_boundary = !hidden.iter().any(|n| n == BOUNDARY);
@@ -891,15 +899,15 @@ fn heat_map(
         let y1 = plot.bottom() - ch * r as f32;
         Rect::from_min_max(pos2(x0, y1 - ch), pos2(x0 + cw, y1))
     };
-    let (lo, hi) = colour_scale(map, q);
+    let (lo, hi) = (scale.lo, scale.hi);
     let mid = 0.5 * (lo + hi);
-    let half = 0.5 * (hi - lo);
     for r in 0..rows {
         for c in 0..cols {
-            let colour = match quantity_of(map, q, r, c) {
-                Some(v) if v.is_finite() => diverging((v - mid) / half),
-                _ => Color32::from_gray(70),
-            };
+            let colour = cells
+                .colors
+                .get(r * cols + c)
+                .copied()
+                .unwrap_or(Color32::from_gray(70));
             painter.rect_filled(cell_rect(c, r), 0.0, colour);
             if show_unstable && !map.stable[r][c] {
                 painter.circle_filled(
@@ -968,18 +976,13 @@ fn heat_map(
         pos2(plot.right() + 14.0, plot.top()),
         pos2(plot.right() + 28.0, plot.bottom()),
     );
-    let steps = 40;
-    for i in 0..steps {
+    #[allow(clippy::cast_precision_loss)]
+    let step = bar.height() / scale.ramp.len().max(1) as f32;
+    for (i, colour) in scale.ramp.iter().enumerate() {
         #[allow(clippy::cast_precision_loss)]
-        let u = i as f32 / steps as f32;
-        let r = Rect::from_min_max(
-            pos2(
-                bar.left(),
-                bar.bottom() - bar.height() * (u + 1.0 / steps as f32),
-            ),
-            pos2(bar.right(), bar.bottom() - bar.height() * u),
-        );
-        painter.rect_filled(r, 0.0, diverging(f64::from(u) * 2.0 - 1.0));
+        let y0 = bar.bottom() - step * i as f32;
+        let r = Rect::from_min_max(pos2(bar.left(), y0 - step), pos2(bar.right(), y0));
+        painter.rect_filled(r, 0.0, *colour);
     }
     for (v, y) in [(hi, bar.top()), (mid, bar.center().y), (lo, bar.bottom())] {
         painter.text(

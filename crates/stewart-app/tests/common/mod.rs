@@ -39,3 +39,27 @@ pub fn edit_playback(h: &mut Harness<'static, StewartApp>, edit: impl FnOnce(&mu
     edit(&mut p);
     h.state_mut().run_commands([AppCommand::SetPlayback(p)]);
 }
+
+/// Computes a docking map of `x_points` x `y_points` cells, as "Compute map" does, frame by frame
+/// until it is done (at most 200 frames).
+#[allow(dead_code)] // not every test file computes a map
+pub fn compute_map(h: &mut Harness<'static, StewartApp>, x_points: usize, y_points: usize) {
+    let mut m = h.state().persisted().docking_map;
+    m.x.points = x_points;
+    m.y.points = y_points;
+    h.state_mut().run_commands([
+        AppCommand::SetDockingMap(m),
+        AppCommand::RunDockingMap(true),
+    ]);
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state()
+            .results
+            .docking_map
+            .as_ref()
+            .is_some_and(|m| m.done)
+        {
+            break;
+        }
+    }
+}
