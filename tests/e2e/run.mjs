@@ -260,8 +260,13 @@ try {
   check("docking: moving the delay changes the emulated restitution", setErr == null && d1.emulated.restitution !== d0.emulated.restitution,
     `${d0.emulated.restitution} -> ${d1.emulated.restitution} ${setErr || ""}`);
   const cliDock = JSON.parse(process.env.CLI_DOCK || "{}");
+  // Numbers to 1e-9 relative, everything else (verdict sentences, configurations, intervals)
+  // field by field.
   const near = (a, b) => (a === null && b === null) || (typeof a === "number" && typeof b === "number" && Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(b), 1e-12))
-    || (typeof a === "boolean" && a === b);
+    || (typeof a === "boolean" && a === b) || (typeof a === "string" && a === b)
+    || (Array.isArray(a) && Array.isArray(b) && a.length === b.length && a.every((x, i) => near(x, b[i])))
+    || (a !== null && b !== null && typeof a === "object" && typeof b === "object" && !Array.isArray(a)
+      && Object.keys(b).every((k) => near(a[k], b[k])));
   const diffs = [];
   for (const part of ["ideal", "emulated", "stability"]) {
     for (const [k, v] of Object.entries(cliDock[part] || {})) {

@@ -5,7 +5,9 @@
 //! computes for the scenario on screen, so it stays true when the model changes.
 
 use stewart_model::ModelError;
-use stewart_model::docking::{DockingSettings, Facility, latched_stability, run_facility};
+use stewart_model::docking::{
+    Configuration, DockingSettings, Facility, loop_stability, run_facility,
+};
 use stewart_model::modal::{ModalAnalysis, static_deflection};
 use stewart_model::scenario::Scenario;
 use stewart_model::{ParamName, Parameters};
@@ -203,7 +205,10 @@ fn latched_contact() -> Scenario {
 
 fn latch_text(s: &Scenario) -> Result<String, ModelError> {
     let d = &s.docking;
-    let st = latched_stability(&s.parameters, d)?;
+    let all = loop_stability(&s.parameters, d)?;
+    let st = all
+        .configuration(Configuration::Latched)
+        .ok_or_else(|| ModelError::Numerical("no latched loop verdict".to_owned()))?;
     let critical = st.critical_delay_s.map_or_else(
         || "none below the searched range".to_owned(),
         |c| format!("{:.1} ms", 1e3 * c),

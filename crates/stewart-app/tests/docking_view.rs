@@ -125,3 +125,26 @@ fn the_map_fills_over_frames_and_equals_single_runs() {
     }
     h.snapshot("docking_view");
 }
+
+/// One case, one answer, through the app too: a touch exactly on a control sample (2 mm at
+/// 0.05 m/s is 40 periods at 1 kHz) gives the app the metrics-only engine run's figures to 1e-12.
+#[test]
+fn a_touch_on_a_sample_gives_the_app_the_engines_answer() {
+    let p = Parameters::paper();
+    for facility in [Facility::Delay, Facility::Platform] {
+        let s = DockingSettings {
+            facility,
+            gap_m: 0.002,
+            delay_s: 0.0025,
+            ..DockingSettings::default()
+        };
+        let d = stewart_app::results::docking::DockingData::compute(&p, &s).unwrap();
+        let alone = run_facility(&p, &s, facility, None).unwrap().metrics;
+        let (a, b) = (
+            d.run.emulated.restitution.unwrap(),
+            alone.restitution.unwrap(),
+        );
+        assert!((a - b).abs() < 1e-12, "{facility}: app {a} vs engine {b}");
+        assert_eq!(d.run.emulated.touches, alone.touches);
+    }
+}

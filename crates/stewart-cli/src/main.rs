@@ -49,7 +49,9 @@ enum Command {
     /// `frequency_hz,magnitude,phase_deg`) or to records (`t,input,output`, estimated first).
     Fit(fit::FitArgs),
     /// A docking emulated by a facility (ideal, delay, platform) against the ideal docking: restitution,
-    /// peak force, duration, energy, the latched loop's stability; or a map over two settings.
+    /// peak force, duration, energy, the loop's stability free, in contact and latched; or a map
+    /// over two settings.
+    #[command(after_help = stewart_model::docking::docking_settings_help())]
     Dock(dock::DockArgs),
     /// Calibrate the model to a measured test: any free parameters by least squares (estimates,
     /// standard errors, correlations, identifiability) or c1 by a quick damping method; or

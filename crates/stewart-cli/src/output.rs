@@ -272,21 +272,68 @@ pub fn docking_text(r: &DockingReport) {
     println!("{:<24} {:>14} {:>14}", "touches", "", e.touches);
     if e.diverged {
         println!("the emulation diverged (an unstable loop): figures up to that moment");
+    } else if let Some(g) = e.growth_rate_per_s {
+        println!(
+            "the emulation grows without bound ({g:.4e} /s, doubling every {:.4} s): its figures are \
+             not a docking result once the growth shows",
+            std::f64::consts::LN_2 / g
+        );
     }
+    println!("{}", s.verdict);
     println!(
-        "latched loop: spectral radius {:.9} ({}), critical delay {}",
-        s.spectral_radius,
-        if s.stable { "stable" } else { "unstable" },
-        s.critical_delay_s.map_or_else(
-            || format!("none up to {} s", s.searched_up_to_s),
-            |d| format!("{d:.6e} s")
-        )
+        "{:<10} {:>8} {:>16} {:>12} {:>14} {:>14}  limiting mode",
+        "loop", "allowed", "spectral radius", "verdict", "growth [1/s]", "critical [s]"
+    );
+    for c in &s.configurations {
+        let (growth, mode) = c.limiting.as_ref().map_or_else(
+            || ("-".to_owned(), "-".to_owned()),
+            |m| {
+                (
+                    format!("{:+.4e}", m.growth_rate_per_s),
+                    m.description.clone(),
+                )
+            },
+        );
+        println!(
+            "{:<10} {:>8} {:>16.12} {:>12} {:>14} {:>14}  {mode}",
+            c.configuration.as_str(),
+            if c.allowed { "yes" } else { "no" },
+            c.spectral_radius,
+            if c.stable { "stable" } else { "unstable" },
+            growth,
+            c.critical_delay_s
+                .map_or_else(|| "-".to_owned(), |d| format!("{d:.6e}"))
+        );
+    }
+    let intervals: Vec<String> = s
+        .stable_delay_intervals_s
+        .iter()
+        .map(|i| format!("[{:.6e}, {:.6e})", i[0], i[1]))
+        .collect();
+    println!(
+        "stable delays [s] (every allowed loop, searched up to {} s): {}; critical delay {}",
+        s.searched_up_to_s,
+        if intervals.is_empty() {
+            "none".to_owned()
+        } else {
+            intervals.join(" ")
+        },
+        s.critical_delay_s
+            .map_or_else(|| "-".to_owned(), |d| format!("{d:.6e} s"))
     );
 }
 
 /// `stewart dock --map` without `--json`: restitution per cell, rows over y ("u" marks an
-/// unstable latched loop, "-" no restitution).
+/// unstable loop, "-" no restitution), under a legend.
 pub fn docking_map_text(m: &DockingMap) {
+    println!(
+        "restitution of the {} facility per cell; rows: {}, columns: {}",
+        m.facility, m.y_name, m.x_name
+    );
+    println!(
+        "u: the loop is unstable in that cell (free or in contact); -: no restitution (latched, \
+         still in contact at the end, or never released)"
+    );
     print!("{:>14}", format!("{} \\ {}", m.y_name, m.x_name));
     for x in &m.x {
         print!(" {x:>11.4e}");

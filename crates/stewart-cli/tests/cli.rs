@@ -695,6 +695,65 @@ fn dock_json_contract_and_the_ideal_half_sine() {
     assert_eq!(v["stability"]["stable"], false);
 }
 
+/// `stewart dock --help` lists every docking setting `--set` takes, each with its range and the
+/// default the engine uses; the JSON carries the verdict of every configuration; the text map
+/// has its legend.
+#[test]
+fn dock_help_lists_every_setting_and_the_verdicts_name_every_configuration() {
+    let (code, out, _) = stewart(&["dock", "--help"]);
+    assert_eq!(code, 0);
+    let defaults = stewart_model::docking::DockingSettings::default();
+    for name in stewart_model::docking::DOCKING_NAMES {
+        let line = out
+            .lines()
+            .find(|l| l.trim_start().starts_with(name))
+            .unwrap_or_else(|| panic!("--help does not list {name}:\n{out}"));
+        let default = defaults.get(name).unwrap();
+        assert!(line.contains(&format!("(default {default})")), "{line}");
+        // A unit in brackets, or the allowed values for the switches and the mass index.
+        assert!(
+            line.contains('[')
+                || line.contains("0 or 1")
+                || line.contains("1, 2 or 3")
+                || name == "servo_damping",
+            "{line}"
+        );
+    }
+    let v = json(&[
+        "dock",
+        "--set",
+        "sensor_compensation=0",
+        "--set",
+        "delay_s=0.00375",
+        "--json",
+    ]);
+    let names: Vec<&str> = v["stability"]["configurations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["configuration"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["free", "contact", "latched"]);
+    assert_eq!(v["stability"]["stable"], false);
+    assert_eq!(v["emulated"]["grows"], true, "{v}");
+    assert!(
+        v["stability"]["verdict"]
+            .as_str()
+            .unwrap()
+            .contains("208 Hz sensor mode"),
+        "{v}"
+    );
+    let (code, text, _) = stewart(&[
+        "dock",
+        "--map",
+        "delay_s=0:0.03:3",
+        "--map",
+        "contact_stiffness_n_per_m=1e4:1e6:2:log",
+    ]);
+    assert_eq!(code, 0);
+    assert!(text.contains("u: the loop is unstable"), "{text}");
+}
+
 /// `stewart dock --csv`: the header with units, one row per output step, and the ideal column's
 /// peak equal to the ideal run's peak force (to the output step's resolution).
 #[test]

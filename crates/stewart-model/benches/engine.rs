@@ -154,13 +154,21 @@ fn sysid(c: &mut Criterion) {
 }
 
 /// One `platform` docking run of 2 s at 1 kHz (metrics only, and with a 1 ms time series), the
-/// latched-loop stability figures, and 41 x 31 maps (delay x contact stiffness).
+/// loop's verdicts (every configuration with the delay scans; one configuration at one delay),
+/// and 41 x 31 maps (delay x contact stiffness), at the defaults and at the settings the
+/// defaults were before this release (gap 2 mm, uncompensated sensor), to compare with it.
 fn docking(c: &mut Criterion) {
     use stewart_model::docking::{
-        DockingSettings, Facility, MapAxis, MapJob, docking_map, latched_stability, run_facility,
+        DockingSettings, Facility, MapAxis, MapJob, docking_map, loop_stability, loop_stable,
+        run_facility,
     };
     let p = Parameters::paper();
     let s = DockingSettings::default();
+    let before = DockingSettings {
+        gap_m: 0.002,
+        sensor_compensation: false,
+        ..s
+    };
     let mut g = c.benchmark_group("docking");
     g.sample_size(10);
     g.bench_function("platform_run_2s_1khz", |b| {
@@ -169,11 +177,20 @@ fn docking(c: &mut Criterion) {
     g.bench_function("platform_run_2s_1khz_series_1ms", |b| {
         b.iter(|| black_box(run_facility(&p, &s, Facility::Platform, Some(1e-3)).unwrap()))
     });
-    g.bench_function("latched_stability_platform", |b| {
-        b.iter(|| black_box(latched_stability(&p, &s).unwrap()))
+    g.bench_function("platform_run_2s_1khz_previous_defaults", |b| {
+        b.iter(|| black_box(run_facility(&p, &before, Facility::Platform, None).unwrap()))
+    });
+    g.bench_function("loop_stability_platform", |b| {
+        b.iter(|| black_box(loop_stability(&p, &s).unwrap()))
+    });
+    g.bench_function("loop_stable_platform_one_delay", |b| {
+        b.iter(|| black_box(loop_stable(&p, &s).unwrap()))
     });
     let x = MapAxis::parse("delay_s=0:0.02:41").unwrap();
     let y = MapAxis::parse("contact_stiffness_n_per_m=1e4:1e6:31:log").unwrap();
+    g.bench_function("map_41x31_platform_previous_defaults", |b| {
+        b.iter(|| black_box(docking_map(&p, &before, &x, &y).unwrap()))
+    });
     for facility in [Facility::Delay, Facility::Platform] {
         let sf = DockingSettings { facility, ..s };
         g.bench_function(format!("map_41x31_{facility}"), |b| {

@@ -5,12 +5,15 @@
 //!   ideal docking's closed forms ([`IdealImpact`]).
 //! - [`engine`]: exact piecewise-linear propagation with matrix exponentials and event location.
 //! - [`run`]: the `ideal`, `delay` and `platform` facilities, metrics and time series.
-//! - [`stability`]: the latched loop's spectral radius and critical delay.
+//! - [`stability`]: the loop's verdict in every configuration (free, contact, latched): spectral
+//!   radius, limiting mode, growth, stable delay intervals; [`roots`] counts and locates the
+//!   loop's eigenvalues.
 //! - [`map`]: restitution, its error, peak force ratio and stability over two variables.
 
 pub mod contact;
 pub mod engine;
 pub mod map;
+pub mod roots;
 pub mod run;
 pub mod settings;
 pub mod stability;
@@ -23,8 +26,13 @@ pub use map::{DockingMap, MapAxis, MapJob, MapVariable, docking_map};
 pub use run::{
     ContactMetrics, DOCKING_CSV_COLUMNS, DockingSeries, FacilityRun, ServoModel, run_facility,
 };
-pub use settings::{DOCKING_NAMES, DockingSettings, Facility};
-pub use stability::{LatchedLoop, LatchedStability, latched_loop_stable, latched_stability};
+pub use settings::{
+    DOCKING_NAMES, DOCKING_SETTING_HELP, DockingSettings, Facility, docking_settings_help,
+};
+pub use stability::{
+    Configuration, ConfigurationStability, LoopMode, LoopStability, SampledLoop, loop_stability,
+    loop_stable,
+};
 
 use crate::error::ModelError;
 use crate::params::Parameters;
@@ -38,8 +46,11 @@ pub struct DockingRun {
     pub ideal: ContactMetrics,
     /// The facility's metrics.
     pub emulated: ContactMetrics,
-    /// The latched loop's stability figures.
-    pub stability: LatchedStability,
+    /// The loop's stability in every configuration.
+    pub stability: LoopStability,
+    /// The run ends in a configuration whose loop is unstable (or the free loop, visited by
+    /// every run, is): its motion grows without bound. With the growth rate [1/s].
+    pub growth_rate_per_s: Option<f64>,
     /// The facility's time series with the ideal contact force alongside, when asked for.
     pub series: Option<DockingSeries>,
     /// The ideal docking's own time series (its vehicle motion), when asked for.
@@ -55,7 +66,8 @@ pub fn simulate_docking(
 ) -> Result<DockingRun, ModelError> {
     let emulated = run_facility(params, settings, settings.facility, output_dt_s)?;
     let ideal = run_facility(params, settings, Facility::Ideal, output_dt_s)?;
-    let stability = latched_stability(params, settings)?;
+    let stability = loop_stability(params, settings)?;
+    let growth_rate_per_s = unbounded_growth(&stability, emulated.metrics.ends_in);
     let series = emulated.series.map(|mut s| {
         s.ideal_contact_force_n = ideal
             .series
@@ -69,9 +81,32 @@ pub fn simulate_docking(
         ideal: ideal.metrics,
         emulated: emulated.metrics,
         stability,
+        growth_rate_per_s,
         series,
         ideal_series: ideal.series,
     })
+}
+
+/// The growth rate [1/s] of the unstable configuration a run keeps visiting: the free loop
+/// (every run starts free and returns to it after each release) or the one it ends in.
+pub fn unbounded_growth(stability: &LoopStability, ends_in: ContactMode) -> Option<f64> {
+    let grows = |c: Configuration| {
+        stability
+            .configuration(c)
+            .filter(|v| v.allowed && !v.stable)
+            .map(|v| v.limiting.as_ref().map_or(0.0, |m| m.growth_rate_per_s))
+    };
+    let end = match ends_in {
+        ContactMode::Open => Configuration::Free,
+        ContactMode::Closed => Configuration::Contact,
+        ContactMode::Latched => Configuration::Latched,
+    };
+    let free = grows(Configuration::Free);
+    let last = grows(end);
+    match (free, last) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// The ideal docking's figures in a [`DockingReport`].
@@ -102,27 +137,18 @@ pub struct EmulatedSummary {
     pub first_contact_s: Option<f64>,
     /// How many times the contact closed.
     pub touches: usize,
-    /// The run was stopped because the motion grew without bound (an unstable loop).
+    /// The run was stopped because the motion passed 1e3 m or 1e3 m/s (an unstable loop).
     pub diverged: bool,
-}
-
-/// The latched loop's figures in a [`DockingReport`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct StabilitySummary {
-    /// The largest eigenvalue modulus per control period.
-    pub spectral_radius: f64,
-    /// `spectral_radius < 1`.
-    pub stable: bool,
-    /// The smallest delay that makes the latched loop unstable [s]; `None` when none is found
-    /// up to `searched_up_to_s`.
-    pub critical_delay_s: Option<f64>,
-    /// Where the critical-delay search stopped [s].
-    pub searched_up_to_s: f64,
+    /// The run keeps visiting a configuration whose loop is unstable, so its motion grows
+    /// without bound (whether or not it passed the limits by the end).
+    pub grows: bool,
+    /// That growth [1/s], when it grows.
+    pub growth_rate_per_s: Option<f64>,
 }
 
 /// One docking run as `stewart dock --json` prints it and the app's web handle returns it:
 /// the same figures, from the same run, in the same shape.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DockingReport {
     /// The facility emulated.
     pub facility: Facility,
@@ -130,14 +156,14 @@ pub struct DockingReport {
     pub ideal: IdealSummary,
     /// The facility's emulation.
     pub emulated: EmulatedSummary,
-    /// The latched loop.
-    pub stability: StabilitySummary,
+    /// The loop's stability in every configuration.
+    pub stability: LoopStability,
 }
 
 impl DockingRun {
     /// The run's figures (see [`DockingReport`]).
     pub fn report(&self) -> DockingReport {
-        let (i, e, s) = (&self.ideal, &self.emulated, &self.stability);
+        let (i, e) = (&self.ideal, &self.emulated);
         DockingReport {
             facility: self.facility,
             ideal: IdealSummary {
@@ -154,13 +180,10 @@ impl DockingRun {
                 first_contact_s: e.first_contact_s,
                 touches: e.touches,
                 diverged: e.diverged,
+                grows: self.growth_rate_per_s.is_some(),
+                growth_rate_per_s: self.growth_rate_per_s,
             },
-            stability: StabilitySummary {
-                spectral_radius: s.spectral_radius,
-                stable: s.stable,
-                critical_delay_s: s.critical_delay_s,
-                searched_up_to_s: s.searched_up_to_s,
-            },
+            stability: self.stability.clone(),
         }
     }
 }

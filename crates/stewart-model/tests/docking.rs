@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 use stewart_model::Parameters;
 use stewart_model::docking::{
-    ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact, LatchedLoop, MapAxis,
-    MapVariable, docking_map, latched_stability, run_facility, simulate_docking,
+    Configuration, ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact, MapAxis,
+    MapVariable, SampledLoop, docking_map, loop_stability, run_facility, simulate_docking,
 };
 use stewart_model::scenario::Scenario;
 
@@ -160,7 +160,7 @@ fn latched_critical_delay_matches_the_continuous_time_result() {
             delay_s: 0.0,
             ..ten_rad_s(c)
         };
-        let st = latched_stability(&Parameters::paper(), &s).unwrap();
+        let st = loop_stability(&Parameters::paper(), &s).unwrap();
         let crit = st.critical_delay_s.unwrap();
         assert!(
             rel(crit + 0.5 / rate, tc) < 2e-6,
@@ -169,9 +169,13 @@ fn latched_critical_delay_matches_the_continuous_time_result() {
         assert!(st.stable, "stable at zero delay");
         // Either side of the critical delay.
         let lp = |d: f64| {
-            LatchedLoop::new(&Parameters::paper(), &DockingSettings { delay_s: d, ..s })
-                .unwrap()
-                .spectral_radius()
+            SampledLoop::new(
+                &Parameters::paper(),
+                &DockingSettings { delay_s: d, ..s },
+                Configuration::Contact,
+            )
+            .unwrap()
+            .spectral_radius()
         };
         assert!(lp(crit * 0.99) < 1.0 && lp(crit * 1.01) > 1.0);
     }
@@ -181,41 +185,11 @@ fn latched_critical_delay_matches_the_continuous_time_result() {
         delay_s: 0.0,
         ..ten_rad_s(0.0)
     };
-    let st0 = latched_stability(&Parameters::paper(), &s0).unwrap();
+    let st0 = loop_stability(&Parameters::paper(), &s0).unwrap();
     assert!(!st0.stable);
-    assert_eq!(st0.critical_delay_s, Some(0.0));
-}
-
-/// The polynomial route (Faddeev-LeVerrier + Schur-Cohn bisection) against the eigenvalues of the
-/// explicit shift-register matrix, for both loops and fractional delays.
-#[test]
-fn spectral_radius_matches_the_shift_register_eigenvalues() {
-    let p = Parameters::paper();
-    for facility in [Facility::Delay, Facility::Platform] {
-        for (delay, comp) in [(0.0, false), (0.0037, true), (0.005, false), (0.0123, true)] {
-            let s = DockingSettings {
-                facility,
-                delay_s: delay,
-                sensor_compensation: comp,
-                capture_stroke_m: 1e-3,
-                ..DockingSettings::default()
-            };
-            let lp = LatchedLoop::new(&p, &s).unwrap();
-            let by_poly = lp.spectral_radius_by_polynomial();
-            let eig = lp
-                .augmented_matrix()
-                .unwrap()
-                .complex_eigenvalues()
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0f64, f64::max);
-            assert!(
-                (by_poly - eig).abs() < 1e-9,
-                "{facility} delay {delay} comp {comp}: {by_poly} vs {eig}"
-            );
-            assert_eq!(lp.spectral_radius(), eig);
-        }
-    }
+    // Unstable at zero delay: no critical delay, and no stable interval starting at 0.
+    assert_eq!(st0.critical_delay_s, None);
+    assert!(st0.stable_delay_intervals_s.iter().all(|i| i[0] > 0.0));
 }
 
 /// A latched, delayed contact oscillates with the dominant closed-loop eigenvalue: the envelope
@@ -253,7 +227,9 @@ fn latched_growth_rate_equals_the_spectral_radius() {
         }
         assert!(n > 40.0, "{n} peaks");
         let measured = (n * sty - st * sy) / (n * stt - st * st);
-        let rho = LatchedLoop::new(&p, &s).unwrap().spectral_radius();
+        let rho = SampledLoop::new(&p, &s, Configuration::Latched)
+            .unwrap()
+            .spectral_radius();
         let predicted = rho.ln() * s.control_rate_hz;
         assert!(
             (measured - predicted).abs() < 1e-3 * predicted.abs() + 1e-4,
@@ -487,6 +463,7 @@ fn uncompensated_sensor_is_worse_than_compensated() {
     // otherwise mix in). Restitution, peak force and duration each land closer to the ideal.
     let s = DockingSettings {
         delay_s: 0.0,
+        sensor_compensation: false,
         ..DockingSettings::default()
     };
     let ideal = metrics(&s, Facility::Ideal);

@@ -2,7 +2,7 @@
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, pos2, vec2};
 use stewart_model::docking::{
-    ContactMetrics, DockingMap, DockingSettings, Facility, MapAxis, MapVariable,
+    Configuration, ContactMetrics, DockingMap, DockingSettings, Facility, MapAxis, MapVariable,
 };
 
 use crate::command::AppCommand;
@@ -49,11 +49,13 @@ pub const PRESETS: [Preset; 6] = [
         },
     },
     Preset {
-        name: "Compensated force sensor",
-        source: "Subtracts the model's m2, m3 inertia and coil-spring force k4 x3 from the sensor, \
-                 as real facilities do; otherwise the defaults.",
+        name: "Raw force sensor (no compensation)",
+        source: "The sensor's reading as it is: besides the contact it carries the m2, m3 inertia \
+                 and the coil-spring force k4 x3, and behind the delay that loop is unstable even \
+                 without contact (the vehicle on the sensed coil spring, slowly; the 208 Hz \
+                 sensor mode below about 4 ms). Otherwise the defaults.",
         settings: || DockingSettings {
-            sensor_compensation: true,
+            sensor_compensation: false,
             ..DockingSettings::default()
         },
     },
@@ -405,29 +407,73 @@ fn results_table(ui: &mut egui::Ui, d: &DockingData) {
 
 fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
     let s = &d.run.stability;
-    if d.settings.facility == Facility::Ideal {
-        ui.label(format!(
-            "Latched contact (no loop): eigenvalue modulus per control period {:.6}.",
-            s.spectral_radius
-        ));
-        return;
-    }
-    let verdict = if s.stable { "stable" } else { "UNSTABLE" };
-    let critical = s.critical_delay_s.map_or_else(
-        || format!("none up to {} s", s.searched_up_to_s),
-        |c| format!("{:.3} ms", c * 1e3),
-    );
-    let text = format!(
-        "Latched loop ({}): spectral radius {:.6} per control period, {verdict}; critical delay {critical} (now {:.3} ms).",
-        d.settings.facility,
-        s.spectral_radius,
-        d.settings.delay_s * 1e3
-    );
-    if s.stable {
-        ui.label(text);
-    } else {
+    if let Some(g) = d.run.growth_rate_per_s {
+        let t = d.settings.t_end_s;
+        let factor = (g * t).exp();
+        let text = if factor >= 2.0 {
+            format!(
+                "This emulation grows without bound ({g:.3} per second: a factor {factor:.3e} over its {t} s): its figures are not a docking result."
+            )
+        } else {
+            format!(
+                "This emulation grows slowly without bound ({g:.4} per second: a factor {factor:.3} over its {t} s run, more in a longer one)."
+            )
+        };
         ui.colored_label(super::ERROR_COLOR, text);
     }
+    if s.stable {
+        ui.label(&s.verdict);
+    } else {
+        ui.colored_label(super::ERROR_COLOR, &s.verdict);
+    }
+    if d.settings.facility == Facility::Ideal {
+        return;
+    }
+    let ms = |v: f64| format!("{:.3}", v * 1e3);
+    for c in &s.configurations {
+        if c.configuration == Configuration::Latched && !c.allowed {
+            continue;
+        }
+        let mode = c.limiting.as_ref().map_or_else(String::new, |m| {
+            m.doubling_time_s.map_or_else(
+                || format!("; limited by {}", m.description),
+                |dt| {
+                    format!(
+                        "; grows through {}, doubling every {dt:.3} s",
+                        m.description
+                    )
+                },
+            )
+        });
+        let intervals: Vec<String> = c
+            .stable_delay_intervals_s
+            .iter()
+            .map(|i| format!("{} to {} ms", ms(i[0]), ms(i[1])))
+            .collect();
+        let text = format!(
+            "{}: spectral radius {:.9} per period, {}{mode}; stable delays {}.",
+            capitalised(c.configuration.words()),
+            c.spectral_radius,
+            if c.stable { "stable" } else { "UNSTABLE" },
+            if intervals.is_empty() {
+                "none".to_owned()
+            } else {
+                intervals.join(", ")
+            }
+        );
+        if c.stable {
+            ui.label(text);
+        } else {
+            ui.colored_label(super::ERROR_COLOR, text);
+        }
+    }
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
 }
 
 fn series_points(t: &[f64], v: &[f64], scale: f64) -> Vec<[f64; 2]> {
@@ -621,7 +667,14 @@ fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         );
     }
     let axes = (axis_of(&map.x), axis_of(&map.y));
-    if let Some(cell) = heat_map(ui, map, &axes, next.quantity, &here) {
+    let intervals = ctx
+        .results
+        .docking
+        .as_ref()
+        .and_then(|d| d.as_ref().ok())
+        .map(|d| d.run.stability.stable_delay_intervals_s.clone())
+        .unwrap_or_default();
+    if let Some(cell) = heat_map(ui, map, &axes, next.quantity, &here, &intervals) {
         let mut s = here;
         let (Ok(xv), Ok(yv)) = (
             MapVariable::parse(&map.x_name),
@@ -845,8 +898,8 @@ fn map_figure(
 }
 
 /// The heat map's legend names of its markers.
-const UNSTABLE: &str = "unstable when latched";
-const BOUNDARY: &str = "stability boundary (latched)";
+const UNSTABLE: &str = "unstable loop (free or in contact)";
+const BOUNDARY: &str = "stability boundary";
 const CURRENT: &str = "current case";
 
 /// The current settings' value of a map variable.
@@ -868,6 +921,7 @@ fn heat_map(
     axes: &(AxisView, AxisView),
     q: MapQuantity,
     here: &DockingSettings,
+    intervals: &[[f64; 2]],
 ) -> Option<(usize, usize)> {
     let (cols, rows) = (map.x.len(), map.y.len());
     if cols == 0 || rows == 0 {
@@ -1007,6 +1061,42 @@ fn heat_map(
             painter.circle_stroke(p, 8.0, Stroke::new(1.0, Color32::BLACK));
         }
     }
+    // The current settings' stable delays along the delay axis: a green bar under the plot
+    // (x is the delay) or beside it (y is the delay).
+    let green = Color32::from_rgb(40, 170, 80);
+    for (axis, is_x) in [(&axes.0, true), (&axes.1, false)] {
+        let name = if is_x { &map.x_name } else { &map.y_name };
+        if MapVariable::parse(name) != Ok(MapVariable::Delay) {
+            continue;
+        }
+        for i in intervals {
+            let (Some(a), Some(b)) = (axis.index_of(i[0]), axis.index_of(i[1])) else {
+                continue;
+            };
+            #[allow(clippy::cast_possible_truncation)]
+            let (a, b) = (a as f32 + 0.5, b as f32 + 0.5);
+            let bar = if is_x {
+                Rect::from_min_max(
+                    pos2((plot.left() + cw * a).max(plot.left()), plot.bottom() + 1.0),
+                    pos2(
+                        (plot.left() + cw * b).min(plot.right()),
+                        plot.bottom() + 4.0,
+                    ),
+                )
+            } else {
+                Rect::from_min_max(
+                    pos2(plot.left() - 4.0, (plot.bottom() - ch * b).max(plot.top())),
+                    pos2(
+                        plot.left() - 1.0,
+                        (plot.bottom() - ch * a).min(plot.bottom()),
+                    ),
+                )
+            };
+            if bar.width() > 0.0 && bar.height() > 0.0 {
+                painter.rect_filled(bar, 0.0, green);
+            }
+        }
+    }
     let cell_at = |p: Pos2| {
         if !plot.contains(p) {
             return None;
@@ -1020,7 +1110,7 @@ fn heat_map(
     let hovered = response.hover_pos().and_then(cell_at);
     if let Some((c, r)) = hovered {
         let text = format!(
-            "{} = {}\n{} = {}\nrestitution {}\nerror {}\npeak force ratio {}\nlatched loop {}\nclick to load this case",
+            "{} = {}\n{} = {}\nrestitution {}\nerror {}\npeak force ratio {}\nloop {}\nclick to load this case",
             map.x_name,
             short(map.x[c]),
             map.y_name,
@@ -1037,8 +1127,9 @@ fn heat_map(
         response.clone().on_hover_text_at_pointer(text);
     }
     ui.weak(
-        "Black line: the latched loop's stability boundary; dotted cells are unstable when latched. \
-         Grey: no restitution (latched, no contact, or not released). Ring: the current case.",
+        "Black line: the stability boundary; dotted cells: the loop is unstable there (free or in \
+         contact). Green bar on the delay axis: the delays at which the current settings' loop is \
+         stable. Grey: no restitution (latched, no contact, or not released). Ring: the current case.",
     );
     if response.clicked() {
         return response.interact_pointer_pos().and_then(cell_at);

@@ -332,6 +332,29 @@ impl<const N: usize> Core<N> {
         Ok(())
     }
 
+    /// The rule for a touch on a sample instant: an open contact that would close within
+    /// `window` seconds from now (its penetration rate brings it to zero by then and its
+    /// Kelvin-Voigt force is already compressive) closes now, so the sample taken at this
+    /// instant sees it, whichever side of the instant rounding put the touch. Returns whether it
+    /// closed.
+    pub fn close_touch_due(&mut self, window: f64) -> bool {
+        if self.mode != ContactMode::Open {
+            return false;
+        }
+        let z = self.z;
+        let d = self.d_row.dot(&z);
+        let rate = self.d_row.dot(&(self.a[ContactMode::Open.index()] * z));
+        let force = self.f_row.dot(&z);
+        if d <= 0.0 && rate > 0.0 && d + rate * window >= 0.0 && force > 0.0 {
+            self.touched_in_step = true;
+            self.apply_event(EventFn::Close, self.t);
+            self.note_force(&z);
+            true
+        } else {
+            false
+        }
+    }
+
     /// The contact force in the current mode at state z.
     pub fn contact_force(&self, mode: ContactMode, z: &Vect<N>) -> f64 {
         match mode {

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::run::run_facility;
 use super::settings::DockingSettings;
 use super::settings::Facility;
-use super::stability::latched_loop_stable;
+use super::stability::{Configuration, configuration_stable, free_loop_key};
 use crate::error::ModelError;
 use crate::input::parse_number;
 use crate::params::Parameters;
@@ -193,7 +193,8 @@ pub struct DockingMap {
     pub restitution_error: Vec<Vec<Option<f64>>>,
     /// Emulated over ideal peak contact force.
     pub peak_force_ratio: Vec<Vec<Option<f64>>>,
-    /// Whether the latched loop is stable in that cell.
+    /// Whether the loop is stable in that cell in every configuration the settings allow
+    /// (free and in contact; latched is the same loop as in contact).
     pub stable: Vec<Vec<bool>>,
 }
 
@@ -206,6 +207,8 @@ pub struct MapJob {
     y_axis: MapAxis,
     map: DockingMap,
     next: usize,
+    /// The free loop's verdict per setting it depends on (most axes leave it alone).
+    free: std::collections::HashMap<[u64; 8], bool>,
 }
 
 impl MapJob {
@@ -263,6 +266,7 @@ impl MapJob {
                 stable: vec![vec![false; cols]; rows],
             },
             next: 0,
+            free: std::collections::HashMap::new(),
         })
     }
 
@@ -285,12 +289,11 @@ impl MapJob {
                 self.y_axis.variable,
                 self.map.y[row],
             )?;
-            let cell = |e: ModelError| {
-                ModelError::Numerical(format!(
-                    "map cell {}={}, {}={}: {e}",
-                    self.map.x_name, self.map.x[col], self.map.y_name, self.map.y[row]
-                ))
-            };
+            let label = format!(
+                "map cell {}={}, {}={}",
+                self.map.x_name, self.map.x[col], self.map.y_name, self.map.y[row]
+            );
+            let cell = |e: ModelError| ModelError::Numerical(format!("{label}: {e}"));
             let emulated = run_facility(&self.params, &s, s.facility, None).map_err(cell)?;
             let ideal = if s.facility == Facility::Ideal {
                 emulated.clone()
@@ -305,10 +308,27 @@ impl MapJob {
             };
             self.map.peak_force_ratio[row][col] = (i.peak_contact_force_n > 0.0)
                 .then(|| e.peak_contact_force_n / i.peak_contact_force_n);
-            self.map.stable[row][col] = latched_loop_stable(&self.params, &s).map_err(cell)?;
+            self.map.stable[row][col] = self.stable(&s).map_err(cell)?;
             self.next += 1;
         }
         Ok(self.next >= total)
+    }
+
+    /// The cell's loop verdict: free (cached) and in contact.
+    fn stable(&mut self, s: &DockingSettings) -> Result<bool, ModelError> {
+        if s.facility == Facility::Ideal {
+            return super::stability::loop_stable(&self.params, s);
+        }
+        let key = free_loop_key(s);
+        let free = match self.free.get(&key) {
+            Some(&v) => v,
+            None => {
+                let v = configuration_stable(&self.params, s, Configuration::Free)?;
+                self.free.insert(key, v);
+                v
+            }
+        };
+        Ok(free && configuration_stable(&self.params, s, Configuration::Contact)?)
     }
 
     /// The map (complete once `advance` returned `Ok(true)`).

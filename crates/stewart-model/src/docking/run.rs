@@ -17,6 +17,12 @@ pub const MAX_OUTPUT_SAMPLES: usize = 2_000_001;
 /// blips shorter than about this are not resolved.
 pub const MAX_STEP_CONTACT_RADIANS: f64 = 0.25;
 
+/// The window after a sample instant within which a touch counts as on it, in control periods
+/// (see [`Core::close_touch_due`](super::engine)): far above the rounding that decides which
+/// side of the instant a touch exactly on it falls (about 1e-15 of a period), far below any
+/// physical time.
+pub const SAMPLE_TOUCH_WINDOW_PERIODS: f64 = 1e-9;
+
 /// What one run of one facility gives.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactMetrics {
@@ -44,6 +50,8 @@ pub struct ContactMetrics {
     pub diverged: bool,
     /// The contact events, in order (at most 1000).
     pub events: Vec<ContactEvent>,
+    /// The contact's mode at the end of the run.
+    pub ends_in: ContactMode,
 }
 
 /// A docking time series, one vector per column.
@@ -374,6 +382,7 @@ fn finish<const N: usize>(
         touches: tally.touches,
         diverged: out.diverged,
         events: tally.events.clone(),
+        ends_in: core.mode,
     }
 }
 
@@ -570,6 +579,11 @@ fn run_sampled<const N: usize>(
     for k in 0..plan.periods {
         #[allow(clippy::cast_precision_loss)]
         let t_k = k as f64 * plan.period;
+        core.t = t_k;
+        if core.close_touch_due(SAMPLE_TOUCH_WINDOW_PERIODS * plan.period) {
+            out.recorded = None;
+            out.pending = None;
+        }
         let value = sample(core, k);
         line.push(k, value);
         let pieces: [(usize, Option<usize>); 2] = if plan.frac > 0.0 {

@@ -73,9 +73,11 @@ pub struct DockingSettings {
     /// The closing velocity at t = 0 [m/s]. Default 0.05 m/s, the low end of the IDSS initial
     /// contact conditions (closing rate 0.05-0.10 m/s).
     pub closing_velocity_m_s: f64,
-    /// The gap between the halves at t = 0 [m]. Default 2 mm: assumed, and short on purpose: with the
-    /// uncompensated sensor the vehicle simulation also feels the coil spring k4 x3 as the platform
-    /// advances, which over a 10 mm approach at 0.05 m/s stops the vehicle before it touches.
+    /// The gap between the halves at t = 0 [m]. Default 2.03 mm: assumed, and short on purpose:
+    /// with the uncompensated sensor the vehicle simulation also feels the coil spring k4 x3 as
+    /// the platform advances, which over a 10 mm approach at 0.05 m/s stops the vehicle before it
+    /// touches. The touch comes at 40.6 ms, off the 1 kHz sample grid (a touch on a sample
+    /// instant is seen by that sample: see `close_touch_due`).
     pub gap_m: f64,
     /// Contact stiffness k_c [N/m]. Default 1e5 N/m: assumed (no public source gives it).
     pub contact_stiffness_n_per_m: f64,
@@ -96,7 +98,8 @@ pub struct DockingSettings {
     /// The position servo's damping ratio. Default 0.7: assumed.
     pub servo_damping: f64,
     /// Subtract the model's estimate of the m2/m3 inertia and the coil spring force k4 x3 from the
-    /// sensor reading (default off).
+    /// sensor reading (default on, as facilities do: the raw reading behind a delay makes the
+    /// loop unstable even without contact, through the vehicle on the sensed coil spring).
     pub sensor_compensation: bool,
     /// Simulated time [s]. Default 2 s.
     pub t_end_s: f64,
@@ -108,7 +111,7 @@ impl Default for DockingSettings {
             facility: Facility::Platform,
             vehicle_mass_kg: 1000.0,
             closing_velocity_m_s: 0.05,
-            gap_m: 0.002,
+            gap_m: 0.00203,
             contact_stiffness_n_per_m: 1e5,
             contact_damping_n_s_per_m: 2000.0,
             capture_stroke_m: 0.0,
@@ -117,7 +120,7 @@ impl Default for DockingSettings {
             delay_s: 0.005,
             servo_bandwidth_hz: 7.0,
             servo_damping: 0.7,
-            sensor_compensation: false,
+            sensor_compensation: true,
             t_end_s: 2.0,
         }
     }
@@ -139,6 +142,71 @@ pub const DOCKING_NAMES: [&str; 13] = [
     "sensor_compensation",
     "t_end_s",
 ];
+
+/// Each name [`DockingSettings::set`] accepts, with its unit and range, in the order of
+/// [`DOCKING_NAMES`]: what `stewart dock --help` lists.
+pub const DOCKING_SETTING_HELP: [(&str, &str); 13] = [
+    (
+        "vehicle_mass_kg",
+        "the vehicles' relative mass [kg], 1e-3 to 1e9",
+    ),
+    (
+        "closing_velocity_m_s",
+        "the closing velocity at t = 0 [m/s], above 0 up to 10",
+    ),
+    ("gap_m", "the gap between the halves at t = 0 [m], 0 to 10"),
+    (
+        "contact_stiffness_n_per_m",
+        "the contact stiffness [N/m], above 0 up to 1e10",
+    ),
+    (
+        "contact_damping_n_s_per_m",
+        "the contact damping [N s/m], 0 to 1e9",
+    ),
+    (
+        "capture_stroke_m",
+        "the penetration at which the capture latch closes [m], 0 (no latch) to 1",
+    ),
+    (
+        "contact_mass",
+        "the mass carrying the active half: 1, 2 or 3",
+    ),
+    (
+        "control_rate_hz",
+        "the facility computer's sample rate [Hz], 1 to 1e6",
+    ),
+    (
+        "delay_s",
+        "the loop delay from force measurement to the vehicle simulation [s], 0 to 1",
+    ),
+    (
+        "servo_bandwidth_hz",
+        "the position servo's bandwidth [Hz], above 0 up to 1e5",
+    ),
+    (
+        "servo_damping",
+        "the position servo's damping ratio, 0 to 10",
+    ),
+    (
+        "sensor_compensation",
+        "subtract the model's m2, m3 inertia and k4 x3 from the sensor: 0 or 1",
+    ),
+    ("t_end_s", "the simulated time [s], above 0 up to 100"),
+];
+
+/// The docking settings as help text, one per line.
+pub fn docking_settings_help() -> String {
+    let mut out =
+        String::from("Docking settings for --set NAME=VALUE (besides m1 m2 m3 k1 k2 k3 k4 c1):\n");
+    let defaults = DockingSettings::default();
+    for (name, what) in DOCKING_SETTING_HELP {
+        let default = defaults
+            .get(name)
+            .map_or_else(String::new, |v| format!(" (default {v})"));
+        out.push_str(&format!("  {name:<27} {what}{default}\n"));
+    }
+    out
+}
 
 impl DockingSettings {
     /// The control period `1 / control_rate_hz` [s].
@@ -165,6 +233,27 @@ impl DockingSettings {
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let whole = n as usize;
         (whole, frac)
+    }
+
+    /// The value of a [`DOCKING_NAMES`] field (`sensor_compensation` as 0 or 1), `None` for
+    /// another name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        Some(match name.trim().to_ascii_lowercase().as_str() {
+            "vehicle_mass_kg" => self.vehicle_mass_kg,
+            "closing_velocity_m_s" => self.closing_velocity_m_s,
+            "gap_m" => self.gap_m,
+            "contact_stiffness_n_per_m" => self.contact_stiffness_n_per_m,
+            "contact_damping_n_s_per_m" => self.contact_damping_n_s_per_m,
+            "capture_stroke_m" => self.capture_stroke_m,
+            "contact_mass" => f64::from(self.contact_mass),
+            "control_rate_hz" => self.control_rate_hz,
+            "delay_s" => self.delay_s,
+            "servo_bandwidth_hz" => self.servo_bandwidth_hz,
+            "servo_damping" => self.servo_damping,
+            "sensor_compensation" => f64::from(u8::from(self.sensor_compensation)),
+            "t_end_s" => self.t_end_s,
+            _ => return None,
+        })
     }
 
     /// Checks every field's range and the bounded amount of work; the error names the field.

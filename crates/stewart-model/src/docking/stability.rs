@@ -1,20 +1,26 @@
-//! Stability of the latched loop: the sampled-data closed loop with the delay as a shift register, its characteristic polynomial, spectral radius and critical delay.
+//! The facility loop's stability in every configuration a run can visit (free, in contact, latched): spectral radius, the limiting mode in words, growth, and the delays at which the loop is stable.
 //!
-//! With the contact latched everything is linear. Over one control period the plant state
+//! With the contact's mode fixed everything is linear. Over one control period the plant state
 //! `x` (vehicle and, for the platform, the structure plus the last vehicle velocity) evolves as
 //! `x_(k+1) = Phi x_k + G1 u_(k-n-1) + G2 u_(k-n)`, where `u_j` is the force sample taken at the
 //! start of period j and the delay is `n T + frac`: the sample `u_(k-n-1)` is held over
 //! `[0, frac)` and `u_(k-n)` over `[frac, T)` (exact for fractional delays). The sample is
-//! `u_k = C x_k`. With the register `u_(k-1) .. u_(k-n-1)` the closed loop is a matrix of size
-//! `dim x + n + 1`; its characteristic polynomial is
-//! `P(z) = z^(n+1) det(zI - Phi) - C adj(zI - Phi) (G1 + z G2)` (Faddeev-LeVerrier on a
-//! balanced `Phi`), and the Schur-Cohn recursion decides in O(degree^2) whether every root lies
-//! inside a circle of radius r; the spectral radius is the smallest such r (bisection).
+//! `u_k = C x_k`: the contact force (delay facility) or the tared, optionally compensated sensor
+//! (platform), which without contact still reads the structure's inertia and the coil spring.
+//! The closed loop's eigenvalues are the roots of a polynomial of degree `dim x + n + 1`,
+//! counted and located by [`super::roots`] without forming its coefficients, so the verdict is
+//! as accurate at 100 kHz with a 4096-sample delay line as at 1 kHz.
+//!
+//! Free flight: without contact the vehicle may coast (a double eigenvalue at `z = 1` when the
+//! sensed force does not depend on its position). Eigenvalues within `FREE_FLIGHT_RAD_S x T` of
+//! `z = 1` (motions slower than 1e-3 rad/s, a period above 1.7 h) are set apart as free flight:
+//! not instability.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::engine::{balance, balancing_scales, unbalance};
+use super::roots::LoopPolynomial;
 use super::run::{
     PlatformGains, ServoModel, compensation_row, platform_layout, platform_matrices, small_matrices,
 };
@@ -22,31 +28,132 @@ use super::settings::{DockingSettings, Facility, MAX_DELAY_SAMPLES};
 use crate::error::ModelError;
 use crate::params::Parameters;
 
-/// The largest delay the critical-delay search looks at [s] (also at most
-/// `MAX_DELAY_SAMPLES` control periods).
+/// The largest delay the delay scan looks at [s] (also at most `MAX_DELAY_SAMPLES` control
+/// periods).
 pub const CRITICAL_DELAY_SEARCH_S: f64 = 1.0;
+/// Motions slower than this [rad/s] count as free flight (see the module documentation).
+pub const FREE_FLIGHT_RAD_S: f64 = 1e-3;
+/// The delay scan's grid ratio up to `FINE_GRID_PERIODS` control periods of delay: windows of
+/// stability or instability narrower than this relative step can be missed.
+pub const DELAY_GRID_RATIO: f64 = 1.05;
+/// The delay scan's grid ratio beyond `FINE_GRID_PERIODS` (each count there costs in
+/// proportion to the delay line's length).
+pub const COARSE_DELAY_GRID_RATIO: f64 = 1.15;
+/// Where the scan's grid turns coarse, in control periods of delay.
+pub const FINE_GRID_PERIODS: f64 = 64.0;
 
-/// Loops up to this size (`dim x + delay periods + 1`) get their eigenvalues directly.
-pub const DIRECT_EIGEN_MAX_SIZE: usize = 160;
-
-/// The latched loop's stability figures.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct LatchedStability {
-    /// The largest modulus of the closed loop's eigenvalues per control period (for the ideal
-    /// facility: `exp(max Re(s) T)` of the latched contact itself).
-    pub spectral_radius: f64,
-    /// `spectral_radius < 1`.
-    pub stable: bool,
-    /// The smallest delay that makes the loop unstable [s]; `None` when none is found up to
-    /// `searched_up_to_s` (and always for the ideal facility, which has no loop).
-    pub critical_delay_s: Option<f64>,
-    /// The end of the critical-delay search [s].
-    pub searched_up_to_s: f64,
+/// A configuration of the contact, each a linear loop of its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Configuration {
+    /// No contact: the sensor reads the structure alone.
+    Free,
+    /// The contact closed (pushing only; the same linear loop as latched while it lasts).
+    Contact,
+    /// The capture latch closed: the contact holds both ways for the rest of the run.
+    Latched,
 }
 
-/// The latched loop over one control period (see the module documentation).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LatchedLoop {
+impl Configuration {
+    /// The name used in JSON and in words.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Free => "free",
+            Self::Contact => "contact",
+            Self::Latched => "latched",
+        }
+    }
+
+    /// In words: "the free loop (no contact)" etc.
+    pub const fn words(self) -> &'static str {
+        match self {
+            Self::Free => "the free loop (no contact)",
+            Self::Contact => "the loop in contact",
+            Self::Latched => "the latched loop",
+        }
+    }
+
+    /// The engine's contact-mode index of this configuration's system matrix.
+    const fn mode_index(self) -> usize {
+        match self {
+            Self::Free => 0,
+            Self::Contact => 1,
+            Self::Latched => 2,
+        }
+    }
+}
+
+/// The root that limits a loop, in physical terms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopMode {
+    /// The configuration it belongs to.
+    pub configuration: Configuration,
+    /// Its frequency [Hz] (0 for a real root).
+    pub frequency_hz: f64,
+    /// Its modulus per control period.
+    pub spectral_radius: f64,
+    /// `ln(radius) / T` [1/s]: positive grows, negative decays.
+    pub growth_rate_per_s: f64,
+    /// `ln 2 / growth` [s] when it grows.
+    pub doubling_time_s: Option<f64>,
+    /// What it is, in words ("the 208 Hz sensor mode (m2 against m1 across the sensors k2)").
+    pub description: String,
+}
+
+/// One configuration's verdict.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConfigurationStability {
+    /// Which configuration.
+    pub configuration: Configuration,
+    /// Whether the settings allow a run to visit it (latched: only with a capture stroke).
+    pub allowed: bool,
+    /// Every eigenvalue inside the unit circle (free flight set apart).
+    pub stable: bool,
+    /// The largest eigenvalue modulus per control period, free flight set apart.
+    pub spectral_radius: f64,
+    /// Eigenvalues set apart as free flight (see the module documentation).
+    pub free_flight_poles: usize,
+    /// The root that sets the spectral radius.
+    pub limiting: Option<LoopMode>,
+    /// The delays [s] in `[0, searched_up_to_s]` at which this loop is stable, as
+    /// `[from, to)` pairs (the other settings as they are).
+    pub stable_delay_intervals_s: Vec<[f64; 2]>,
+    /// The end of the first interval when it starts at 0 and ends before the search limit.
+    pub critical_delay_s: Option<f64>,
+}
+
+/// The loop's stability over every configuration the settings allow.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopStability {
+    /// The largest spectral radius over the allowed configurations (free flight set apart).
+    pub spectral_radius: f64,
+    /// Every allowed configuration stable at this delay.
+    pub stable: bool,
+    /// The end of the first stable delay interval when it starts at 0 [s]; `None` when the
+    /// loop is unstable at zero delay, or stable up to `searched_up_to_s` (the verdict says which).
+    pub critical_delay_s: Option<f64>,
+    /// The end of the delay scan [s] (0 for the ideal facility, which has no loop).
+    pub searched_up_to_s: f64,
+    /// The delays at which every allowed configuration is stable, as `[from, to)` pairs [s].
+    pub stable_delay_intervals_s: Vec<[f64; 2]>,
+    /// The root that sets the spectral radius.
+    pub limiting: Option<LoopMode>,
+    /// The verdict in one or two sentences.
+    pub verdict: String,
+    /// Each configuration's own verdict.
+    pub configurations: Vec<ConfigurationStability>,
+}
+
+impl LoopStability {
+    /// The verdict of one configuration.
+    pub fn configuration(&self, c: Configuration) -> Option<&ConfigurationStability> {
+        self.configurations.iter().find(|v| v.configuration == c)
+    }
+}
+
+/// One configuration's loop over one control period (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct SampledLoop {
     /// `Phi` (balanced: positions divided by the control period).
     pub phi: DMatrix<f64>,
     /// `G1`: the effect of the sample held over `[0, frac)`.
@@ -57,240 +164,81 @@ pub struct LatchedLoop {
     pub c: DVector<f64>,
     /// Whole control periods of delay.
     pub delay_periods: usize,
+    /// The control period [s].
+    pub period_s: f64,
+    poly: LoopPolynomial,
 }
 
-impl LatchedLoop {
-    /// The loop of the `delay` or `platform` facility with the contact latched.
-    pub fn new(params: &Parameters, settings: &DockingSettings) -> Result<Self, ModelError> {
+impl SampledLoop {
+    /// The loop of the `delay` or `platform` facility in `configuration` (the ideal facility
+    /// has no loop: its settings give the delay facility's).
+    pub fn new(
+        params: &Parameters,
+        settings: &DockingSettings,
+        configuration: Configuration,
+    ) -> Result<Self, ModelError> {
         params.validate()?;
         settings.validate()?;
-        match settings.facility {
-            Facility::Platform => platform_loop(params, settings),
-            Facility::Delay | Facility::Ideal => Ok(delay_loop(settings)),
-        }
+        let (phi, g1, g2, c) = match settings.facility {
+            Facility::Platform => platform_loop(params, settings, configuration)?,
+            Facility::Delay | Facility::Ideal => delay_loop(settings, configuration),
+        };
+        let (n, _) = settings.delay_split();
+        let poly = LoopPolynomial::new(&phi, &g1, &g2, &c, n)?;
+        Ok(Self {
+            phi,
+            g1,
+            g2,
+            c,
+            delay_periods: n,
+            period_s: settings.control_period_s(),
+            poly,
+        })
     }
 
-    /// The characteristic polynomial's coefficients, lowest power first.
-    pub fn characteristic_polynomial(&self) -> Vec<f64> {
-        let m = self.phi.nrows();
-        let n = self.delay_periods;
-        let (d, adj) = leverrier(&self.phi);
-        let mut p = vec![0.0; n + 2 + m];
-        for (i, di) in d.iter().enumerate() {
-            p[i + n + 1] += di;
-        }
-        // adj(zI - Phi) = sum_k M_k z^(m-k), k = 1..m.
-        for (k, mk) in adj.iter().enumerate() {
-            let power = m - (k + 1);
-            let cm = mk.transpose() * &self.c;
-            p[power] -= cm.dot(&self.g1);
-            p[power + 1] -= cm.dot(&self.g2);
-        }
-        p
-    }
-
-    /// The closed loop as an explicit matrix on `(x_k, u_(k-1), .., u_(k-n-1))`, for checking
-    /// the polynomial route (size `dim x + n + 1`; at most 2000).
-    pub fn augmented_matrix(&self) -> Result<DMatrix<f64>, ModelError> {
-        let m = self.phi.nrows();
-        let n = self.delay_periods;
-        let size = m + n + 1;
-        if size > 2000 {
-            return Err(ModelError::TooLarge {
-                what: "latched loop matrix size".to_owned(),
-                requested: format!("{size}"),
-                limit: "2000".to_owned(),
-            });
-        }
-        let mut a = DMatrix::zeros(size, size);
-        a.view_mut((0, 0), (m, m)).copy_from(&self.phi);
-        // u_(k-n-1) sits at register slot n; u_(k-n) at slot n-1, or is u_k = C x_k when n = 0.
-        for i in 0..m {
-            a[(i, m + n)] += self.g1[i];
-            if n >= 1 {
-                a[(i, m + n - 1)] += self.g2[i];
-            } else {
-                for j in 0..m {
-                    a[(i, j)] += self.g2[i] * self.c[j];
-                }
-            }
-        }
-        for j in 0..m {
-            a[(m, j)] = self.c[j];
-        }
-        for r in 1..=n {
-            a[(m + r, m + r - 1)] = 1.0;
-        }
-        Ok(a)
-    }
-
-    /// The size of the closed loop's matrix, `dim x + n + 1`.
+    /// The number of eigenvalues, `dim x + n + 1`.
     pub fn size(&self) -> usize {
-        self.phi.nrows() + self.delay_periods + 1
+        self.poly.degree()
     }
 
-    /// The eigenvalues' largest modulus from the explicit matrix (small loops only).
-    fn direct_radius(&self) -> Option<f64> {
-        if self.size() > DIRECT_EIGEN_MAX_SIZE {
-            return None;
-        }
-        let a = self.augmented_matrix().ok()?;
-        let rho = a
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0f64, f64::max);
-        rho.is_finite().then_some(rho)
+    fn free_flight_radius(&self) -> f64 {
+        FREE_FLIGHT_RAD_S * self.period_s
     }
 
-    /// Whether every closed-loop eigenvalue has modulus below 1: the Schur-Cohn test at radii
-    /// `1 -+ 1e-7`; only when they disagree (an eigenvalue within 1e-7 of the unit circle) do the
-    /// explicit matrix's eigenvalues decide (when the loop is small enough).
+    /// Whether every eigenvalue lies inside the unit circle, free flight set apart (an
+    /// eigenvalue on the circle to rounding counts as unstable).
     pub fn is_stable(&self) -> bool {
-        let p = self.characteristic_polynomial();
-        let mut work = Vec::new();
-        let inside_smaller = roots_inside(&p, 1.0 - 1e-7, &mut work);
-        let inside_larger = roots_inside(&p, 1.0 + 1e-7, &mut work);
-        if inside_smaller == inside_larger {
-            return inside_smaller;
-        }
-        match self.direct_radius() {
-            Some(rho) => rho < 1.0,
-            None => roots_inside(&p, 1.0, &mut work),
-        }
+        self.poly
+            .count_in_indented_unit_circle(self.free_flight_radius())
+            == Some(self.size())
     }
 
-    /// The spectral radius of the closed loop: from the explicit matrix's eigenvalues up to
-    /// size `DIRECT_EIGEN_MAX_SIZE`, else by bisection on the Schur-Cohn test of the
-    /// characteristic polynomial (whose coefficients lose accuracy when the loop changes the
-    /// state by less than about 1e-8 per period, i.e. slow contacts at control rates above
-    /// about 10 kHz).
+    /// The largest eigenvalue modulus (free flight set apart), its angle per period [rad] and
+    /// the number of eigenvalues set apart.
+    pub fn dominant(&self) -> (f64, f64, usize) {
+        let d = self.poly.dominant_root(self.free_flight_radius());
+        (d.radius, d.angle_rad, d.set_apart)
+    }
+
+    /// The largest eigenvalue modulus, free flight set apart.
     pub fn spectral_radius(&self) -> f64 {
-        self.direct_radius()
-            .unwrap_or_else(|| spectral_radius_of(&self.characteristic_polynomial()))
-    }
-
-    /// The spectral radius by the polynomial route alone (for checking it).
-    pub fn spectral_radius_by_polynomial(&self) -> f64 {
-        spectral_radius_of(&self.characteristic_polynomial())
+        self.dominant().0
     }
 }
 
-/// The spectral radius of a polynomial's roots (coefficients lowest power first).
-pub fn spectral_radius_of(p: &[f64]) -> f64 {
-    let mut work = Vec::new();
-    let mut hi = 1.0;
-    let mut doublings = 0;
-    while !roots_inside(p, hi, &mut work) {
-        hi *= 2.0;
-        doublings += 1;
-        if doublings > 60 {
-            return f64::INFINITY;
-        }
-    }
-    let mut lo = if hi > 1.0 { 0.5 * hi } else { 0.0 };
-    for _ in 0..48 {
-        let mid = 0.5 * (lo + hi);
-        if roots_inside(p, mid, &mut work) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-        if hi - lo <= 1e-14 * hi {
-            break;
-        }
-    }
-    hi
-}
-
-/// Schur-Cohn: whether every root of `p` (lowest power first) has modulus below `r`.
-pub fn roots_inside(p: &[f64], r: f64, work: &mut Vec<f64>) -> bool {
-    // Drop exact zero leading coefficients.
-    let mut deg = p.len();
-    while deg > 0 && p[deg - 1] == 0.0 {
-        deg -= 1;
-    }
-    if deg <= 1 {
-        return true;
-    }
-    // q_i = p_i r^i, scaled through logarithms (huge degrees overflow r^i).
-    let lr = r.ln();
-    let mut top = f64::NEG_INFINITY;
-    for (i, &c) in p.iter().take(deg).enumerate() {
-        if c != 0.0 {
-            #[allow(clippy::cast_precision_loss)]
-            let e = c.abs().ln() + i as f64 * lr;
-            top = top.max(e);
-        }
-    }
-    work.clear();
-    for (i, &c) in p.iter().take(deg).enumerate() {
-        if c == 0.0 {
-            work.push(0.0);
-        } else {
-            #[allow(clippy::cast_precision_loss)]
-            let e = c.abs().ln() + i as f64 * lr - top;
-            work.push(c.signum() * e.exp());
-        }
-    }
-    let mut next = vec![0.0; deg];
-    let mut m = deg - 1;
-    while m > 0 {
-        let a0 = work[0];
-        let am = work[m];
-        // NaN compares false: not inside.
-        if a0.abs() >= am.abs() || a0.is_nan() || am.is_nan() {
-            return false;
-        }
-        // (am p(z) - a0 p*(z)) / z, p*(z) = z^m p(1/z).
-        let mut big = 0.0_f64;
-        for i in 0..m {
-            let v = am * work[i + 1] - a0 * work[m - 1 - i];
-            next[i] = v;
-            big = big.max(v.abs());
-        }
-        if !(big > 0.0 && big.is_finite()) {
-            return false;
-        }
-        for i in 0..m {
-            work[i] = next[i] / big;
-        }
-        m -= 1;
-    }
-    true
-}
-
-/// Faddeev-LeVerrier: the characteristic polynomial `det(zI - A)` (lowest power first) and the
-/// matrices `M_1 .. M_m` with `adj(zI - A) = sum_k M_k z^(m-k)`.
-fn leverrier(a: &DMatrix<f64>) -> (Vec<f64>, Vec<DMatrix<f64>>) {
-    let m = a.nrows();
-    let eye = DMatrix::<f64>::identity(m, m);
-    let mut coeffs = vec![0.0; m + 1];
-    coeffs[m] = 1.0;
-    let mut mk = eye.clone();
-    let mut terms = Vec::with_capacity(m);
-    for k in 1..=m {
-        let am = a * &mk;
-        #[allow(clippy::cast_precision_loss)]
-        let ck = -am.trace() / k as f64;
-        coeffs[m - k] = ck;
-        terms.push(mk);
-        mk = am + &eye * ck;
-    }
-    (coeffs, terms)
-}
+type LoopParts = (DMatrix<f64>, DVector<f64>, DVector<f64>, DVector<f64>);
 
 /// Splits the period at the delay's fraction: the lengths of `[0, frac)` and `[frac, T)`.
-fn pieces(settings: &DockingSettings) -> (usize, f64, f64) {
+fn pieces(settings: &DockingSettings) -> (f64, f64) {
     let t = settings.control_period_s();
-    let (n, frac) = settings.delay_split();
-    (n, frac, t - frac)
+    let (_, frac) = settings.delay_split();
+    (frac, t - frac)
 }
 
-fn delay_loop(settings: &DockingSettings) -> LatchedLoop {
+fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> LoopParts {
     let t = settings.control_period_s();
-    let (n, h1, h2) = pieces(settings);
-    let a = small_matrices(settings, false)[2];
+    let (h1, h2) = pieces(settings);
+    let a = small_matrices(settings, false)[configuration.mode_index()];
     let prop = |h: f64| {
         let e = (a * h).exp();
         // Balanced: position / T.
@@ -301,27 +249,25 @@ fn delay_loop(settings: &DockingSettings) -> LatchedLoop {
     };
     let (phi1, g1) = prop(h1);
     let (phi2, g2) = prop(h2);
-    let c = DVector::from_vec(vec![
-        settings.contact_stiffness_n_per_m * t,
-        settings.contact_damping_n_s_per_m,
-    ]);
-    LatchedLoop {
-        phi: &phi2 * &phi1,
-        g1: &phi2 * &g1,
-        g2,
-        c,
-        delay_periods: n,
-    }
+    let c = match configuration {
+        Configuration::Free => DVector::zeros(2),
+        Configuration::Contact | Configuration::Latched => DVector::from_vec(vec![
+            settings.contact_stiffness_n_per_m * t,
+            settings.contact_damping_n_s_per_m,
+        ]),
+    };
+    (&phi2 * &phi1, &phi2 * &g1, g2, c)
 }
 
 fn platform_loop(
     params: &Parameters,
     settings: &DockingSettings,
-) -> Result<LatchedLoop, ModelError> {
+    configuration: Configuration,
+) -> Result<LoopParts, ModelError> {
     let t = settings.control_period_s();
-    let (n, h1, h2) = pieces(settings);
+    let (h1, h2) = pieces(settings);
     let matrices = platform_matrices(params, settings);
-    let a = matrices[2];
+    let a = matrices[configuration.mode_index()];
     let layout = platform_layout(params, settings.contact_mass);
     let d = balancing_scales(&matrices, &layout);
     let a_balanced = balance(&a, &d);
@@ -380,17 +326,12 @@ fn platform_loop(
             c[j] -= row[j] * scale[j];
         }
     }
-    Ok(LatchedLoop {
-        phi,
-        g1,
-        g2,
-        c,
-        delay_periods: n,
-    })
+    Ok((phi, g1, g2, c))
 }
 
-/// The ideal facility's latched contact sampled at the control period: `exp(max Re(s) T)`.
-fn ideal_radius(settings: &DockingSettings) -> f64 {
+/// The ideal facility's latched contact sampled at the control period: `exp(max Re(s) T)`
+/// and the contact's damped frequency [Hz].
+fn ideal_root(settings: &DockingSettings) -> (f64, f64) {
     let m = settings.vehicle_mass_kg;
     let (k, c) = (
         settings.contact_stiffness_n_per_m,
@@ -398,108 +339,493 @@ fn ideal_radius(settings: &DockingSettings) -> f64 {
     );
     let b = c / m;
     let disc = b * b - 4.0 * k / m;
-    let re = if disc < 0.0 {
-        -0.5 * b
+    let (re, im) = if disc < 0.0 {
+        (-0.5 * b, 0.5 * (-disc).sqrt())
     } else {
-        0.5 * (-b + disc.sqrt())
+        (0.5 * (-b + disc.sqrt()), 0.0)
     };
-    (re * settings.control_period_s()).exp()
+    (
+        (re * settings.control_period_s()).exp(),
+        im / std::f64::consts::TAU,
+    )
 }
 
-/// Whether the latched loop of `settings.facility` is stable (one Schur-Cohn test: what a map
-/// cell needs).
-pub fn latched_loop_stable(
-    params: &Parameters,
-    settings: &DockingSettings,
-) -> Result<bool, ModelError> {
-    if settings.facility == Facility::Ideal {
-        settings.validate()?;
-        return Ok(ideal_radius(settings) < 1.0);
+/// The configurations the settings allow a run to visit.
+fn allowed(settings: &DockingSettings, c: Configuration) -> bool {
+    match c {
+        Configuration::Free | Configuration::Contact => true,
+        Configuration::Latched => settings.capture_stroke_m > 0.0,
     }
-    Ok(LatchedLoop::new(params, settings)?.is_stable())
 }
 
-/// The spectral radius, stability and critical delay of the latched loop of `settings.facility`.
-///
-/// The critical delay: the loop is checked at delay 0 and on a geometric grid (ratio 1.05)
-/// from a quarter control period up to `min(1 s, MAX_DELAY_SAMPLES periods)`; the first unstable
-/// grid point is bisected against the last stable one to 1e-12 s (or 1e-10 relative). An
-/// instability window narrower than the grid's 5 % spacing can be missed.
-pub fn latched_stability(
+/// Whether the loop is stable in every configuration the settings allow, at their delay (what
+/// a map cell needs: one root count per configuration, no delay scan).
+pub fn loop_stable(params: &Parameters, settings: &DockingSettings) -> Result<bool, ModelError> {
+    settings.validate()?;
+    if settings.facility == Facility::Ideal {
+        return Ok(ideal_root(settings).0 < 1.0);
+    }
+    Ok(configuration_stable(params, settings, Configuration::Free)?
+        && configuration_stable(params, settings, Configuration::Contact)?)
+}
+
+/// The settings the free loop depends on (not the contact's, the approach's or the run's
+/// length), as bits: equal keys, equal free loops (for the same parameters).
+pub fn free_loop_key(s: &DockingSettings) -> [u64; 8] {
+    [
+        s.facility as u64,
+        s.vehicle_mass_kg.to_bits(),
+        u64::from(s.contact_mass),
+        s.control_rate_hz.to_bits(),
+        s.delay_s.to_bits(),
+        s.servo_bandwidth_hz.to_bits(),
+        s.servo_damping.to_bits(),
+        u64::from(s.sensor_compensation),
+    ]
+}
+
+/// Whether one configuration's loop is stable at the settings' delay.
+pub fn configuration_stable(
     params: &Parameters,
     settings: &DockingSettings,
-) -> Result<LatchedStability, ModelError> {
+    configuration: Configuration,
+) -> Result<bool, ModelError> {
+    // Latched and in contact are the same linear loop.
+    let configuration = match configuration {
+        Configuration::Latched => Configuration::Contact,
+        c => c,
+    };
+    Ok(SampledLoop::new(params, settings, configuration)?.is_stable())
+}
+
+/// The loop's stability in every configuration, with the delay scan (see [`LoopStability`]).
+///
+/// The delay scan: the loop is checked at 0, at the settings' own delay and on a geometric grid
+/// (ratio [`DELAY_GRID_RATIO`], [`COARSE_DELAY_GRID_RATIO`] beyond [`FINE_GRID_PERIODS`]
+/// periods) from a quarter control period up to
+/// `min(1 s, MAX_DELAY_SAMPLES periods)`; each change between neighbours is bisected to 1e-12 s
+/// (or 1e-10 relative). A window narrower than the grid's spacing can be missed.
+pub fn loop_stability(
+    params: &Parameters,
+    settings: &DockingSettings,
+) -> Result<LoopStability, ModelError> {
     params.validate()?;
     settings.validate()?;
+    if settings.facility == Facility::Ideal {
+        return Ok(ideal_stability(settings));
+    }
     let period = settings.control_period_s();
     #[allow(clippy::cast_precision_loss)]
     let limit = CRITICAL_DELAY_SEARCH_S.min(MAX_DELAY_SAMPLES as f64 * period * (1.0 - 1e-9));
-    if settings.facility == Facility::Ideal {
-        let rho = ideal_radius(settings);
-        return Ok(LatchedStability {
-            spectral_radius: rho,
-            stable: rho < 1.0,
-            critical_delay_s: None,
-            searched_up_to_s: 0.0,
+    let (free, contact) = both(
+        || configuration_verdict(params, settings, Configuration::Free, limit),
+        || configuration_verdict(params, settings, Configuration::Contact, limit),
+    );
+    let (free, contact) = (free?, contact?);
+    let latched = ConfigurationStability {
+        configuration: Configuration::Latched,
+        allowed: allowed(settings, Configuration::Latched),
+        limiting: contact.limiting.clone().map(|m| LoopMode {
+            configuration: Configuration::Latched,
+            ..m
+        }),
+        ..contact.clone()
+    };
+    let configurations = vec![free, contact, latched];
+    Ok(combine(settings, configurations, limit))
+}
+
+type Verdict = Result<ConfigurationStability, ModelError>;
+
+/// Runs two configurations' verdicts, on two threads natively.
+#[cfg(not(target_arch = "wasm32"))]
+fn both(
+    a: impl FnOnce() -> Verdict + Send,
+    b: impl FnOnce() -> Verdict + Send,
+) -> (Verdict, Verdict) {
+    std::thread::scope(|scope| {
+        let handle = scope.spawn(b);
+        let ra = a();
+        let rb = handle.join().unwrap_or_else(|_| {
+            Err(ModelError::Numerical(
+                "a stability worker stopped".to_owned(),
+            ))
         });
+        (ra, rb)
+    })
+}
+
+#[cfg(target_arch = "wasm32")]
+fn both(a: impl FnOnce() -> Verdict, b: impl FnOnce() -> Verdict) -> (Verdict, Verdict) {
+    (a(), b())
+}
+
+fn combine(
+    settings: &DockingSettings,
+    configurations: Vec<ConfigurationStability>,
+    limit: f64,
+) -> LoopStability {
+    let allowed_ones: Vec<&ConfigurationStability> =
+        configurations.iter().filter(|c| c.allowed).collect();
+    let stable = allowed_ones.iter().all(|c| c.stable);
+    let worst = allowed_ones
+        .iter()
+        .max_by(|a, b| a.spectral_radius.total_cmp(&b.spectral_radius));
+    let spectral_radius = worst.map_or(0.0, |c| c.spectral_radius);
+    let limiting = worst.and_then(|c| c.limiting.clone());
+    let mut intervals = vec![[0.0, f64::INFINITY]];
+    for c in &allowed_ones {
+        intervals = intersect(&intervals, &c.stable_delay_intervals_s);
     }
-    let lp = LatchedLoop::new(params, settings)?;
-    let rho = lp.spectral_radius();
-    let critical = critical_delay(params, settings, limit)?;
-    Ok(LatchedStability {
+    let critical_delay_s = first_interval_end(&intervals, limit);
+    let verdict = verdict_words(settings, stable, &allowed_ones, &intervals, limit);
+    LoopStability {
+        spectral_radius,
+        stable,
+        critical_delay_s,
+        searched_up_to_s: limit,
+        stable_delay_intervals_s: intervals,
+        limiting,
+        verdict,
+        configurations,
+    }
+}
+
+fn first_interval_end(intervals: &[[f64; 2]], limit: f64) -> Option<f64> {
+    intervals
+        .first()
+        .filter(|i| i[0] == 0.0 && i[1] < limit)
+        .map(|i| i[1])
+}
+
+fn verdict_words(
+    settings: &DockingSettings,
+    stable: bool,
+    allowed_ones: &[&ConfigurationStability],
+    intervals: &[[f64; 2]],
+    limit: f64,
+) -> String {
+    let names: Vec<&str> = allowed_ones
+        .iter()
+        .map(|c| c.configuration.as_str())
+        .collect();
+    let ms = |s: f64| format!("{:.4} ms", s * 1e3);
+    let delays = match intervals.first() {
+        None => "it is unstable at every delay up to the search limit".to_owned(),
+        Some(i) if i[0] > 0.0 => format!(
+            "it is unstable at zero delay (no critical delay); stable from {}",
+            ms(i[0])
+        ),
+        Some(i) if i[1] >= limit => format!("it tolerates every delay up to {}", ms(limit)),
+        Some(i) => format!("it tolerates delays up to {}", ms(i[1])),
+    };
+    let more = if intervals.len() > 1 {
+        format!(" and again in {} more delay window(s)", intervals.len() - 1)
+    } else {
+        String::new()
+    };
+    if stable {
+        format!(
+            "Stable in every configuration the settings allow ({}); {delays}{more}.",
+            names.join(", ")
+        )
+    } else {
+        let first = allowed_ones
+            .iter()
+            .filter(|c| !c.stable)
+            .max_by(|a, b| a.spectral_radius.total_cmp(&b.spectral_radius));
+        let why = first.map_or_else(String::new, |c| {
+            let mode = c.limiting.as_ref().map_or_else(String::new, |m| {
+                let growth = m.doubling_time_s.map_or_else(
+                    || "without bound".to_owned(),
+                    |d| format!("doubling every {}", seconds(d)),
+                );
+                format!(" through {}, {growth}", m.description)
+            });
+            format!("{} grows{mode}", c.configuration.words())
+        });
+        format!(
+            "Unstable at delay {}: {why}. {}{more}.",
+            ms(settings.delay_s),
+            capitalise(&delays)
+        )
+    }
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
+}
+
+fn seconds(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.3} ms", s * 1e3)
+    } else {
+        format!("{s:.3} s")
+    }
+}
+
+/// `a` and `b` as sorted `[from, to)` lists: their intersection.
+fn intersect(a: &[[f64; 2]], b: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    for x in a {
+        for y in b {
+            let lo = x[0].max(y[0]);
+            let hi = x[1].min(y[1]);
+            if hi > lo {
+                out.push([lo, hi]);
+            }
+        }
+    }
+    out
+}
+
+fn ideal_stability(settings: &DockingSettings) -> LoopStability {
+    let (rho, f) = ideal_root(settings);
+    let t = settings.control_period_s();
+    let growth = rho.ln() / t;
+    let mode = LoopMode {
+        configuration: Configuration::Contact,
+        frequency_hz: f,
+        spectral_radius: rho,
+        growth_rate_per_s: growth,
+        doubling_time_s: (growth > 0.0).then(|| std::f64::consts::LN_2 / growth),
+        description: "the vehicle on the contact spring".to_owned(),
+    };
+    let contact = ConfigurationStability {
+        configuration: Configuration::Contact,
+        allowed: true,
+        stable: rho < 1.0,
+        spectral_radius: rho,
+        free_flight_poles: 0,
+        limiting: Some(mode.clone()),
+        stable_delay_intervals_s: Vec::new(),
+        critical_delay_s: None,
+    };
+    let free = ConfigurationStability {
+        configuration: Configuration::Free,
+        allowed: true,
+        stable: true,
+        spectral_radius: 0.0,
+        free_flight_poles: 2,
+        limiting: None,
+        stable_delay_intervals_s: Vec::new(),
+        critical_delay_s: None,
+    };
+    let latched = ConfigurationStability {
+        configuration: Configuration::Latched,
+        allowed: allowed(settings, Configuration::Latched),
+        limiting: Some(LoopMode {
+            configuration: Configuration::Latched,
+            ..mode.clone()
+        }),
+        ..contact.clone()
+    };
+    LoopStability {
         spectral_radius: rho,
         stable: rho < 1.0,
-        critical_delay_s: critical,
-        searched_up_to_s: limit,
+        critical_delay_s: None,
+        searched_up_to_s: 0.0,
+        stable_delay_intervals_s: Vec::new(),
+        limiting: Some(mode),
+        verdict: if rho < 1.0 {
+            "The ideal docking has no loop: the contact itself is stable.".to_owned()
+        } else {
+            "The ideal docking has no loop; its contact has negative damping.".to_owned()
+        },
+        configurations: vec![free, contact, latched],
+    }
+}
+
+fn configuration_verdict(
+    params: &Parameters,
+    settings: &DockingSettings,
+    configuration: Configuration,
+    limit: f64,
+) -> Result<ConfigurationStability, ModelError> {
+    let lp = SampledLoop::new(params, settings, configuration)?;
+    let (radius, angle, set_apart) = lp.dominant();
+    let stable = lp.is_stable();
+    let t = settings.control_period_s();
+    let growth = radius.ln() / t;
+    let frequency_hz = angle / (std::f64::consts::TAU * t);
+    let limiting = (radius > 0.0).then(|| LoopMode {
+        configuration,
+        frequency_hz,
+        spectral_radius: radius,
+        growth_rate_per_s: growth,
+        doubling_time_s: (growth > 0.0).then(|| std::f64::consts::LN_2 / growth),
+        description: describe_mode(params, settings, configuration, frequency_hz),
+    });
+    let intervals = if lp.poly.is_open() {
+        // The sample does not depend on the state: the delay changes nothing.
+        if stable {
+            vec![[0.0, limit]]
+        } else {
+            Vec::new()
+        }
+    } else {
+        stable_intervals(params, settings, configuration, limit, stable)?
+    };
+    let critical_delay_s = first_interval_end(&intervals, limit);
+    Ok(ConfigurationStability {
+        configuration,
+        allowed: allowed(settings, configuration),
+        stable,
+        spectral_radius: radius,
+        free_flight_poles: set_apart,
+        limiting,
+        stable_delay_intervals_s: intervals,
+        critical_delay_s,
     })
 }
 
 fn stable_at(
     params: &Parameters,
     settings: &DockingSettings,
+    configuration: Configuration,
     delay: f64,
 ) -> Result<bool, ModelError> {
     let s = DockingSettings {
         delay_s: delay,
         ..*settings
     };
-    Ok(LatchedLoop::new(params, &s)?.is_stable())
+    Ok(SampledLoop::new(params, &s, configuration)?.is_stable())
 }
 
-fn critical_delay(
+/// The delays in `[0, limit]` at which the loop is stable, as `[from, to)` pairs.
+fn stable_intervals(
     params: &Parameters,
     settings: &DockingSettings,
+    configuration: Configuration,
     limit: f64,
-) -> Result<Option<f64>, ModelError> {
-    if !stable_at(params, settings, 0.0)? {
-        return Ok(Some(0.0));
-    }
-    let mut lo = 0.0;
-    let mut d = 0.25 * settings.control_period_s();
-    let hi = loop {
-        if d > limit {
-            if lo < limit && !stable_at(params, settings, limit)? {
-                break limit;
-            }
-            return Ok(None);
-        }
-        if !stable_at(params, settings, d)? {
-            break d;
-        }
-        lo = d;
-        d *= 1.05;
-    };
-    let mut hi = hi;
-    for _ in 0..80 {
-        if hi - lo <= 1e-12_f64.max(1e-10 * hi) {
-            break;
-        }
-        let mid = 0.5 * (lo + hi);
-        if stable_at(params, settings, mid)? {
-            lo = mid;
+    stable_here: bool,
+) -> Result<Vec<[f64; 2]>, ModelError> {
+    let period = settings.control_period_s();
+    let mut grid = vec![0.0];
+    let mut d = 0.25 * period;
+    while d < limit {
+        grid.push(d);
+        d *= if d < FINE_GRID_PERIODS * period {
+            DELAY_GRID_RATIO
         } else {
-            hi = mid;
+            COARSE_DELAY_GRID_RATIO
+        };
+    }
+    grid.push(limit);
+    let here = settings.delay_s;
+    if here <= limit {
+        grid.push(here);
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    let mut states = Vec::with_capacity(grid.len());
+    for &g in &grid {
+        states.push(if g == here {
+            stable_here
+        } else {
+            stable_at(params, settings, configuration, g)?
+        });
+    }
+    let mut intervals = Vec::new();
+    let mut open: Option<f64> = states[0].then_some(0.0);
+    for i in 1..grid.len() {
+        if states[i] == states[i - 1] {
+            continue;
+        }
+        // The first delay of the new state, bisected.
+        let (mut lo, mut hi) = (grid[i - 1], grid[i]);
+        for _ in 0..80 {
+            if hi - lo <= 1e-12_f64.max(1e-10 * hi) {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            if stable_at(params, settings, configuration, mid)? == states[i - 1] {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        if states[i] {
+            open = Some(hi);
+        } else if let Some(from) = open.take() {
+            intervals.push([from, hi]);
         }
     }
-    Ok(Some(hi))
+    if let Some(from) = open {
+        intervals.push([from, limit]);
+    }
+    Ok(intervals)
+}
+
+/// The limiting root in words: the nearest (within a factor 1.5) of the frequencies the loop
+/// is made of, else its frequency alone.
+fn describe_mode(
+    params: &Parameters,
+    settings: &DockingSettings,
+    configuration: Configuration,
+    frequency_hz: f64,
+) -> String {
+    let tau = std::f64::consts::TAU;
+    let m = settings.vehicle_mass_kg;
+    let mut candidates: Vec<(f64, String)> = Vec::new();
+    let contact = configuration != Configuration::Free;
+    let kc = settings.contact_stiffness_n_per_m;
+    let platform = settings.facility == Facility::Platform;
+    if contact {
+        candidates.push((
+            (kc / m).sqrt() / tau,
+            "the vehicle on the contact spring".to_owned(),
+        ));
+    }
+    if platform {
+        if !settings.sensor_compensation {
+            let k = params.k4_n_per_m + if contact { kc } else { 0.0 };
+            candidates.push((
+                (k / m).sqrt() / tau,
+                if contact {
+                    "the vehicle on the contact spring and the sensed coil spring k4".to_owned()
+                } else {
+                    "the vehicle on the sensed coil spring k4".to_owned()
+                },
+            ));
+        }
+        candidates.push((
+            settings.servo_bandwidth_hz,
+            "the platform's position servo".to_owned(),
+        ));
+        if let Ok(modal) = crate::modal::ModalAnalysis::new(params) {
+            let names = [
+                "the structure's stack mode (the whole stack on k1)",
+                "sensor mode (m2 against m1 across the sensors k2)",
+                "crossbeam mode (m3 against m2 across k3)",
+            ];
+            for (i, f) in modal.natural_frequencies_hz.iter().enumerate() {
+                let words = if i == 0 {
+                    names[0].to_owned()
+                } else {
+                    format!("the {f:.0} Hz {}", names[i])
+                };
+                candidates.push((*f, words));
+            }
+        }
+    }
+    let nyquist = 0.5 * settings.control_rate_hz;
+    if frequency_hz <= 0.0 {
+        return "a non-oscillating drift".to_owned();
+    }
+    let best = candidates
+        .into_iter()
+        .filter(|(f, _)| *f > 0.0)
+        .map(|(f, w)| ((frequency_hz / f).ln().abs(), w))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match best {
+        Some((d, w)) if d < 1.5_f64.ln() => format!("{w}, at {frequency_hz:.3} Hz"),
+        _ if frequency_hz > 0.9 * nyquist => format!(
+            "a {frequency_hz:.1} Hz mode near the Nyquist frequency ({nyquist:.0} Hz): the delay line"
+        ),
+        _ => format!("a {frequency_hz:.3} Hz loop mode"),
+    }
 }
