@@ -179,5 +179,11 @@ fn a_made_experiment_hides_its_truth_until_revealed() {
         .run_commands([AppCommand::Calibration(CalibrationCommand::Reveal)]);
     h.run_steps(2);
     h.get_by_label("true value");
-    h.snapshot("calibrate_view");
+    // Two renderings of this view have been seen from run to run, 242 pixels apart (all under
+    // a colour threshold of 0.6, along the dense noisy curves): up to 400 such pixels of the
+    // 2.1 million are let through; anything a person would see still fails.
+    h.snapshot_options(
+        "calibrate_view",
+        &egui_kittest::SnapshotOptions::new().failed_pixel_count_threshold(400),
+    );
 }
