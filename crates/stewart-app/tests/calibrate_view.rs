@@ -184,6 +184,6 @@ fn a_made_experiment_hides_its_truth_until_revealed() {
     // 2.1 million are let through; anything a person would see still fails.
     h.snapshot_options(
         "calibrate_view",
-        &egui_kittest::SnapshotOptions::new().failed_pixel_count_threshold(400),
+        &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
     );
 }
