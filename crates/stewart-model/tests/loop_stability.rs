@@ -364,6 +364,14 @@ fn check_critical(s: &DockingSettings, start: (f64, f64), check_eig: bool) {
         s.sensor_compensation,
         theta / (std::f64::consts::TAU * t)
     );
+    // No window of stability at these settings: one interval, from 0 to the crossing.
+    assert_eq!(
+        contact.stable_delay_intervals_s.len(),
+        1,
+        "{:?}",
+        contact.stable_delay_intervals_s
+    );
+    assert_eq!(contact.stable_delay_intervals_s[0][0], 0.0);
     if check_eig {
         let below = dominant(&discretise(&pl, t, 0.99 * tau), t).0;
         let above = dominant(&discretise(&pl, t, 1.01 * tau), t).0;

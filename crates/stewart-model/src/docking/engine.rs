@@ -200,6 +200,8 @@ pub(crate) struct Core<const N: usize> {
     f_row: Vect<N>,
     /// `d - stroke` as a row (only used when the stroke is positive).
     latch_row: Vect<N>,
+    /// The penetration's rate with the contact open, `A_open' d_row`, as a row.
+    d_rate_row: Vect<N>,
     latch_enabled: bool,
     pub layout: Layout,
     pub z: Vect<N>,
@@ -236,6 +238,7 @@ impl<const N: usize> Core<N> {
         let mut latch_row = d_row;
         latch_row[layout.one] -= stroke;
         let f_rate_row = a.map(|m| m.tr_mul(&f_row));
+        let d_rate_row = a[ContactMode::Open.index()].tr_mul(&d_row);
         let scales = balancing_scales(&a, &layout);
         let a_balanced = a.map(|m| balance(&m, &scales));
         let norms = a_balanced.map(|m| {
@@ -256,6 +259,7 @@ impl<const N: usize> Core<N> {
             d_row,
             f_row,
             latch_row,
+            d_rate_row,
             latch_enabled: stroke > 0.0,
             layout,
             z: z0,
@@ -343,7 +347,12 @@ impl<const N: usize> Core<N> {
         }
         let z = self.z;
         let d = self.d_row.dot(&z);
-        let rate = self.d_row.dot(&(self.a[ContactMode::Open.index()] * z));
+        // Far from touching (no rate below the divergence limit closes it in time): one dot
+        // product a sample.
+        if d > 0.0 || d < -super::run::DIVERGENCE_LIMIT * window {
+            return false;
+        }
+        let rate = self.d_rate_row.dot(&z);
         let force = self.f_row.dot(&z);
         if d <= 0.0 && rate > 0.0 && d + rate * window >= 0.0 && force > 0.0 {
             self.touched_in_step = true;
