@@ -452,7 +452,7 @@ fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
             .collect();
         let text = format!(
             "{}: spectral radius {:.9} per period, {}{mode}; stable delays {}.",
-            capitalised(c.configuration.words()),
+            c.configuration.heading(),
             c.spectral_radius,
             if c.stable { "stable" } else { "UNSTABLE" },
             if intervals.is_empty() {
@@ -467,13 +467,6 @@ fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
             ui.colored_label(super::ERROR_COLOR, text);
         }
     }
-}
-
-fn capitalised(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
-        .unwrap_or_default()
 }
 
 fn series_points(t: &[f64], v: &[f64], scale: f64) -> Vec<[f64; 2]> {

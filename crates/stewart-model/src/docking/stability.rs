@@ -73,6 +73,15 @@ impl Configuration {
         }
     }
 
+    /// The same, as the start of a sentence: "The free loop (no contact)" etc.
+    pub const fn heading(self) -> &'static str {
+        match self {
+            Self::Free => "The free loop (no contact)",
+            Self::Contact => "The loop in contact",
+            Self::Latched => "The latched loop",
+        }
+    }
+
     /// The engine's contact-mode index of this configuration's system matrix.
     const fn mode_index(self) -> usize {
         match self {
