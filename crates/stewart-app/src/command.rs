@@ -146,7 +146,7 @@ pub enum AppCommand {
         text: String,
     },
     /// Save a plot as a figure or its data (from its "Export" menu).
-    SaveFigure(Box<crate::figure_ui::Export>),
+    SaveFigure(Box<crate::figure::Export>),
     /// A one-line notice for the user.
     Notice(String),
     /// Dismiss notice i.

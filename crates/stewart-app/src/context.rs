@@ -4,7 +4,8 @@
 use stewart_model::scenario::Scenario;
 
 use crate::command::{AppCommand, Playback};
-use crate::results::{Baseline, Results};
+use crate::derived::Derived;
+use crate::sessions::{Baseline, Sessions};
 use crate::state::Persisted;
 use crate::units::Units;
 
@@ -12,8 +13,10 @@ use crate::units::Units;
 pub struct ViewCtx<'a> {
     /// What is saved and shared.
     pub persisted: &'a Persisted,
-    /// What is computed from it.
-    pub results: &'a Results,
+    /// What follows from it.
+    pub derived: &'a Derived,
+    /// What the user started (baseline, identification, calibration, map).
+    pub sessions: &'a Sessions,
     /// The animation and time cursor.
     pub playback: &'a Playback,
     /// The notices shown.
@@ -31,14 +34,16 @@ impl<'a> ViewCtx<'a> {
     /// A context over the given state, queueing into `commands`.
     pub fn new(
         persisted: &'a Persisted,
-        results: &'a Results,
+        derived: &'a Derived,
+        sessions: &'a Sessions,
         playback: &'a Playback,
         notices: &'a [String],
         commands: &'a mut Vec<AppCommand>,
     ) -> Self {
         Self {
             persisted,
-            results,
+            derived,
+            sessions,
             playback,
             notices,
             can_undo: false,
@@ -70,7 +75,7 @@ impl<'a> ViewCtx<'a> {
 
     /// The end of the shared timeline [s] (the docking run's in the docking view).
     pub fn timeline_end_s(&self) -> f64 {
-        crate::app::timeline_end_s(self.persisted)
+        self.persisted.timeline_end_s()
     }
 
     /// The parameter the open lesson step highlights.
@@ -82,6 +87,6 @@ impl<'a> ViewCtx<'a> {
 
     /// The frozen baseline A, if any.
     pub fn baseline(&self) -> Option<&'a Baseline> {
-        self.results.baseline.as_ref()
+        self.sessions.baseline.as_ref()
     }
 }

@@ -1,20 +1,21 @@
 //! Stewart Dock's app: a thin egui layer that draws what the engine (`stewart-model`) computes.
 //!
 //! Data flow, one way: a view draws from a read-only [`context::ViewCtx`] and sends
-//! [`command::AppCommand`]s -> the app applies them (the only writer of the persisted state) ->
-//! [`results::Results`] are recomputed -> the frame is drawn again with them.
+//! [`command::AppCommand`]s -> the app applies them (the only writer of the persisted state and of
+//! the [`sessions::Sessions`]) -> the [`derived::Derived`] state catches up with what changed ->
+//! the frame is drawn again with it.
 
 pub mod app;
 pub mod command;
 pub mod context;
+pub mod derived;
 pub mod figure;
-pub mod figure_ui;
 pub mod fonts;
 pub mod lessons;
 pub mod platform;
-pub mod plot_axes;
-pub mod results;
+pub mod sessions;
 pub mod state;
+pub mod theme;
 pub mod units;
 pub mod views;
 #[cfg(target_arch = "wasm32")]

@@ -200,7 +200,7 @@ pub struct CalibrationChoices {
 impl Default for CalibrationChoices {
     fn default() -> Self {
         Self {
-            free: crate::results::calibration::default_free(),
+            free: Self::default_free(),
             start_values: Vec::new(),
             starts: 1,
         }
@@ -208,6 +208,12 @@ impl Default for CalibrationChoices {
 }
 
 impl CalibrationChoices {
+    /// The free parameters a new user starts with: c1 (what the paper says must be measured)
+    /// and k4 (the adjustable coil spring).
+    pub fn default_free() -> Vec<stewart_model::ParamName> {
+        vec![stewart_model::ParamName::C1, stewart_model::ParamName::K4]
+    }
+
     /// The starting model: the scenario's parameters with the chosen starting values.
     pub fn start(&self, model: &stewart_model::Parameters) -> stewart_model::Parameters {
         let mut p = *model;
@@ -275,6 +281,16 @@ impl Persisted {
         let mut state: Self = serde_json::from_value(value).map_err(|e| e.to_string())?;
         state.scenario = scenario;
         Ok(state)
+    }
+
+    /// The end of the shared timeline [s]: the docking run's in the docking view, else the
+    /// time response's.
+    pub fn timeline_end_s(&self) -> f64 {
+        if self.view == View::Docking {
+            self.scenario.docking.t_end_s
+        } else {
+            self.scenario.simulation.t_end_s
+        }
     }
 
     /// The text stored.

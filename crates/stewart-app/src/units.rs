@@ -128,6 +128,16 @@ pub fn format_eng(v: f64) -> String {
     }
 }
 
+/// A number written in full for data files: the shortest form that reads back the same, and
+/// nothing for a value that is not finite.
+pub fn format_full(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,7 +16,7 @@ pub struct WebHandle {
 
 #[wasm_bindgen]
 impl WebHandle {
-    /// True once the first frame has been drawn with computed results.
+    /// True once the first frame has been drawn with computed derived.
     pub fn ready(&self) -> bool {
         self.runner.app_mut::<StewartApp>().is_some_and(|a| a.ready)
     }
@@ -69,13 +69,13 @@ impl WebHandle {
     pub fn last_recompute_ms(&self) -> f64 {
         self.runner
             .app_mut::<StewartApp>()
-            .map_or(f64::NAN, |a| a.results.recompute_ms)
+            .map_or(f64::NAN, |a| a.derived.recompute_ms)
     }
 
     /// What the modes view shows, as JSON: natural frequencies, damping ratios, static deflection.
     pub fn modal_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let a = app.results.analysis.as_ref()?;
+        let a = app.derived.analysis.as_ref()?;
         let m = &a.modal;
         let value = serde_json::json!({
             "frf_points": a.frf.frequency_hz.len(),
@@ -90,7 +90,7 @@ impl WebHandle {
     /// the worst pole error against Table III, and the wall times [ms]; None before a run.
     pub fn sysid_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let Some(Ok(run)) = &app.results.sysid else {
+        let Some(Ok(run)) = &app.sessions.sysid else {
             return None;
         };
         let f = run.fitted()?;
@@ -151,7 +151,7 @@ impl WebHandle {
     /// The docking view's run as `stewart dock --json` prints it; null until the view has run.
     pub fn docking_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let Some(Ok(d)) = &app.results.docking else {
+        let Some(Ok(d)) = &app.derived.docking else {
             return None;
         };
         let mut value = serde_json::to_value(d.run.report()).ok()?;
@@ -171,7 +171,7 @@ impl WebHandle {
     /// wall time `compute_ms`; null while it runs.
     pub fn docking_map_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let m = app.results.docking_map.as_ref().filter(|m| m.done)?;
+        let m = app.sessions.docking_map.as_ref().filter(|m| m.done)?;
         let mut value = serde_json::to_value(m.map()).ok()?;
         value["compute_ms"] = serde_json::json!(m.compute_ms);
         value["error"] = serde_json::json!(m.error);
@@ -234,7 +234,7 @@ impl WebHandle {
     /// its error, and the true values once revealed.
     pub fn calibration_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;
-        let s = app.results.calibration.as_ref()?;
+        let s = app.sessions.calibration.as_ref()?;
         let channels: Vec<&str> = s.data.channels().iter().map(|c| c.as_str()).collect();
         let mut v = serde_json::json!({
             "name": s.name,

@@ -56,7 +56,7 @@ fn run(h: &mut Harness<'static, StewartApp>) -> stewart_model::calibrate::Calibr
     h.state_mut()
         .run_commands([AppCommand::Calibration(CalibrationCommand::Run)]);
     h.run_steps(2);
-    match &h.state().results.calibration.as_ref().unwrap().run {
+    match &h.state().sessions.calibration.as_ref().unwrap().run {
         Some(Ok(r)) => r.report.clone(),
         other => panic!("no run: {other:?}"),
     }
@@ -134,13 +134,23 @@ fn apply_puts_the_estimates_in_with_their_source_and_undo_takes_them_out() {
 #[test]
 fn bad_text_keeps_what_was_loaded() {
     let mut h = loaded();
-    let before = h.state().results.calibration.as_ref().unwrap().data.clone();
+    let before = h
+        .state()
+        .sessions
+        .calibration
+        .as_ref()
+        .unwrap()
+        .data
+        .clone();
     h.state_mut().run_commands([AppCommand::LoadText {
         name: "broken.csv".to_owned(),
         text: "t,Fa,x1\n0,0,0\n0.001,0,abc\n".to_owned(),
     }]);
     h.run_steps(2);
-    assert_eq!(h.state().results.calibration.as_ref().unwrap().data, before);
+    assert_eq!(
+        h.state().sessions.calibration.as_ref().unwrap().data,
+        before
+    );
     let notices = h.state().notices().join("\n");
     assert!(
         notices.contains("broken.csv was not loaded") && notices.contains("line 3"),
@@ -158,13 +168,13 @@ fn a_made_experiment_hides_its_truth_until_revealed() {
     h.run_steps(2);
     let truth = h
         .state()
-        .results
+        .sessions
         .calibration
         .as_ref()
         .unwrap()
         .truth
         .unwrap();
-    assert!(!h.state().results.calibration.as_ref().unwrap().revealed);
+    assert!(!h.state().sessions.calibration.as_ref().unwrap().revealed);
     assert!((4e3..=4e4).contains(&truth.c1_n_s_per_m));
     let report = run(&mut h);
     for name in [ParamName::C1, ParamName::K4] {

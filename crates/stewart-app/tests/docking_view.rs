@@ -16,8 +16,8 @@ fn harness() -> Harness<'static, StewartApp> {
     common::view_harness(View::Docking, 1400.0, 1700.0)
 }
 
-fn shown(h: &Harness<'static, StewartApp>) -> stewart_app::results::docking::DockingData {
-    match &h.state().results.docking {
+fn shown(h: &Harness<'static, StewartApp>) -> stewart_app::derived::docking::DockingData {
+    match &h.state().derived.docking {
         Some(Ok(d)) => d.clone(),
         other => panic!("no docking results: {other:?}"),
     }
@@ -107,7 +107,7 @@ fn bad_settings_keep_the_last_run_and_say_why() {
 fn the_map_fills_over_frames_and_equals_single_runs() {
     let mut h = harness();
     common::compute_map(&mut h, 6, 4);
-    let state = h.state().results.docking_map.as_ref().unwrap();
+    let state = h.state().sessions.docking_map.as_ref().unwrap();
     assert!(state.done && state.error.is_none());
     let map = state.map().clone();
     assert_eq!((map.x.len(), map.y.len()), (6, 4));
@@ -138,7 +138,7 @@ fn a_touch_on_a_sample_gives_the_app_the_engines_answer() {
             delay_s: 0.0025,
             ..DockingSettings::default()
         };
-        let d = stewart_app::results::docking::DockingData::compute(&p, &s).unwrap();
+        let d = stewart_app::derived::docking::DockingData::compute(&p, &s).unwrap();
         let alone = run_facility(&p, &s, facility, None).unwrap().metrics;
         let (a, b) = (
             d.run.emulated.restitution.unwrap(),

@@ -12,8 +12,9 @@ use quick_xml::Reader;
 use quick_xml::events::Event;
 use stewart_app::StewartApp;
 use stewart_app::command::{AppCommand, CalibrationCommand};
+use stewart_app::figure::ui::request;
 use stewart_app::figure::{Axis, Figure, Scale, ticks};
-use stewart_app::figure_ui::{Export, Format, request};
+use stewart_app::figure::{Export, Format};
 use stewart_app::state::View;
 
 /// What a saved SVG holds, read by an XML parser.
@@ -159,7 +160,7 @@ fn csv_rows(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
 fn a_time_plot_saves_one_path_per_channel_with_every_plotted_point() {
     let mut h = harness(View::Time);
     let svg = parse_svg(&save(&mut h, "time_x", Format::Svg).text);
-    let channels = h.state().results.plot.group("x").to_vec();
+    let channels = h.state().derived.plot.group("x").to_vec();
     assert_eq!(channels.len(), 3);
     assert_eq!(
         svg.paths,
@@ -237,7 +238,7 @@ fn a_bode_plot_saves_log_axes_its_four_curves_and_the_receptance() {
     let svg = parse_svg(&save(&mut h, "frf_mag", Format::Svg).text);
     let n = h
         .state()
-        .results
+        .derived
         .analysis
         .as_ref()
         .unwrap()
@@ -298,7 +299,7 @@ fn mode_shapes_and_the_pole_map_save_their_markers() {
     // Each mode's shape in the CSV is the modal analysis's, largest entry +1.
     let (head, rows) = csv_rows(&save(&mut h, "mode_shapes", Format::Csv).text);
     assert_eq!(head.len(), 4);
-    let modal = &h.state().results.analysis.as_ref().unwrap().modal;
+    let modal = &h.state().derived.analysis.as_ref().unwrap().modal;
     for i in 0..3 {
         for (k, row) in rows.iter().enumerate() {
             assert!((row[i + 1] - modal.mode_shapes[i][k]).abs() < 1e-12);
@@ -315,7 +316,7 @@ fn mode_shapes_and_the_pole_map_save_their_markers() {
     assert_eq!(head[1], "f1 [Hz]");
     let sweep = h
         .state()
-        .results
+        .derived
         .analysis
         .as_ref()
         .unwrap()
@@ -357,7 +358,7 @@ fn the_heat_map_saves_every_cell() {
     );
     let map = h
         .state()
-        .results
+        .sessions
         .docking_map
         .as_ref()
         .unwrap()
@@ -397,7 +398,7 @@ fn the_heat_map_saves_every_cell() {
     }
     // The docking time plots.
     let svg = parse_svg(&save(&mut h, "docking_force", Format::Svg).text);
-    let n = match &h.state().results.docking {
+    let n = match &h.state().derived.docking {
         Some(Ok(d)) => d.run.series.as_ref().unwrap().len(),
         _ => panic!("no docking run"),
     };
@@ -427,7 +428,7 @@ fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
             ]);
             h.run_steps(2);
         }
-        let ids = stewart_app::figure_ui::drawn(&h.ctx);
+        let ids = stewart_app::figure::ui::drawn(&h.ctx);
         assert!(!ids.is_empty(), "{view:?} draws figures");
         for id in ids {
             let svg = parse_svg(&save(&mut h, &id, Format::Svg).text);
@@ -558,11 +559,11 @@ fn the_hover_read_out_gives_values_with_units_on_log_axes() {
     );
     f.line("X1/Fa", vec![[0.0, 0.0], [2.0, -3.0]]);
     f.line("T", vec![[0.0, 0.0]]).unit = Some("-".to_owned());
-    let t = stewart_app::figure_ui::hover_text(&f, Some("X1/Fa"), [2.0, -3.0]);
+    let t = stewart_app::figure::ui::hover_text(&f, Some("X1/Fa"), [2.0, -3.0]);
     assert_eq!(t, "X1/Fa\nfrequency = 100 Hz\n0.001 µm / N");
-    let t = stewart_app::figure_ui::hover_text(&f, Some("T"), [1.0, 0.0]);
+    let t = stewart_app::figure::ui::hover_text(&f, Some("T"), [1.0, 0.0]);
     assert_eq!(t, "T\nfrequency = 10 Hz\n1");
-    let t = stewart_app::figure_ui::hover_text(&f, None, [0.0, 1.0]);
+    let t = stewart_app::figure::ui::hover_text(&f, None, [0.0, 1.0]);
     assert_eq!(t, "frequency = 1 Hz\n|X/Fa| = 10 µm / N");
 }
 

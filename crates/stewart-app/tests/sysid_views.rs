@@ -9,7 +9,7 @@ use egui_kittest::kittest::Queryable as _;
 use num_complex::Complex64;
 use stewart_app::StewartApp;
 use stewart_app::command::{AppCommand, SysidCommand};
-use stewart_app::results::sysid::SysidRun;
+use stewart_app::sessions::sysid::SysidRun;
 use stewart_app::state::View;
 use stewart_model::sysid::DataSource;
 
@@ -78,7 +78,7 @@ fn motor_view_points_out_the_right_half_plane_zeros() {
     let zeros = durand_kerner(&[A[3], A[2], A[1], A[0]]);
     let rhp: Vec<Complex64> = zeros.into_iter().filter(|z| z.re > 0.0).collect();
     assert_eq!(rhp.len(), 2);
-    let data = h.state().results.motor.clone().unwrap().unwrap();
+    let data = h.state().derived.motor.clone().unwrap().unwrap();
     assert_eq!(data.report.right_half_plane_zeros.len(), 2);
     for z in &data.report.right_half_plane_zeros {
         let z = Complex64::new(z.re, z.im);
@@ -141,7 +141,7 @@ fn sysid_view_runs_the_chirp_test_and_fits_near_the_table_iii_poles() {
 }
 
 fn sysid_run<'a>(h: &'a Harness<'static, StewartApp>) -> &'a SysidRun {
-    h.state().results.sysid.as_ref().unwrap().as_ref().unwrap()
+    h.state().sessions.sysid.as_ref().unwrap().as_ref().unwrap()
 }
 
 fn fit_rms(h: &Harness<'static, StewartApp>) -> f64 {

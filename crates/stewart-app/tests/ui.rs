@@ -27,7 +27,7 @@ fn typing_a_value_applies_it_and_recomputes() {
     let expected = ModalAnalysis::new(&p).unwrap().natural_frequencies_hz;
     assert_eq!(
         h.state()
-            .results
+            .derived
             .analysis
             .as_ref()
             .unwrap()
@@ -156,8 +156,8 @@ fn snapshot_us_units_with_every_plot() {
     ]);
     h.run_steps(3);
     // The energy balance the plot shows holds (work = kinetic + potential + dissipated).
-    let residual = &h.state().results.plot.energy[4].points;
-    let work = &h.state().results.plot.energy[3].points;
+    let residual = &h.state().derived.plot.energy[4].points;
+    let work = &h.state().derived.plot.energy[3].points;
     let scale = work.iter().map(|p| p[1].abs()).fold(0.0, f64::max);
     assert!(
         residual.iter().all(|p| p[1].abs() <= 1e-9 * scale),

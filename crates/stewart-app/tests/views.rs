@@ -25,8 +25,8 @@ fn freeze_baseline_then_change_k4_shows_the_engines_difference() {
     h.run_steps(2);
     let app = h.state();
     let rows = stewart_app::views::whatif::difference_rows(
-        app.results.analysis.as_ref(),
-        app.results.baseline.as_ref(),
+        app.derived.analysis.as_ref(),
+        app.sessions.baseline.as_ref(),
         app.persisted().units,
     );
     let (name, a, b, _) = &rows[0];

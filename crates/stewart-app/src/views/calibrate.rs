@@ -10,8 +10,8 @@ use stewart_model::calibrate::{Measurement, Method};
 use crate::command::{AppCommand, CalibrationCommand};
 use crate::context::ViewCtx;
 use crate::figure::{Axis, Figure};
-use crate::results::calibration::{CalibrationSession, ChannelCurves};
-use crate::views::{ERROR_COLOR, NOTICE_COLOR};
+use crate::sessions::calibration::{CalibrationSession, ChannelCurves};
+use crate::theme::{ERROR_COLOR, NOTICE_COLOR};
 
 /// Measured data: grey dots' colour.
 const MEASURED: egui::Color32 = egui::Color32::from_rgb(150, 150, 150);
@@ -47,7 +47,7 @@ impl CalibrateView {
         ui.add_space(4.0);
         self.load_ui(ctx, ui);
         ui.separator();
-        let Some(session) = ctx.results.calibration.as_ref() else {
+        let Some(session) = ctx.sessions.calibration.as_ref() else {
             ui.label("No data loaded. Open a CSV (t,Fa,x1,... or frequency_hz,re,im), drop one on the window, paste it below, or make an experiment.");
             return;
         };
@@ -107,7 +107,7 @@ impl CalibrateView {
                     .map_or(self.experiments, |d| d.as_nanos() as u64 ^ self.experiments);
                 ctx.send(AppCommand::Calibration(CalibrationCommand::MakeExperiment(seed)));
             }
-            if let Some(s) = &ctx.results.calibration {
+            if let Some(s) = &ctx.sessions.calibration {
                 if ui.button("Download data").on_hover_text("the loaded data as CSV").clicked() {
                     ctx.send(AppCommand::Download {
                         filename: "stewart-calibration-data.csv".to_owned(),
@@ -272,7 +272,7 @@ fn results_ui(
     ctx: &ViewCtx<'_>,
     ui: &mut egui::Ui,
     s: &CalibrationSession,
-    run: &crate::results::calibration::CalibrationRun,
+    run: &crate::sessions::calibration::CalibrationRun,
 ) {
     let r = &run.report;
     let timing = if ctx.hide_timing {
@@ -447,7 +447,7 @@ fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
         y_axis,
     );
     three(&mut main, [&c.measured, &c.start, &c.calibrated]);
-    crate::figure_ui::show(ui, &main, 196.0, |p| p.width(width), |_| ());
+    crate::figure::ui::show(ui, &main, 196.0, |p| p.width(width), |_| ());
     if frequency && !c.phase[0].is_empty() {
         let mut phase = Figure::new(
             format!("{id}_phase"),
@@ -456,7 +456,7 @@ fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
             Axis::new("phase", "deg"),
         );
         three(&mut phase, [&c.phase[0], &c.phase[1], &c.phase[2]]);
-        crate::figure_ui::show(ui, &phase, 136.0, |p| p.width(width), |_| ());
+        crate::figure::ui::show(ui, &phase, 136.0, |p| p.width(width), |_| ());
     }
     if !c.residual.is_empty() {
         let y = if frequency {
@@ -473,7 +473,7 @@ fn curves_ui(ui: &mut egui::Ui, c: &ChannelCurves, frequency: bool) {
         let s = res.line("calibrated - measured", c.residual.clone());
         s.color = CALIBRATED;
         s.width = 1.0;
-        crate::figure_ui::show(ui, &res, 116.0, |p| p.width(width), |_| ());
+        crate::figure::ui::show(ui, &res, 116.0, |p| p.width(width), |_| ());
     }
     ui.add_space(6.0);
 }

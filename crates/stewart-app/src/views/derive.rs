@@ -55,14 +55,14 @@ impl DeriveView {
 
 fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Derivation of the stiffnesses and masses (Sections III-IV)");
-    let Some(analysis) = ctx.results.analysis.as_ref() else {
+    let Some(analysis) = ctx.derived.analysis.as_ref() else {
         ui.label("The derivation cannot run on these inputs.");
         return;
     };
     let derivation = match &analysis.derivation {
         Ok(d) => d,
         Err(e) => {
-            ui.colored_label(super::ERROR_COLOR, e);
+            ui.colored_label(crate::theme::ERROR_COLOR, e);
             return;
         }
     };
@@ -119,7 +119,7 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         }
     });
     for d in &derivation.discrepancies {
-        ui.colored_label(super::NOTICE_COLOR, format!("! {d}"));
+        ui.colored_label(crate::theme::NOTICE_COLOR, format!("! {d}"));
     }
     egui::ScrollArea::both().show(ui, |ui| {
         egui::Grid::new("derivation")

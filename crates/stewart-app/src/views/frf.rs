@@ -4,8 +4,8 @@
 
 use crate::command::{AppCommand, StackMotion};
 use crate::context::ViewCtx;
+use crate::derived::analysis::Analysis;
 use crate::figure::{Anchor, Axis, Figure, Mark};
-use crate::results::analysis::Analysis;
 use crate::units::Quantity;
 
 /// The FRF view (no state of its own).
@@ -24,7 +24,7 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     egui::CollapsingHeader::new("About this view").show(ui, |ui| {
         ui.label("X_i / Fa from a direct complex solve of (K - w^2 M + j w C) X = e1 at each frequency (never through polynomials), on a grid packed around each resonance so the mode with zeta ~ 1e-7 is resolved. Transmissibility: (k1 X1 + j w c1 X1 + k4 X3) / Fa, the force into the ground and frame per unit actuator force. Click a plot to animate the stack at that frequency.");
     });
-    let Some(a) = ctx.results.analysis.as_ref() else {
+    let Some(a) = ctx.derived.analysis.as_ref() else {
         ui.label("No response: the parameters cannot be analysed.");
         return;
     };
@@ -152,14 +152,14 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         for fig in [&mut mag, &mut phase] {
             fig.mark(Mark::VLine {
                 x,
-                color: super::MARKER_COLOR,
+                color: crate::theme::MARKER_COLOR,
                 width: 1.0,
             });
         }
     }
     let mut clicked = None;
     for fig in [&mag, &phase] {
-        let r = crate::figure_ui::show(
+        let r = crate::figure::ui::show(
             ui,
             fig,
             half,
@@ -181,8 +181,8 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     }
     if let Some(x) = clicked {
         let fr = 10f64.powf(x).clamp(
-            crate::results::analysis::FRF_BAND_HZ.0,
-            crate::results::analysis::FRF_BAND_HZ.1,
+            crate::derived::analysis::FRF_BAND_HZ.0,
+            crate::derived::analysis::FRF_BAND_HZ.1,
         );
         let mut pb = *ctx.playback;
         pb.motion = StackMotion::Frequency(fr);

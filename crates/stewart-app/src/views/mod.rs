@@ -6,6 +6,7 @@ pub mod calibrate;
 pub mod derive;
 pub mod docking;
 pub mod frf;
+pub mod layout;
 pub mod modes;
 pub mod motor;
 pub mod params;
@@ -18,13 +19,8 @@ pub mod whatif;
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::state::View;
-
-/// Red for errors.
-pub const ERROR_COLOR: egui::Color32 = egui::Color32::from_rgb(220, 60, 60);
-/// Amber for notices and warnings.
-pub const NOTICE_COLOR: egui::Color32 = egui::Color32::from_rgb(230, 160, 40);
-/// Yellow for cursors and markers.
-pub const MARKER_COLOR: egui::Color32 = egui::Color32::from_rgb(240, 190, 60);
+use crate::theme::{ERROR_COLOR, MARKER_COLOR, NOTICE_COLOR};
+pub use layout::{Layout, MEDIUM_MAX_WIDTH, NARROW_MAX_WIDTH, Pane};
 
 /// Every view's state, and the layout: top bar, parameters (left), stack (right), the open view.
 #[derive(Default)]
@@ -61,47 +57,6 @@ pub struct Views {
     pub params_open: bool,
     /// The view of the last frame (a new one brings the narrow layout's view pane forward).
     last_view: Option<View>,
-}
-
-/// Widest window [points] drawn as one column (a phone).
-pub const NARROW_MAX_WIDTH: f32 = 700.0;
-/// Widest window [points] drawn with collapsible parameters (a tablet); wider is the full layout.
-pub const MEDIUM_MAX_WIDTH: f32 = 1200.0;
-
-/// The layout chosen by the window's width.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Layout {
-    /// Parameters, the view and the stack side by side.
-    Wide,
-    /// The parameters collapsible (closed at first), a narrower stack beside the view.
-    Medium,
-    /// One column: a bar chooses the parameters, the view or the stack; touch-sized controls.
-    Narrow,
-}
-
-impl Layout {
-    /// The layout for a window `width` points wide.
-    pub fn for_width(width: f32) -> Self {
-        if width <= NARROW_MAX_WIDTH {
-            Self::Narrow
-        } else if width <= MEDIUM_MAX_WIDTH {
-            Self::Medium
-        } else {
-            Self::Wide
-        }
-    }
-}
-
-/// What the one column of the narrow layout shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Pane {
-    /// The parameter panel.
-    Parameters,
-    /// The open view.
-    #[default]
-    View,
-    /// The animated stack.
-    Stack,
 }
 
 /// Touch-sized controls: taller rows, wider padding.
@@ -258,7 +213,7 @@ fn notices_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     if let Some(i) = dismiss {
         ctx.send(AppCommand::DismissNotice(i));
     }
-    if let Some(e) = &ctx.results.error {
+    if let Some(e) = &ctx.derived.error {
         ui.colored_label(ERROR_COLOR, format!("Cannot compute: {e}"));
     }
 }

@@ -28,7 +28,7 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     egui::CollapsingHeader::new("About this view").show(ui, |ui| {
         ui.label("Undamped modes solve K phi = w^2 M phi; damped ones det(lambda^2 M + lambda C + K) = 0, with f_d = Im(lambda)/2pi and zeta = -Re(lambda)/|lambda|. With c1 only at m1 the damping is not proportional, so the damped mode shapes are complex: each mass has its own phase, shown in the table and in the stack's animation.");
     });
-    let Some(a) = ctx.results.analysis.as_ref() else {
+    let Some(a) = ctx.derived.analysis.as_ref() else {
         ui.label("No modes: the parameters cannot be analysed.");
         return;
     };
@@ -144,5 +144,5 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         }
     }
     let height = (ui.available_height() - 4.0).max(186.0);
-    crate::figure_ui::show(ui, &fig, height, |p| p, |_| ());
+    crate::figure::ui::show(ui, &fig, height, |p| p, |_| ());
 }

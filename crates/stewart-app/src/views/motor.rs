@@ -11,7 +11,7 @@ fn complex_points(v: &[stewart_model::modal::ComplexValue]) -> Vec<[f64; 2]> {
     v.iter().map(|c| [c.re, c.im]).collect()
 }
 
-/// The motor view (its data are computed once by the app, in `results.motor`).
+/// The motor view (its data are computed once by the app, in `derived.motor`).
 #[derive(Debug, Default)]
 pub struct MotorView;
 
@@ -26,10 +26,10 @@ impl MotorView {
 
 fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Motor transfer function (the paper's Table III)");
-    let data = match &ctx.results.motor {
+    let data = match &ctx.derived.motor {
         Some(Ok(d)) => d,
         Some(Err(e)) => {
-            ui.colored_label(super::ERROR_COLOR, e);
+            ui.colored_label(crate::theme::ERROR_COLOR, e);
             return;
         }
         None => {
@@ -168,13 +168,13 @@ fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
         ui.vertical(|ui| {
             ui.set_width(w);
             let link = egui::Id::unique("motor_bode");
-            crate::figure_ui::show(ui, &mag, ph, |p| p.link_axis(link, [true, false]), |_| ());
-            crate::figure_ui::show(ui, &phase, ph, |p| p.link_axis(link, [true, false]), |_| ());
+            crate::figure::ui::show(ui, &mag, ph, |p| p.link_axis(link, [true, false]), |_| ());
+            crate::figure::ui::show(ui, &phase, ph, |p| p.link_axis(link, [true, false]), |_| ());
         });
         ui.vertical(|ui| {
             ui.set_width(w);
-            crate::figure_ui::show(ui, &step, ph, |p| p, |_| ());
-            crate::figure_ui::show(ui, &pz, ph, |p| p, |_| ());
+            crate::figure::ui::show(ui, &step, ph, |p| p, |_| ());
+            crate::figure::ui::show(ui, &pz, ph, |p| p, |_| ());
         });
     });
     egui::CollapsingHeader::new("Poles and zeros")

@@ -250,12 +250,12 @@ impl ParamsPanel {
             ui.painter().rect_stroke(
                 row.response.rect.expand(3.0),
                 4.0,
-                egui::Stroke::new(2.0, super::MARKER_COLOR),
+                egui::Stroke::new(2.0, crate::theme::MARKER_COLOR),
                 egui::StrokeKind::Outside,
             );
         }
         if let Some(e) = &self.fields.error[index] {
-            ui.colored_label(super::ERROR_COLOR, e);
+            ui.colored_label(crate::theme::ERROR_COLOR, e);
         }
         let (lo, hi) = slider_range(name);
         let mut display = q.to_display(units, value);
@@ -302,7 +302,7 @@ fn paper_marker(ui: &egui::Ui, response: &egui::Response, name: ParamName, lo: f
     let inset = rect.height() / 2.0;
     #[allow(clippy::cast_possible_truncation)]
     let x = rect.left() + inset + (rect.width() - 2.0 * inset) * frac as f32;
-    let color = super::MARKER_COLOR;
+    let color = crate::theme::MARKER_COLOR;
     ui.painter().line_segment(
         [egui::pos2(x, rect.top()), egui::pos2(x, rect.top() + 5.0)],
         egui::Stroke::new(2.0, color),

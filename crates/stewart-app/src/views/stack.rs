@@ -9,7 +9,7 @@ use crate::units::Quantity;
 
 /// The state at time t from the stored series (nearest sample).
 fn state_at(ctx: &ViewCtx<'_>, t: f64) -> Option<([f64; 3], f64)> {
-    let s = &ctx.results.series;
+    let s = &ctx.derived.series;
     if s.is_empty() {
         return None;
     }
@@ -31,7 +31,7 @@ struct DockingFrame {
 }
 
 fn docking_at(ctx: &ViewCtx<'_>, t: f64) -> Option<DockingFrame> {
-    let Some(Ok(d)) = &ctx.results.docking else {
+    let Some(Ok(d)) = &ctx.derived.docking else {
         return None;
     };
     let s = d.run.series.as_ref()?;
@@ -62,7 +62,7 @@ fn docking_at(ctx: &ViewCtx<'_>, t: f64) -> Option<DockingFrame> {
 fn largest_displacement(ctx: &ViewCtx<'_>) -> f64 {
     let peak = |v: &[f64]| v.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
     if ctx.persisted.view == crate::state::View::Docking {
-        if let Some(Ok(d)) = &ctx.results.docking
+        if let Some(Ok(d)) = &ctx.derived.docking
             && let Some(s) = &d.run.series
         {
             let x = s.x_m.iter().map(|v| peak(v)).fold(0.0, f64::max);
@@ -70,7 +70,7 @@ fn largest_displacement(ctx: &ViewCtx<'_>) -> f64 {
         }
         return 0.0;
     }
-    ctx.results
+    ctx.derived
         .series
         .x_m
         .iter()
@@ -80,7 +80,7 @@ fn largest_displacement(ctx: &ViewCtx<'_>) -> f64 {
 
 /// For a mode or frequency animation: a caption and the displacements (unit amplitude) now.
 fn shape_motion(ctx: &ViewCtx<'_>) -> Option<(String, [f64; 3])> {
-    let a = ctx.results.analysis.as_ref()?;
+    let a = ctx.derived.analysis.as_ref()?;
     let (caption, shape) = match ctx.playback.motion {
         StackMotion::Time => return None,
         StackMotion::Mode(i) => {
@@ -97,7 +97,7 @@ fn shape_motion(ctx: &ViewCtx<'_>) -> Option<(String, [f64; 3])> {
         }
         StackMotion::Frequency(f) => (
             format!("operating deflection shape at {f:.3} Hz, shown at 0.7 Hz"),
-            crate::results::analysis::Analysis::ods(&ctx.scenario().parameters, f),
+            crate::derived::analysis::Analysis::ods(&ctx.scenario().parameters, f),
         ),
     };
     let rotor = num_complex::Complex64::from_polar(1.0, ctx.playback.phase_rad);
@@ -199,7 +199,7 @@ impl StackView {
                 ui.allocate_painter(ui.available_size(), egui::Sense::hover());
             match docking_at(ctx, ctx.playback.t_s) {
                 Some(f) => {
-                    let max_fa = match &ctx.results.docking {
+                    let max_fa = match &ctx.derived.docking {
                         Some(Ok(d)) => d.run.series.as_ref().map_or(0.0, |s| {
                             s.actuator_force_n
                                 .iter()
@@ -246,7 +246,7 @@ impl StackView {
             let rect = response.rect;
             if let Some((x, fa)) = state_at(ctx, ctx.playback.t_s) {
                 let max_fa = ctx
-                    .results
+                    .derived
                     .series
                     .fa_n
                     .iter()
@@ -402,7 +402,7 @@ fn draw_stack(
         let len = (fa / max_fa) as f32 * span * 0.12;
         let base = pos2(cx - w * 0.5 - 18.0, (top[0] + bottom[0]) * 0.5);
         let tip = base - vec2(0.0, len);
-        let color = super::MARKER_COLOR;
+        let color = crate::theme::MARKER_COLOR;
         painter.arrow(base, tip - base, Stroke::new(2.5, color));
         let fq = Quantity::Force;
         painter.text(
@@ -456,7 +456,7 @@ fn draw_docking(
     let target_y = tip_rest_y - px(f.gap_m);
     let touching = f.contact_n > 0.0 || f.latched;
     let plate = if touching {
-        super::ERROR_COLOR
+        crate::theme::ERROR_COLOR
     } else {
         Color32::from_rgb(150, 150, 170)
     };
@@ -478,14 +478,14 @@ fn draw_docking(
         painter.rect_filled(
             Rect::from_center_size(pos2(rod_x, target_y + 2.0), vec2(30.0, 4.0)),
             1.0,
-            super::MARKER_COLOR,
+            crate::theme::MARKER_COLOR,
         );
         painter.text(
             pos2(rod_x - 22.0, target_y + 4.0),
             egui::Align2::RIGHT_TOP,
             "latched",
             egui::FontId::proportional(11.0),
-            super::MARKER_COLOR,
+            crate::theme::MARKER_COLOR,
         );
     } else if f.contact_n > 0.0 {
         painter.text(
@@ -493,7 +493,7 @@ fn draw_docking(
             egui::Align2::RIGHT_TOP,
             format!("contact {:.0} N", f.contact_n),
             egui::FontId::proportional(11.0),
-            super::ERROR_COLOR,
+            crate::theme::ERROR_COLOR,
         );
     }
     // The simulated vehicle, drawn at its own position on the same scale.
@@ -502,7 +502,7 @@ fn draw_docking(
     painter.rect_stroke(
         vr,
         1.0,
-        Stroke::new(1.0, super::MARKER_COLOR),
+        Stroke::new(1.0, crate::theme::MARKER_COLOR),
         egui::StrokeKind::Middle,
     );
     painter.text(
@@ -510,7 +510,7 @@ fn draw_docking(
         egui::Align2::CENTER_TOP,
         "vehicle",
         egui::FontId::proportional(10.0),
-        super::MARKER_COLOR,
+        crate::theme::MARKER_COLOR,
     );
 }
 

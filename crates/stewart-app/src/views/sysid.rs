@@ -11,7 +11,7 @@ use stewart_model::vectfit::OriginPole;
 use crate::command::{AppCommand, SysidCommand};
 use crate::context::ViewCtx;
 use crate::figure::{Axis, Figure, Marker};
-use crate::results::sysid::SysidRun;
+use crate::sessions::sysid::SysidRun;
 
 /// The view's own state: the text pasted for loading.
 #[derive(Debug, Default)]
@@ -220,11 +220,11 @@ impl SysidView {
         }
         self.actions_ui(ctx, ui);
         // Borrowed, not cloned: the records and the estimate are megabytes, drawn every frame.
-        let run = match &ctx.results.sysid {
+        let run = match &ctx.sessions.sysid {
             Some(Ok(r)) => r,
             Some(Err(e)) => {
                 ui.colored_label(
-                    super::ERROR_COLOR,
+                    crate::theme::ERROR_COLOR,
                     format!("The chirp test cannot run: {e}"),
                 );
                 return;
@@ -266,12 +266,12 @@ impl SysidView {
                 Axis::new("relative RMS error", "").log10(),
             );
             fig.line("error", pts).marker = Some((Marker::Dot, 4.0));
-            crate::figure_ui::show(ui, &fig, 166.0, |p| p, |_| ());
+            crate::figure::ui::show(ui, &fig, 166.0, |p| p, |_| ());
         }
     }
 
     fn actions_ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-        let run = match &ctx.results.sysid {
+        let run = match &ctx.sessions.sysid {
             Some(Ok(r)) => Some(r),
             _ => None,
         };
@@ -367,7 +367,7 @@ fn summary_ui(hide_timing: bool, run: &SysidRun, ui: &mut egui::Ui) {
             ui.label(text);
         }
         Some(Err(e)) => {
-            ui.colored_label(super::ERROR_COLOR, format!("The fit failed: {e}"));
+            ui.colored_label(crate::theme::ERROR_COLOR, format!("The fit failed: {e}"));
         }
         None => {}
     }
@@ -410,9 +410,9 @@ fn records_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
             .collect(),
     );
     let rh = h / 2.0 - 4.0;
-    crate::figure_ui::show(ui, &tq, rh, |p| p.link_axis(link, [true, false]), |_| ());
-    crate::figure_ui::show(ui, &pos, rh, |p| p.link_axis(link, [true, false]), |_| ());
-    crate::figure_ui::show(ui, &coh, h * 0.3, |p| p, |_| ());
+    crate::figure::ui::show(ui, &tq, rh, |p| p.link_axis(link, [true, false]), |_| ());
+    crate::figure::ui::show(ui, &pos, rh, |p| p.link_axis(link, [true, false]), |_| ());
+    crate::figure::ui::show(ui, &coh, h * 0.3, |p| p, |_| ());
 }
 
 fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
@@ -436,7 +436,7 @@ fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
             "estimate (H1)",
             o.estimate_plot.iter().map(|p| [p[0], p[k]]).collect(),
         );
-        est.color = crate::figure_ui::REFERENCE_GREY;
+        est.color = crate::figure::ui::REFERENCE_GREY;
         // The same colour for the same curve in both linked plots.
         let [samples, fitted, truth] = [
             crate::figure::auto_color(0),
@@ -469,14 +469,14 @@ fn frf_ui(o: &SysidRun, ui: &mut egui::Ui, h: f32) {
             t.color = truth;
         }
     }
-    crate::figure_ui::show(
+    crate::figure::ui::show(
         ui,
         &mag,
         h * 0.6,
         |p| p.link_axis(link, [true, false]),
         |_| (),
     );
-    crate::figure_ui::show(
+    crate::figure::ui::show(
         ui,
         &phase,
         h * 0.7,

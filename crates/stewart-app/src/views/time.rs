@@ -5,8 +5,8 @@ use stewart_model::input::{ChirpSweep, InputSignal};
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
+use crate::derived::time_plot::{Channel, PlotData};
 use crate::figure::{Axis, Figure, Mark};
-use crate::results::time_plot::{Channel, PlotData};
 use crate::units::{Quantity, Units};
 
 /// The title and the quantity of a group of channels.
@@ -59,7 +59,7 @@ pub fn figure(
     }
     fig.mark(Mark::VLine {
         x: cursor_t,
-        color: super::MARKER_COLOR,
+        color: crate::theme::MARKER_COLOR,
         width: 1.0,
     });
     Some(fig)
@@ -67,7 +67,7 @@ pub fn figure(
 
 fn plot_ui(ui: &mut egui::Ui, fig: &Figure, height: f32) -> Option<f64> {
     let link = egui::Id::unique("time_plots");
-    let response = crate::figure_ui::show(
+    let response = crate::figure::ui::show(
         ui,
         fig,
         height,
@@ -108,7 +108,7 @@ impl TimeView {
         load_path_ui(ctx, ui);
         let units = ctx.units();
         let toggles = ctx.persisted.toggles;
-        let data = &ctx.results.plot;
+        let data = &ctx.derived.plot;
         let mut ids = vec!["x", "fa"];
         if toggles.velocities {
             ids.push("v");
@@ -154,7 +154,7 @@ impl TimeView {
 
 /// The load path: the peak force in each spring, the damper and the base reaction, ranked.
 fn load_path_ui(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
-    let Some(a) = &ctx.results.analysis else {
+    let Some(a) = &ctx.derived.analysis else {
         return;
     };
     let units = ctx.units();

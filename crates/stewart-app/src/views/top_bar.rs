@@ -5,7 +5,7 @@ use stewart_model::series_csv;
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::state::View;
-use crate::views::Layout;
+use crate::views::layout::Layout;
 
 /// The top bar's own state: the text area for pasting.
 #[derive(Debug, Default)]
@@ -81,7 +81,7 @@ impl TopBar {
             });
             if !ctx.hide_timing && layout != Layout::Narrow {
                 ui.separator();
-                ui.label(format!("recompute {:.2} ms", ctx.results.recompute_ms))
+                ui.label(format!("recompute {:.2} ms", ctx.derived.recompute_ms))
                     .on_hover_text(
                         "wall time of the last full recompute of everything the views show",
                     );
@@ -102,7 +102,7 @@ impl TopBar {
             ctx.send(AppCommand::Download {
                 filename: "stewart-time-response.csv".to_owned(),
                 mime: "text/csv",
-                text: series_csv::to_csv(&ctx.scenario().parameters, &ctx.results.series),
+                text: series_csv::to_csv(&ctx.scenario().parameters, &ctx.derived.series),
             });
             ui.close();
         }

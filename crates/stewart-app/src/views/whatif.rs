@@ -7,9 +7,10 @@ use stewart_model::sweep::Sweep;
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
+use crate::derived::analysis::Analysis;
+use crate::derived::pole_points;
 use crate::figure::{Axis, Figure, Mark, Marker};
-use crate::results::analysis::Analysis;
-use crate::results::{Baseline, pole_points};
+use crate::sessions::Baseline;
 use crate::units::{Quantity, Units, format_eng};
 
 /// One row of the A/B difference table: name, A, B (display units), unit.
@@ -128,7 +129,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                         && w.parameter != n
                     {
                         w.parameter = n;
-                        let (lo, hi) = crate::results::analysis::default_range(
+                        let (lo, hi) = crate::derived::analysis::default_range(
                             n,
                             ctx.scenario().parameters.get(n),
                         );
@@ -174,14 +175,14 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         }
     });
     if let Some(e) = ctx
-        .results
+        .derived
         .analysis
         .as_ref()
         .and_then(|a| a.sweep_error.as_ref())
     {
-        ui.colored_label(super::ERROR_COLOR, format!("Sweep: {e}"));
+        ui.colored_label(crate::theme::ERROR_COLOR, format!("Sweep: {e}"));
     }
-    let rows = difference_rows(ctx.results.analysis.as_ref(), ctx.baseline(), units);
+    let rows = difference_rows(ctx.derived.analysis.as_ref(), ctx.baseline(), units);
     if !rows.is_empty() {
         egui::Grid::new("ab_table")
             .striped(true)
@@ -205,7 +206,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                 }
             });
     }
-    let Some(sweep) = ctx.results.analysis.as_ref().and_then(|a| a.sweep.as_ref()) else {
+    let Some(sweep) = ctx.derived.analysis.as_ref().and_then(|a| a.sweep.as_ref()) else {
         return;
     };
     let q = Quantity::of(sweep.parameter.kind());
@@ -297,7 +298,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             }
             fig.mark(Mark::VLine {
                 x: current,
-                color: super::MARKER_COLOR,
+                color: crate::theme::MARKER_COLOR,
                 width: 2.0,
             });
             fig
@@ -306,7 +307,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let series_plot = |ui: &mut egui::Ui, fig: &Figure| {
         ui.vertical(|ui| {
             ui.set_width(plot_w);
-            let r = crate::figure_ui::show(
+            let r = crate::figure::ui::show(
                 ui,
                 fig,
                 h,
@@ -341,8 +342,8 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
 
 fn pole_map_ui(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.label("Poles in the s-plane (Re [1/s], Im / 2pi [Hz]); the trail shows where they were as parameters changed:");
-    let trail = &ctx.results.pole_trail;
-    let current = ctx.results.analysis.as_ref().map(|a| &a.modal.damped);
+    let trail = &ctx.derived.pole_trail;
+    let current = ctx.derived.analysis.as_ref().map(|a| &a.modal.damped);
     let base = ctx.baseline().map(|b| &b.analysis.modal.damped);
     let mut fig = Figure::new(
         "pole_map",
@@ -361,5 +362,5 @@ fn pole_map_ui(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
         fig.points("A: poles", pole_points(d).to_vec(), Marker::Ring, 5.0);
     }
     let height = (ui.available_height() - 4.0).max(186.0);
-    crate::figure_ui::show(ui, &fig, height, |p| p, |_| ());
+    crate::figure::ui::show(ui, &fig, height, |p| p, |_| ());
 }

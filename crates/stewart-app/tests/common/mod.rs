@@ -54,7 +54,7 @@ pub fn compute_map(h: &mut Harness<'static, StewartApp>, x_points: usize, y_poin
     for _ in 0..200 {
         h.run_steps(1);
         if h.state()
-            .results
+            .sessions
             .docking_map
             .as_ref()
             .is_some_and(|m| m.done)

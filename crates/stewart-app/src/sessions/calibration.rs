@@ -2,13 +2,13 @@
 //! values), the last least-squares run with the curves it draws (measured, starting model,
 //! calibrated model, residuals), and the quick estimates. Computed on demand, never per frame.
 
+use stewart_model::Parameters;
 use stewart_model::calibrate::synth::{Experiment, TestForce, synthesize_time};
 use stewart_model::calibrate::{
     CalibrationReport, CalibrationSettings, Channel, Measurement, QuickResult, calibrate, model,
     quick_estimate, quick_methods_for,
 };
 use stewart_model::frf::bode_of;
-use stewart_model::{ParamName, Parameters};
 
 /// Most points drawn per curve.
 const MAX_DRAWN: usize = 4000;
@@ -227,10 +227,4 @@ pub fn make_experiment(model: &Parameters, seed: u64) -> Result<(Parameters, Mea
     };
     let (record, _) = synthesize_time(&truth, &exp).map_err(|e| e.to_string())?;
     Ok((truth, Measurement::Time(record)))
-}
-
-/// The free parameters a new user starts with: c1 (what the paper says must be measured) and k4
-/// (the adjustable coil spring).
-pub fn default_free() -> Vec<ParamName> {
-    vec![ParamName::C1, ParamName::K4]
 }

@@ -1,56 +1,15 @@
 //! Draws a `Figure` on screen (egui_plot) under a header with its title, its legend (outside the
-//! plot, so it covers no data) and the one "Export" menu every plot has: SVG, PNG, CSV.
+//! plot, so it covers no data) and the one "Export" menu every plot has: SVG, PNG, CSV. Log10 axes
+//! are labelled by the same `ticks::decade_label` as the saved figures.
 
-use egui::{Color32, Id, Stroke, Ui};
+use egui::{Color32, Id, Pos2, Rect, Sense, Stroke, Ui, pos2, vec2};
 use egui_plot::{
-    Line, LineStyle, MarkerShape, Plot, PlotPoints, PlotResponse, PlotUi, Points, Text, VLine,
+    AxisHints, GridMark, Line, LineStyle, MarkerShape, Plot, PlotPoints, PlotResponse, PlotUi,
+    Points, Text, VLine,
 };
 
-use crate::figure::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series};
-
-/// What a figure is saved as.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Format {
-    /// Vector figure.
-    Svg,
-    /// The SVG rasterised at twice its size (in the browser).
-    Png,
-    /// The data.
-    Csv,
-}
-
-impl Format {
-    /// Every format, in menu order.
-    pub const ALL: [Self; 3] = [Self::Svg, Self::Png, Self::Csv];
-
-    /// The file extension.
-    pub fn extension(self) -> &'static str {
-        match self {
-            Self::Svg => "svg",
-            Self::Png => "png",
-            Self::Csv => "csv",
-        }
-    }
-
-    /// Parses "svg", "png" or "csv".
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|f| f.extension() == s)
-    }
-}
-
-/// A figure saved by the user: the file's name and, for SVG and CSV, its text; for PNG the SVG
-/// to rasterise and its size [px].
-#[derive(Clone, Debug, PartialEq)]
-pub struct Export {
-    /// The file name.
-    pub filename: String,
-    /// The format.
-    pub format: Format,
-    /// SVG or CSV text (PNG: the SVG it is drawn from).
-    pub text: String,
-    /// The SVG's size [px].
-    pub size: [f64; 2],
-}
+use super::export::{Export, Format, export};
+use super::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series};
 
 /// The saves asked for this frame, drained by the app.
 #[derive(Clone, Default)]
@@ -116,21 +75,6 @@ pub fn begin_frame(ctx: &egui::Context) {
             .0
             .retain(|r| r.2 + 3 > pass);
     });
-}
-
-/// The file a figure becomes in a format, showing `bounds` (its data's when None).
-pub fn export(fig: &Figure, format: Format, bounds: Option<Bounds>) -> Export {
-    let svg = || fig.to_svg(bounds);
-    let text = match format {
-        Format::Svg | Format::Png => svg(),
-        Format::Csv => fig.to_csv(),
-    };
-    Export {
-        filename: fig.file_name(format.extension()),
-        format,
-        text,
-        size: fig.svg_size(),
-    }
 }
 
 /// The header above a plot: "Export" menu, title, legend. Saves what it is asked to.
@@ -303,12 +247,12 @@ pub fn show<'a, R>(
     if fig.x.scale == Scale::Log10 {
         plot = plot
             .x_grid_spacer(egui_plot::log_grid_spacer(10))
-            .custom_x_axes(vec![crate::plot_axes::decades_x()]);
+            .custom_x_axes(vec![decades_x()]);
     }
     if fig.y.scale == Scale::Log10 {
         plot = plot
             .y_grid_spacer(egui_plot::log_grid_spacer(10))
-            .custom_y_axes(vec![crate::plot_axes::decades_y()]);
+            .custom_y_axes(vec![decades_y()]);
     }
     plot = plot
         .x_axis_label(fig.x.label())
@@ -428,3 +372,223 @@ pub const MIN_PLOT_HEIGHT: f32 = 80.0;
 
 /// A grey for reference curves (an estimate under its fit).
 pub const REFERENCE_GREY: Color32 = Color32::from_gray(150);
+
+/// The label of a log10 grid mark: the decade's label (as in a saved figure) at every decade,
+/// nothing between.
+fn decade_mark_label(mark: GridMark) -> String {
+    if (mark.value - mark.value.round()).abs() < 1e-9 && mark.value.abs() < 400.0 {
+        #[allow(clippy::cast_possible_truncation)]
+        super::ticks::decade_label(mark.value.round() as i64, 1)
+    } else {
+        String::new()
+    }
+}
+
+/// An x axis of log10 values labelled every decade (`0.01`, `0.1`, ... `1e4`).
+fn decades_x<'a>() -> AxisHints<'a> {
+    AxisHints::new_x()
+        .formatter(|m, _| decade_mark_label(m))
+        .label_spacing(28.0..=40.0)
+}
+
+/// A y axis of log10 values labelled every decade.
+fn decades_y<'a>() -> AxisHints<'a> {
+    AxisHints::new_y()
+        .formatter(|m, _| decade_mark_label(m))
+        .label_spacing(12.0..=18.0)
+}
+
+/// What the user did on a painted heat map: its response, and the (column, row) of the cell
+/// under the pointer and of the cell clicked.
+pub struct HeatMapHit {
+    /// The painted area's response (hover texts go on it).
+    pub response: egui::Response,
+    /// The cell under the pointer.
+    pub hovered: Option<(usize, usize)>,
+    /// The cell clicked this frame.
+    pub clicked: Option<(usize, usize)>,
+}
+
+/// Paints a figure that holds a heat map, under its header, in `size` points: the cells, every
+/// series the user has not hidden (lines broken at non-finite points, markers), the ticks and axis
+/// labels (the same as in a saved figure), and the colour bar. `None` without cells.
+pub fn show_heat_map(ui: &mut Ui, fig: &Figure, size: egui::Vec2) -> Option<HeatMapHit> {
+    let hidden = header(ui, fig);
+    let h = fig.heat_map.as_ref()?;
+    let (cols, rows) = (h.x.len(), h.y.len());
+    if cols == 0 || rows == 0 {
+        return None;
+    }
+    let (response, painter) = ui.allocate_painter(size, Sense::click());
+    let outer = response.rect;
+    let plot = Rect::from_min_max(outer.min + vec2(70.0, 20.0), outer.max - vec2(90.0, 46.0));
+    // Each cell is centred on its coordinate; the axes span the cells' outer edges.
+    let span = |c: &[f64]| {
+        let n = c.len();
+        #[allow(clippy::cast_precision_loss)]
+        let d = if n > 1 {
+            (c[n - 1] - c[0]) / (n - 1) as f64
+        } else {
+            1.0
+        };
+        ([c[0] - d / 2.0, c[n - 1] + d / 2.0], d)
+    };
+    let ((xr, dx), (yr, dy)) = (span(&h.x), span(&h.y));
+    #[allow(clippy::cast_possible_truncation)]
+    let sx = |x: f64| plot.left() + ((x - xr[0]) / (xr[1] - xr[0])) as f32 * plot.width();
+    #[allow(clippy::cast_possible_truncation)]
+    let sy = |y: f64| plot.bottom() - ((y - yr[0]) / (yr[1] - yr[0])) as f32 * plot.height();
+    let at = |p: [f64; 2]| pos2(sx(p[0]), sy(p[1]));
+    for (r, yc) in h.y.iter().enumerate() {
+        for (c, xc) in h.x.iter().enumerate() {
+            let colour = h.colors.get(r * cols + c).copied().unwrap_or(Color32::GRAY);
+            let cell = Rect::from_two_pos(
+                at([xc - dx / 2.0, yc - dy / 2.0]),
+                at([xc + dx / 2.0, yc + dy / 2.0]),
+            );
+            painter.rect_filled(cell, 0.0, colour);
+        }
+    }
+    let clip = painter.with_clip_rect(plot.expand(10.0));
+    for s in fig.series.iter().filter(|s| !hidden.contains(&s.name)) {
+        paint_series(&clip, s, &at);
+    }
+    let ink = ui.visuals().text_color();
+    let font = egui::FontId::proportional(11.0);
+    for t in super::ticks(xr, fig.x.scale) {
+        if let Some(label) = t.label {
+            let x = sx(t.at);
+            painter.line_segment(
+                [pos2(x, plot.bottom()), pos2(x, plot.bottom() + 4.0)],
+                Stroke::new(1.0, ink),
+            );
+            painter.text(
+                pos2(x, plot.bottom() + 5.0),
+                egui::Align2::CENTER_TOP,
+                label,
+                font.clone(),
+                ink,
+            );
+        }
+    }
+    for t in super::ticks(yr, fig.y.scale) {
+        if let Some(label) = t.label {
+            let y = sy(t.at);
+            painter.line_segment(
+                [pos2(plot.left() - 4.0, y), pos2(plot.left(), y)],
+                Stroke::new(1.0, ink),
+            );
+            painter.text(
+                pos2(plot.left() - 6.0, y),
+                egui::Align2::RIGHT_CENTER,
+                label,
+                font.clone(),
+                ink,
+            );
+        }
+    }
+    painter.text(
+        pos2(plot.center().x, plot.bottom() + 22.0),
+        egui::Align2::CENTER_TOP,
+        fig.x.label(),
+        font.clone(),
+        ink,
+    );
+    painter.text(
+        pos2(outer.left() + 2.0, plot.top() - 2.0),
+        egui::Align2::LEFT_BOTTOM,
+        fig.y.label(),
+        font.clone(),
+        ink,
+    );
+    if let Some(scale) = &h.scale {
+        let bar = Rect::from_min_max(
+            pos2(plot.right() + 14.0, plot.top()),
+            pos2(plot.right() + 28.0, plot.bottom()),
+        );
+        #[allow(clippy::cast_precision_loss)]
+        let step = bar.height() / scale.ramp.len().max(1) as f32;
+        for (i, colour) in scale.ramp.iter().enumerate() {
+            #[allow(clippy::cast_precision_loss)]
+            let y0 = bar.bottom() - step * i as f32;
+            painter.rect_filled(
+                Rect::from_min_max(pos2(bar.left(), y0 - step), pos2(bar.right(), y0)),
+                0.0,
+                *colour,
+            );
+        }
+        let mid = 0.5 * (scale.lo + scale.hi);
+        for (v, y) in [
+            (scale.hi, bar.top()),
+            (mid, bar.center().y),
+            (scale.lo, bar.bottom()),
+        ] {
+            painter.text(
+                pos2(bar.right() + 3.0, y),
+                egui::Align2::LEFT_CENTER,
+                format!("{v:.3}"),
+                font.clone(),
+                ink,
+            );
+        }
+    }
+    #[allow(clippy::cast_precision_loss)]
+    let (cw, ch) = (plot.width() / cols as f32, plot.height() / rows as f32);
+    let cell_at = |p: Pos2| {
+        if !plot.contains(p) {
+            return None;
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let c = (((p.x - plot.left()) / cw) as usize).min(cols - 1);
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let r = (((plot.bottom() - p.y) / ch) as usize).min(rows - 1);
+        Some((c, r))
+    };
+    let hovered = response.hover_pos().and_then(cell_at);
+    let clicked = if response.clicked() {
+        response.interact_pointer_pos().and_then(cell_at)
+    } else {
+        None
+    };
+    Some(HeatMapHit {
+        response,
+        hovered,
+        clicked,
+    })
+}
+
+/// One series on a painter: its line (broken at non-finite points) and its markers.
+fn paint_series(painter: &egui::Painter, s: &Series, at: &dyn Fn([f64; 2]) -> Pos2) {
+    let finite = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
+    if s.width > 0.0 {
+        let stroke = Stroke::new(s.width, s.color);
+        for run in s.points.split(|p| !finite(p)) {
+            if run.len() >= 2 {
+                painter.add(egui::Shape::line(
+                    run.iter().map(|p| at(*p)).collect(),
+                    stroke,
+                ));
+            }
+        }
+    }
+    if let Some((marker, r)) = s.marker {
+        for p in s.points.iter().filter(|p| finite(p)) {
+            let c = at(*p);
+            match marker {
+                Marker::Dot => {
+                    painter.circle_filled(c, r, s.color);
+                }
+                Marker::Ring => {
+                    painter.circle_stroke(c, r, Stroke::new(2.0, s.color));
+                    painter.circle_stroke(c, r + 2.0, Stroke::new(1.0, Color32::BLACK));
+                }
+                Marker::Cross => {
+                    let d = r * std::f32::consts::FRAC_1_SQRT_2;
+                    let stroke = Stroke::new(1.5, s.color);
+                    painter.line_segment([c + vec2(-d, -d), c + vec2(d, d)], stroke);
+                    painter.line_segment([c + vec2(-d, d), c + vec2(d, -d)], stroke);
+                }
+            }
+        }
+    }
+}

@@ -8,7 +8,7 @@ use stewart_model::sysid::{FitReport, Session, SessionFit, SysidSettings};
 use stewart_model::vectfit::OrderPoint;
 use stewart_model::welch::FrfEstimate;
 
-use crate::results::time_plot::min_max_decimate;
+use crate::derived::time_plot::min_max_decimate;
 
 /// The most chirp samples the app simulates (duration x rate): the page must not stall.
 pub const BROWSER_MAX_SAMPLES: f64 = 1_000_000.0;

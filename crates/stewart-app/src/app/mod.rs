@@ -1,0 +1,326 @@
+//! The app shell: the state it owns, the frame loop and the handle tests and the web page use.
+//! Each frame the views draw from a read-only `ViewCtx` and queue commands; `apply` (the only
+//! writer of the persisted state and the sessions) applies them; the derived state is brought up
+//! to date with what changed; and if anything did, egui draws the frame again at once, so no
+//! frame shows results older than its edits.
+//!
+//! `apply.rs` handles each command, `actions.rs` runs the sessions' actions (identification,
+//! calibration, the docking map, saving), `load.rs` opens links and dropped or pasted files.
+
+mod actions;
+mod apply;
+mod load;
+
+use stewart_model::scenario::Scenario;
+use stewart_model::{ParamName, Parameters};
+
+use crate::command::{AppCommand, Playback, StackMotion, SysidCommand};
+use crate::context::ViewCtx;
+use crate::derived::Derived;
+use crate::sessions::Sessions;
+use crate::sessions::map::MAP_FRAME_BUDGET_MS;
+use crate::state::{Persisted, STORAGE_KEY, View};
+use crate::views::Views;
+
+pub use actions::BROWSER_MAX_WORK;
+
+/// Where each parameter's value came from, when recorded (the scenario's `sources`).
+type Sources = std::collections::BTreeMap<ParamName, String>;
+
+/// The app.
+pub struct StewartApp {
+    /// What is saved and shared (written only by `apply`).
+    persisted: Persisted,
+    /// What follows from it (brought up to date each frame).
+    pub derived: Derived,
+    /// What the user started (written only by `apply`).
+    pub sessions: Sessions,
+    /// Animation state.
+    playback: Playback,
+    /// Each view's own UI state.
+    pub views: Views,
+    /// One-line notices for the user (bad link, corrupt storage, rejected upload ...).
+    notices: Vec<String>,
+    /// The state last written to storage (saved again when `persisted` differs from it).
+    saved: Option<Persisted>,
+    /// True once a frame with computed results has been drawn.
+    pub ready: bool,
+    /// Parameters and their sources before each "apply to model", for undo.
+    undo: Vec<(Parameters, Sources)>,
+    /// Hide wall-clock figures (rendered snapshots must not depend on timing).
+    pub hide_timing: bool,
+    /// The open lesson step (0-based); its text is derived.
+    lesson: Option<usize>,
+    /// egui's context, to ask for a frame when something outside egui (the web handle)
+    /// changed the state.
+    egui_ctx: Option<egui::Context>,
+    /// The last figure or data file saved (the tests read it).
+    pub last_export: Option<crate::figure::Export>,
+    /// Keep saved figures in `last_export` only, without writing files (for tests).
+    pub dry_run_saves: bool,
+}
+
+impl Default for StewartApp {
+    fn default() -> Self {
+        Self::new(Persisted::default())
+    }
+}
+
+impl StewartApp {
+    /// An app on the given state, its results computed (the state counts as saved).
+    pub fn new(persisted: Persisted) -> Self {
+        let mut app = Self {
+            saved: Some(persisted.clone()),
+            persisted,
+            derived: Derived::default(),
+            sessions: Sessions::default(),
+            playback: Playback::default(),
+            views: Views::default(),
+            notices: Vec::new(),
+            ready: false,
+            undo: Vec::new(),
+            hide_timing: false,
+            lesson: None,
+            egui_ctx: None,
+            last_export: None,
+            dry_run_saves: false,
+        };
+        app.recompute_if_needed();
+        app
+    }
+
+    /// Builds the app from eframe's creation context: stored state, then the URL fragment.
+    pub fn from_creation(cc: &eframe::CreationContext<'_>, fragment: Option<String>) -> Self {
+        cc.egui_ctx.set_fonts(crate::fonts::definitions());
+        let mut notices = Vec::new();
+        let mut persisted = Persisted::default();
+        if let Some(storage) = cc.storage
+            && let Some(text) = storage.get_string(STORAGE_KEY)
+        {
+            match Persisted::from_storage_text(&text) {
+                Ok(p) => persisted = p,
+                Err(e) => notices.push(format!(
+                    "The saved state could not be read ({e}); starting from the paper's defaults."
+                )),
+            }
+        }
+        let mut app = Self::new(persisted);
+        app.notices = notices;
+        app.egui_ctx = Some(cc.egui_ctx.clone());
+        if let Some(fragment) = fragment {
+            app.open_fragment(&fragment);
+        }
+        app
+    }
+
+    /// What is saved and shared.
+    pub fn persisted(&self) -> &Persisted {
+        &self.persisted
+    }
+
+    /// The current scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.persisted.scenario
+    }
+
+    /// The animation and time cursor.
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+
+    /// The notices shown.
+    pub fn notices(&self) -> &[String] {
+        &self.notices
+    }
+
+    /// Asks egui for a new frame (after a change made outside a frame, e.g. by the web handle).
+    pub fn request_repaint(&self) {
+        if let Some(ctx) = &self.egui_ctx {
+            ctx.request_repaint();
+        }
+    }
+
+    /// The open lesson step (0-based) and its text.
+    pub fn lesson(&self) -> Option<(usize, &str)> {
+        self.lesson.map(|i| (i, self.derived.lesson_text.as_str()))
+    }
+
+    /// True when an "apply to model" can be undone.
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    /// Applies commands as if a view had sent them this frame, then brings the derived state up
+    /// to date (for tests and the web handle).
+    pub fn run_commands(&mut self, commands: impl IntoIterator<Item = AppCommand>) {
+        self.apply(commands);
+        self.recompute_if_needed();
+    }
+
+    /// Applies a parameter edit like a user's; returns the error message if it is rejected.
+    pub fn set_parameter(&mut self, name: ParamName, value_si: f64) -> Result<(), String> {
+        self.persisted
+            .scenario
+            .parameters
+            .with(name, value_si)
+            .map_err(|e| e.to_string())?;
+        self.run_commands([AppCommand::SetParameter(name, value_si)]);
+        Ok(())
+    }
+
+    /// The link that reopens the app on this scenario and view.
+    pub fn link_fragment(&self) -> String {
+        self.persisted
+            .scenario
+            .to_fragment(Some(self.persisted.view.name()))
+    }
+
+    /// The end of the shared timeline [s]: the docking run's in the docking view, else the
+    /// time response's.
+    pub fn timeline_end_s(&self) -> f64 {
+        self.persisted.timeline_end_s()
+    }
+
+    /// The ids of the plots drawn in the last frame (each has an "Export" menu).
+    pub fn figures_drawn(&self) -> Vec<String> {
+        self.egui_ctx
+            .as_ref()
+            .map(crate::figure::ui::drawn)
+            .unwrap_or_default()
+    }
+
+    /// Saves plot `id` as its "Export" menu would, when it is next drawn; an unknown id or format
+    /// is an error naming the ones there are.
+    pub fn request_figure(&self, id: &str, format: &str) -> Result<(), String> {
+        let Some(format) = crate::figure::Format::parse(format) else {
+            return Err(format!("unknown figure format '{format}': svg, png or csv"));
+        };
+        let drawn = self.figures_drawn();
+        if !drawn.iter().any(|d| d == id) {
+            return Err(format!(
+                "no plot '{id}' on screen; the plots are: {}",
+                drawn.join(", ")
+            ));
+        }
+        let ctx = self.egui_ctx.as_ref().ok_or("the app has not drawn yet")?;
+        crate::figure::ui::request(ctx, id, format);
+        Ok(())
+    }
+
+    /// Brings the derived state up to date with the persisted state (each part only if what it
+    /// reads changed), and starts the identification run the first time its view is open.
+    pub fn recompute_if_needed(&mut self) {
+        let (_, notices) = self.derived.update(&self.persisted, self.lesson);
+        for n in notices {
+            self.notice(n);
+        }
+        if self.persisted.view == View::Sysid && self.sessions.sysid.is_none() {
+            self.sysid(SysidCommand::Run);
+        }
+    }
+
+    /// Saves to storage if the state differs from what was saved last.
+    fn save_if_needed(&mut self, frame: &mut eframe::Frame) {
+        if self.saved.as_ref() == Some(&self.persisted) {
+            return;
+        }
+        if let Some(storage) = frame.storage_mut() {
+            storage.set_string(STORAGE_KEY, self.persisted.to_storage_text());
+            storage.flush();
+        }
+        self.saved = Some(self.persisted.clone());
+    }
+
+    /// Draws the whole app: views draw and queue commands, the app applies them and recomputes,
+    /// and a frame whose commands changed anything is drawn again at once with the new derived.
+    pub fn ui_all(&mut self, ui: &mut egui::Ui) {
+        self.recompute_if_needed();
+        self.advance_map(ui.ctx());
+        self.advance_playback(ui.ctx());
+        let mut commands: Vec<AppCommand> = crate::platform::dropped_texts(ui.ctx())
+            .into_iter()
+            .map(|(name, text)| match text {
+                Ok(text) => AppCommand::LoadText { name, text },
+                Err(e) => AppCommand::Notice(format!("{name} could not be read as text: {e}")),
+            })
+            .chain(
+                crate::platform::late_notices()
+                    .into_iter()
+                    .map(AppCommand::Notice),
+            )
+            .collect();
+        crate::figure::ui::begin_frame(ui.ctx());
+        {
+            let mut ctx = ViewCtx::new(
+                &self.persisted,
+                &self.derived,
+                &self.sessions,
+                &self.playback,
+                &self.notices,
+                &mut commands,
+            );
+            ctx.can_undo = !self.undo.is_empty();
+            ctx.hide_timing = self.hide_timing;
+            ctx.lesson = self.lesson.map(|i| (i, self.derived.lesson_text.as_str()));
+            self.views.ui(&mut ctx, ui);
+        }
+        commands.extend(
+            crate::figure::ui::take_exports(ui.ctx())
+                .into_iter()
+                .map(|e| AppCommand::SaveFigure(Box::new(e))),
+        );
+        if self.apply(commands) {
+            self.recompute_if_needed();
+            // Draw this frame again with the new state, so no frame shows stale derived.
+            ui.ctx().request_discard("a view changed the state");
+            ui.ctx().request_repaint();
+        }
+        self.ready = self.derived.count > 0;
+    }
+
+    /// Computes map cells for part of this frame while a map is running.
+    fn advance_map(&mut self, ctx: &egui::Context) {
+        if let Some(m) = &mut self.sessions.docking_map
+            && !m.done
+        {
+            // At least 12 ms a frame, and as long as the last frame took (up to 100 ms), so that
+            // on a slow renderer the map still gets about half the wall time.
+            let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
+            m.advance(frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0));
+            ctx.request_repaint();
+        }
+    }
+
+    /// Moves the time cursor or the animation phase on by the frame's time.
+    fn advance_playback(&mut self, ctx: &egui::Context) {
+        let t_end = self.timeline_end_s();
+        let p = &mut self.playback;
+        if p.playing && p.motion != StackMotion::Time {
+            // Any mode or frequency is shown at 0.7 cycles per second, so 470 Hz is watchable.
+            let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
+            p.phase_rad = (p.phase_rad + dt * 2.0 * std::f64::consts::PI * 0.7)
+                % (2.0 * std::f64::consts::PI);
+            ctx.request_repaint();
+        } else if p.playing {
+            let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
+            p.t_s += dt * p.speed;
+            if p.t_s > t_end {
+                p.t_s = 0.0;
+            }
+            ctx.request_repaint();
+        }
+        p.t_s = p.t_s.clamp(0.0, t_end);
+    }
+}
+
+impl eframe::App for StewartApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.ui_all(ui);
+        self.save_if_needed(frame);
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(&mut *self)
+    }
+}

@@ -1,0 +1,383 @@
+//! The docking view's map: its axes and quantity, the session's progress and staleness, and the
+//! map as one `Figure` (cells, stability boundary, unstable cells, current case, stable delays)
+//! that the figure UI paints and every export writes.
+
+use egui::{Color32, vec2};
+use stewart_model::docking::{DockingMap, DockingSettings, MapAxis, MapVariable};
+
+use crate::command::AppCommand;
+use crate::context::ViewCtx;
+use crate::figure::{Axis, ColourScale, Figure, HeatMap, Marker, Scale};
+use crate::state::MapQuantity;
+use crate::units::format_eng;
+
+/// The heat map's legend names of its markers.
+const UNSTABLE: &str = "unstable loop (free or in contact)";
+const BOUNDARY: &str = "stability boundary";
+const CURRENT: &str = "current case";
+const STABLE_DELAYS: &str = "stable delays (current settings)";
+
+fn axis_ui(ui: &mut egui::Ui, name: &str, a: &mut MapAxis) {
+    let l = ui.label(format!("{name} axis"));
+    egui::ComboBox::from_id_salt(format!("map_axis_{name}"))
+        .selected_text(a.variable.as_str())
+        .show_ui(ui, |ui| {
+            for v in MapVariable::ALL {
+                ui.selectable_value(&mut a.variable, v, v.as_str());
+            }
+        })
+        .response
+        .labelled_by(l.id);
+    let speed = |v: f64| (v.abs() * 0.01).max(1e-6);
+    let (slo, shi) = (speed(a.lo), speed(a.hi));
+    let l = ui.label("from");
+    ui.add(egui::DragValue::new(&mut a.lo).speed(slo).max_decimals(6))
+        .labelled_by(l.id);
+    let l = ui.label("to");
+    ui.add(egui::DragValue::new(&mut a.hi).speed(shi).max_decimals(6))
+        .labelled_by(l.id);
+    let l = ui.label("points");
+    ui.add(egui::DragValue::new(&mut a.points).range(1..=201))
+        .labelled_by(l.id);
+    ui.checkbox(&mut a.log, "log");
+    ui.end_row();
+}
+
+pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+    ui.strong("Map: one facility against the ideal docking over two settings");
+    let current = ctx.persisted.docking_map;
+    let mut next = current;
+    egui::Grid::new("map_axes").num_columns(9).show(ui, |ui| {
+        axis_ui(ui, "x", &mut next.x);
+        axis_ui(ui, "y", &mut next.y);
+    });
+    ui.horizontal(|ui| {
+        let l = ui.label("colour");
+        egui::ComboBox::from_id_salt("map_quantity")
+            .selected_text(next.quantity.label())
+            .show_ui(ui, |ui| {
+                for q in MapQuantity::ALL {
+                    ui.selectable_value(&mut next.quantity, q, q.label());
+                }
+            })
+            .response
+            .labelled_by(l.id);
+        let running = ctx.sessions.docking_map.as_ref().is_some_and(|m| !m.done);
+        if running {
+            if ui.button("Stop").clicked() {
+                ctx.send(AppCommand::RunDockingMap(false));
+            }
+        } else if ui
+            .button("Compute map")
+            .on_hover_text(
+                "every cell runs the facility and the ideal docking and tests the latched loop",
+            )
+            .clicked()
+        {
+            ctx.send(AppCommand::RunDockingMap(true));
+        }
+        if let Some(m) = &ctx.sessions.docking_map {
+            let (done, total) = m.progress();
+            #[allow(clippy::cast_precision_loss)]
+            let share = done as f32 / total.max(1) as f32;
+            let timing = if ctx.hide_timing {
+                String::new()
+            } else {
+                format!(", {:.0} ms", m.compute_ms)
+            };
+            ui.add(
+                egui::ProgressBar::new(share)
+                    .desired_width(160.0)
+                    .text(format!("{done} / {total} cells{timing}")),
+            );
+        }
+    });
+    if next != current {
+        ctx.send(AppCommand::SetDockingMap(next));
+    }
+    let Some(state) = &ctx.sessions.docking_map else {
+        ui.weak("Press \"Compute map\" to fill it (it runs a few cells per frame).");
+        return;
+    };
+    if let Some(e) = &state.error {
+        ui.colored_label(crate::theme::ERROR_COLOR, format!("The map stopped: {e}"));
+    }
+    if let Some(stale) =
+        crate::sessions::stale_sentence("This map", &state.stale_against(ctx.persisted))
+    {
+        ui.horizontal_wrapped(|ui| {
+            ui.colored_label(crate::theme::NOTICE_COLOR, stale);
+            let running = !state.done;
+            if !running && ui.button("Recompute the map").clicked() {
+                ctx.send(AppCommand::RunDockingMap(true));
+            }
+        });
+    }
+    let map = state.map();
+    let here = ctx.scenario().docking;
+    let axes = (state.axes.x, state.axes.y);
+    let intervals = ctx
+        .derived
+        .docking
+        .as_ref()
+        .and_then(|d| d.as_ref().ok())
+        .map(|d| d.run.stability.stable_delay_intervals_s.clone())
+        .unwrap_or_default();
+    let fig = map_figure(map, axes, next.quantity, &here, &intervals);
+    let width = ui.available_width().clamp(300.0, 640.0);
+    let Some(hit) = crate::figure::ui::show_heat_map(ui, &fig, vec2(width, 340.0)) else {
+        return;
+    };
+    if let Some((c, r)) = hit.hovered {
+        hit.response
+            .clone()
+            .on_hover_text_at_pointer(cell_text(map, axes, (c, r)));
+    }
+    ui.weak(
+        "Black line: the stability boundary; dotted cells: the loop is unstable there (free or in \
+         contact). Green bar on the delay axis: the delays at which the current settings' loop is \
+         stable. Grey: no restitution (latched, no contact, or not released). Ring: the current case.",
+    );
+    if let Some((c, r)) = hit.clicked {
+        let mut s = here;
+        let ok = axes.0.variable.apply(&mut s, map.x[c]).is_ok()
+            && axes.1.variable.apply(&mut s, map.y[r]).is_ok();
+        if ok {
+            s.facility = state.settings.facility;
+            ctx.send(AppCommand::SetDocking(s));
+        }
+    }
+}
+
+fn quantity_of(map: &DockingMap, q: MapQuantity, row: usize, col: usize) -> Option<f64> {
+    match q {
+        MapQuantity::RestitutionError => map.restitution_error[row][col],
+        MapQuantity::Restitution => map.restitution[row][col],
+        MapQuantity::PeakForceRatio => map.peak_force_ratio[row][col],
+    }
+}
+
+/// Blue (low) - white (middle) - red (high) for t in [-1, 1].
+fn diverging(t: f64) -> Color32 {
+    let t = t.clamp(-1.0, 1.0);
+    let lerp = |a: f64, b: f64, u: f64| a + (b - a) * u;
+    let (r, g, b) = if t < 0.0 {
+        let u = -t;
+        (
+            lerp(245.0, 40.0, u),
+            lerp(245.0, 90.0, u),
+            lerp(245.0, 200.0, u),
+        )
+    } else {
+        (
+            lerp(245.0, 200.0, t),
+            lerp(245.0, 40.0, t),
+            lerp(245.0, 40.0, t),
+        )
+    };
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    Color32::from_rgb(r as u8, g as u8, b as u8)
+}
+
+/// The colour of a cell value, and the scale's ends and middle for the legend.
+/// Centred on 0 (the error) or 1 (a ratio; the restitution of a lossless contact), reaching the
+/// 90th percentile of the distance from the centre, so a few diverged cells do not wash out
+/// the rest (cells beyond are drawn at the end colour).
+fn colour_scale(map: &DockingMap, q: MapQuantity) -> (f64, f64) {
+    let centre = if q == MapQuantity::RestitutionError {
+        0.0
+    } else {
+        1.0
+    };
+    let mut d: Vec<f64> = (0..map.y.len())
+        .flat_map(|r| (0..map.x.len()).map(move |c| (r, c)))
+        .filter_map(|(r, c)| quantity_of(map, q, r, c))
+        .filter(|v| v.is_finite())
+        .map(|v| (v - centre).abs())
+        .collect();
+    d.sort_by(f64::total_cmp);
+    #[allow(
+        clippy::cast_precision_loss,
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss
+    )]
+    let m = d
+        .get(((d.len() as f64 - 1.0) * 0.9).round().max(0.0) as usize)
+        .copied()
+        .unwrap_or(0.0)
+        .max(1e-6);
+    (centre - m, centre + m)
+}
+
+/// A map variable's axis: its quantity and unit, log10 when the map was computed log spaced.
+fn map_axis(a: &MapAxis) -> Axis {
+    let (quantity, unit) = match a.variable {
+        MapVariable::Delay => ("delay", "s"),
+        MapVariable::ContactStiffness => ("contact stiffness", "N/m"),
+        MapVariable::VehicleMass => ("vehicle mass", "kg"),
+        MapVariable::ClosingVelocity => ("closing velocity", "m/s"),
+        MapVariable::ServoBandwidth => ("servo bandwidth", "Hz"),
+    };
+    let axis = Axis::new(quantity, unit);
+    if a.log { axis.log10() } else { axis }
+}
+
+/// The current settings' value of a map variable.
+fn map_value(v: MapVariable, here: &DockingSettings) -> f64 {
+    match v {
+        MapVariable::Delay => here.delay_s,
+        MapVariable::ContactStiffness => here.contact_stiffness_n_per_m,
+        MapVariable::VehicleMass => here.vehicle_mass_kg,
+        MapVariable::ClosingVelocity => here.closing_velocity_m_s,
+        MapVariable::ServoBandwidth => here.servo_bandwidth_hz,
+    }
+}
+
+/// A value's plot coordinate on an axis (its log10 on a log axis).
+fn coord(a: &Axis, v: f64) -> f64 {
+    if a.scale == Scale::Log10 {
+        v.log10()
+    } else {
+        v
+    }
+}
+
+/// The half-widths of a cell around each coordinate: (low edge, high edge) of cell `i`.
+fn cell_edges(c: &[f64], i: usize) -> (f64, f64) {
+    let n = c.len();
+    #[allow(clippy::cast_precision_loss)]
+    let d = if n > 1 {
+        (c[n - 1] - c[0]) / (n - 1) as f64
+    } else {
+        1.0
+    };
+    (c[i] - d / 2.0, c[i] + d / 2.0)
+}
+
+/// The heat map as a figure: its cells with their values and colours, the stability boundary,
+/// the unstable cells, the current case and the current settings' stable delays.
+fn map_figure(
+    map: &DockingMap,
+    axes: (MapAxis, MapAxis),
+    q: MapQuantity,
+    here: &DockingSettings,
+    intervals: &[[f64; 2]],
+) -> Figure {
+    let (xa, ya) = (map_axis(&axes.0), map_axis(&axes.1));
+    let (lo, hi) = colour_scale(map, q);
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let xs: Vec<f64> = map.x.iter().map(|v| coord(&xa, *v)).collect();
+    let ys: Vec<f64> = map.y.iter().map(|v| coord(&ya, *v)).collect();
+    let mut values = Vec::new();
+    let mut colors = Vec::new();
+    let mut unstable = Vec::new();
+    for r in 0..map.y.len() {
+        for c in 0..map.x.len() {
+            let v = quantity_of(map, q, r, c).filter(|v| v.is_finite());
+            values.push(v);
+            colors.push(v.map_or(Color32::from_gray(70), |v| diverging((v - mid) / half)));
+            if !map.stable[r][c] {
+                unstable.push([xs[c], ys[r]]);
+            }
+        }
+    }
+    let mut fig = Figure::new(
+        "docking_map",
+        format!("{} over {} and {}", q.label(), xa.name, ya.name),
+        xa.clone(),
+        ya.clone(),
+    );
+    fig.heat_map = Some(HeatMap {
+        quantity: format!("{} [-]", q.label()),
+        x: xs.clone(),
+        y: ys.clone(),
+        values,
+        colors,
+        scale: Some(ColourScale {
+            lo,
+            hi,
+            ramp: (0..40)
+                .map(|i| diverging(f64::from(i) / 40.0 * 2.0 - 1.0))
+                .collect(),
+        }),
+    });
+    if xs.is_empty() || ys.is_empty() {
+        return fig;
+    }
+    // The stability boundary: every edge between a stable and an unstable cell, one segment
+    // each (separated by a gap in the series).
+    let mut boundary = Vec::new();
+    for r in 0..map.y.len() {
+        for c in 0..map.x.len() {
+            let (x0, x1) = cell_edges(&xs, c);
+            let (y0, y1) = cell_edges(&ys, r);
+            if c + 1 < map.x.len() && map.stable[r][c] != map.stable[r][c + 1] {
+                boundary.extend([[x1, y0], [x1, y1], [f64::NAN, f64::NAN]]);
+            }
+            if r + 1 < map.y.len() && map.stable[r][c] != map.stable[r + 1][c] {
+                boundary.extend([[x0, y1], [x1, y1], [f64::NAN, f64::NAN]]);
+            }
+        }
+    }
+    let b = fig.line(BOUNDARY, boundary);
+    b.color = Color32::BLACK;
+    b.width = 2.5;
+    fig.points(UNSTABLE, unstable, Marker::Dot, 2.0).color = Color32::from_gray(20);
+    // The current settings' stable delays, along the edge of the delay axis.
+    let green = Color32::from_rgb(40, 170, 80);
+    let (x_low, _) = cell_edges(&xs, 0);
+    let (y_low, _) = cell_edges(&ys, 0);
+    let mut band = Vec::new();
+    for i in intervals {
+        let (a, b) = (i[0].max(1e-300), i[1]);
+        if axes.0.variable == MapVariable::Delay {
+            band.extend([
+                [coord(&xa, a), y_low],
+                [coord(&xa, b), y_low],
+                [f64::NAN, f64::NAN],
+            ]);
+        } else if axes.1.variable == MapVariable::Delay {
+            band.extend([
+                [x_low, coord(&ya, a)],
+                [x_low, coord(&ya, b)],
+                [f64::NAN, f64::NAN],
+            ]);
+        }
+    }
+    if !band.is_empty() {
+        let s = fig.line(STABLE_DELAYS, band);
+        s.color = green;
+        s.width = 4.0;
+    }
+    let (xv, yv) = (
+        map_value(axes.0.variable, here),
+        map_value(axes.1.variable, here),
+    );
+    fig.points(
+        CURRENT,
+        vec![[coord(&xa, xv), coord(&ya, yv)]],
+        Marker::Ring,
+        6.0,
+    )
+    .color = crate::theme::MARKER_COLOR;
+    fig
+}
+
+/// The hover text of a cell: its inputs, the three quantities and the loop's verdict.
+fn cell_text(map: &DockingMap, axes: (MapAxis, MapAxis), (c, r): (usize, usize)) -> String {
+    format!(
+        "{} = {}\n{} = {}\nrestitution {}\nerror {}\npeak force ratio {}\nloop {}\nclick to load this case",
+        axes.0.variable.as_str(),
+        format_eng(map.x[c]),
+        axes.1.variable.as_str(),
+        format_eng(map.y[r]),
+        map.restitution[r][c].map_or("-".to_owned(), |v| format!("{v:.4}")),
+        map.restitution_error[r][c].map_or("-".to_owned(), |v| format!("{v:+.4}")),
+        map.peak_force_ratio[r][c].map_or("-".to_owned(), |v| format!("{v:.4}")),
+        if map.stable[r][c] {
+            "stable"
+        } else {
+            "unstable"
+        },
+    )
+}

@@ -1,0 +1,87 @@
+//! The docking view: the settings with presets, ideal against emulated for every facility, the
+//! loop's stability, the contact force, vehicle velocity and platform motion over time, and the map.
+//! `settings.rs` draws the settings, `results.rs` the runs, `map.rs` the map.
+
+mod map;
+mod results;
+mod settings;
+
+use stewart_model::docking::ContactMetrics;
+
+use crate::command::AppCommand;
+use crate::context::ViewCtx;
+pub use results::figures;
+pub use settings::{PRESETS, Preset};
+
+/// The docking view's own state (the preset last chosen).
+#[derive(Debug, Default)]
+pub struct DockingView {
+    /// The index of the preset last chosen.
+    pub preset: usize,
+}
+
+/// "1.2345" or the reason there is no restitution.
+pub fn restitution_text(m: &ContactMetrics) -> String {
+    match m.restitution {
+        Some(e) => format!("{e:.4}"),
+        None if m.latched => "latched".to_owned(),
+        None if m.first_contact_s.is_none() => "no contact".to_owned(),
+        None => "not released".to_owned(),
+    }
+}
+
+impl DockingView {
+    /// Draws the docking view.
+    pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        egui::ScrollArea::vertical()
+            .auto_shrink([false, false])
+            .show(ui, |ui| self.contents(ctx, ui));
+    }
+
+    fn contents(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        // Plots and the map take the view's width, whatever a wide row above would ask for.
+        let width = ui.available_width();
+        ui.set_max_width(width);
+        ui.heading("Docking test: what the facility does to the contact");
+        ui.label(
+            "A vehicle closes on a unilateral spring-damper contact. The ideal docking is the vehicle \
+             against a rigid target; the facility emulates it with hardware in the loop: the \
+             platform carries the active half, the sensor k2 (x1 - x2) measures the force, and a \
+             computer integrates the vehicle from the sampled, delayed force and commands the \
+             platform to follow it. Values marked (assumed) have no public source.",
+        );
+        let current = ctx.scenario().docking;
+        let mut next = current;
+        self.settings_ui(ui, &mut next);
+        if next != current {
+            ctx.send(AppCommand::SetDocking(next));
+        }
+        ui.separator();
+        match &ctx.derived.docking {
+            Some(Ok(d)) => {
+                results::results_table(ui, d);
+                results::stability_line(ui, d);
+                if !ctx.hide_timing {
+                    ui.weak(format!("computed in {:.1} ms", d.compute_ms));
+                }
+                if let Some(t) = results::plots_ui(ui, d, ctx.playback.t_s) {
+                    let mut pb = *ctx.playback;
+                    pb.t_s = t;
+                    pb.playing = false;
+                    ctx.send(AppCommand::SetPlayback(pb));
+                }
+            }
+            Some(Err(e)) => {
+                ui.colored_label(
+                    crate::theme::ERROR_COLOR,
+                    format!("The docking did not run: {e}"),
+                );
+            }
+            None => {
+                ui.label("computing ...");
+            }
+        }
+        ui.separator();
+        map::map_ui(ctx, ui);
+    }
+}

@@ -1,0 +1,231 @@
+//! The docking view's runs: ideal against emulated for every facility, the loop's stability per
+//! configuration, and the contact force, vehicle velocity and platform motion over time.
+
+use stewart_model::docking::{Configuration, Facility};
+
+use super::restitution_text;
+use crate::derived::docking::DockingData;
+use crate::figure::{Axis, Figure, Mark};
+
+pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
+    ui.strong("Ideal against emulated, every facility (the same settings)");
+    let ideal = &d.run.ideal;
+    egui::ScrollArea::horizontal()
+        .id_salt("docking_table_scroll")
+        .show(ui, |ui| {
+            egui::Grid::new("docking_table")
+                .striped(true)
+                .num_columns(7)
+                .spacing([14.0, 3.0])
+                .show(ui, |ui| {
+                    for h in [
+                        "facility",
+                        "restitution",
+                        "peak [N]",
+                        "duration [s]",
+                        "energy out/in",
+                        "touches",
+                        "first touch [s]",
+                    ] {
+                        ui.strong(h);
+                    }
+                    ui.end_row();
+                    for (f, m) in &d.facilities {
+                        let name = if *f == d.settings.facility {
+                            format!("{f} *")
+                        } else {
+                            f.to_string()
+                        };
+                        ui.label(name);
+                        let text = restitution_text(m);
+                        match (m.restitution, ideal.restitution) {
+                            (Some(e), Some(i)) if *f != Facility::Ideal && e > i + 1e-6 => ui
+                                .colored_label(
+                                    crate::theme::ERROR_COLOR,
+                                    format!("{text} (+{:.4})", e - i),
+                                ),
+                            (Some(e), Some(i)) if *f != Facility::Ideal => {
+                                ui.label(format!("{text} ({:+.4})", e - i))
+                            }
+                            _ => ui.label(text),
+                        };
+                        ui.label(format!("{:.1}", m.peak_contact_force_n));
+                        ui.label(format!("{:.4}", m.contact_duration_s));
+                        ui.label(format!("{:.4}", m.energy_ratio));
+                        ui.label(format!(
+                            "{}{}",
+                            m.touches,
+                            if m.diverged { " (diverged)" } else { "" }
+                        ));
+                        ui.label(
+                            m.first_contact_s
+                                .map_or("-".to_owned(), |t| format!("{t:.4}")),
+                        );
+                        ui.end_row();
+                    }
+                });
+        });
+    ui.weak(
+        "* the facility shown. Restitution: the vehicle's separation over its closing velocity \
+         (above the ideal's: the facility created energy); in brackets, emulated minus ideal. \
+         Energy out/in: the vehicle's energy after the impact over before.",
+    );
+}
+
+pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
+    let s = &d.run.stability;
+    if let Some(g) = d.run.growth_rate_per_s {
+        let t = d.settings.t_end_s;
+        let factor = (g * t).exp();
+        let text = if factor >= 2.0 {
+            format!(
+                "This emulation grows without bound ({g:.3} per second: a factor {factor:.3e} over its {t} s): its figures are not a docking result."
+            )
+        } else {
+            format!(
+                "This emulation grows slowly without bound ({g:.4} per second: a factor {factor:.3} over its {t} s run, more in a longer one)."
+            )
+        };
+        ui.colored_label(crate::theme::ERROR_COLOR, text);
+    }
+    if s.stable {
+        ui.label(&s.verdict);
+    } else {
+        ui.colored_label(crate::theme::ERROR_COLOR, &s.verdict);
+    }
+    if d.settings.facility == Facility::Ideal {
+        return;
+    }
+    let ms = |v: f64| format!("{:.3}", v * 1e3);
+    for c in &s.configurations {
+        if c.configuration == Configuration::Latched && !c.allowed {
+            continue;
+        }
+        let mode = c.limiting.as_ref().map_or_else(String::new, |m| {
+            m.doubling_time_s.map_or_else(
+                || format!("; limited by {}", m.description),
+                |dt| {
+                    format!(
+                        "; grows through {}, doubling every {dt:.3} s",
+                        m.description
+                    )
+                },
+            )
+        });
+        let intervals: Vec<String> = c
+            .stable_delay_intervals_s
+            .iter()
+            .map(|i| format!("{} to {} ms", ms(i[0]), ms(i[1])))
+            .collect();
+        let text = format!(
+            "{}: spectral radius {:.9} per period, {}{mode}; stable delays {}.",
+            c.configuration.heading(),
+            c.spectral_radius,
+            if c.stable { "stable" } else { "UNSTABLE" },
+            if intervals.is_empty() {
+                "none".to_owned()
+            } else {
+                intervals.join(", ")
+            }
+        );
+        if c.stable {
+            ui.label(text);
+        } else {
+            ui.colored_label(crate::theme::ERROR_COLOR, text);
+        }
+    }
+}
+
+fn series_points(t: &[f64], v: &[f64], scale: f64) -> Vec<[f64; 2]> {
+    t.iter().zip(v).map(|(&t, &v)| [t, v * scale]).collect()
+}
+
+/// The three figures over time: contact force, vehicle velocity, platform motion.
+pub fn figures(d: &DockingData, cursor_t: f64) -> Option<[Figure; 3]> {
+    let s = d.run.series.as_ref()?;
+    let f = d.settings.facility;
+    let t = Axis::new("t", "s");
+    let cursor = Mark::VLine {
+        x: cursor_t,
+        color: crate::theme::MARKER_COLOR,
+        width: 1.0,
+    };
+    let mut force = Figure::new(
+        "docking_force",
+        "Contact force",
+        t.clone(),
+        Axis::new("contact force", "N"),
+    );
+    force.line(
+        format!("{f}"),
+        series_points(&s.t_s, &s.contact_force_n, 1.0),
+    );
+    force
+        .line(
+            "ideal",
+            series_points(&s.t_s, &s.ideal_contact_force_n, 1.0),
+        )
+        .dashed = true;
+    force.line(
+        "force on the vehicle",
+        series_points(&s.t_s, &s.vehicle_force_n, -1.0),
+    );
+    let mut velocity = Figure::new(
+        "docking_velocity",
+        "Vehicle velocity",
+        t.clone(),
+        Axis::new("vehicle velocity", "m/s"),
+    );
+    velocity.line(
+        format!("{f}"),
+        series_points(&s.t_s, &s.vehicle_velocity_m_s, 1.0),
+    );
+    if let Some(i) = &d.run.ideal_series {
+        velocity
+            .line("ideal", series_points(&i.t_s, &i.vehicle_velocity_m_s, 1.0))
+            .dashed = true;
+    }
+    let mut motion = Figure::new(
+        "docking_motion",
+        "Platform motion",
+        t,
+        Axis::new("position", "mm"),
+    );
+    motion
+        .line("vehicle", series_points(&s.t_s, &s.vehicle_position_m, 1e3))
+        .dashed = true;
+    for (k, x) in s.x_m.iter().enumerate() {
+        motion.line(format!("x{}", k + 1), series_points(&s.t_s, x, 1e3));
+    }
+    for fig in [&mut force, &mut velocity, &mut motion] {
+        fig.mark(cursor.clone());
+    }
+    Some([force, velocity, motion])
+}
+
+/// The three plots; returns a time the user clicked.
+pub(super) fn plots_ui(ui: &mut egui::Ui, d: &DockingData, cursor_t: f64) -> Option<f64> {
+    let figs = figures(d, cursor_t)?;
+    let link = egui::Id::unique("docking_plots");
+    let mut clicked = None;
+    for fig in &figs {
+        let r = crate::figure::ui::show(
+            ui,
+            fig,
+            176.0,
+            |p| {
+                p.link_axis(link, [true, false])
+                    .link_cursor(link, [true, false])
+            },
+            |p| p.pointer_coordinate(),
+        );
+        if r.response.clicked() || r.response.dragged() {
+            clicked = r.inner.map(|p| p.x);
+        }
+    }
+    ui.weak(
+        "The force on the vehicle (sign turned to compare) is what the vehicle simulation applies: \
+         the sensor's reading, sampled and late. Click a plot to move the stack's time cursor.",
+    );
+    clicked
+}
