@@ -197,3 +197,33 @@ fn a_made_experiment_hides_its_truth_until_revealed() {
         &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
     );
 }
+
+/// A calibration run from an older starting model says so, naming what changed; after "apply"
+/// the model holds the run's estimates and nothing is stale; "Run it again" starts from the model
+/// on screen.
+#[test]
+fn a_calibration_from_an_older_model_says_what_changed() {
+    const STALE: &str = "This calibration was computed before";
+    let mut h = loaded();
+    let report = run(&mut h);
+    assert!(h.query_by_label_contains(STALE).is_none());
+    h.state_mut().set_parameter(ParamName::M1, 2000.0).unwrap();
+    h.run_steps(2);
+    let _ = h.get_by_label_contains(STALE);
+    h.get_by_label("Run it again").click();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains(STALE).is_none());
+    let start = h
+        .state()
+        .sessions
+        .calibration
+        .as_ref()
+        .and_then(|s| s.run.as_ref())
+        .and_then(|r| r.as_ref().ok())
+        .map(|r| r.start.m1_kg);
+    assert_eq!(start, Some(2000.0));
+    h.state_mut()
+        .run_commands([AppCommand::Calibration(CalibrationCommand::Apply)]);
+    h.run_steps(2);
+    assert!(h.query_by_label_contains(STALE).is_none(), "{report:?}");
+}

@@ -148,3 +148,44 @@ fn a_touch_on_a_sample_gives_the_app_the_engines_answer() {
         assert_eq!(d.run.emulated.touches, alone.touches);
     }
 }
+
+/// A map computed for an older model says so, naming what changed (with the values it was
+/// computed for, which the test knows from the engine's defaults), and its "Recompute the map"
+/// button starts a map of the model on screen. A map of the current model says nothing.
+#[test]
+fn a_map_of_an_older_model_says_what_changed_and_recomputes_on_one_click() {
+    use egui_kittest::kittest::{NodeT as _, Queryable};
+    let mut h = harness();
+    common::compute_map(&mut h, 3, 2);
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("This map was computed before")
+            .is_none(),
+        "a current map is not stale"
+    );
+    let k4_then = Parameters::paper().k4_n_per_m;
+    h.state_mut()
+        .set_parameter(stewart_model::ParamName::K4, 60_000.0)
+        .unwrap();
+    h.run_steps(2);
+    let node = h.get_by_label_contains("This map was computed before");
+    let stale = node
+        .accesskit_node()
+        .label()
+        .or_else(|| node.value())
+        .unwrap_or_default();
+    assert!(
+        stale.contains(&format!("k4 {k4_then} -> 60000 N/m")),
+        "{stale}"
+    );
+    h.get_by_label("Recompute the map").click();
+    h.run_steps(1);
+    let state = h.state().sessions.docking_map.as_ref().unwrap();
+    assert_eq!(state.parameters.k4_n_per_m, 60_000.0);
+    common::compute_map(&mut h, 3, 2);
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("This map was computed before")
+            .is_none()
+    );
+}

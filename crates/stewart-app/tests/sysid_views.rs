@@ -218,3 +218,28 @@ fn a_broken_csv_keeps_the_run_and_names_its_line_and_response_data_are_fitted() 
     let err = worst(&table_iii_poles(), &fitted);
     assert!(err < 1e-8, "pole error {err:e}");
 }
+
+/// An identification whose settings changed since it ran says which, and a new estimate makes
+/// it current again; a simulated run whose chirp test changed says so too.
+#[test]
+fn an_identification_with_changed_settings_says_which() {
+    const STALE: &str = "This identification was computed before";
+    let mut h = harness(View::Sysid);
+    h.run_steps(2);
+    assert!(h.query_by_label_contains(STALE).is_none());
+    let mut s = h.state().persisted().sysid.clone();
+    s.welch.overlap = 0.25;
+    h.state_mut()
+        .run_commands([AppCommand::SetSysidSettings(Box::new(s.clone()))]);
+    h.run_steps(2);
+    let _ = h.get_by_label_contains("the estimate's settings");
+    h.state_mut()
+        .run_commands([AppCommand::Sysid(SysidCommand::Reestimate)]);
+    h.run_steps(2);
+    assert!(h.query_by_label_contains(STALE).is_none());
+    s.chirp.seed += 1;
+    h.state_mut()
+        .run_commands([AppCommand::SetSysidSettings(Box::new(s))]);
+    h.run_steps(2);
+    let _ = h.get_by_label_contains("the chirp test's settings");
+}

@@ -228,3 +228,24 @@ pub fn make_experiment(model: &Parameters, seed: u64) -> Result<(Parameters, Mea
     let (record, _) = synthesize_time(&truth, &exp).map_err(|e| e.to_string())?;
     Ok((truth, Measurement::Time(record)))
 }
+
+impl CalibrationSession {
+    /// What differs between the starting model of the last run and the one the calibrate view
+    /// would start from now (empty: the run is current, or its estimates are what the model now
+    /// holds, as after "apply").
+    pub fn stale_against(&self, persisted: &crate::state::Persisted) -> Vec<String> {
+        let Some(Ok(run)) = &self.run else {
+            return Vec::new();
+        };
+        let model = persisted.scenario.parameters;
+        if model == run.report.calibrated {
+            return Vec::new();
+        }
+        let choices = &persisted.calibration;
+        let mut changes = super::parameter_changes(&run.start, &choices.start(&model));
+        if run.report.free != choices.free {
+            changes.push("the free parameters".to_owned());
+        }
+        changes
+    }
+}

@@ -30,6 +30,8 @@ pub struct SysidRun {
     pub fit_curve: Vec<[f64; 3]>,
     /// The model-order aid, when it was run.
     pub scan: Option<Vec<OrderPoint>>,
+    /// The settings of the last estimate and fit (the chirp test's when it was simulated).
+    pub settings: SysidSettings,
 }
 
 /// log10 f, log10 |H| and the unwrapped phase [deg] of a response on a frequency grid.
@@ -119,6 +121,7 @@ impl SysidRun {
             truth_curve,
             fit_curve: Vec::new(),
             scan: None,
+            settings: settings.clone(),
         };
         run.refit(settings);
         run
@@ -136,6 +139,25 @@ impl SysidRun {
         };
         self.fit = Some(fit);
         self.scan = None;
+        self.settings = settings.clone();
+    }
+
+    /// What differs between the settings this run was computed with and `now` (empty: it is
+    /// current). A loaded measurement does not depend on the chirp test's settings.
+    pub fn stale_against(&self, now: &SysidSettings) -> Vec<String> {
+        let then = &self.settings;
+        let mut changes = Vec::new();
+        if self.session.truth.is_some() && then.chirp != now.chirp {
+            changes.push("the chirp test's settings (press \"Run chirp test\")".to_owned());
+        }
+        if then.welch != now.welch {
+            changes.push("the estimate's settings".to_owned());
+        }
+        if then.fit != now.fit || then.weighting != now.weighting || then.selection != now.selection
+        {
+            changes.push("the fit's settings".to_owned());
+        }
+        changes
     }
 
     /// Estimates again (new Welch settings) and fits; on an error the run is unchanged.

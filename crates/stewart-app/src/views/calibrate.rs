@@ -53,6 +53,17 @@ impl CalibrateView {
         };
         data_summary(ui, session);
         self.choices_ui(ctx, ui, session);
+        if let Some(stale) = crate::sessions::stale_sentence(
+            "This calibration",
+            &session.stale_against(ctx.persisted),
+        ) {
+            ui.horizontal_wrapped(|ui| {
+                ui.colored_label(NOTICE_COLOR, stale);
+                if ui.button("Run it again").clicked() {
+                    ctx.send(AppCommand::Calibration(CalibrationCommand::Run));
+                }
+            });
+        }
         ui.separator();
         let width = ui.available_width();
         egui::ScrollArea::vertical()

@@ -231,6 +231,12 @@ impl SysidView {
             }
             None => return,
         };
+        if let Some(stale) = crate::sessions::stale_sentence(
+            "This identification",
+            &run.stale_against(&ctx.persisted.sysid),
+        ) {
+            ui.colored_label(crate::theme::NOTICE_COLOR, stale);
+        }
         summary_ui(ctx.hide_timing, run, ui);
         let avail = ui.available_height();
         if ui.available_width() >= 820.0 {
