@@ -226,18 +226,9 @@ fn latch_text(s: &Scenario) -> Result<String, ModelError> {
     ))
 }
 
-/// A value in the short form the parameter fields use (`1.667e6`, `50787`).
+/// A value in the short form the lesson sentences use (`1.667e6`, `50787`).
 fn short(v: f64) -> String {
-    if (1e-2..1e5).contains(&v.abs()) {
-        format!("{}", (v * 1e3).round() / 1e3)
-    } else {
-        let e = format!("{v:.4e}");
-        // 1.6670e6 -> 1.667e6
-        match e.split_once('e') {
-            Some((m, x)) => format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.')),
-            None => e,
-        }
-    }
+    crate::units::format_number(v, crate::units::Style::Short)
 }
 
 /// The text of step `i` (0-based) for the scenario on screen, or why it cannot be computed.

@@ -103,8 +103,21 @@ impl Quantity {
     }
 }
 
-/// A number in compact engineering form for fields and labels (`50.787k`, `3.6e8` style).
-pub fn format_eng(v: f64) -> String {
+/// The styles of the app's one number formatter, [`format_number`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// Fields and labels: seven significant digits, trailing zeros dropped, in 1e-3 to 1e6;
+    /// beyond, `3.60000e8` (`50.787k` style values read back exactly as typed).
+    Field,
+    /// Sentences (the lessons): three decimals, trailing zeros dropped, in 1e-2 to 1e5; beyond,
+    /// four significant digits with the mantissa's trailing zeros dropped (`1.667e6`).
+    Short,
+    /// Tables of estimates: five significant digits in exponent form (`4.8212e4`), 0 as `0`.
+    Scientific,
+}
+
+/// A number for the screen in a style (see [`Style`]); data files use [`format_full`].
+pub fn format_number(v: f64, style: Style) -> String {
     if v == 0.0 {
         return "0".to_owned();
     }
@@ -112,20 +125,39 @@ pub fn format_eng(v: f64) -> String {
         return format!("{v}");
     }
     let a = v.abs();
-    if (1e-3..1e6).contains(&a) {
-        // Seven significant digits, trailing zeros dropped.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let decimals = (6 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &s
-        };
-        s.to_owned()
-    } else {
-        format!("{v:.5e}")
+    match style {
+        Style::Field if (1e-3..1e6).contains(&a) => {
+            // Seven significant digits, trailing zeros dropped.
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let decimals = (6 - a.log10().floor() as i32).max(0) as usize;
+            trim_decimals(&format!("{v:.decimals$}")).to_owned()
+        }
+        Style::Field => format!("{v:.5e}"),
+        Style::Short if (1e-2..1e5).contains(&a) => format!("{}", (v * 1e3).round() / 1e3),
+        Style::Short => {
+            let e = format!("{v:.4e}");
+            // 1.6670e6 -> 1.667e6
+            match e.split_once('e') {
+                Some((m, x)) => format!("{}e{x}", trim_decimals(m)),
+                None => e,
+            }
+        }
+        Style::Scientific => format!("{v:.4e}"),
     }
+}
+
+/// `1.2300` -> `1.23`, `5.000` -> `5`; a number without a decimal point stays as it is.
+fn trim_decimals(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
+/// A number in the [`Style::Field`] style (fields and labels): the formatter most calls want.
+pub fn format_eng(v: f64) -> String {
+    format_number(v, Style::Field)
 }
 
 /// A number written in full for data files: the shortest form that reads back the same, and
@@ -153,5 +185,9 @@ mod tests {
         assert_eq!(format_eng(428_472.312_05), "428472.3");
         assert_eq!(format_eng(9.023_637_933), "9.023638");
         assert_eq!(format_eng(2167.079), "2167.079");
+        assert_eq!(format_number(1.667e6, Style::Short), "1.667e6");
+        assert_eq!(format_number(10.4482, Style::Short), "10.448");
+        assert_eq!(format_number(48_212.345, Style::Scientific), "4.8212e4");
+        assert_eq!(format_number(0.0, Style::Scientific), "0");
     }
 }

@@ -32,11 +32,7 @@ pub struct CalibrateView {
 }
 
 fn eng(v: f64) -> String {
-    if v == 0.0 {
-        "0".to_owned()
-    } else {
-        format!("{v:.4e}")
-    }
+    crate::units::format_number(v, crate::units::Style::Scientific)
 }
 
 impl CalibrateView {

@@ -3,7 +3,7 @@
 //! side; and a rendered phone snapshot.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::kittest::Queryable as _;
 use stewart_app::state::View;

@@ -4,7 +4,7 @@
 //! time, log-log Bode, lines with markers, markers only, a heat map). Ticks against hand values.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;

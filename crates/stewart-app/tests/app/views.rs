@@ -2,7 +2,7 @@
 //! frequency animations, and a rendered snapshot of each view.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;

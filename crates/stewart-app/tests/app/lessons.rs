@@ -3,7 +3,7 @@
 //! step, a bad step number keeps the page with a notice; and a rendered snapshot of step 1.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::kittest::Queryable as _;
 use stewart_app::command::AppCommand;

@@ -4,7 +4,7 @@
 //! experiment hides its truth until revealed; and a rendered snapshot.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;

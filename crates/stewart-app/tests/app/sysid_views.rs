@@ -2,7 +2,7 @@
 //! the Table III poles, bad CSV keeps what was there, loaded data are fitted, rendered snapshots.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;

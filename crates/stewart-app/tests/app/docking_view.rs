@@ -3,7 +3,7 @@
 //! and a click on a cell loads it, bad settings keep what there was; and a rendered snapshot.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use egui_kittest::Harness;
 use stewart_app::StewartApp;
