@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+mod imports;
 mod web;
 
 const WASM_TARGET: &str = "wasm32-unknown-unknown";
@@ -26,13 +27,14 @@ fn main() -> ExitCode {
         Some("test") => test(),
         Some("bench") => bench(args.iter().any(|a| a == "--quick")),
         Some("wasm") => wasm_check(),
+        Some("imports") => imports::check(&root()),
         Some("serve") => web::serve(),
         Some("web") => web::build_web().map(|_| ()),
         Some("publish") => web::publish(args.get(1).map(PathBuf::from)),
         Some("e2e") => web::browser_tests(),
         Some("wasm-size") => web::check_wasm_size(),
         _ => Err(
-            "usage: cargo xtask <test | serve | web | publish [DIR] | e2e | wasm-size | bench [--quick] | wasm>"
+            "usage: cargo xtask <test | serve | web | publish [DIR] | e2e | wasm-size | bench [--quick] | wasm | imports>"
                 .to_owned(),
         ),
     };
@@ -147,6 +149,7 @@ fn test() -> Result<(), String> {
             "warnings",
         ]),
     )?;
+    imports::check(&root())?;
     run_tests()?;
     model_has_no_ui_dependency()?;
     wasm_check()?;

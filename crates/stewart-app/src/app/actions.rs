@@ -6,12 +6,8 @@ use stewart_model::sysid::Session;
 
 use super::StewartApp;
 use crate::command::{CalibrationCommand, SysidCommand};
-use crate::sessions::calibration::{CalibrationSession, make_experiment};
+use crate::sessions::calibration::{BROWSER_MAX_WORK, CalibrationSession, make_experiment};
 use crate::sessions::sysid::{SysidRun, check_browser_size};
-
-/// Most measured values x starts x free parameters the app calibrates at once (the fit runs on
-/// the page's thread; the CLI has no such limit). 2,000 samples x 2 channels x 2 free: 8,000.
-pub const BROWSER_MAX_WORK: usize = 800_000;
 
 impl StewartApp {
     /// Saves a figure (a browser download, or a file natively) and keeps it as the last export.

@@ -22,8 +22,6 @@ use crate::sessions::map::MAP_FRAME_BUDGET_MS;
 use crate::state::{Persisted, STORAGE_KEY, View};
 use crate::views::Views;
 
-pub use actions::BROWSER_MAX_WORK;
-
 /// Where each parameter's value came from, when recorded (the scenario's `sources`).
 type Sources = std::collections::BTreeMap<ParamName, String>;
 

@@ -1,6 +1,6 @@
 //! A figure's data as CSV: units in the header, log10 axes written as the values themselves.
 
-use super::{Figure, Series};
+use super::model::{Figure, Series};
 use crate::units::format_full as num;
 
 impl Figure {

@@ -1,6 +1,6 @@
 //! What a figure is saved as (SVG, PNG, CSV) and the file it becomes.
 
-use super::{Bounds, Figure};
+use super::model::{Bounds, Figure};
 
 /// What a figure is saved as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

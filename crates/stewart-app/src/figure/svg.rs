@@ -6,7 +6,8 @@ use std::fmt::Write as _;
 
 use egui::Color32;
 
-use super::{Anchor, Bounds, ColourScale, Figure, HeatMap, Mark, Marker, Series, ticks};
+use super::model::{Anchor, Bounds, ColourScale, Figure, HeatMap, Mark, Marker, Series};
+use super::ticks::ticks;
 use crate::units::format_full as num;
 
 /// The SVG's size without the legend [px] (PNG pixels are twice these).

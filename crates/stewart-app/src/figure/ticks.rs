@@ -1,7 +1,7 @@
 //! Axis ticks and their labels, the same on screen and in every saved figure: 1-2-5 steps on a
 //! linear axis, decades (with 2 and 5 when few are in view) on a log10 axis.
 
-use super::Scale;
+use super::model::Scale;
 
 /// A tick: where (plot coordinates) and its label (None for a minor tick).
 #[derive(Clone, Debug, PartialEq)]

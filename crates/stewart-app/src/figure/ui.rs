@@ -9,7 +9,8 @@ use egui_plot::{
 };
 
 use super::export::{Export, Format, export};
-use super::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series};
+use super::model::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series};
+use super::ticks::ticks;
 
 /// The saves asked for this frame, drained by the app.
 #[derive(Clone, Default)]
@@ -455,7 +456,7 @@ pub fn show_heat_map(ui: &mut Ui, fig: &Figure, size: egui::Vec2) -> Option<Heat
     }
     let ink = ui.visuals().text_color();
     let font = egui::FontId::proportional(11.0);
-    for t in super::ticks(xr, fig.x.scale) {
+    for t in ticks(xr, fig.x.scale) {
         if let Some(label) = t.label {
             let x = sx(t.at);
             painter.line_segment(
@@ -471,7 +472,7 @@ pub fn show_heat_map(ui: &mut Ui, fig: &Figure, size: egui::Vec2) -> Option<Heat
             );
         }
     }
-    for t in super::ticks(yr, fig.y.scale) {
+    for t in ticks(yr, fig.y.scale) {
         if let Some(label) = t.label {
             let y = sy(t.at);
             painter.line_segment(

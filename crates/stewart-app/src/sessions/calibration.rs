@@ -10,6 +10,10 @@ use stewart_model::calibrate::{
 };
 use stewart_model::frf::bode_of;
 
+/// Most measured values x starts x free parameters the app calibrates at once (the fit runs on
+/// the page's thread; the CLI has no such limit). 2,000 samples x 2 channels x 2 free: 8,000.
+pub const BROWSER_MAX_WORK: usize = 800_000;
+
 /// Most points drawn per curve.
 const MAX_DRAWN: usize = 4000;
 
@@ -242,7 +246,7 @@ impl CalibrationSession {
             return Vec::new();
         }
         let choices = &persisted.calibration;
-        let mut changes = super::parameter_changes(&run.start, &choices.start(&model));
+        let mut changes = super::stale::parameter_changes(&run.start, &choices.start(&model));
         if run.report.free != choices.free {
             changes.push("the free parameters".to_owned());
         }

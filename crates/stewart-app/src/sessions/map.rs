@@ -94,8 +94,8 @@ impl MapState {
     /// current). The map's colour choice is not an input: any quantity is drawn from the same cells.
     pub fn stale_against(&self, persisted: &crate::state::Persisted) -> Vec<String> {
         let mut changes =
-            super::parameter_changes(&self.parameters, &persisted.scenario.parameters);
-        changes.extend(super::docking_changes(
+            super::stale::parameter_changes(&self.parameters, &persisted.scenario.parameters);
+        changes.extend(super::stale::docking_changes(
             &self.settings,
             &persisted.scenario.docking,
         ));

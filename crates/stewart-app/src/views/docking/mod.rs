@@ -6,11 +6,9 @@ mod map;
 mod results;
 mod settings;
 
-use stewart_model::docking::ContactMetrics;
-
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
-pub use results::figures;
+pub use results::{figures, restitution_text};
 pub use settings::{PRESETS, Preset};
 
 /// The docking view's own state (the preset last chosen).
@@ -18,16 +16,6 @@ pub use settings::{PRESETS, Preset};
 pub struct DockingView {
     /// The index of the preset last chosen.
     pub preset: usize,
-}
-
-/// "1.2345" or the reason there is no restitution.
-pub fn restitution_text(m: &ContactMetrics) -> String {
-    match m.restitution {
-        Some(e) => format!("{e:.4}"),
-        None if m.latched => "latched".to_owned(),
-        None if m.first_contact_s.is_none() => "no contact".to_owned(),
-        None => "not released".to_owned(),
-    }
 }
 
 impl DockingView {
@@ -52,7 +40,7 @@ impl DockingView {
         );
         let current = ctx.scenario().docking;
         let mut next = current;
-        self.settings_ui(ui, &mut next);
+        settings::settings_ui(&mut self.preset, ui, &mut next);
         if next != current {
             ctx.send(AppCommand::SetDocking(next));
         }

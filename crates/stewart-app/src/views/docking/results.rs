@@ -1,11 +1,20 @@
 //! The docking view's runs: ideal against emulated for every facility, the loop's stability per
 //! configuration, and the contact force, vehicle velocity and platform motion over time.
 
-use stewart_model::docking::{Configuration, Facility};
+use stewart_model::docking::{Configuration, ContactMetrics, Facility};
 
-use super::restitution_text;
 use crate::derived::docking::DockingData;
 use crate::figure::{Axis, Figure, Mark};
+
+/// "1.2345" or the reason there is no restitution.
+pub fn restitution_text(m: &ContactMetrics) -> String {
+    match m.restitution {
+        Some(e) => format!("{e:.4}"),
+        None if m.latched => "latched".to_owned(),
+        None if m.first_contact_s.is_none() => "no contact".to_owned(),
+        None => "not released".to_owned(),
+    }
+}
 
 pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
     ui.strong("Ideal against emulated, every facility (the same settings)");

@@ -2,8 +2,6 @@
 
 use stewart_model::docking::{DockingSettings, Facility};
 
-use super::DockingView;
-
 /// A preset: a name, where its numbers come from, and what it sets (from the defaults).
 pub struct Preset {
     /// The menu name.
@@ -80,166 +78,164 @@ pub const PRESETS: [Preset; 6] = [
 
 const ASSUMED: &str = "assumed: no public source gives it";
 
-impl DockingView {
-    pub(super) fn settings_ui(&mut self, ui: &mut egui::Ui, s: &mut DockingSettings) {
-        ui.horizontal_wrapped(|ui| {
-            ui.label("facility");
-            for f in Facility::ALL {
-                ui.radio_value(&mut s.facility, f, f.as_str());
-            }
-            ui.separator();
-            let label = ui.label("preset");
-            let mut chosen = None;
-            egui::ComboBox::from_id_salt("docking_preset")
-                .selected_text(PRESETS.get(self.preset).map_or("", |p| p.name))
-                .show_ui(ui, |ui| {
-                    for (i, p) in PRESETS.iter().enumerate() {
-                        if ui
-                            .selectable_label(self.preset == i, p.name)
-                            .on_hover_text(p.source)
-                            .clicked()
-                        {
-                            chosen = Some(i);
-                        }
-                    }
-                })
-                .response
-                .labelled_by(label.id);
-            if let Some(i) = chosen {
-                self.preset = i;
-                *s = (PRESETS[i].settings)();
-            }
-        });
-        if let Some(p) = PRESETS.get(self.preset) {
-            ui.weak(format!("{}: {}", p.name, p.source));
+/// The settings, with the preset menu (`preset`: the one last chosen).
+#[allow(clippy::too_many_lines)]
+pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut DockingSettings) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label("facility");
+        for f in Facility::ALL {
+            ui.radio_value(&mut s.facility, f, f.as_str());
         }
-        ui.spacing_mut().slider_width = 90.0;
-        // Two sliders a row, one on a narrow screen (a phone).
-        let one_column = ui.available_width() < 640.0;
-        egui::Grid::new("docking_settings")
-            .num_columns(4)
-            .spacing([10.0, 4.0])
-            .show(ui, |ui| {
-                slider(
-                    ui,
-                    "closing velocity [m/s]",
-                    &mut s.closing_velocity_m_s,
-                    0.005..=0.3,
-                    false,
-                    "IDSS: 0.05-0.10 m/s",
-                );
-                if one_column {
-                    ui.end_row();
-                }
-                slider(
-                    ui,
-                    "vehicle mass [kg] *",
-                    &mut s.vehicle_mass_kg,
-                    10.0..=1e5,
-                    true,
-                    ASSUMED,
-                );
-                ui.end_row();
-                slider(
-                    ui,
-                    "contact stiffness [N/m] *",
-                    &mut s.contact_stiffness_n_per_m,
-                    1e3..=1e7,
-                    true,
-                    ASSUMED,
-                );
-                if one_column {
-                    ui.end_row();
-                }
-                slider(
-                    ui,
-                    "contact damping [N s/m] *",
-                    &mut s.contact_damping_n_s_per_m,
-                    0.0..=2e4,
-                    false,
-                    ASSUMED,
-                );
-                ui.end_row();
-                slider(ui, "gap [m] *", &mut s.gap_m, 0.0..=0.02, false, ASSUMED);
-                if one_column {
-                    ui.end_row();
-                }
-                slider(
-                    ui,
-                    "capture stroke [m] *",
-                    &mut s.capture_stroke_m,
-                    0.0..=0.01,
-                    false,
-                    "0 = no latch; otherwise assumed",
-                );
-                ui.end_row();
-                slider(
-                    ui,
-                    "loop delay [s] *",
-                    &mut s.delay_s,
-                    0.0..=0.05,
-                    false,
-                    ASSUMED,
-                );
-                if one_column {
-                    ui.end_row();
-                }
-                slider(
-                    ui,
-                    "control rate [Hz] *",
-                    &mut s.control_rate_hz,
-                    100.0..=1e5,
-                    true,
-                    ASSUMED,
-                );
-                ui.end_row();
-                slider(
-                    ui,
-                    "servo bandwidth [Hz]",
-                    &mut s.servo_bandwidth_hz,
-                    0.5..=100.0,
-                    true,
-                    "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
-                );
-                if one_column {
-                    ui.end_row();
-                }
-                slider(
-                    ui,
-                    "servo damping *",
-                    &mut s.servo_damping,
-                    0.05..=2.0,
-                    false,
-                    ASSUMED,
-                );
-                ui.end_row();
-                slider(
-                    ui,
-                    "simulated time [s]",
-                    &mut s.t_end_s,
-                    0.2..=10.0,
-                    true,
-                    "",
-                );
-                if one_column {
-                    ui.end_row();
-                }
-                ui.label("contact on");
-                ui.horizontal(|ui| {
-                    for (m, name) in [(1u8, "m1"), (2, "m2"), (3, "m3")] {
-                        ui.radio_value(&mut s.contact_mass, m, name);
+        ui.separator();
+        let label = ui.label("preset");
+        let mut chosen = None;
+        egui::ComboBox::from_id_salt("docking_preset")
+            .selected_text(PRESETS.get(*preset).map_or("", |p| p.name))
+            .show_ui(ui, |ui| {
+                for (i, p) in PRESETS.iter().enumerate() {
+                    if ui
+                        .selectable_label(*preset == i, p.name)
+                        .on_hover_text(p.source)
+                        .clicked()
+                    {
+                        chosen = Some(i);
                     }
-                });
-                ui.end_row();
-            });
-        ui.horizontal_wrapped(|ui| {
-            ui.checkbox(&mut s.sensor_compensation, "sensor compensation")
-                .on_hover_text(
-                    "subtract the model's m2, m3 inertia and k4 x3 from the sensor reading",
-                );
-            ui.weak("* assumed: no public source gives it (hover a control for its source).");
-        });
+                }
+            })
+            .response
+            .labelled_by(label.id);
+        if let Some(i) = chosen {
+            *preset = i;
+            *s = (PRESETS[i].settings)();
+        }
+    });
+    if let Some(p) = PRESETS.get(*preset) {
+        ui.weak(format!("{}: {}", p.name, p.source));
     }
+    ui.spacing_mut().slider_width = 90.0;
+    // Two sliders a row, one on a narrow screen (a phone).
+    let one_column = ui.available_width() < 640.0;
+    egui::Grid::new("docking_settings")
+        .num_columns(4)
+        .spacing([10.0, 4.0])
+        .show(ui, |ui| {
+            slider(
+                ui,
+                "closing velocity [m/s]",
+                &mut s.closing_velocity_m_s,
+                0.005..=0.3,
+                false,
+                "IDSS: 0.05-0.10 m/s",
+            );
+            if one_column {
+                ui.end_row();
+            }
+            slider(
+                ui,
+                "vehicle mass [kg] *",
+                &mut s.vehicle_mass_kg,
+                10.0..=1e5,
+                true,
+                ASSUMED,
+            );
+            ui.end_row();
+            slider(
+                ui,
+                "contact stiffness [N/m] *",
+                &mut s.contact_stiffness_n_per_m,
+                1e3..=1e7,
+                true,
+                ASSUMED,
+            );
+            if one_column {
+                ui.end_row();
+            }
+            slider(
+                ui,
+                "contact damping [N s/m] *",
+                &mut s.contact_damping_n_s_per_m,
+                0.0..=2e4,
+                false,
+                ASSUMED,
+            );
+            ui.end_row();
+            slider(ui, "gap [m] *", &mut s.gap_m, 0.0..=0.02, false, ASSUMED);
+            if one_column {
+                ui.end_row();
+            }
+            slider(
+                ui,
+                "capture stroke [m] *",
+                &mut s.capture_stroke_m,
+                0.0..=0.01,
+                false,
+                "0 = no latch; otherwise assumed",
+            );
+            ui.end_row();
+            slider(
+                ui,
+                "loop delay [s] *",
+                &mut s.delay_s,
+                0.0..=0.05,
+                false,
+                ASSUMED,
+            );
+            if one_column {
+                ui.end_row();
+            }
+            slider(
+                ui,
+                "control rate [Hz] *",
+                &mut s.control_rate_hz,
+                100.0..=1e5,
+                true,
+                ASSUMED,
+            );
+            ui.end_row();
+            slider(
+                ui,
+                "servo bandwidth [Hz]",
+                &mut s.servo_bandwidth_hz,
+                0.5..=100.0,
+                true,
+                "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
+            );
+            if one_column {
+                ui.end_row();
+            }
+            slider(
+                ui,
+                "servo damping *",
+                &mut s.servo_damping,
+                0.05..=2.0,
+                false,
+                ASSUMED,
+            );
+            ui.end_row();
+            slider(
+                ui,
+                "simulated time [s]",
+                &mut s.t_end_s,
+                0.2..=10.0,
+                true,
+                "",
+            );
+            if one_column {
+                ui.end_row();
+            }
+            ui.label("contact on");
+            ui.horizontal(|ui| {
+                for (m, name) in [(1u8, "m1"), (2, "m2"), (3, "m3")] {
+                    ui.radio_value(&mut s.contact_mass, m, name);
+                }
+            });
+            ui.end_row();
+        });
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut s.sensor_compensation, "sensor compensation")
+            .on_hover_text("subtract the model's m2, m3 inertia and k4 x3 from the sensor reading");
+        ui.weak("* assumed: no public source gives it (hover a control for its source).");
+    });
 }
 
 #[allow(clippy::too_many_arguments)]
