@@ -2,6 +2,19 @@
 
 use egui::Color32;
 
+/// The width of a heat map's cells along one axis, from their centres `c` (evenly spaced):
+/// 1 for a single cell.
+pub fn cell_step(c: &[f64]) -> f64 {
+    match c {
+        [first, .., last] => {
+            #[allow(clippy::cast_precision_loss)]
+            let n = (c.len() - 1) as f64;
+            (last - first) / n
+        }
+        _ => 1.0,
+    }
+}
+
 /// How an axis maps its quantity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Scale {
@@ -306,11 +319,7 @@ impl Figure {
         if let Some(h) = &self.heat_map {
             for (axis, c) in [(&mut x, &h.x), (&mut y, &h.y)] {
                 if let (Some(first), Some(last)) = (c.first(), c.last()) {
-                    let half = if c.len() > 1 {
-                        (last - first) / (c.len() - 1) as f64 / 2.0
-                    } else {
-                        0.5
-                    };
+                    let half = cell_step(c) / 2.0;
                     axis[0] = axis[0].min(first - half);
                     axis[1] = axis[1].max(last + half);
                 }

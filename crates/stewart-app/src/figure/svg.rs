@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use egui::Color32;
 
-use super::model::{Anchor, Bounds, ColourScale, Figure, HeatMap, Mark, Marker, Series};
+use super::model::{Anchor, Bounds, ColourScale, Figure, HeatMap, Mark, Marker, Series, cell_step};
 use super::ticks::ticks;
 use crate::units::format_full as num;
 
@@ -395,14 +395,7 @@ impl Figure {
 
 fn heat_map_svg(o: &mut String, h: &HeatMap, a: &Area) {
     let (sx, sy) = (|x| a.sx(x), |y| a.sy(y));
-    let step = |c: &[f64]| {
-        if c.len() > 1 {
-            (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
-        } else {
-            1.0
-        }
-    };
-    let (dx, dy) = (step(&h.x), step(&h.y));
+    let (dx, dy) = (cell_step(&h.x), cell_step(&h.y));
     let _ = writeln!(
         o,
         "<g class=\"heat-map\" shape-rendering=\"crispEdges\" data-quantity=\"{}\">",

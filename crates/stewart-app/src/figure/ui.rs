@@ -9,7 +9,7 @@ use egui_plot::{
 };
 
 use super::export::{Export, Format, export};
-use super::model::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series};
+use super::model::{Anchor, Bounds, Figure, Mark, Marker, Scale, Series, cell_step};
 use super::ticks::ticks;
 
 /// The saves asked for this frame, drained by the app.
@@ -425,14 +425,8 @@ pub fn show_heat_map(ui: &mut Ui, fig: &Figure, size: egui::Vec2) -> Option<Heat
     let plot = Rect::from_min_max(outer.min + vec2(70.0, 20.0), outer.max - vec2(90.0, 46.0));
     // Each cell is centred on its coordinate; the axes span the cells' outer edges.
     let span = |c: &[f64]| {
-        let n = c.len();
-        #[allow(clippy::cast_precision_loss)]
-        let d = if n > 1 {
-            (c[n - 1] - c[0]) / (n - 1) as f64
-        } else {
-            1.0
-        };
-        ([c[0] - d / 2.0, c[n - 1] + d / 2.0], d)
+        let d = cell_step(c);
+        ([c[0] - d / 2.0, c[c.len() - 1] + d / 2.0], d)
     };
     let ((xr, dx), (yr, dy)) = (span(&h.x), span(&h.y));
     #[allow(clippy::cast_possible_truncation)]

@@ -7,6 +7,7 @@ use stewart_model::docking::{DockingMap, DockingSettings, MapAxis, MapVariable};
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
+use crate::figure::model::cell_step;
 use crate::figure::{Axis, ColourScale, Figure, HeatMap, Marker, Scale};
 use crate::state::MapQuantity;
 use crate::units::format_eng;
@@ -242,15 +243,9 @@ fn coord(a: &Axis, v: f64) -> f64 {
     }
 }
 
-/// The half-widths of a cell around each coordinate: (low edge, high edge) of cell `i`.
+/// The edges of cell `i` along an axis of cell centres `c`: (low, high).
 fn cell_edges(c: &[f64], i: usize) -> (f64, f64) {
-    let n = c.len();
-    #[allow(clippy::cast_precision_loss)]
-    let d = if n > 1 {
-        (c[n - 1] - c[0]) / (n - 1) as f64
-    } else {
-        1.0
-    };
+    let d = cell_step(c);
     (c[i] - d / 2.0, c[i] + d / 2.0)
 }
 
