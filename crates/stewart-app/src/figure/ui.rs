@@ -42,6 +42,12 @@ fn drawn_id() -> Id {
 fn hidden_id(fig: &Figure) -> Id {
     Id::unique(("figure_hidden", &fig.id))
 }
+fn zoomed_id(fig: &Figure) -> Id {
+    Id::unique(("figure_zoomed", &fig.id))
+}
+fn reset_id(fig: &Figure) -> Id {
+    Id::unique(("figure_reset", &fig.id))
+}
 fn bounds_id(fig: &Figure) -> Id {
     Id::unique(("figure_bounds", &fig.id))
 }
@@ -106,6 +112,15 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
         .response
         .on_hover_text("Save this plot as a figure (SVG or PNG, as shown) or its data (CSV)");
         ui.strong(&fig.title);
+        let zoomed = ui.data(|d| d.get_temp::<bool>(zoomed_id(fig)).unwrap_or(false));
+        if zoomed
+            && ui
+                .small_button("Reset view")
+                .on_hover_text("Back to the whole curve (a double click on the plot does the same)")
+                .clicked()
+        {
+            ui.data_mut(|d| d.insert_temp(reset_id(fig), true));
+        }
         for s in fig.series.iter().filter(|s| !s.name.is_empty()) {
             let off = hidden.contains(&s.name);
             if legend_entry(ui, s, off).clicked() {
@@ -244,7 +259,16 @@ pub fn show<'a, R>(
     let top = ui.cursor().top();
     let hidden = header(ui, fig);
     let used = ui.cursor().top() - top;
-    let mut plot = Plot::new(fig.id.as_str()).height((height - used).max(MIN_PLOT_HEIGHT));
+    // The wheel scrolls the page; a plot pans when dragged and zooms with Ctrl + wheel or a
+    // pinch, and its header offers "Reset view" while it is zoomed or panned.
+    let plot_id = ui.make_persistent_id(fig.id.as_str());
+    let mut plot = Plot::new(fig.id.as_str())
+        .id(plot_id)
+        .height((height - used).max(MIN_PLOT_HEIGHT))
+        .allow_scroll(false);
+    if ui.data_mut(|d| d.remove_temp::<bool>(reset_id(fig))) == Some(true) {
+        plot = plot.reset();
+    }
     if fig.x.scale == Scale::Log10 {
         plot = plot
             .x_grid_spacer(egui_plot::log_grid_spacer(10))
@@ -288,6 +312,9 @@ pub fn show<'a, R>(
         }
         extra(plot_ui)
     });
+    let zoomed =
+        egui_plot::PlotMemory::load(ui.ctx(), plot_id).is_some_and(|m| !m.auto_bounds.all());
+    ui.data_mut(|d| d.insert_temp(zoomed_id(fig), zoomed));
     let b = response.transform.bounds();
     let bounds = Bounds {
         x: [b.min()[0], b.max()[0]],

@@ -758,3 +758,44 @@ fn a_zoomed_plot_saves_what_it_shows_and_a_long_legend_fits() {
         .unwrap();
     assert!(last_y < height, "{last_y} in {height}");
 }
+
+/// The wheel over a plot scrolls the page and leaves the plot's view as it was (the saved SVG,
+/// drawn at the plot's bounds, is the same to the byte); Ctrl + wheel zooms it, the header then
+/// offers "Reset view", and a click on it brings back the first view.
+#[test]
+fn the_wheel_scrolls_past_a_plot_and_ctrl_wheel_zooms_it_with_a_reset() {
+    let mut h = harness(View::Frf);
+    let before = save(&mut h, "frf_mag", Format::Svg).text;
+    // A point inside the magnitude plot: below its header's Export button.
+    let export = h.get_all_by_label("Export").next().unwrap().rect();
+    let inside = export.left_bottom() + egui::vec2(300.0, 120.0);
+    let wheel = |h: &mut Harness<'static, StewartApp>, modifiers: egui::Modifiers| {
+        h.event(egui::Event::PointerMoved(inside));
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Line,
+            delta: egui::vec2(0.0, -3.0),
+            modifiers,
+            phase: egui::TouchPhase::Move,
+            source: egui::MouseWheelSource::Wheel,
+        });
+        h.run_steps(3);
+    };
+    wheel(&mut h, egui::Modifiers::NONE);
+    assert!(
+        h.query_by_label("Reset view").is_none(),
+        "a plain wheel does not zoom"
+    );
+    assert_eq!(save(&mut h, "frf_mag", Format::Svg).text, before);
+    wheel(&mut h, egui::Modifiers::CTRL);
+    let zoomed = save(&mut h, "frf_mag", Format::Svg).text;
+    assert_ne!(zoomed, before, "Ctrl + wheel zooms");
+    // The phase plot shares the frequency axis: both offer a reset; each click resets one.
+    for _ in 0..2 {
+        let found = h.query_all_by_label("Reset view").next().map(|b| b.click());
+        if found.is_some() {
+            h.run_steps(3);
+        }
+    }
+    assert!(h.query_by_label("Reset view").is_none());
+    assert_eq!(save(&mut h, "frf_mag", Format::Svg).text, before);
+}
