@@ -155,17 +155,44 @@ pub fn location_fragment() -> Option<String> {
     None
 }
 
+#[cfg(target_arch = "wasm32")]
+thread_local! {
+    /// The fragment the app last saw or wrote (None until the first frame looks).
+    static LAST_FRAGMENT: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
 /// Puts a fragment in the address bar without reloading.
 #[cfg(target_arch = "wasm32")]
 pub fn set_location_fragment(fragment: &str) {
     if let Some(history) = web_sys::window().and_then(|w| w.history().ok()) {
         let _ = history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(fragment));
     }
+    let now = location_fragment().unwrap_or_default();
+    LAST_FRAGMENT.with(|l| *l.borrow_mut() = Some(now));
 }
 
 /// Puts a fragment in the address bar without reloading.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn set_location_fragment(_fragment: &str) {}
+
+/// The address bar's fragment if the user changed it since the app last looked (a link pasted
+/// into the open page); the first look only remembers it (the page opened with it).
+#[cfg(target_arch = "wasm32")]
+pub fn fragment_changed() -> Option<String> {
+    let now = location_fragment().unwrap_or_default();
+    LAST_FRAGMENT.with(|l| {
+        let mut last = l.borrow_mut();
+        let changed = last.as_ref().is_some_and(|f| *f != now);
+        *last = Some(now.clone());
+        changed.then_some(now)
+    })
+}
+
+/// The address bar's fragment if the user changed it (never natively: there is none).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn fragment_changed() -> Option<String> {
+    None
+}
 
 /// The page's URL without its fragment (empty natively).
 #[cfg(target_arch = "wasm32")]

@@ -126,9 +126,19 @@ impl StewartApp {
                 self.persisted.calibration = c;
             }
             AppCommand::Calibration(c) => self.calibration(c),
-            AppCommand::Lesson(None) => self.lesson = None,
+            AppCommand::Lesson(None) => {
+                self.lesson = None;
+                if let Some(before) = self.before_lesson.take() {
+                    self.persisted = before;
+                    self.playback.t_s = self.playback.t_s.min(self.timeline_end_s());
+                }
+                crate::platform::set_location_fragment("#");
+            }
             AppCommand::Lesson(Some(i)) => match crate::lessons::LESSONS.get(i) {
                 Some(l) => {
+                    if self.lesson.is_none() {
+                        self.before_lesson = Some(self.persisted.clone());
+                    }
                     self.set_scenario((l.scenario)());
                     self.apply_one(AppCommand::SetView(l.view));
                     self.lesson = Some(i);

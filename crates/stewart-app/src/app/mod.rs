@@ -49,6 +49,9 @@ pub struct StewartApp {
     pub hide_timing: bool,
     /// The open lesson step (0-based); its text is derived.
     lesson: Option<usize>,
+    /// What the user had before the lesson opened: put back when it closes (a lesson's own
+    /// settings are never saved as the user's).
+    before_lesson: Option<Persisted>,
     /// egui's context, to ask for a frame when something outside egui (the web handle)
     /// changed the state.
     egui_ctx: Option<egui::Context>,
@@ -79,6 +82,7 @@ impl StewartApp {
             undo: Vec::new(),
             hide_timing: false,
             lesson: None,
+            before_lesson: None,
             egui_ctx: None,
             last_export: None,
             dry_run_saves: false,
@@ -217,9 +221,10 @@ impl StewartApp {
         }
     }
 
-    /// Saves to storage if the state differs from what was saved last.
+    /// Saves to storage if the state differs from what was saved last (not while a lesson is
+    /// open: its settings are the lesson's, and closing it puts the user's back).
     fn save_if_needed(&mut self, frame: &mut eframe::Frame) {
-        if self.saved.as_ref() == Some(&self.persisted) {
+        if self.lesson.is_some() || self.saved.as_ref() == Some(&self.persisted) {
             return;
         }
         if let Some(storage) = frame.storage_mut() {
@@ -232,6 +237,10 @@ impl StewartApp {
     /// Draws the whole app: views draw and queue commands, the app applies them and recomputes,
     /// and a frame whose commands changed anything is drawn again at once with the new derived.
     pub fn ui_all(&mut self, ui: &mut egui::Ui) {
+        // A link pasted into the address bar of the open page (`#lesson=3`) opens like a new visit.
+        if let Some(fragment) = crate::platform::fragment_changed() {
+            self.open_fragment(&fragment);
+        }
         self.recompute_if_needed();
         self.advance_map(ui.ctx());
         self.advance_playback(ui.ctx());

@@ -104,3 +104,31 @@ fn step_one_on_screen() {
     h.run_steps(2);
     h.snapshot("lesson_1");
 }
+
+/// A lesson is a sandbox: "Close the lesson" (clicked) puts back everything the user had before
+/// it opened (lesson 6's delay facility, 30 ms delay and latch do not stay), whichever steps were
+/// visited and whatever was edited in between.
+#[test]
+fn closing_a_lesson_puts_back_what_the_user_had() {
+    let mut h = common::view_harness(View::Frf, 1280.0, 800.0);
+    h.state_mut()
+        .set_parameter(ParamName::K4, 61_000.0)
+        .unwrap();
+    h.run_steps(2);
+    let before = h.state().persisted().clone();
+    h.state_mut().run_commands([AppCommand::Lesson(Some(4))]);
+    h.run_steps(2);
+    h.get_by_label("Next >").click();
+    h.run_steps(2);
+    assert_eq!(h.state().lesson().map(|(i, _)| i), Some(5));
+    assert_ne!(
+        h.state().persisted().scenario.docking,
+        before.scenario.docking
+    );
+    h.state_mut().set_parameter(ParamName::C1, 2e4).unwrap();
+    h.run_steps(2);
+    h.get_by_label("Close the lesson").click();
+    h.run_steps(2);
+    assert!(h.state().lesson().is_none());
+    assert_eq!(*h.state().persisted(), before);
+}
