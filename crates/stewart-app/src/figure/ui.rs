@@ -269,16 +269,21 @@ pub fn show<'a, R>(
     if ui.data_mut(|d| d.remove_temp::<bool>(reset_id(fig))) == Some(true) {
         plot = plot.reset();
     }
-    if fig.x.scale == Scale::Log10 {
-        plot = plot
-            .x_grid_spacer(egui_plot::log_grid_spacer(10))
-            .custom_x_axes(vec![decades_x()]);
-    }
-    if fig.y.scale == Scale::Log10 {
-        plot = plot
-            .y_grid_spacer(egui_plot::log_grid_spacer(10))
-            .custom_y_axes(vec![decades_y()]);
-    }
+    // The grid and the tick labels of a saved figure: 1-2-5 steps, decades with 2 and 5.
+    let (xs, ys) = (fig.x.scale, fig.y.scale);
+    plot = plot
+        .x_grid_spacer(move |input| grid_marks(xs, input))
+        .custom_x_axes(vec![
+            AxisHints::new_x()
+                .formatter(move |m, r| tick_label(xs, m, r))
+                .label_spacing(28.0..=40.0),
+        ])
+        .y_grid_spacer(move |input| grid_marks(ys, input))
+        .custom_y_axes(vec![
+            AxisHints::new_y()
+                .formatter(move |m, r| tick_label(ys, m, r))
+                .label_spacing(12.0..=18.0),
+        ]);
     plot = plot
         .x_axis_label(fig.x.label())
         .y_axis_label(fig.y.label())
@@ -401,29 +406,46 @@ pub const MIN_PLOT_HEIGHT: f32 = 80.0;
 /// A grey for reference curves (an estimate under its fit).
 pub const REFERENCE_GREY: Color32 = Color32::from_gray(150);
 
-/// The label of a log10 grid mark: the decade's label (as in a saved figure) at every decade,
-/// nothing between.
-fn decade_mark_label(mark: GridMark) -> String {
-    if (mark.value - mark.value.round()).abs() < 1e-9 && mark.value.abs() < 400.0 {
-        #[allow(clippy::cast_possible_truncation)]
-        super::ticks::decade_label(mark.value.round() as i64, 1)
+/// The grid of an axis from the figure's ticks: each labelled tick a major line, the rest minor.
+fn grid_marks(scale: Scale, input: egui_plot::GridInput) -> Vec<GridMark> {
+    let ts = ticks([input.bounds.0, input.bounds.1], scale);
+    let labelled: Vec<f64> = ts
+        .iter()
+        .filter(|t| t.label.is_some())
+        .map(|t| t.at)
+        .collect();
+    let major = labelled
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    let major = if major.is_finite() && major > 0.0 {
+        major
     } else {
-        String::new()
-    }
+        (input.bounds.1 - input.bounds.0)
+            .abs()
+            .max(f64::MIN_POSITIVE)
+    };
+    ts.into_iter()
+        .map(|t| GridMark {
+            value: t.at,
+            step_size: if t.label.is_some() {
+                major
+            } else {
+                major / 10.0
+            },
+        })
+        .collect()
 }
 
-/// An x axis of log10 values labelled every decade (`0.01`, `0.1`, ... `1e4`).
-fn decades_x<'a>() -> AxisHints<'a> {
-    AxisHints::new_x()
-        .formatter(|m, _| decade_mark_label(m))
-        .label_spacing(28.0..=40.0)
-}
-
-/// A y axis of log10 values labelled every decade.
-fn decades_y<'a>() -> AxisHints<'a> {
-    AxisHints::new_y()
-        .formatter(|m, _| decade_mark_label(m))
-        .label_spacing(12.0..=18.0)
+/// The label of a grid mark: the saved figure's label of the tick there, nothing for a minor one.
+fn tick_label(scale: Scale, mark: GridMark, range: &std::ops::RangeInclusive<f64>) -> String {
+    let (lo, hi) = (*range.start(), *range.end());
+    let near = 1e-9 * (hi - lo).abs().max(f64::MIN_POSITIVE);
+    ticks([lo, hi], scale)
+        .into_iter()
+        .find(|t| (t.at - mark.value).abs() <= near)
+        .and_then(|t| t.label)
+        .unwrap_or_default()
 }
 
 /// What the user did on a painted heat map: its response, and the (column, row) of the cell

@@ -249,7 +249,8 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         (
             "whatif_f",
             "Natural frequencies",
-            Axis::new("natural frequency", "Hz"),
+            // Mode 1 (a few Hz) and modes 2 and 3 (hundreds) span decades.
+            Axis::new("natural frequency", "Hz").log10(),
         ),
         (
             "whatif_zeta",
