@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ModelError, check_range};
 use crate::input::{Generator, InputSignal, Plan};
 use crate::params::Parameters;
-use crate::system::state_matrices;
+use crate::system::{mechanical_energy_j, state_matrices};
 
 /// Most samples one simulation may produce (t = 0 to t_end inclusive).
 pub const MAX_SAMPLES: usize = 10_000_001;
@@ -140,6 +140,13 @@ pub struct Sample {
     pub dissipated_j: f64,
     /// Work done by Fa since t = 0 (including an impulse at t = 0) [J].
     pub work_j: f64,
+}
+
+/// How far a sample is from the energy balance `work = (E - E0) + dissipated` [J]: 0 up to
+/// rounding when both energies are integrated exactly (`EnergyTracking::On`).
+pub fn energy_balance_residual_j(p: &Parameters, s: &Sample, e0_j: f64) -> f64 {
+    let e = mechanical_energy_j(p, &s.x_m, &s.v_m_per_s);
+    s.work_j - (e - e0_j) - s.dissipated_j
 }
 
 /// A whole simulated history, one vector per quantity.

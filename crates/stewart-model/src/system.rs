@@ -142,13 +142,6 @@ pub fn base_reaction_n(p: &Parameters, x_m: &[f64; 3], v_m_per_s: &[f64; 3]) -> 
     p.k1_n_per_m * x_m[0] + p.c1_n_s_per_m * v_m_per_s[0] + p.k4_n_per_m * x_m[2]
 }
 
-/// How far a sample is from the energy balance `work = (E - E0) + dissipated` [J]: 0 up to
-/// rounding when both energies are integrated exactly (`EnergyTracking::On`).
-pub fn energy_balance_residual_j(p: &Parameters, s: &crate::simulation::Sample, e0_j: f64) -> f64 {
-    let e = mechanical_energy_j(p, &s.x_m, &s.v_m_per_s);
-    s.work_j - (e - e0_j) - s.dissipated_j
-}
-
 /// The total mechanical energy `1/2 v' M v + 1/2 x' K x` [J].
 pub fn mechanical_energy_j(p: &Parameters, x_m: &[f64; 3], v_m_per_s: &[f64; 3]) -> f64 {
     let d = DerivedOutputs::new(p, x_m, v_m_per_s, 0.0);

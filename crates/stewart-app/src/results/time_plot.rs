@@ -2,8 +2,8 @@
 //! max per bucket, so peaks survive), computed once per recompute.
 
 use stewart_model::Parameters;
-use stewart_model::simulation::TimeSeries;
-use stewart_model::system::{DerivedOutputs, energy_balance_residual_j, mechanical_energy_j};
+use stewart_model::simulation::{TimeSeries, energy_balance_residual_j};
+use stewart_model::system::{DerivedOutputs, mechanical_energy_j};
 
 use crate::state::PlotToggles;
 use crate::units::Quantity;

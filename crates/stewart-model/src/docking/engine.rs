@@ -20,6 +20,8 @@ use crate::simulation::check_exponent_norm;
 pub const EVENT_TOLERANCE_S: f64 = 5e-13;
 /// Most events recorded per run (a chattering contact keeps counting but stops recording).
 pub const MAX_RECORDED_EVENTS: usize = 1000;
+/// Largest displacement [m] or velocity [m/s] before a run counts as diverged.
+pub const DIVERGENCE_LIMIT: f64 = 1e3;
 
 pub(crate) type Mat<const N: usize> = SMatrix<f64, N, N>;
 pub(crate) type Vect<const N: usize> = SVector<f64, N>;
@@ -349,7 +351,7 @@ impl<const N: usize> Core<N> {
         let d = self.d_row.dot(&z);
         // Far from touching (no rate below the divergence limit closes it in time): one dot
         // product a sample.
-        if d > 0.0 || d < -super::run::DIVERGENCE_LIMIT * window {
+        if d > 0.0 || d < -DIVERGENCE_LIMIT * window {
             return false;
         }
         let rate = self.d_rate_row.dot(&z);

@@ -4,7 +4,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::contact::ContactMode;
-use super::engine::{ContactEvent, Core, Layout, Mat, PlatformLayout, Recorder, Vect};
+use super::engine::{
+    ContactEvent, Core, DIVERGENCE_LIMIT, Layout, Mat, PlatformLayout, Recorder, Vect,
+};
 use super::settings::{DockingSettings, Facility, MAX_DOCKING_STEPS};
 use crate::error::{ModelError, check_positive};
 use crate::params::Parameters;
@@ -330,9 +332,6 @@ struct Outcome {
     /// The motion blew up.
     diverged: bool,
 }
-
-/// Largest displacement [m] or velocity [m/s] before a run counts as diverged.
-pub const DIVERGENCE_LIMIT: f64 = 1e3;
 
 fn diverged<const N: usize>(core: &Core<N>) -> bool {
     !core
