@@ -5,9 +5,9 @@
 
 use stewart_model::Parameters;
 use stewart_model::calibrate::{CalibrationSettings, Measurement};
-use stewart_model::chirp::{CsvKind, csv_kind};
 use stewart_model::scenario::{Scenario, parse_fragment};
 use stewart_model::series_csv::SeriesTable;
+use stewart_model::sysid::chirp::{CsvKind, csv_kind};
 use stewart_model::sysid::{InputKind, Session};
 use stewart_model::{InputSignal, ParamName};
 

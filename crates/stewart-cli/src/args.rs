@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use stewart_model::scenario::Scenario;
-use stewart_model::welch::{Detrend, WelchSettings, Window};
+use stewart_model::sysid::welch::{Detrend, WelchSettings, Window};
 use stewart_model::{ModelError, ParamName};
 
 use crate::error::CliError;

@@ -14,7 +14,7 @@ use stewart_model::modal::{ComplexValue, ModalAnalysis};
 use stewart_model::motor::MotorReport;
 use stewart_model::sweep::Sweep;
 use stewart_model::sysid::FitReport;
-use stewart_model::welch::FrfEstimate;
+use stewart_model::sysid::welch::FrfEstimate;
 
 use crate::error::CliError;
 

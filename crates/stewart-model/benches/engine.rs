@@ -126,10 +126,10 @@ fn slider_move(c: &mut Criterion) {
 }
 
 fn sysid(c: &mut Criterion) {
-    use stewart_model::chirp::ChirpTest;
     use stewart_model::motor::TransferFunction;
-    use stewart_model::vectfit::{FitData, FitSettings, fit};
-    use stewart_model::welch::{WelchSettings, estimate_h1};
+    use stewart_model::sysid::chirp::ChirpTest;
+    use stewart_model::sysid::vectfit::{FitData, FitSettings, fit};
+    use stewart_model::sysid::welch::{WelchSettings, estimate_h1};
     let plant = TransferFunction::table_iii();
     let f: Vec<f64> = (0..400)
         .map(|i| 10f64.powf(-2.0 + 5.0 * f64::from(i) / 399.0))

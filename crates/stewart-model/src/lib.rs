@@ -7,7 +7,6 @@
 //! Pure Rust numerics (nalgebra, serde): no UI dependency; builds natively and for wasm32.
 
 pub mod calibrate;
-pub mod chirp;
 pub mod derivation;
 pub mod docking;
 pub mod error;
@@ -23,8 +22,6 @@ pub mod simulation;
 pub mod sweep;
 pub mod sysid;
 pub mod system;
-pub mod vectfit;
-pub mod welch;
 
 pub use error::ModelError;
 pub use input::InputSignal;

@@ -3,15 +3,15 @@
 //! newer fields.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use stewart_model::chirp::{ChirpTest, CsvKind, csv_kind};
 use stewart_model::input::InputSignal;
 use stewart_model::motor::TransferFunction;
 use stewart_model::scenario::Scenario;
 use stewart_model::series_csv::{self, SeriesTable};
 use stewart_model::simulation::simulate;
+use stewart_model::sysid::chirp::{ChirpTest, CsvKind, csv_kind};
+use stewart_model::sysid::vectfit::FitSettings;
+use stewart_model::sysid::welch::{Selection, WelchSettings};
 use stewart_model::sysid::{DataSource, Session, SysidSettings};
-use stewart_model::vectfit::FitSettings;
-use stewart_model::welch::{Selection, WelchSettings};
 
 fn short_chirp() -> ChirpTest {
     ChirpTest {

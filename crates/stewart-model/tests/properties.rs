@@ -110,8 +110,8 @@ proptest! {
         let _ = Scenario::from_json(&s);
         let _ = InputSignal::parse_spec(&s);
         let _ = InputSignal::from_csv(&s);
-        let _ = stewart_model::chirp::Records::from_csv(&s);
-        let _ = stewart_model::welch::frequency_data_from_csv(&s);
+        let _ = stewart_model::sysid::chirp::Records::from_csv(&s);
+        let _ = stewart_model::sysid::welch::frequency_data_from_csv(&s);
     }
 
     /// Vector fitting on arbitrary finite samples and settings returns a result or an error.
@@ -122,7 +122,7 @@ proptest! {
         prescribed in proptest::bool::ANY,
         uniform in proptest::bool::ANY,
     ) {
-        use stewart_model::vectfit::{FitData, FitSettings, OriginPole, Weighting, fit};
+        use stewart_model::sysid::vectfit::{FitData, FitSettings, OriginPole, Weighting, fit};
         let data = FitData {
             frequency_hz: samples.iter().map(|s| s.0).collect(),
             response: samples.iter().map(|s| num_complex::Complex64::new(s.1, s.2)).collect(),

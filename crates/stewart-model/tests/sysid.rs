@@ -8,16 +8,16 @@ use num_complex::Complex64;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
-use stewart_model::chirp::{ChirpTest, Records};
 use stewart_model::input::ChirpSweep;
 use stewart_model::motor::{TABLE_III_A, TABLE_III_B, TransferFunction, roots};
-use stewart_model::sysid::{Session, SysidSettings};
-use stewart_model::vectfit::{
+use stewart_model::sysid::chirp::{ChirpTest, Records};
+use stewart_model::sysid::vectfit::{
     FitData, FitSettings, OriginPole, StartingPoles, Weighting, fit, order_scan,
 };
-use stewart_model::welch::{
+use stewart_model::sysid::welch::{
     Detrend, WelchSettings, Window, estimate_h1, frequency_data_from_csv, frequency_data_to_csv,
 };
+use stewart_model::sysid::{Session, SysidSettings};
 
 type R = Result<(), Box<dyn std::error::Error>>;
 
@@ -84,7 +84,7 @@ fn worst_pole_error(truth: &[Complex64], fitted: &[Complex64], floor: f64) -> f6
         .fold(0.0, f64::max)
 }
 
-fn fitted_poles(result: &stewart_model::vectfit::FitResult) -> Vec<Complex64> {
+fn fitted_poles(result: &stewart_model::sysid::vectfit::FitResult) -> Vec<Complex64> {
     result.model.poles.iter().map(|p| (*p).into()).collect()
 }
 
@@ -255,7 +255,7 @@ fn relative_weighting_fits_every_decade_where_uniform_weighting_fits_only_the_la
         },
     )?;
     // Absolute errors, computed here from the models.
-    let abs_err = |r: &stewart_model::vectfit::FitResult| {
+    let abs_err = |r: &stewart_model::sysid::vectfit::FitResult| {
         let fit = r.model.frequency_response(&data.frequency_hz);
         (fit.iter()
             .zip(&data.response)
@@ -846,7 +846,7 @@ fn the_fit_samples_span_the_whole_band_and_keep_to_the_count() -> R {
     let rec = ChirpTest::default().run(&TransferFunction::table_iii())?;
     let est = estimate_h1(&rec, &WelchSettings::default())?;
     for max_points in [50, 400, 1000] {
-        let data = est.select(&stewart_model::welch::Selection {
+        let data = est.select(&stewart_model::sysid::welch::Selection {
             f_min_hz: 0.25,
             f_max_hz: 180.0,
             max_points,
@@ -1122,9 +1122,9 @@ fn the_chirp_hold_error_stays_below_2e_4_up_to_200_hz() -> R {
         Ok((measured - t).norm() / t.norm())
     };
     for f in [20.0, 50.0, 100.0, 150.0, 200.0] {
-        let e = gain_error(f, stewart_model::chirp::SUBSTEPS)?;
+        let e = gain_error(f, stewart_model::sysid::chirp::SUBSTEPS)?;
         assert!(e < 2e-4, "{f} Hz: hold error {e:e}");
-        let h = 1.0 / fs / stewart_model::chirp::SUBSTEPS as f64;
+        let h = 1.0 / fs / stewart_model::sysid::chirp::SUBSTEPS as f64;
         let predicted = (std::f64::consts::PI * f * h).powi(2) / 3.0;
         assert!(
             (e - predicted).abs() <= 0.02 * predicted + 1e-8,

@@ -4,9 +4,9 @@
 
 use num_complex::Complex64;
 use stewart_model::frf::{bode_of, log_space};
+use stewart_model::sysid::vectfit::OrderPoint;
+use stewart_model::sysid::welch::FrfEstimate;
 use stewart_model::sysid::{FitReport, Session, SessionFit, SysidSettings};
-use stewart_model::vectfit::OrderPoint;
-use stewart_model::welch::FrfEstimate;
 
 use crate::results::time_plot::min_max_decimate;
 

@@ -5,8 +5,8 @@
 
 use stewart_model::input::ChirpSweep;
 use stewart_model::motor::{TABLE_III_A, TABLE_III_B};
+use stewart_model::sysid::vectfit::OriginPole;
 use stewart_model::sysid::{DataSource, EstimateWeighting, default_selection};
-use stewart_model::vectfit::OriginPole;
 
 use crate::command::{AppCommand, SysidCommand};
 use crate::context::ViewCtx;

@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use stewart_model::chirp::ChirpTest;
 use stewart_model::input::ChirpSweep;
 use stewart_model::motor::TransferFunction;
+use stewart_model::sysid::chirp::ChirpTest;
 
 use crate::error::CliError;
 use crate::output;

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use stewart_model::chirp::Records;
-use stewart_model::welch::estimate_h1;
+use stewart_model::sysid::chirp::Records;
+use stewart_model::sysid::welch::estimate_h1;
 
 use crate::args::{WelchArgs, read_file};
 use crate::error::CliError;

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
+use stewart_model::sysid::vectfit::{FitSettings, OriginPole, StartingPoles, Weighting};
+use stewart_model::sysid::welch::Selection;
 use stewart_model::sysid::{EstimateWeighting, FitReport, InputKind, Session, SysidSettings};
-use stewart_model::vectfit::{FitSettings, OriginPole, StartingPoles, Weighting};
-use stewart_model::welch::Selection;
 
 use crate::args::{WelchArgs, read_file};
 use crate::error::CliError;

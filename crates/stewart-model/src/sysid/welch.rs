@@ -1,3 +1,5 @@
+//! The H1 frequency response estimate and coherence from input/output records by Welch averaging.
+//!
 //! Frequency response estimation from input/output records: the H1 estimator `S_uy / S_uu` with
 //! Welch averaging (overlapping, detrended, windowed segments, rustfft) and the coherence
 //! `|S_uy|^2 / (S_uu S_yy)`; frequency response data read from CSV; selecting samples for a fit.
@@ -9,9 +11,9 @@ use rustfft::algorithm::{BluesteinsAlgorithm, Radix4};
 use rustfft::{Fft, FftDirection};
 use serde::{Deserialize, Serialize};
 
-use crate::chirp::{Records, read_numeric_rows};
+use super::chirp::{Records, read_numeric_rows};
+use super::vectfit::FitData;
 use crate::error::ModelError;
-use crate::vectfit::FitData;
 
 /// The longest Welch segment [samples] (FFT buffers stay below about 200 MB).
 pub const MAX_SEGMENT_LEN: usize = 1 << 22;

@@ -1,4 +1,6 @@
-//! The identification pipeline of the paper's Section V as one type for the CLI, the app and the
+//! System identification (the paper's Section V): records or response -> H1 estimate -> vector fit.
+//!
+//! The pipeline as one type for the CLI, the app and the
 //! web handle: records (a simulated chirp test or measured) or response data -> H1 estimate ->
 //! band -> vector fit -> one serialisable report.
 
@@ -6,15 +8,20 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use web_time::Instant;
 
-use crate::chirp::{ChirpTest, CsvKind, Records, csv_kind};
+pub mod chirp;
+pub mod rational;
+pub mod vectfit;
+pub mod welch;
+
 use crate::error::ModelError;
 use crate::modal::ComplexValue;
 use crate::motor::TransferFunction;
-use crate::vectfit::{
-    FitData, FitResult, FitSettings, OrderPoint, OriginPole, RationalModel, RealStateSpace,
-    TableLayout, Weighting, fit, order_scan,
+use chirp::{ChirpTest, CsvKind, Records, csv_kind};
+use rational::{RationalModel, RealStateSpace, TableLayout};
+use vectfit::{
+    FitData, FitResult, FitSettings, OrderPoint, OriginPole, Weighting, fit, order_scan,
 };
-use crate::welch::{
+use welch::{
     FrfEstimate, Selection, WelchSettings, coherence_weights, column_of_csv, estimate_h1,
     frequency_data_from_csv,
 };

@@ -1,3 +1,5 @@
+//! The motor's chirp test simulated exactly, and input/output records read from and written to CSV.
+//!
 //! The motor's chirp test (the paper's Figures 9 and 10): a chirp torque into a transfer function,
 //! simulated exactly at the samples, with optional seeded measurement noise on the encoder output;
 //! and measured input/output records read from and written to CSV (`t,input,output`).
