@@ -1,445 +1,18 @@
-//! Calibration of the model to measurements: grey-box least squares over any chosen free
-//! parameters (log scale, bounds, per-channel noise weighting, standard errors, correlations,
-//! identifiability in words) and the quick damping estimates that give c1 alone.
-
-pub mod data;
-pub mod lm;
-pub mod model;
-pub mod quick;
-pub mod synth;
+//! The grey-box least squares: log-scale bounds and channel scales, multi-start Levenberg-Marquardt
+//! with noise reweighting, then standard errors, correlations and identifiability in words.
 
 use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng as _, SeedableRng as _};
-use serde::{Deserialize, Serialize};
 
-pub use data::{Channel, FrequencyRecord, TimeRecord};
-pub use quick::DampingEstimate;
-
+use super::{
+    CORRELATION_LIMIT, CalibrationReport, CalibrationSettings, Channel, Measurement, Method,
+    ParameterEstimate, UNDETERMINED_RELATIVE_ERROR, WHITENESS_LIMIT, lm, model, quick_estimate,
+    quick_methods_for,
+};
 use crate::error::ModelError;
 use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, ParamName, Parameters};
-
-/// Most free parameters (all eight).
-pub const MAX_FREE: usize = 8;
-/// Most starts of the least squares.
-pub const MAX_STARTS: usize = 50;
-/// Above this |correlation| two estimates cannot be told apart.
-pub const CORRELATION_LIMIT: f64 = 0.995;
-/// Above this lag-1 autocorrelation the residuals of a channel are not noise.
-pub const WHITENESS_LIMIT: f64 = 0.5;
-/// Above this relative standard error an estimate is not reported.
-pub const UNDETERMINED_RELATIVE_ERROR: f64 = 1.0;
-
-/// How the parameters are found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Grey-box nonlinear least squares on the exact model.
-    #[default]
-    LeastSquares,
-    /// c1 from the logarithmic decrement of a free decay.
-    LogDecrement,
-    /// c1 from the half-power bandwidth of a frequency response.
-    HalfPower,
-    /// c1 from the circle fit of a frequency response's mobility.
-    Circle,
-}
-
-impl Method {
-    /// All four, in the CLI's order.
-    pub const ALL: [Self; 4] = [
-        Self::LeastSquares,
-        Self::LogDecrement,
-        Self::HalfPower,
-        Self::Circle,
-    ];
-
-    /// The CLI name.
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            Self::LeastSquares => "least-squares",
-            Self::LogDecrement => "log-decrement",
-            Self::HalfPower => "half-power",
-            Self::Circle => "circle",
-        }
-    }
-
-    /// Parses a CLI name.
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        Self::ALL
-            .into_iter()
-            .find(|m| m.as_str() == name.trim().to_ascii_lowercase())
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "method",
-                name: name.to_owned(),
-                expected: Self::ALL.map(Self::as_str).join(", "),
-            })
-    }
-}
-
-/// The measured data: a time record or a frequency response.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Measurement {
-    /// `t,Fa,<outputs>`.
-    Time(TimeRecord),
-    /// `frequency_hz,re,im` of one output per Fa.
-    Frequency(FrequencyRecord),
-}
-
-impl Measurement {
-    /// Reads either layout (told apart by the header); `output` says what a frequency response is
-    /// of (x1 if None).
-    pub fn from_csv(text: &str, output: Option<Channel>) -> Result<Self, ModelError> {
-        if data::is_frequency_header(text) {
-            FrequencyRecord::from_csv(text, output.unwrap_or(Channel::X1)).map(Self::Frequency)
-        } else {
-            TimeRecord::from_csv(text).map(Self::Time)
-        }
-    }
-
-    /// The channels it holds.
-    pub fn channels(&self) -> Vec<Channel> {
-        match self {
-            Self::Time(r) => r.channels.iter().map(|(c, _)| *c).collect(),
-            Self::Frequency(r) => vec![r.output],
-        }
-    }
-
-    /// The number of samples (time) or frequencies.
-    pub fn len(&self) -> usize {
-        match self {
-            Self::Time(r) => r.t_s.len(),
-            Self::Frequency(r) => r.frequency_hz.len(),
-        }
-    }
-
-    /// True if it holds nothing.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The data as CSV in its own layout.
-    pub fn to_csv(&self) -> String {
-        match self {
-            Self::Time(r) => r.to_csv(),
-            Self::Frequency(r) => r.to_csv(),
-        }
-    }
-}
-
-/// What to calibrate and how.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CalibrationSettings {
-    /// The method.
-    pub method: Method,
-    /// The free parameters (least squares; the quick methods find c1).
-    pub free: Vec<ParamName>,
-    /// Noise standard deviations given per channel [channel unit; for a frequency response, of
-    /// ln H, without unit]; the others are estimated.
-    pub noise: Vec<(Channel, f64)>,
-    /// Starts of the least squares (1 = from the model's values only; more add seeded random
-    /// starts within a decade of them).
-    pub starts: usize,
-    /// The channel the quick methods read (None: the first displacement, velocity, acceleration).
-    pub output: Option<Channel>,
-    /// Most Levenberg-Marquardt iterations per start.
-    pub max_iterations: usize,
-}
-
-impl Default for CalibrationSettings {
-    fn default() -> Self {
-        Self {
-            method: Method::LeastSquares,
-            free: vec![ParamName::C1],
-            noise: Vec::new(),
-            starts: 1,
-            output: None,
-            max_iterations: 200,
-        }
-    }
-}
-
-impl CalibrationSettings {
-    /// Checks the ranges.
-    pub fn validate(&self, p: &Parameters) -> Result<(), ModelError> {
-        if self.method == Method::LeastSquares {
-            if self.free.is_empty() {
-                return Err(ModelError::parse(
-                    "free",
-                    "choose at least one free parameter (for example c1)",
-                ));
-            }
-            if self.free.len() > MAX_FREE {
-                return Err(ModelError::parse("free", "at most the eight parameters"));
-            }
-            for (i, name) in self.free.iter().enumerate() {
-                if self.free[..i].contains(name) {
-                    return Err(ModelError::parse("free", format!("{name} is named twice")));
-                }
-                let v = p.get(*name);
-                if v.is_nan() || v <= 0.0 {
-                    return Err(ModelError::out_of_range(
-                        format!("{name} (start)"),
-                        v,
-                        "a starting value above 0 (the fit works on a log scale)",
-                    ));
-                }
-            }
-        }
-        for (c, s) in &self.noise {
-            if !(s.is_finite() && *s > 0.0) {
-                return Err(ModelError::out_of_range(
-                    format!("noise {c}"),
-                    *s,
-                    format!(
-                        "a standard deviation above 0 (in {}; of ln H, without unit, for a frequency response)",
-                        c.unit()
-                    ),
-                ));
-            }
-        }
-        if self.starts == 0 || self.starts > MAX_STARTS {
-            return Err(ModelError::out_of_range(
-                "starts",
-                self.starts as f64,
-                format!("a count from 1 to {MAX_STARTS}"),
-            ));
-        }
-        if self.max_iterations == 0 || self.max_iterations > 10_000 {
-            return Err(ModelError::out_of_range(
-                "max_iterations",
-                self.max_iterations as f64,
-                "a count from 1 to 10000",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// One parameter's result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ParameterEstimate {
-    /// The estimate [SI]; None when the data do not determine it (see the warnings).
-    pub estimate: Option<f64>,
-    /// One standard error [SI]; None when not determined (or for a quick method).
-    pub std_error: Option<f64>,
-    /// The starting value [SI].
-    pub initial: f64,
-    /// The least-squares optimum even when it is not reported as an estimate [SI].
-    pub best_fit: f64,
-    /// True if the optimum sits on a bound.
-    pub at_bound: bool,
-}
-
-/// Everything a calibration reports (the CLI's `--json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CalibrationReport {
-    /// The method used.
-    pub method: Method,
-    /// The free parameters, in the order of the correlation matrix.
-    pub free: Vec<ParamName>,
-    /// Each free parameter's estimate.
-    pub parameters: BTreeMap<String, ParameterEstimate>,
-    /// Correlations of the estimates (null entries when undefined).
-    pub correlation: Vec<Vec<Option<f64>>>,
-    /// RMS of the residual per channel [channel unit; for a frequency response, of ln(H_model / H)].
-    pub rms_residual: BTreeMap<String, f64>,
-    /// The noise standard deviation each channel was weighted by [channel unit].
-    pub noise: BTreeMap<String, f64>,
-    /// Which noise levels were estimated from the residuals (the others were given).
-    pub noise_estimated: Vec<String>,
-    /// Levenberg-Marquardt iterations (of the best start).
-    pub iterations: usize,
-    /// True if the best start met a convergence test.
-    pub converged: bool,
-    /// Which test stopped it.
-    pub stop_reason: String,
-    /// Starts run, and how many ended at the best cost (to 1e-6).
-    pub starts: usize,
-    /// Starts ending at the best cost.
-    pub starts_at_best: usize,
-    /// Residuals fitted.
-    pub residual_count: usize,
-    /// What the user should know, in words.
-    pub warnings: Vec<String>,
-    /// A quick method's damping estimate.
-    pub damping: Option<DampingEstimate>,
-    /// The quick estimates of c1 the data allow (beside a least-squares fit).
-    pub quick: Vec<QuickResult>,
-    /// The model with every reported estimate put in (the others at their starting values).
-    pub calibrated: Parameters,
-}
-
-/// A quick method's c1, or why it does not apply.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct QuickResult {
-    /// The method.
-    pub method: Method,
-    /// Its damping estimate.
-    pub damping: Option<DampingEstimate>,
-    /// The c1 that gives mode 1 that damping ratio [N s/m].
-    pub c1_n_s_per_m: Option<f64>,
-    /// Why it gave nothing.
-    pub error: Option<String>,
-}
-
-/// Runs the calibration of `p` (starting values, fixed values) against `data`.
-pub fn calibrate(
-    p: &Parameters,
-    data: &Measurement,
-    settings: &CalibrationSettings,
-) -> Result<CalibrationReport, ModelError> {
-    p.validate()?;
-    settings.validate(p)?;
-    match data {
-        Measurement::Time(r) => r.validate()?,
-        Measurement::Frequency(r) => r.validate()?,
-    }
-    for (c, _) in &settings.noise {
-        if !data.channels().contains(c) {
-            return Err(ModelError::parse(
-                format!("noise {c}"),
-                format!("the data have no channel {c}"),
-            ));
-        }
-    }
-    match settings.method {
-        Method::LeastSquares => least_squares(p, data, settings),
-        m => {
-            let q = quick_estimate(p, data, m, settings.output);
-            let initial = p.c1_n_s_per_m;
-            match (q.c1_n_s_per_m, &q.damping) {
-                (Some(c1), Some(d)) => {
-                    let mut calibrated = *p;
-                    calibrated.c1_n_s_per_m = c1;
-                    let mut parameters = BTreeMap::new();
-                    parameters.insert(
-                        "c1".to_owned(),
-                        ParameterEstimate {
-                            estimate: Some(c1),
-                            std_error: None,
-                            initial,
-                            best_fit: c1,
-                            at_bound: false,
-                        },
-                    );
-                    Ok(CalibrationReport {
-                        method: m,
-                        free: vec![ParamName::C1],
-                        parameters,
-                        correlation: vec![vec![Some(1.0)]],
-                        rms_residual: BTreeMap::new(),
-                        noise: BTreeMap::new(),
-                        noise_estimated: Vec::new(),
-                        iterations: 0,
-                        converged: true,
-                        stop_reason: "closed form".to_owned(),
-                        starts: 1,
-                        starts_at_best: 1,
-                        residual_count: d.points_used,
-                        warnings: Vec::new(),
-                        damping: Some(d.clone()),
-                        quick: Vec::new(),
-                        calibrated,
-                    })
-                }
-                _ => Err(ModelError::parse(
-                    "calibration data",
-                    q.error.unwrap_or_default(),
-                )),
-            }
-        }
-    }
-}
-
-/// The channel a quick method reads: the one asked for, else the first displacement, velocity,
-/// acceleration.
-fn quick_channel(data: &Measurement, asked: Option<Channel>) -> Result<Channel, ModelError> {
-    let channels = data.channels();
-    match asked {
-        Some(c) if channels.contains(&c) => Ok(c),
-        Some(c) => Err(ModelError::parse(
-            format!("output {c}"),
-            format!(
-                "the data have no channel {c} (they have {})",
-                channels
-                    .iter()
-                    .map(|c| c.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        )),
-        None => Channel::ALL
-            .into_iter()
-            .filter(|c| *c != Channel::FSensor)
-            .find(|c| channels.contains(c))
-            .ok_or_else(|| {
-                ModelError::parse("log decrement", "needs a motion channel (x, v or a)")
-            }),
-    }
-}
-
-/// One quick method on `data`: its damping estimate and the c1 that gives it.
-pub fn quick_estimate(
-    p: &Parameters,
-    data: &Measurement,
-    method: Method,
-    output: Option<Channel>,
-) -> QuickResult {
-    let near = crate::modal::ModalAnalysis::new(p)
-        .ok()
-        .map(|m| m.damped[0].natural_frequency_hz);
-    let damping = match (method, data) {
-        (Method::LogDecrement, Measurement::Time(r)) => {
-            quick_channel(data, output).and_then(|c| match r.channel(c) {
-                Some(y) => quick::log_decrement(&r.t_s, y, &r.fa_n),
-                None => Err(ModelError::parse("log decrement", "needs a motion channel")),
-            })
-        }
-        (Method::HalfPower, Measurement::Frequency(r)) => {
-            quick::half_power(&r.frequency_hz, &r.response, near)
-        }
-        (Method::Circle, Measurement::Frequency(r)) => {
-            quick::circle_fit(r.output, &r.frequency_hz, &r.response, near)
-        }
-        (Method::LogDecrement, Measurement::Frequency(_)) => Err(ModelError::parse(
-            "log decrement",
-            "needs a time record of a free decay (t,Fa,<outputs>), not a frequency response",
-        )),
-        (_, Measurement::Time(_)) => Err(ModelError::parse(
-            method.as_str(),
-            "needs a frequency response (frequency_hz,re,im), not a time record",
-        )),
-        (Method::LeastSquares, _) => Err(ModelError::parse(
-            "quick estimate",
-            "least squares is not a quick method",
-        )),
-    };
-    match damping.and_then(|d| quick::c1_for_damping_ratio(p, d.damping_ratio).map(|c| (d, c))) {
-        Ok((d, c1)) => QuickResult {
-            method,
-            damping: Some(d),
-            c1_n_s_per_m: Some(c1),
-            error: None,
-        },
-        Err(e) => QuickResult {
-            method,
-            damping: None,
-            c1_n_s_per_m: None,
-            error: Some(e.to_string()),
-        },
-    }
-}
-
-/// The quick methods that apply to this kind of data.
-pub fn quick_methods_for(data: &Measurement) -> &'static [Method] {
-    match data {
-        Measurement::Time(_) => &[Method::LogDecrement],
-        Measurement::Frequency(_) => &[Method::HalfPower, Method::Circle],
-    }
-}
 
 fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
     let mut q = *p;
@@ -613,14 +186,33 @@ pub fn residuals(q: &Parameters, data: &Measurement) -> Result<Vec<Vec<f64>>, Mo
     }
 }
 
-fn least_squares(
+/// The noise level given for channel `c`, if any.
+fn given_noise(settings: &CalibrationSettings, c: Channel) -> Option<f64> {
+    settings
+        .noise
+        .iter()
+        .find(|(n, _)| *n == c)
+        .map(|(_, s)| *s)
+}
+
+/// The problem as phase 1 sets it up: log-scale starting point and bounds, the first pass's
+/// per-channel scales.
+struct Prepared {
+    theta0: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    sigma: Vec<f64>,
+}
+
+/// Phase 1: theta = ln p with bounds three decades either side of the start (within the allowed
+/// range), and the channels scaled by their own spread (a frequency response by 1) unless a
+/// noise level is given.
+fn prepare(
     p: &Parameters,
     data: &Measurement,
     settings: &CalibrationSettings,
-) -> Result<CalibrationReport, ModelError> {
+) -> Result<Prepared, ModelError> {
     let free = &settings.free;
-    let n = free.len();
-    let channels = data.channels();
     let theta0: Vec<f64> = free.iter().map(|f| p.get(*f).ln()).collect();
     let lo: Vec<f64> = theta0
         .iter()
@@ -630,15 +222,9 @@ fn least_squares(
         .iter()
         .map(|t| (t + 3.0 * std::f64::consts::LN_10).min(MAX_MAGNITUDE.ln()))
         .collect();
-    let given = |c: Channel| {
-        settings
-            .noise
-            .iter()
-            .find(|(n, _)| *n == c)
-            .map(|(_, s)| *s)
-    };
+    let given = |c: Channel| given_noise(settings, c);
     // First pass: the channels scaled by their own spread (a frequency response by 1).
-    let mut sigma: Vec<f64> = match data {
+    let sigma: Vec<f64> = match data {
         Measurement::Time(r) => r
             .channels
             .iter()
@@ -664,36 +250,77 @@ fn least_squares(
             .collect::<Result<_, _>>()?,
         Measurement::Frequency(r) => vec![given(r.output).unwrap_or(1.0)],
     };
-    let lm_settings = lm::LmSettings {
-        max_iterations: settings.max_iterations,
-        ..lm::LmSettings::default()
-    };
+    Ok(Prepared {
+        theta0,
+        lo,
+        hi,
+        sigma,
+    })
+}
+
+/// One Levenberg-Marquardt run of the problem within its bounds.
+struct Problem<'a> {
+    p: &'a Parameters,
+    data: &'a Measurement,
+    free: &'a [ParamName],
+    lo: &'a [f64],
+    hi: &'a [f64],
+    lm_settings: lm::LmSettings,
+}
+
+impl Problem<'_> {
+    fn run(&self, start: &[f64], sigma: &[f64]) -> Result<lm::LmOutcome, ModelError> {
+        lm::minimize(
+            |th| evaluate(self.p, self.data, self.free, th, sigma).map(|e| e.0),
+            start,
+            self.lo,
+            self.hi,
+            &self.lm_settings,
+        )
+    }
+}
+
+/// What phase 2 found: the best start's optimum at the final weights.
+struct Fitted {
+    best: lm::LmOutcome,
+    sigma: Vec<f64>,
+    estimated: Vec<String>,
+    starts_at_best: usize,
+    starts_failed: usize,
+    total: usize,
+}
+
+/// Phase 2: Levenberg-Marquardt from the start and from `settings.starts - 1` seeded random
+/// starts within a decade of it; then each channel weighted by its residual's noise level
+/// (estimated, dof-corrected) and, with several channels, the best start run again.
+fn multi_start(
+    problem: &Problem<'_>,
+    prepared: &Prepared,
+    settings: &CalibrationSettings,
+) -> Result<Fitted, ModelError> {
+    let (p, data, free) = (problem.p, problem.data, problem.free);
+    let n = free.len();
+    let channels = data.channels();
+    let (theta0, lo, hi) = (&prepared.theta0, &prepared.lo, &prepared.hi);
+    let mut sigma = prepared.sigma.clone();
+    let given = |c: Channel| given_noise(settings, c);
     let mut starts: Vec<Vec<f64>> = vec![theta0.clone()];
     let mut rng = rand::rngs::StdRng::seed_from_u64(0x5eed);
     for _ in 1..settings.starts {
         starts.push(
             theta0
                 .iter()
-                .zip(lo.iter().zip(&hi))
+                .zip(lo.iter().zip(hi))
                 .map(|(t, (l, h))| {
                     (t + rng.random_range(-1.0..1.0) * std::f64::consts::LN_10).clamp(*l, *h)
                 })
                 .collect(),
         );
     }
-    let run = |start: &[f64], sigma: &[f64]| {
-        lm::minimize(
-            |th| evaluate(p, data, free, th, sigma).map(|e| e.0),
-            start,
-            &lo,
-            &hi,
-            &lm_settings,
-        )
-    };
     let mut outcomes = Vec::with_capacity(starts.len());
     let mut starts_failed = 0usize;
     for s in &starts {
-        match run(s, &sigma) {
+        match problem.run(s, &sigma) {
             Ok(o) => outcomes.push(o),
             Err(e) if starts.len() == 1 => return Err(e),
             Err(_) => starts_failed += 1,
@@ -739,16 +366,37 @@ fn least_squares(
     }
     if channels.len() > 1 && !estimated.is_empty() {
         sigma = new_sigma;
-        best = run(&best.theta.clone(), &sigma)?;
+        best = problem.run(&best.theta.clone(), &sigma)?;
     } else {
         sigma = new_sigma;
     }
-    let (eval, ssr, counts) = evaluate(p, data, free, &best.theta, &sigma)?;
-    let s2 = 2.0 * eval.cost / (total - n) as f64;
-    // The standard errors are scaled by the residual variance s^2 (chi^2 per degree of freedom).
-    // With every noise level given, s^2 also checks them: near 1 when they are right.
-    let all_given = channels.iter().all(|c| given(*c).is_some());
+    Ok(Fitted {
+        best,
+        sigma,
+        estimated,
+        starts_at_best,
+        starts_failed,
+        total,
+    })
+}
 
+/// The covariance of theta = ln p at the optimum and what it says about identifiability.
+struct Covariance {
+    cov: Option<DMatrix<f64>>,
+    correlation: Vec<Vec<Option<f64>>>,
+    undetermined: Vec<bool>,
+    warnings: Vec<String>,
+}
+
+/// Phase 3a: `s^2 (J'J)^-1` through the unit-diagonal (correlation-scaled) normal matrix; the
+/// parameters the data do not depend on, the near-dependent groups and the pairs that cannot be
+/// told apart are marked undetermined, each with its warning.
+fn covariance(
+    eval: &lm::Evaluation,
+    s2: f64,
+    free: &[ParamName],
+) -> Result<Covariance, ModelError> {
+    let n = free.len();
     // Covariance of theta = ln p: s^2 (J'J)^-1, through the unit-diagonal (correlation-scaled) form.
     let hdiag: Vec<f64> = (0..n).map(|j| eval.hessian[(j, j)]).collect();
     let hmax = hdiag.iter().copied().fold(0.0, f64::max);
@@ -830,6 +478,69 @@ fn least_squares(
             }
         }
     }
+    Ok(Covariance {
+        cov,
+        correlation,
+        undetermined,
+        warnings,
+    })
+}
+
+/// The least squares over `settings.free`, in three phases: [`prepare`], [`multi_start`], then
+/// the covariance and the report ([`covariance`], [`report`]).
+pub(super) fn least_squares(
+    p: &Parameters,
+    data: &Measurement,
+    settings: &CalibrationSettings,
+) -> Result<CalibrationReport, ModelError> {
+    let prepared = prepare(p, data, settings)?;
+    let problem = Problem {
+        p,
+        data,
+        free: &settings.free,
+        lo: &prepared.lo,
+        hi: &prepared.hi,
+        lm_settings: lm::LmSettings {
+            max_iterations: settings.max_iterations,
+            ..lm::LmSettings::default()
+        },
+    };
+    let fitted = multi_start(&problem, &prepared, settings)?;
+    report(p, data, settings, fitted)
+}
+
+/// Phase 3: the covariance at the optimum, each parameter's estimate or why it is not reported,
+/// the fit's warnings (noise levels, convergence, starts, residual whiteness), the quick c1
+/// estimates beside it.
+fn report(
+    p: &Parameters,
+    data: &Measurement,
+    settings: &CalibrationSettings,
+    fitted: Fitted,
+) -> Result<CalibrationReport, ModelError> {
+    let free = &settings.free;
+    let n = free.len();
+    let channels = data.channels();
+    let given = |c: Channel| given_noise(settings, c);
+    let Fitted {
+        best,
+        sigma,
+        estimated,
+        starts_at_best,
+        starts_failed,
+        total,
+    } = fitted;
+    let (eval, ssr, counts) = evaluate(p, data, free, &best.theta, &sigma)?;
+    let s2 = 2.0 * eval.cost / (total - n) as f64;
+    // The standard errors are scaled by the residual variance s^2 (chi^2 per degree of freedom).
+    // With every noise level given, s^2 also checks them: near 1 when they are right.
+    let all_given = channels.iter().all(|c| given(*c).is_some());
+    let Covariance {
+        cov,
+        correlation,
+        mut undetermined,
+        mut warnings,
+    } = covariance(&eval, s2, free)?;
     let mut parameters = BTreeMap::new();
     let mut calibrated = *p;
     for (j, name) in free.iter().enumerate() {
@@ -939,22 +650,4 @@ fn least_squares(
         quick,
         calibrated,
     })
-}
-
-impl CalibrationReport {
-    /// The one line a scenario keeps about where `name`'s calibrated value came from:
-    /// `calibrated from FILE (least squares, 2.2e4 ± 1.1e2 N s/m)`.
-    pub fn source_text(&self, file: &str, name: ParamName) -> String {
-        let file: String = file.chars().filter(|c| !c.is_control()).take(120).collect();
-        let est = self.parameters.get(name.as_str());
-        let figure = match est.and_then(|e| e.estimate.map(|v| (v, e.std_error))) {
-            Some((v, Some(se))) => format!(", {v:.4e} ± {se:.2e} {}", name.unit()),
-            Some((v, None)) => format!(", {v:.4e} {}", name.unit()),
-            None => String::new(),
-        };
-        format!(
-            "calibrated from {file} ({}{figure})",
-            self.method.as_str().replace('-', " ")
-        )
-    }
 }
