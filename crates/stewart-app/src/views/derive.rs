@@ -8,38 +8,13 @@ use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::units::format_eng;
 
-/// The input field of the derivation behind a step key, if the step is an editable input.
+/// The input field of the derivation behind a step key, if the step is an editable input (the
+/// engine's table of inputs, [`DerivationInputs::FIELDS`]).
 pub fn input_mut<'a>(inputs: &'a mut DerivationInputs, key: &str) -> Option<&'a mut f64> {
-    Some(match key {
-        "e_steel" => &mut inputs.steel_modulus_pa,
-        "d_ls" => &mut inputs.lead_screw_diameter_m,
-        "l_ls" => &mut inputs.lead_screw_length_m,
-        "d_bc" => &mut inputs.bottom_cylinder_diameter_m,
-        "l_bc" => &mut inputs.bottom_cylinder_length_m,
-        "k_extra" => inputs.extra_bending_stiffness_n_per_m.as_mut()?,
-        "k_eq_comp" => &mut inputs.actuator_compression_n_per_m,
-        "theta" => &mut inputs.actuator_angle_deg,
-        "n_act" => &mut inputs.actuator_count,
-        "k_sensor" => &mut inputs.sensor_stiffness_n_per_m,
-        "n_sensor" => &mut inputs.sensor_count,
-        "e_al" => &mut inputs.aluminium_modulus_pa,
-        "b1" => &mut inputs.flange_width_in,
-        "h1" => &mut inputs.flange_thickness_in,
-        "b2" => &mut inputs.web_thickness_in,
-        "h2" => &mut inputs.web_height_in,
-        "l_beam" => &mut inputs.crossbeam_length_m,
-        "k4" => &mut inputs.coil_spring_stiffness_n_per_m,
-        "m_crossbeam" => &mut inputs.crossbeam_mass_kg,
-        "m_spring" => &mut inputs.coil_spring_mass_kg,
-        "spring_fraction" => &mut inputs.spring_mass_fraction,
-        "m_long" => &mut inputs.long_ibeam_mass_kg,
-        "m_short" => &mut inputs.short_ibeam_mass_kg,
-        "m_ring" => &mut inputs.load_ring_mass_kg,
-        "m_ati" => &mut inputs.sensors_mass_kg,
-        "m_platform" => &mut inputs.platform_mass_kg,
-        "m_actuators" => &mut inputs.actuators_mass_kg,
-        _ => return None,
-    })
+    DerivationInputs::FIELDS
+        .iter()
+        .find(|f| f.key == key)
+        .and_then(|f| (f.get_mut)(inputs))
 }
 
 /// The derivation view (no state of its own).
