@@ -10,6 +10,7 @@ pub mod calibrate;
 pub mod derivation;
 pub mod docking;
 pub mod error;
+pub mod files;
 pub mod frf;
 pub mod input;
 pub mod modal;
