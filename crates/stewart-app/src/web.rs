@@ -1,6 +1,7 @@
 //! The web entry point, the panic hook that shows the message on the page, and `window.stewartApp`,
 //! the handle the browser tests drive the app through.
 
+use stewart_model::names::Named as _;
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use stewart_model::names::Named;
 use stewart_model::scenario::Scenario;
 use stewart_model::sysid::welch::{Detrend, WelchSettings, Window};
 use stewart_model::{ModelError, ParamName};

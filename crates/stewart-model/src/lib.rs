@@ -15,6 +15,7 @@ pub mod frf;
 pub mod input;
 pub mod modal;
 pub mod motor;
+pub mod names;
 pub mod params;
 pub mod peaks;
 pub mod scenario;

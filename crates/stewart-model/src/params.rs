@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ModelError, format_value};
+use crate::names::Named;
 
 /// Smallest non-zero stiffness or damping accepted, and smallest mass (SI units).
 pub const MIN_MAGNITUDE: f64 = 1e-6;
@@ -199,19 +200,6 @@ impl ParamName {
         }
     }
 
-    /// Parses a short name, case-insensitively.
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        let lower = name.trim().to_ascii_lowercase();
-        Self::ALL
-            .into_iter()
-            .find(|p| p.as_str() == lower)
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "parameter",
-                name: name.to_owned(),
-                expected: Self::ALL.map(Self::as_str).join(", "),
-            })
-    }
-
     /// Mass, stiffness or damping.
     pub const fn kind(self) -> ParamKind {
         match self {
@@ -288,6 +276,15 @@ impl ParamName {
                 self.allowed(),
             ))
         }
+    }
+}
+
+impl Named for ParamName {
+    const KIND: &'static str = "parameter";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
     }
 }
 

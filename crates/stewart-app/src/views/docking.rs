@@ -4,6 +4,7 @@ use egui::{Color32, Pos2, Rect, Sense, Stroke, pos2, vec2};
 use stewart_model::docking::{
     Configuration, ContactMetrics, DockingMap, DockingSettings, Facility, MapAxis, MapVariable,
 };
+use stewart_model::names::Named as _;
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;

@@ -9,6 +9,7 @@ use stewart_model::calibrate::synth::{
 };
 use stewart_model::calibrate::{CalibrationSettings, Channel, Measurement, Method, calibrate};
 use stewart_model::input::{InputSignal, parse_number};
+use stewart_model::names::Named;
 use stewart_model::{ModelError, ParamName};
 
 use crate::args::{ModelArgs, read_file};

@@ -2,6 +2,7 @@
 
 use clap::Args;
 use stewart_model::ParamName;
+use stewart_model::names::Named;
 use stewart_model::sweep::{Spacing, Sweep};
 
 use crate::args::ModelArgs;

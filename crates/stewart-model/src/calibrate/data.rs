@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
 use crate::input::csv_reader;
+use crate::names::Named;
 
 /// Most samples (rows) a calibration file may hold.
 pub const MAX_ROWS: usize = 1_000_000;
@@ -107,21 +108,26 @@ impl Channel {
         }
     }
 
-    /// Parses a column or `--output` name: `x1`, `x1_m`, `v2_m_per_s`, `a3_m_per_s2`, `f_sensor`,
-    /// `f_sensor_n` (case-insensitive).
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        Self::from_column(name).ok_or_else(|| ModelError::UnknownName {
-            kind: "output",
-            name: name.to_owned(),
-            expected: Self::ALL.map(Self::as_str).join(", "),
-        })
-    }
-
     fn from_column(name: &str) -> Option<Self> {
         let n = name.trim().trim_matches('"').to_ascii_lowercase();
         Self::ALL
             .into_iter()
             .find(|c| n == c.as_str() || n == column_name(*c))
+    }
+}
+
+impl Named for Channel {
+    const KIND: &'static str = "output";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
+    }
+
+    /// A column or `--output` name: `x1`, `x1_m`, `v2_m_per_s`, `a3_m_per_s2`, `f_sensor`,
+    /// `f_sensor_n` (case-insensitive, quotes ignored).
+    fn find(name: &str) -> Option<Self> {
+        Self::from_column(name)
     }
 }
 

@@ -20,6 +20,7 @@ pub use quick::DampingEstimate;
 pub use report::{CalibrationReport, ParameterEstimate, QuickResult};
 
 use crate::error::ModelError;
+use crate::names::Named;
 use crate::params::{ParamName, Parameters};
 
 /// Most free parameters (all eight).
@@ -66,17 +67,14 @@ impl Method {
             Self::Circle => "circle",
         }
     }
+}
 
-    /// Parses a CLI name.
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        Self::ALL
-            .into_iter()
-            .find(|m| m.as_str() == name.trim().to_ascii_lowercase())
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "method",
-                name: name.to_owned(),
-                expected: Self::ALL.map(Self::as_str).join(", "),
-            })
+impl Named for Method {
+    const KIND: &'static str = "method";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
     }
 }
 

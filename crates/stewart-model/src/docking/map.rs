@@ -8,6 +8,7 @@ use super::settings::Facility;
 use super::stability::{Configuration, configuration_stable, free_loop_key};
 use crate::error::ModelError;
 use crate::input::parse_number;
+use crate::names::Named;
 use crate::params::Parameters;
 
 /// Most points on one map axis.
@@ -57,22 +58,18 @@ impl MapVariable {
         }
     }
 
-    /// Parses a settings name.
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        let lower = name.trim().to_ascii_lowercase();
-        Self::ALL
-            .into_iter()
-            .find(|v| v.as_str() == lower)
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "map variable",
-                name: name.to_owned(),
-                expected: Self::ALL.map(Self::as_str).join(", "),
-            })
-    }
-
     /// Sets this variable in `settings`, range-checked.
     pub fn apply(self, settings: &mut DockingSettings, value: f64) -> Result<(), ModelError> {
         settings.set(self.as_str(), value).map(|_| ())
+    }
+}
+
+impl Named for MapVariable {
+    const KIND: &'static str = "map variable";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
     }
 }
 

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ModelError, check_positive, check_range};
+use crate::names::Named;
 
 /// Most control periods (or ideal-contact steps) one docking run may take.
 pub const MAX_DOCKING_STEPS: usize = 5_000_000;
@@ -37,18 +38,14 @@ impl Facility {
             Self::Platform => "platform",
         }
     }
+}
 
-    /// Parses `ideal`, `delay` or `platform` (case-insensitive).
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        let lower = name.trim().to_ascii_lowercase();
-        Self::ALL
-            .into_iter()
-            .find(|f| f.as_str() == lower)
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "facility",
-                name: name.to_owned(),
-                expected: "ideal, delay, platform".to_owned(),
-            })
+impl Named for Facility {
+    const KIND: &'static str = "facility";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
     }
 }
 
