@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::numfmt::format_value;
+
 /// Everything that can go wrong when building, analysing or simulating a model.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
@@ -67,24 +69,6 @@ impl ModelError {
             what: what.into(),
             message: message.into(),
         }
-    }
-}
-
-/// Formats a number for an error message: plain between 1e-3 and 1e6 in magnitude (and whole
-/// numbers below 1e12, such as counts), scientific otherwise (`1e300`, not a 301-digit number),
-/// and `NaN`, `inf`, `-inf` as such.
-pub fn format_value(value: f64) -> String {
-    if value.is_nan() {
-        "NaN".to_owned()
-    } else if value.is_infinite() {
-        if value > 0.0 { "inf" } else { "-inf" }.to_owned()
-    } else if value == 0.0
-        || (1e-3..1e6).contains(&value.abs())
-        || (value.fract() == 0.0 && value.abs() < 1e12)
-    {
-        format!("{value}")
-    } else {
-        format!("{value:e}")
     }
 }
 

@@ -16,6 +16,7 @@ pub mod input;
 pub mod modal;
 pub mod motor;
 pub mod names;
+pub mod numfmt;
 pub mod params;
 pub mod peaks;
 pub mod scenario;

@@ -2,8 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ModelError, format_value};
+use crate::error::ModelError;
 use crate::names::Named;
+use crate::numfmt::format_value;
 
 /// Smallest non-zero stiffness or damping accepted, and smallest mass (SI units).
 pub const MIN_MAGNITUDE: f64 = 1e-6;

@@ -26,6 +26,7 @@ use super::run::{
 };
 use super::settings::{DockingSettings, Facility, MAX_DELAY_SAMPLES};
 use crate::error::ModelError;
+use crate::numfmt::format_seconds;
 use crate::params::Parameters;
 
 /// The largest delay the delay scan looks at [s] (also at most `MAX_DELAY_SAMPLES` control
@@ -547,7 +548,7 @@ fn verdict_words(
             let mode = c.limiting.as_ref().map_or_else(String::new, |m| {
                 let growth = m.doubling_time_s.map_or_else(
                     || "without bound".to_owned(),
-                    |d| format!("doubling every {}", seconds(d)),
+                    |d| format!("doubling every {}", format_seconds(d)),
                 );
                 format!(" through {}, {growth}", m.description)
             });
@@ -566,14 +567,6 @@ fn capitalise(s: &str) -> String {
     c.next()
         .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
         .unwrap_or_default()
-}
-
-fn seconds(s: f64) -> String {
-    if s < 1.0 {
-        format!("{:.3} ms", s * 1e3)
-    } else {
-        format!("{s:.3} s")
-    }
 }
 
 /// `a` and `b` as sorted `[from, to)` lists: their intersection.
