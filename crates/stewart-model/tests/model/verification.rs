@@ -2,7 +2,7 @@
 //! energy balances and the paper's printed numbers.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod reference;
+use crate::reference;
 
 use approx::assert_relative_eq;
 use num_complex::Complex64;

@@ -1,7 +1,7 @@
 //! Property tests over random valid parameters, and hostile input that must give errors, not panics.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod reference;
+use crate::reference;
 
 use proptest::prelude::*;
 use reference::*;

@@ -1,0 +1,13 @@
+//! The engine's integration tests as one binary: verification against closed forms and the
+//! paper, properties, the docking test and its loop stability, calibration, identification, the
+//! file pipeline and energy totals.
+
+mod calibrate;
+mod docking;
+mod energy_totals;
+mod loop_stability;
+mod pipeline;
+mod properties;
+mod reference;
+mod sysid;
+mod verification;
