@@ -1,5 +1,8 @@
-//! The grey-box least squares: log-scale bounds and channel scales, multi-start Levenberg-Marquardt
-//! with noise reweighting, then standard errors, correlations and identifiability in words.
+//! The calibration's grey-box least squares in three phases: prepare, multi-start fit, report.
+//!
+//! Log-scale bounds and channel scales ([`prepare`]); multi-start Levenberg-Marquardt with noise
+//! reweighting ([`multi_start`]); standard errors, correlations and identifiability in words
+//! ([`covariance`], [`report`]).
 
 use std::collections::BTreeMap;
 
