@@ -598,3 +598,53 @@ fn check_uniform(t: &[f64], first_line: usize) -> Result<(), ModelError> {
     }
     Ok(())
 }
+
+/// The measured data: a time record or a frequency response.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Measurement {
+    /// `t,Fa,<outputs>`.
+    Time(TimeRecord),
+    /// `frequency_hz,re,im` of one output per Fa.
+    Frequency(FrequencyRecord),
+}
+
+impl Measurement {
+    /// Reads either layout (told apart by the header); `output` says what a frequency response is
+    /// of (x1 if None).
+    pub fn from_csv(text: &str, output: Option<Channel>) -> Result<Self, ModelError> {
+        if is_frequency_header(text) {
+            FrequencyRecord::from_csv(text, output.unwrap_or(Channel::X1)).map(Self::Frequency)
+        } else {
+            TimeRecord::from_csv(text).map(Self::Time)
+        }
+    }
+
+    /// The channels it holds.
+    pub fn channels(&self) -> Vec<Channel> {
+        match self {
+            Self::Time(r) => r.channels.iter().map(|(c, _)| *c).collect(),
+            Self::Frequency(r) => vec![r.output],
+        }
+    }
+
+    /// The number of samples (time) or frequencies.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Time(r) => r.t_s.len(),
+            Self::Frequency(r) => r.frequency_hz.len(),
+        }
+    }
+
+    /// True if it holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The data as CSV in its own layout.
+    pub fn to_csv(&self) -> String {
+        match self {
+            Self::Time(r) => r.to_csv(),
+            Self::Frequency(r) => r.to_csv(),
+        }
+    }
+}

@@ -9,10 +9,13 @@ use std::collections::BTreeMap;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng as _, SeedableRng as _};
 
-use super::{
-    CORRELATION_LIMIT, CalibrationReport, CalibrationSettings, Channel, Measurement, Method,
-    ParameterEstimate, UNDETERMINED_RELATIVE_ERROR, WHITENESS_LIMIT, lm, model, quick_estimate,
-    quick_methods_for,
+use super::data::{Channel, Measurement};
+use super::lm;
+use super::model;
+use super::quick::{quick_estimate, quick_methods_for};
+use super::report::{CalibrationReport, ParameterEstimate};
+use super::settings::{
+    CORRELATION_LIMIT, CalibrationSettings, Method, UNDETERMINED_RELATIVE_ERROR, WHITENESS_LIMIT,
 };
 use crate::error::ModelError;
 use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, ParamName, Parameters};

@@ -7,7 +7,8 @@ use std::f64::consts::{PI, TAU};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use super::data::{Channel, ChannelKind};
+use super::data::{Channel, ChannelKind, Measurement};
+use super::settings::Method;
 use crate::error::ModelError;
 use crate::modal::ModalAnalysis;
 use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, Parameters};
@@ -475,6 +476,106 @@ pub fn c1_for_damping_ratio(p: &Parameters, zeta: f64) -> Result<f64, ModelError
     Ok(10f64
         .powf(0.5 * (lo + hi))
         .clamp(MIN_MAGNITUDE, MAX_MAGNITUDE))
+}
+
+/// A quick method's c1, or why it does not apply.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QuickResult {
+    /// The method.
+    pub method: Method,
+    /// Its damping estimate.
+    pub damping: Option<DampingEstimate>,
+    /// The c1 that gives mode 1 that damping ratio [N s/m].
+    pub c1_n_s_per_m: Option<f64>,
+    /// Why it gave nothing.
+    pub error: Option<String>,
+}
+
+/// The channel a quick method reads: the one asked for, else the first displacement, velocity,
+/// acceleration.
+fn quick_channel(data: &Measurement, asked: Option<Channel>) -> Result<Channel, ModelError> {
+    let channels = data.channels();
+    match asked {
+        Some(c) if channels.contains(&c) => Ok(c),
+        Some(c) => Err(ModelError::parse(
+            format!("output {c}"),
+            format!(
+                "the data have no channel {c} (they have {})",
+                channels
+                    .iter()
+                    .map(|c| c.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )),
+        None => Channel::ALL
+            .into_iter()
+            .filter(|c| *c != Channel::FSensor)
+            .find(|c| channels.contains(c))
+            .ok_or_else(|| {
+                ModelError::parse("log decrement", "needs a motion channel (x, v or a)")
+            }),
+    }
+}
+
+/// One quick method on `data`: its damping estimate and the c1 that gives it.
+pub fn quick_estimate(
+    p: &Parameters,
+    data: &Measurement,
+    method: Method,
+    output: Option<Channel>,
+) -> QuickResult {
+    let near = crate::modal::ModalAnalysis::new(p)
+        .ok()
+        .map(|m| m.damped[0].natural_frequency_hz);
+    let damping = match (method, data) {
+        (Method::LogDecrement, Measurement::Time(r)) => {
+            quick_channel(data, output).and_then(|c| match r.channel(c) {
+                Some(y) => log_decrement(&r.t_s, y, &r.fa_n),
+                None => Err(ModelError::parse("log decrement", "needs a motion channel")),
+            })
+        }
+        (Method::HalfPower, Measurement::Frequency(r)) => {
+            half_power(&r.frequency_hz, &r.response, near)
+        }
+        (Method::Circle, Measurement::Frequency(r)) => {
+            circle_fit(r.output, &r.frequency_hz, &r.response, near)
+        }
+        (Method::LogDecrement, Measurement::Frequency(_)) => Err(ModelError::parse(
+            "log decrement",
+            "needs a time record of a free decay (t,Fa,<outputs>), not a frequency response",
+        )),
+        (_, Measurement::Time(_)) => Err(ModelError::parse(
+            method.as_str(),
+            "needs a frequency response (frequency_hz,re,im), not a time record",
+        )),
+        (Method::LeastSquares, _) => Err(ModelError::parse(
+            "quick estimate",
+            "least squares is not a quick method",
+        )),
+    };
+    match damping.and_then(|d| c1_for_damping_ratio(p, d.damping_ratio).map(|c| (d, c))) {
+        Ok((d, c1)) => QuickResult {
+            method,
+            damping: Some(d),
+            c1_n_s_per_m: Some(c1),
+            error: None,
+        },
+        Err(e) => QuickResult {
+            method,
+            damping: None,
+            c1_n_s_per_m: None,
+            error: Some(e.to_string()),
+        },
+    }
+}
+
+/// The quick methods that apply to this kind of data.
+pub fn quick_methods_for(data: &Measurement) -> &'static [Method] {
+    match data {
+        Measurement::Time(_) => &[Method::LogDecrement],
+        Measurement::Frequency(_) => &[Method::HalfPower, Method::Circle],
+    }
 }
 
 #[cfg(test)]

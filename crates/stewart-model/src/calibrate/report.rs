@@ -4,7 +4,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{DampingEstimate, Method};
+use super::quick::{DampingEstimate, QuickResult};
+use super::settings::Method;
 use crate::params::{ParamName, Parameters};
 
 /// One parameter's result.
@@ -59,19 +60,6 @@ pub struct CalibrationReport {
     pub quick: Vec<QuickResult>,
     /// The model with every reported estimate put in (the others at their starting values).
     pub calibrated: Parameters,
-}
-
-/// A quick method's c1, or why it does not apply.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct QuickResult {
-    /// The method.
-    pub method: Method,
-    /// Its damping estimate.
-    pub damping: Option<DampingEstimate>,
-    /// The c1 that gives mode 1 that damping ratio [N s/m].
-    pub c1_n_s_per_m: Option<f64>,
-    /// Why it gave nothing.
-    pub error: Option<String>,
 }
 
 impl CalibrationReport {
