@@ -73,10 +73,14 @@ impl View {
             Self::Calibrate => "Calibrate",
         }
     }
+}
 
-    /// Parses a `#view=` name.
-    pub fn parse(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.name() == name)
+impl stewart_model::names::Named for View {
+    const KIND: &'static str = "view";
+    const ALL: &'static [Self] = &View::ALL;
+
+    fn name(self) -> &'static str {
+        View::name(self)
     }
 }
 

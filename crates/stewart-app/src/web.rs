@@ -1,6 +1,7 @@
 //! The web entry point, the panic hook that shows the message on the page, and `window.stewartApp`,
 //! the handle the browser tests drive the app through.
 
+use stewart_model::names::Named as _;
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
@@ -55,7 +56,7 @@ impl WebHandle {
 
     /// Opens a view by name; null, or the error message.
     pub fn set_view(&self, name: &str) -> Option<String> {
-        let Some(view) = View::parse(name) else {
+        let Some(view) = <View as stewart_model::names::Named>::find(name) else {
             return Some(format!("unknown view '{name}'"));
         };
         if let Some(mut app) = self.runner.app_mut::<StewartApp>() {

@@ -14,7 +14,7 @@ use stewart_model::modal::{ComplexValue, ModalAnalysis};
 use stewart_model::motor::MotorReport;
 use stewart_model::sweep::Sweep;
 use stewart_model::sysid::FitReport;
-use stewart_model::welch::FrfEstimate;
+use stewart_model::sysid::welch::FrfEstimate;
 
 use crate::error::CliError;
 
@@ -328,13 +328,22 @@ pub fn docking_text(r: &DockingReport) {
 pub fn docking_map_text(m: &DockingMap) {
     println!(
         "restitution of the {} facility per cell; rows: {}, columns: {}",
-        m.facility, m.y_name, m.x_name
+        m.facility,
+        m.y_axis.variable.as_str(),
+        m.x_axis.variable.as_str()
     );
     println!(
         "u: the loop is unstable in that cell (free or in contact); -: no restitution (latched, \
          still in contact at the end, or never released)"
     );
-    print!("{:>14}", format!("{} \\ {}", m.y_name, m.x_name));
+    print!(
+        "{:>14}",
+        format!(
+            "{} \\ {}",
+            m.y_axis.variable.as_str(),
+            m.x_axis.variable.as_str()
+        )
+    );
     for x in &m.x {
         print!(" {x:>11.4e}");
     }

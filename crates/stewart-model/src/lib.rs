@@ -7,14 +7,16 @@
 //! Pure Rust numerics (nalgebra, serde): no UI dependency; builds natively and for wasm32.
 
 pub mod calibrate;
-pub mod chirp;
 pub mod derivation;
 pub mod docking;
 pub mod error;
+pub mod files;
 pub mod frf;
 pub mod input;
 pub mod modal;
 pub mod motor;
+pub mod names;
+pub mod numfmt;
 pub mod params;
 pub mod peaks;
 pub mod scenario;
@@ -23,8 +25,6 @@ pub mod simulation;
 pub mod sweep;
 pub mod sysid;
 pub mod system;
-pub mod vectfit;
-pub mod welch;
 
 pub use error::ModelError;
 pub use input::InputSignal;

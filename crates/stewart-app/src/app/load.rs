@@ -3,7 +3,7 @@
 
 use stewart_model::InputSignal;
 use stewart_model::calibrate::Measurement;
-use stewart_model::chirp::{CsvKind, csv_kind};
+use stewart_model::files::{FileKind, Hint, classify};
 use stewart_model::scenario::{Scenario, parse_fragment};
 use stewart_model::series_csv::SeriesTable;
 use stewart_model::sysid::{InputKind, Session};
@@ -33,7 +33,7 @@ impl StewartApp {
                     commands.push(AppCommand::SetScenario(Box::new(s)));
                 }
                 if let Some(v) = f.view {
-                    match View::parse(&v) {
+                    match <View as stewart_model::names::Named>::find(&v) {
                         Some(view) => commands.push(AppCommand::SetView(view)),
                         None => commands.push(AppCommand::Notice(format!(
                             "The link asks for a view '{v}' that does not exist: expected one of {}.",
@@ -73,16 +73,16 @@ impl StewartApp {
     /// Loads a dropped or pasted text: identification data, a time series or force history, or a
     /// scenario JSON; a bad one keeps what there was and says why, naming the line.
     pub(super) fn load_text(&mut self, what: &str, text: &str) {
-        use stewart_model::calibrate::data::{is_frequency_header, is_time_record_header};
-        let calibrating = self.persisted.view == View::Calibrate;
-        if is_time_record_header(text)
-            || (calibrating && (is_frequency_header(text) || !text.trim_start().starts_with('{')))
-        {
-            self.load_calibration(what, text);
-            return;
-        }
-        match csv_kind(text) {
-            CsvKind::Records | CsvKind::Response => {
+        let hint = if self.persisted.view == View::Calibrate {
+            Hint::Calibrating
+        } else {
+            Hint::None
+        };
+        match classify(text, hint) {
+            FileKind::CalibrationRecord | FileKind::CalibrationResponse => {
+                self.load_calibration(what, text);
+            }
+            FileKind::SysidRecords | FileKind::SysidResponse => {
                 let settings = &self.persisted.sysid;
                 match Session::from_csv(text, InputKind::Auto, &settings.welch, false) {
                     Ok(session) => {
@@ -105,7 +105,7 @@ impl StewartApp {
                     Err(e) => self.notice(format!("{what} was not loaded: {e}")),
                 }
             }
-            CsvKind::TimeSeries => {
+            FileKind::TimeSeries => {
                 match SeriesTable::from_csv(text).and_then(|t| t.force_history()) {
                     Ok(input) => {
                         self.load_input(what, input, "the force history of the time series")
@@ -113,15 +113,14 @@ impl StewartApp {
                     Err(e) => self.notice(format!("{what} was not loaded: {e}")),
                 }
             }
-            CsvKind::Other if text.trim_start().starts_with('{') => match Scenario::from_json(text)
-            {
+            FileKind::Scenario => match Scenario::from_json(text) {
                 Ok(s) => {
                     self.set_scenario(s);
                     self.notice(format!("Loaded the scenario from {what}."));
                 }
                 Err(e) => self.notice(format!("{what} was not loaded: {e}")),
             },
-            CsvKind::Other => match InputSignal::from_csv(text) {
+            FileKind::ForceHistory => match InputSignal::from_csv(text) {
                 Ok(input) => self.load_input(what, input, "the force history"),
                 Err(e) => self.notice(format!("{what} was not loaded: {e}")),
             },

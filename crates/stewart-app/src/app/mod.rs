@@ -194,7 +194,8 @@ impl StewartApp {
     /// Saves plot `id` as its "Export" menu would, when it is next drawn; an unknown id or format
     /// is an error naming the ones there are.
     pub fn request_figure(&self, id: &str, format: &str) -> Result<(), String> {
-        let Some(format) = crate::figure::Format::parse(format) else {
+        let Some(format) = <crate::figure::Format as stewart_model::names::Named>::find(format)
+        else {
             return Err(format!("unknown figure format '{format}': svg, png or csv"));
         };
         let drawn = self.figures_drawn();

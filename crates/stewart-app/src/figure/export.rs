@@ -25,10 +25,14 @@ impl Format {
             Self::Csv => "csv",
         }
     }
+}
 
-    /// Parses "svg", "png" or "csv".
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|f| f.extension() == s)
+impl stewart_model::names::Named for Format {
+    const KIND: &'static str = "figure format";
+    const ALL: &'static [Self] = &Format::ALL;
+
+    fn name(self) -> &'static str {
+        self.extension()
     }
 }
 

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
 use crate::input::csv_reader;
+use crate::names::Named;
 
 /// Most samples (rows) a calibration file may hold.
 pub const MAX_ROWS: usize = 1_000_000;
@@ -107,21 +108,26 @@ impl Channel {
         }
     }
 
-    /// Parses a column or `--output` name: `x1`, `x1_m`, `v2_m_per_s`, `a3_m_per_s2`, `f_sensor`,
-    /// `f_sensor_n` (case-insensitive).
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        Self::from_column(name).ok_or_else(|| ModelError::UnknownName {
-            kind: "output",
-            name: name.to_owned(),
-            expected: Self::ALL.map(Self::as_str).join(", "),
-        })
-    }
-
     fn from_column(name: &str) -> Option<Self> {
         let n = name.trim().trim_matches('"').to_ascii_lowercase();
         Self::ALL
             .into_iter()
             .find(|c| n == c.as_str() || n == column_name(*c))
+    }
+}
+
+impl Named for Channel {
+    const KIND: &'static str = "output";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
+    }
+
+    /// A column or `--output` name: `x1`, `x1_m`, `v2_m_per_s`, `a3_m_per_s2`, `f_sensor`,
+    /// `f_sensor_n` (case-insensitive, quotes ignored).
+    fn find(name: &str) -> Option<Self> {
+        Self::from_column(name)
     }
 }
 
@@ -591,4 +597,54 @@ fn check_uniform(t: &[f64], first_line: usize) -> Result<(), ModelError> {
         }
     }
     Ok(())
+}
+
+/// The measured data: a time record or a frequency response.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Measurement {
+    /// `t,Fa,<outputs>`.
+    Time(TimeRecord),
+    /// `frequency_hz,re,im` of one output per Fa.
+    Frequency(FrequencyRecord),
+}
+
+impl Measurement {
+    /// Reads either layout (told apart by the header); `output` says what a frequency response is
+    /// of (x1 if None).
+    pub fn from_csv(text: &str, output: Option<Channel>) -> Result<Self, ModelError> {
+        if is_frequency_header(text) {
+            FrequencyRecord::from_csv(text, output.unwrap_or(Channel::X1)).map(Self::Frequency)
+        } else {
+            TimeRecord::from_csv(text).map(Self::Time)
+        }
+    }
+
+    /// The channels it holds.
+    pub fn channels(&self) -> Vec<Channel> {
+        match self {
+            Self::Time(r) => r.channels.iter().map(|(c, _)| *c).collect(),
+            Self::Frequency(r) => vec![r.output],
+        }
+    }
+
+    /// The number of samples (time) or frequencies.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Time(r) => r.t_s.len(),
+            Self::Frequency(r) => r.frequency_hz.len(),
+        }
+    }
+
+    /// True if it holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The data as CSV in its own layout.
+    pub fn to_csv(&self) -> String {
+        match self {
+            Self::Time(r) => r.to_csv(),
+            Self::Frequency(r) => r.to_csv(),
+        }
+    }
 }

@@ -8,6 +8,7 @@ use super::settings::Facility;
 use super::stability::{Configuration, configuration_stable, free_loop_key};
 use crate::error::ModelError;
 use crate::input::parse_number;
+use crate::names::Named;
 use crate::params::Parameters;
 
 /// Most points on one map axis.
@@ -57,22 +58,51 @@ impl MapVariable {
         }
     }
 
-    /// Parses a settings name.
-    pub fn parse(name: &str) -> Result<Self, ModelError> {
-        let lower = name.trim().to_ascii_lowercase();
-        Self::ALL
-            .into_iter()
-            .find(|v| v.as_str() == lower)
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "map variable",
-                name: name.to_owned(),
-                expected: Self::ALL.map(Self::as_str).join(", "),
-            })
+    /// The quantity in words, for an axis label (`contact stiffness`).
+    pub const fn quantity(self) -> &'static str {
+        match self {
+            Self::Delay => "delay",
+            Self::ContactStiffness => "contact stiffness",
+            Self::VehicleMass => "vehicle mass",
+            Self::ClosingVelocity => "closing velocity",
+            Self::ServoBandwidth => "servo bandwidth",
+        }
+    }
+
+    /// Its SI unit (`N/m`).
+    pub const fn unit(self) -> &'static str {
+        match self {
+            Self::Delay => "s",
+            Self::ContactStiffness => "N/m",
+            Self::VehicleMass => "kg",
+            Self::ClosingVelocity => "m/s",
+            Self::ServoBandwidth => "Hz",
+        }
+    }
+
+    /// Its value in `settings` [SI].
+    pub fn value(self, settings: &DockingSettings) -> f64 {
+        match self {
+            Self::Delay => settings.delay_s,
+            Self::ContactStiffness => settings.contact_stiffness_n_per_m,
+            Self::VehicleMass => settings.vehicle_mass_kg,
+            Self::ClosingVelocity => settings.closing_velocity_m_s,
+            Self::ServoBandwidth => settings.servo_bandwidth_hz,
+        }
     }
 
     /// Sets this variable in `settings`, range-checked.
     pub fn apply(self, settings: &mut DockingSettings, value: f64) -> Result<(), ModelError> {
         settings.set(self.as_str(), value).map(|_| ())
+    }
+}
+
+impl Named for MapVariable {
+    const KIND: &'static str = "map variable";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
     }
 }
 
@@ -174,17 +204,24 @@ impl MapAxis {
     }
 }
 
+/// Writes an axis as its variable's name (the JSON's `x_name`, `y_name`).
+fn axis_name<S: serde::Serializer>(axis: &MapAxis, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(axis.variable.as_str())
+}
+
 /// A map: rows over y, columns over x.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DockingMap {
     /// The facility mapped.
     pub facility: Facility,
-    /// The x variable's name.
-    pub x_name: String,
+    /// The x axis: its variable (name, quantity, unit), range and spacing (written as `x_name`).
+    #[serde(rename = "x_name", serialize_with = "axis_name")]
+    pub x_axis: MapAxis,
     /// The x values.
     pub x: Vec<f64>,
-    /// The y variable's name.
-    pub y_name: String,
+    /// The y axis (written as `y_name`).
+    #[serde(rename = "y_name", serialize_with = "axis_name")]
+    pub y_axis: MapAxis,
     /// The y values.
     pub y: Vec<f64>,
     /// The emulated restitution per cell (`None`: latched, or not released by the end).
@@ -256,9 +293,9 @@ impl MapJob {
             y_axis: *y,
             map: DockingMap {
                 facility: settings.facility,
-                x_name: x.variable.as_str().to_owned(),
+                x_axis: *x,
                 x: xs,
-                y_name: y.variable.as_str().to_owned(),
+                y_axis: *y,
                 y: ys,
                 restitution: vec![vec![None; cols]; rows],
                 restitution_error: vec![vec![None; cols]; rows],
@@ -291,7 +328,10 @@ impl MapJob {
             )?;
             let label = format!(
                 "map cell {}={}, {}={}",
-                self.map.x_name, self.map.x[col], self.map.y_name, self.map.y[row]
+                self.map.x_axis.variable.as_str(),
+                self.map.x[col],
+                self.map.y_axis.variable.as_str(),
+                self.map.y[row]
             );
             let cell = |e: ModelError| ModelError::Numerical(format!("{label}: {e}"));
             let emulated = run_facility(&self.params, &s, s.facility, None).map_err(cell)?;

@@ -116,7 +116,7 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     }
     let map = state.map();
     let here = ctx.scenario().docking;
-    let axes = (state.axes.x, state.axes.y);
+    let axes = (map.x_axis, map.y_axis);
     let intervals = ctx
         .derived
         .docking
@@ -210,28 +210,10 @@ fn colour_scale(map: &DockingMap, q: MapQuantity) -> (f64, f64) {
     (centre - m, centre + m)
 }
 
-/// A map variable's axis: its quantity and unit, log10 when the map was computed log spaced.
+/// A map axis as a figure axis: its quantity and unit, log10 when it is log spaced.
 fn map_axis(a: &MapAxis) -> Axis {
-    let (quantity, unit) = match a.variable {
-        MapVariable::Delay => ("delay", "s"),
-        MapVariable::ContactStiffness => ("contact stiffness", "N/m"),
-        MapVariable::VehicleMass => ("vehicle mass", "kg"),
-        MapVariable::ClosingVelocity => ("closing velocity", "m/s"),
-        MapVariable::ServoBandwidth => ("servo bandwidth", "Hz"),
-    };
-    let axis = Axis::new(quantity, unit);
+    let axis = Axis::new(a.variable.quantity(), a.variable.unit());
     if a.log { axis.log10() } else { axis }
-}
-
-/// The current settings' value of a map variable.
-fn map_value(v: MapVariable, here: &DockingSettings) -> f64 {
-    match v {
-        MapVariable::Delay => here.delay_s,
-        MapVariable::ContactStiffness => here.contact_stiffness_n_per_m,
-        MapVariable::VehicleMass => here.vehicle_mass_kg,
-        MapVariable::ClosingVelocity => here.closing_velocity_m_s,
-        MapVariable::ServoBandwidth => here.servo_bandwidth_hz,
-    }
 }
 
 /// A value's plot coordinate on an axis (its log10 on a log axis).
@@ -344,10 +326,7 @@ fn map_figure(
         s.color = green;
         s.width = 4.0;
     }
-    let (xv, yv) = (
-        map_value(axes.0.variable, here),
-        map_value(axes.1.variable, here),
-    );
+    let (xv, yv) = (axes.0.variable.value(here), axes.1.variable.value(here));
     fig.points(
         CURRENT,
         vec![[coord(&xa, xv), coord(&ya, yv)]],

@@ -521,7 +521,7 @@ fn maps_have_rows_over_y_and_agree_with_single_runs() {
     // More delay, more energy.
     let e: Vec<f64> = map.restitution[1].iter().map(|e| e.unwrap()).collect();
     assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
-    assert_eq!(map.x_name, MapVariable::Delay.as_str());
+    assert_eq!(map.x_axis.variable, MapVariable::Delay);
 }
 
 #[test]
