@@ -400,16 +400,10 @@ impl InputSignal {
 
     /// Reads a tabulated force history from CSV text with columns `t,Fa` (a header line is optional).
     pub fn from_csv(text: &str) -> Result<Self, ModelError> {
-        let mut reader = csv_reader(text);
         let mut t_s = Vec::new();
         let mut fa_n = Vec::new();
-        for (index, record) in reader.records().enumerate() {
-            let line = index + 1;
-            let record =
-                record.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
-            if record.iter().all(str::is_empty) {
-                continue;
-            }
+        for row in csv_rows(text) {
+            let (line, record) = row?;
             if record.len() < 2 {
                 return Err(ModelError::parse(
                     format!("CSV line {line}"),
@@ -556,6 +550,27 @@ pub(crate) fn csv_reader(text: &str) -> csv::Reader<&[u8]> {
         .comment(Some(b'#'))
         .flexible(true)
         .from_reader(text.as_bytes())
+}
+
+/// The non-empty rows of a CSV text with their line numbers (a malformed row is an error naming
+/// its line).
+pub(crate) fn csv_rows(
+    text: &str,
+) -> impl Iterator<Item = Result<(usize, csv::StringRecord), ModelError>> + '_ {
+    csv_reader(text)
+        .into_records()
+        .enumerate()
+        .filter_map(|(index, row)| {
+            let line = index + 1;
+            match row {
+                Err(e) => Some(Err(ModelError::parse(
+                    format!("CSV line {line}"),
+                    e.to_string(),
+                ))),
+                Ok(r) if r.iter().all(str::is_empty) => None,
+                Ok(r) => Some(Ok((line, r))),
+            }
+        })
 }
 
 #[cfg(test)]

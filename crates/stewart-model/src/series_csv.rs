@@ -133,16 +133,10 @@ impl SeriesTable {
     /// Reads a time-series CSV in today's layout or an earlier one; columns it does not know are
     /// skipped. Errors name the line.
     pub fn from_csv(text: &str) -> Result<Self, ModelError> {
-        let mut reader = crate::input::csv_reader(text);
         let mut map: Vec<Option<usize>> = Vec::new();
         let mut table = Self::default();
-        for (index, record) in reader.records().enumerate() {
-            let line = index + 1;
-            let record =
-                record.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
-            if record.iter().all(str::is_empty) {
-                continue;
-            }
+        for row in crate::input::csv_rows(text) {
+            let (line, record) = row?;
             if table.names.is_empty() {
                 let fields: Vec<String> = record.iter().map(str::to_owned).collect();
                 if !is_series_header(&fields) {

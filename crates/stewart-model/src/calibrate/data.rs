@@ -6,7 +6,7 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
-use crate::input::csv_reader;
+use crate::input::csv_rows;
 use crate::names::Named;
 
 /// Most samples (rows) a calibration file may hold.
@@ -205,7 +205,7 @@ impl TimeRecord {
             channels: Vec::new(),
         };
         let mut header_line = 0;
-        for row in rows(text) {
+        for row in csv_rows(text) {
             let (line, row) = row?;
             if columns.is_empty() {
                 header_line = line;
@@ -352,7 +352,7 @@ impl FrequencyRecord {
             frequency_hz: Vec::new(),
             response: Vec::new(),
         };
-        for row in rows(text) {
+        for row in csv_rows(text) {
             let (line, row) = row?;
             let Some(is_polar) = polar else {
                 let names: Vec<String> = row.iter().map(|f| f.to_ascii_lowercase()).collect();
@@ -534,25 +534,6 @@ fn time_header(row: &csv::StringRecord, line: usize) -> Result<Vec<Column>, Mode
         }
     }
     Ok(columns)
-}
-
-/// The non-empty rows of a CSV text with their line numbers (a malformed row is an error naming
-/// its line).
-fn rows(text: &str) -> impl Iterator<Item = Result<(usize, csv::StringRecord), ModelError>> + '_ {
-    csv_reader(text)
-        .into_records()
-        .enumerate()
-        .filter_map(|(index, row)| {
-            let line = index + 1;
-            match row {
-                Err(e) => Some(Err(ModelError::parse(
-                    format!("CSV line {line}"),
-                    e.to_string(),
-                ))),
-                Ok(r) if r.iter().all(str::is_empty) => None,
-                Ok(r) => Some(Ok((line, r))),
-            }
-        })
 }
 
 fn number(field: &str, line: usize, name: &str) -> Result<f64, ModelError> {

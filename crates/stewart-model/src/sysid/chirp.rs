@@ -345,16 +345,10 @@ pub(crate) fn read_numeric_rows(
     columns: usize,
     layout: &str,
 ) -> Result<NumericRows, ModelError> {
-    let mut reader = crate::input::csv_reader(text);
     let mut header = None;
     let mut rows = Vec::new();
-    for (index, record) in reader.records().enumerate() {
-        let line = index + 1;
-        let record =
-            record.map_err(|e| ModelError::parse(format!("CSV line {line}"), e.to_string()))?;
-        if record.iter().all(str::is_empty) {
-            continue;
-        }
+    for row in crate::input::csv_rows(text) {
+        let (line, record) = row?;
         if rows.is_empty() && header.is_none() && parse_number(&record[0]).is_none() {
             header = Some(record.iter().map(|s| s.to_ascii_lowercase()).collect());
             continue;
