@@ -166,6 +166,9 @@ impl StewartApp {
                 if i < self.notices.len() {
                     self.notices.remove(i);
                 }
+                if i < self.notice_since.len() {
+                    self.notice_since.remove(i);
+                }
             }
         }
     }

@@ -22,6 +22,9 @@ use crate::sessions::map::MAP_FRAME_BUDGET_MS;
 use crate::state::{Persisted, STORAGE_KEY, View};
 use crate::views::Views;
 
+/// How long a notice stays on screen [s] (unless dismissed sooner).
+pub const NOTICE_SECONDS: f64 = 10.0;
+
 /// Where each parameter's value came from, when recorded (the scenario's `sources`).
 type Sources = std::collections::BTreeMap<ParamName, String>;
 
@@ -39,6 +42,8 @@ pub struct StewartApp {
     pub views: Views,
     /// One-line notices for the user (bad link, corrupt storage, rejected upload ...).
     notices: Vec<String>,
+    /// When each notice was first shown [s of egui time] (it fades after [`NOTICE_SECONDS`]).
+    notice_since: Vec<f64>,
     /// The state last written to storage (saved again when `persisted` differs from it).
     saved: Option<Persisted>,
     /// True once a frame with computed results has been drawn.
@@ -78,6 +83,7 @@ impl StewartApp {
             playback: Playback::default(),
             views: Views::default(),
             notices: Vec::new(),
+            notice_since: Vec::new(),
             ready: false,
             undo: Vec::new(),
             hide_timing: false,
@@ -243,6 +249,7 @@ impl StewartApp {
             self.open_fragment(&fragment);
         }
         self.recompute_if_needed();
+        self.expire_notices(ui.ctx());
         self.advance_map(ui.ctx());
         self.advance_playback(ui.ctx());
         let mut commands: Vec<AppCommand> = crate::platform::dropped_texts(ui.ctx())
@@ -284,6 +291,25 @@ impl StewartApp {
             ui.ctx().request_repaint();
         }
         self.ready = self.derived.count > 0;
+    }
+
+    /// Drops the notices shown for [`NOTICE_SECONDS`]; keeps a frame coming while any is shown.
+    fn expire_notices(&mut self, ctx: &egui::Context) {
+        let now = ctx.input(|i| i.time);
+        self.notice_since.truncate(self.notices.len());
+        self.notice_since.resize(self.notices.len(), now);
+        let mut i = 0;
+        while i < self.notices.len() {
+            if now - self.notice_since[i] >= NOTICE_SECONDS {
+                self.notices.remove(i);
+                self.notice_since.remove(i);
+            } else {
+                i += 1;
+            }
+        }
+        if !self.notices.is_empty() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(500));
+        }
     }
 
     /// Computes map cells for part of this frame while a map is running.

@@ -199,16 +199,29 @@ fn lesson_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     ui.add_space(4.0);
 }
 
-/// The notices (each dismissable) and the recompute error, if any.
+/// The notices, over the page at the bottom of the window (they move no control; each is
+/// dismissable and fades by itself after [`crate::app::NOTICE_SECONDS`]), and the recompute
+/// error, if any, in place.
 fn notices_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let mut dismiss = None;
-    for (i, n) in ctx.notices.iter().enumerate() {
-        ui.horizontal_wrapped(|ui| {
-            ui.colored_label(NOTICE_COLOR, format!("Notice: {n}"));
-            if ui.small_button("dismiss").clicked() {
-                dismiss = Some(i);
-            }
-        });
+    if !ctx.notices.is_empty() {
+        let width = (ui.ctx().content_rect().width() - 24.0).clamp(160.0, 640.0);
+        egui::Area::new(egui::Id::unique("notices"))
+            .order(egui::Order::Foreground)
+            .anchor(egui::Align2::CENTER_BOTTOM, egui::vec2(0.0, -12.0))
+            .show(ui.ctx(), |ui| {
+                egui::Frame::popup(ui.style()).show(ui, |ui| {
+                    ui.set_max_width(width);
+                    for (i, n) in ctx.notices.iter().enumerate() {
+                        ui.horizontal_wrapped(|ui| {
+                            ui.colored_label(NOTICE_COLOR, format!("Notice: {n}"));
+                            if ui.small_button("dismiss").clicked() {
+                                dismiss = Some(i);
+                            }
+                        });
+                    }
+                });
+            });
     }
     if let Some(i) = dismiss {
         ctx.send(AppCommand::DismissNotice(i));

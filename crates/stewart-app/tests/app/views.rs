@@ -121,3 +121,24 @@ fn time_peaks_match_the_engines_derived_outputs() {
     }
     assert!((peaks.base_reaction_n.value.abs() - base).abs() <= 1e-12 * base);
 }
+
+/// A notice lies over the page: the control under the pointer stays where it was (a second
+/// click lands where the first did), the notice can be dismissed, and it fades by itself after
+/// its time on screen.
+#[test]
+fn a_notice_moves_no_control_and_fades() {
+    let mut h = common::view_harness(View::Frf, 1280.0, 800.0);
+    let before = h.get_by_label("magnitude in dB").rect();
+    h.state_mut().run_commands([AppCommand::Notice(
+        "Downloading stewart-frf_mag.png.".to_owned(),
+    )]);
+    h.run_steps(2);
+    let _ = h.get_by_label_contains("Downloading stewart-frf_mag.png.");
+    assert_eq!(h.get_by_label("magnitude in dB").rect(), before);
+    // Faded after its time (steps of the harness's frame time, a little over NOTICE_SECONDS).
+    let dt = f64::from(h.ctx.input(|i| i.stable_dt)).max(1e-3);
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let steps = (stewart_app::app::NOTICE_SECONDS / dt).ceil() as usize + 5;
+    h.run_steps(steps);
+    assert!(h.state().notices().is_empty(), "{:?}", h.state().notices());
+}
