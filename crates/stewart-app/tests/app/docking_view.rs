@@ -189,3 +189,70 @@ fn a_map_of_an_older_model_says_what_changed_and_recomputes_on_one_click() {
             .is_none()
     );
 }
+
+/// Typing into a docking field applies nothing until Enter: "500" typed into the control rate
+/// (1000 Hz) never runs 5 or 50 Hz on the way; Enter applies 500 Hz. A value with its unit
+/// ("5ms" in the delay, seconds) is read as 5 ms; trailing junk ("2e5x") is refused.
+#[test]
+fn a_typed_docking_value_applies_on_enter_only_with_units() {
+    use egui_kittest::kittest::{By, Queryable as _};
+    let mut h = harness();
+    // The value box in the same row as a label, right of it.
+    let value_box = |h: &Harness<'static, StewartApp>, label: &str, value: &str| {
+        let l = h
+            .query_all_by_label(label)
+            .map(|n| n.rect())
+            .min_by(|a, b| a.left().total_cmp(&b.left()))
+            .unwrap();
+        let b = h
+            .query_all(By::new().value(value))
+            .map(|n| n.rect())
+            .filter(|r| r.center().y > l.top() && r.center().y < l.bottom() && r.left() > l.right())
+            .min_by(|a, b| a.left().total_cmp(&b.left()))
+            .unwrap_or_else(|| panic!("no '{value}' box beside '{label}'"));
+        b.center()
+    };
+    let at = value_box(&h, "control rate [Hz] *", "1000");
+    h.event(egui::Event::PointerMoved(at));
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    for c in ["5", "0", "0"] {
+        h.event(egui::Event::Text(c.to_owned()));
+        h.run_steps(1);
+        assert_eq!(
+            h.state().persisted().scenario.docking.control_rate_hz,
+            1000.0,
+            "applied while typing"
+        );
+    }
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    assert_eq!(
+        h.state().persisted().scenario.docking.control_rate_hz,
+        500.0
+    );
+    assert_eq!(
+        stewart_app::views::docking::parse_with_unit("5ms", "s"),
+        Some(0.005)
+    );
+    assert_eq!(
+        stewart_app::views::docking::parse_with_unit("50.8k N/m", "N/m"),
+        Some(50_800.0)
+    );
+    assert_eq!(
+        stewart_app::views::docking::parse_with_unit("2e5x", "N/m"),
+        None
+    );
+}

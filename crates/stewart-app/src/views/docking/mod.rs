@@ -9,7 +9,7 @@ mod settings;
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 pub use results::{figures, restitution_text};
-pub use settings::{PRESETS, Preset};
+pub use settings::{PRESETS, Preset, parse_with_unit};
 
 /// The docking view's own state (the preset last chosen).
 #[derive(Debug, Default)]

@@ -248,15 +248,37 @@ fn slider(
     note: &str,
 ) {
     let l = ui.label(label);
+    // The unit in the label's brackets, which a typed value may carry ("5ms", "50.8k N/m").
+    let unit = label
+        .split_once('[')
+        .and_then(|(_, u)| u.split_once(']'))
+        .map_or("", |(u, _)| u)
+        .to_owned();
     let r = ui
         .add(
             egui::Slider::new(value, range)
                 .logarithmic(log)
                 .clamping(egui::SliderClamping::Never)
-                .max_decimals(6),
+                .max_decimals(6)
+                // Typed values apply on Enter or when the field loses focus, never half typed.
+                .update_while_editing(false)
+                .custom_parser(move |text| parse_with_unit(text, &unit)),
         )
         .labelled_by(l.id);
     if !note.is_empty() {
         r.on_hover_text(note);
     }
+}
+
+/// A typed value in plain or engineering notation, with or without the field's unit
+/// (`5ms` in seconds is 0.005, `50.8k N/m` is 50,800); anything else is refused (`None`: the
+/// field keeps its value).
+pub fn parse_with_unit(text: &str, unit: &str) -> Option<f64> {
+    let t = text.trim();
+    let t = if unit.is_empty() {
+        t
+    } else {
+        t.strip_suffix(unit).map_or(t, str::trim_end)
+    };
+    stewart_model::input::parse_number(t)
 }
