@@ -223,9 +223,19 @@ impl ParamsPanel {
             let edit = edit
                 .labelled_by(label.id)
                 .on_hover_text(format!("{} Accepts 5.08e4 or 50.8k.", name.description()));
+            // While it has focus a field shows the model's value in full (221.42487, not
+            // 221.4249); moving focus through it changes nothing.
+            let display = q.to_display(units, value);
+            let full = crate::units::format_full(display);
+            if edit.gained_focus() && self.fields.text[index] == format_eng(display) {
+                self.fields.text[index] = full.clone();
+            }
             if edit.lost_focus() {
-                // Enter (or moving on) applies; Escape puts back the value the model has.
-                if ui.input(|i| i.key_pressed(egui::Key::Escape)) {
+                // Enter (or moving on) applies an edit; Escape, or leaving it unedited, puts
+                // back the value the model has.
+                let text = self.fields.text[index].trim();
+                let unedited = text == full || text == format_eng(display);
+                if unedited || ui.input(|i| i.key_pressed(egui::Key::Escape)) {
                     self.revert_field(&p, units, index);
                 } else {
                     self.commit_field(ctx, index);

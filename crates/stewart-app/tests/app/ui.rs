@@ -263,3 +263,29 @@ fn escape_reverts_a_field_and_enter_applies_it() {
             .is_focused()
     );
 }
+
+/// Tab through every parameter field (and past them) changes nothing: the paper's m2 =
+/// 221.42487 and m3 = 9.023637933 stay bit for bit, though the fields show 7 digits unfocused;
+/// a focused field shows the value in full.
+#[test]
+fn tabbing_through_the_parameters_changes_nothing() {
+    let mut h = common::view_harness(stewart_app::state::View::Time, 1400.0, 900.0);
+    let before = h.state().persisted().scenario.parameters;
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "m1")
+        .click();
+    h.run_steps(2);
+    let mut saw_full_m2 = false;
+    for _ in 0..30 {
+        h.key_press(egui::Key::Tab);
+        h.run_steps(1);
+        saw_full_m2 |= h.state().views.params.fields.text[1] == "221.42487";
+    }
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert_eq!(h.state().persisted().scenario.parameters, before);
+    assert_eq!(h.state().persisted().scenario.parameters.m2_kg, 221.42487);
+    assert!(
+        saw_full_m2,
+        "m2's field shows its value in full while focused"
+    );
+}
