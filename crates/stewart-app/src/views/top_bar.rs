@@ -79,13 +79,7 @@ impl TopBar {
                     }
                 }
             });
-            if !ctx.hide_timing && layout != Layout::Narrow {
-                ui.separator();
-                ui.label(format!("recompute {:.2} ms", ctx.derived.recompute_ms))
-                    .on_hover_text(
-                        "wall time of the last full recompute of everything the views show",
-                    );
-            }
+
         });
     }
 

@@ -256,3 +256,33 @@ fn a_typed_docking_value_applies_on_enter_only_with_units() {
         None
     );
 }
+
+/// A run whose loop is unstable (lesson 6's latch behind 30 ms) gets a verdict in words in the
+/// table, not figures: the engine says it grows (or diverged), and the table says so.
+#[test]
+fn an_unstable_emulation_gets_a_verdict_not_figures() {
+    use egui_kittest::kittest::Queryable as _;
+    let mut h = harness();
+    let s = DockingSettings {
+        facility: Facility::Delay,
+        capture_stroke_m: 0.002,
+        delay_s: 0.03,
+        ..DockingSettings::default()
+    };
+    h.state_mut().run_commands([AppCommand::SetDocking(s)]);
+    h.run_steps(2);
+    let d = shown(&h);
+    let grows = d
+        .run
+        .growth_rate_per_s
+        .is_some_and(|g| (g * s.t_end_s).exp() >= 2.0);
+    let diverged = d.run.emulated.diverged;
+    assert!(grows || diverged, "the engine calls this loop unstable");
+    let verdict = if diverged {
+        "the emulation diverged"
+    } else {
+        "grows without bound"
+    };
+    let _ = h.get_by_label(verdict);
+    let _ = h.get_by_label("delay (shown)");
+}

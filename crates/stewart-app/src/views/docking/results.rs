@@ -41,11 +41,28 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
                     ui.end_row();
                     for (f, m) in &d.facilities {
                         let name = if *f == d.settings.facility {
-                            format!("{f} *")
+                            format!("{f} (shown)")
                         } else {
                             f.to_string()
                         };
                         ui.label(name);
+                        // A run that diverged or grows without bound has no docking figures.
+                        let grows = *f == d.settings.facility
+                            && d.run
+                                .growth_rate_per_s
+                                .is_some_and(|g| (g * d.settings.t_end_s).exp() >= 2.0);
+                        if let Some(verdict) = verdict(m, grows) {
+                            ui.colored_label(crate::theme::ERROR_COLOR, verdict);
+                            for _ in 0..4 {
+                                ui.label("-");
+                            }
+                            ui.label(
+                                m.first_contact_s
+                                    .map_or("-".to_owned(), |t| format!("{t:.4}")),
+                            );
+                            ui.end_row();
+                            continue;
+                        }
                         let text = restitution_text(m);
                         match (m.restitution, ideal.restitution) {
                             (Some(e), Some(i)) if *f != Facility::Ideal && e > i + 1e-6 => ui
@@ -61,11 +78,7 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
                         ui.label(format!("{:.1}", m.peak_contact_force_n));
                         ui.label(format!("{:.4}", m.contact_duration_s));
                         ui.label(format!("{:.4}", m.energy_ratio));
-                        ui.label(format!(
-                            "{}{}",
-                            m.touches,
-                            if m.diverged { " (diverged)" } else { "" }
-                        ));
+                        ui.label(m.touches.to_string());
                         ui.label(
                             m.first_contact_s
                                 .map_or("-".to_owned(), |t| format!("{t:.4}")),
@@ -75,10 +88,26 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
                 });
         });
     ui.weak(
-        "* the facility shown. Restitution: the vehicle's separation over its closing velocity \
-         (above the ideal's: the facility created energy); in brackets, emulated minus ideal. \
-         Energy out/in: the vehicle's energy after the impact over before.",
+        "Restitution: the vehicle's separation over its closing velocity (above the ideal's: the \
+         facility created energy); in brackets, emulated minus ideal. Energy out/in: the \
+         vehicle's energy after the impact over before. A run that diverged or grows without \
+         bound has no figures: its numbers are not a docking result.",
     );
+}
+
+/// Why a facility's run has no docking figures, if it has none: it diverged, it grows without
+/// bound, or its numbers are unphysical (the vehicle moving on through the contact, or an energy
+/// gain no contact can give).
+fn verdict(m: &ContactMetrics, grows: bool) -> Option<&'static str> {
+    if m.diverged {
+        Some("the emulation diverged")
+    } else if grows {
+        Some("grows without bound")
+    } else if m.restitution.is_some_and(|e| e < 0.0) || m.energy_ratio > 100.0 {
+        Some("unphysical: not a docking result")
+    } else {
+        None
+    }
 }
 
 pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
