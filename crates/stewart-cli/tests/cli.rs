@@ -452,7 +452,7 @@ fn fit_json_contract_recovers_table_iii_with_its_defaults() {
         let u = json(&[
             "fit", "--input", &path, "--poles", "4", "--weight", "uniform", "--json",
         ]);
-        // Exact data: uniform weighting also recovers the poles (the README's comparison
+        // Exact data: uniform weighting also recovers the poles (docs/identification.md's comparison
         // measured 7.7e-13); its weighted error is absolute, so it differs from the relative one.
         let err = worst_error(&truth, &poles_of(&u));
         assert!(err < 1e-8, "uniform, polar {polar}: pole error {err:e}");

@@ -806,7 +806,7 @@ fn the_chirp_noise_is_seeded_and_has_its_standard_deviation() -> R {
 fn the_chain_chirp_estimate_fit_lands_near_the_table_iii_poles() -> R {
     let mut truth = roots(&[1.0, TABLE_III_B[2], TABLE_III_B[1], TABLE_III_B[0]])?;
     truth.push(Complex64::new(0.0, 0.0));
-    // (noise std, origin, tolerance on the worst relative pole error); the README quotes these.
+    // (noise std, origin, tolerance on the worst relative pole error); docs/identification.md quotes these.
     let cases = [
         (0.0, OriginPole::Prescribed, 2e-3),
         (1e-5, OriginPole::Prescribed, 3e-2),
@@ -982,7 +982,7 @@ fn broken_csv_is_refused_with_its_line() {
     }
 }
 
-/// The README: "user weights 1/|H| give the relative fit". They must give the same model as the
+/// docs/identification.md: "user weights 1/|H| give the relative fit". They must give the same model as the
 /// relative weighting, here on an order too low (three poles for Table III's four), where the
 /// weighting decides what is fitted, and with a uniform fit as the control that it does.
 #[test]
@@ -1016,7 +1016,7 @@ fn user_weights_of_one_over_h_give_the_relative_fit() -> R {
     Ok(())
 }
 
-/// The README: "3.6 % for the seed of the scikit-rf comparison". The data set is the one
+/// docs/identification.md: "3.6 % for the seed of the scikit-rf comparison". The data set is the one
 /// scripts/vf_compare.py writes for "4. Motor (data set 1)" with 1 % noise: Table III at 400 log
 /// points 0.01 to 1000 Hz times (1 + 0.01 e), e ~ CN(0, 1) from numpy's default_rng(12345), in
 /// the script's own CSV layout (%.17g); the script fits it with `stewart fit --poles 4 --weight
@@ -1052,9 +1052,9 @@ fn the_scikit_rf_comparison_seed_gives_the_printed_3_6_percent() -> R {
     let err = worst_pole_error(&truth, &fitted_poles(&result), 1.0);
     assert!(
         (0.0355..0.0365).contains(&err),
-        "worst pole error {err} (README: 3.6 %)"
+        "worst pole error {err} (docs/identification.md: 3.6 %)"
     );
-    // The README's table beside it: relative RMS error 1.0e-2 against the data.
+    // The table beside it in docs/identification.md: relative RMS error 1.0e-2 against the data.
     assert!(
         (0.0095..0.0105).contains(&result.rms_error),
         "rms {}",
@@ -1063,7 +1063,7 @@ fn the_scikit_rf_comparison_seed_gives_the_printed_3_6_percent() -> R {
     Ok(())
 }
 
-/// The README: sixteen held sub-steps per sample keep the chirp simulation's hold error below
+/// docs/identification.md: sixteen held sub-steps per sample keep the chirp simulation's hold error below
 /// 2e-4 up to 200 Hz, where one held step per sample would bend the response by sinc^2 (0.8 %
 /// at 100 Hz). Measured as the gain the held simulation gives a (nearly) pure tone at f,
 /// fitted by least squares to its last 5 s, against T(j 2 pi f) evaluated directly; the
@@ -1131,7 +1131,7 @@ fn the_chirp_hold_error_stays_below_2e_4_up_to_200_hz() -> R {
             "{f} Hz: {e:e} against the linear hold's {predicted:e}"
         );
     }
-    // One held step per sample: the README's 0.8 % at 100 Hz.
+    // One held step per sample: docs/identification.md's 0.8 % at 100 Hz.
     let one = gain_error(100.0, 1)?;
     assert!(
         (0.0075..0.0090).contains(&one),
