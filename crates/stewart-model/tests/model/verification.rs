@@ -723,7 +723,11 @@ fn derivation_reproduces_the_paper_and_flags_its_discrepancies() {
     let k_comp_y_hand = 2.9288e8 * theta.sin();
     let k1_hand = 6.0 / (1.0 / k_bend_y_hand + 1.0 / k_comp_y_hand);
     assert_relative_eq!(alone.parameters.k1_n_per_m, k1_hand, max_relative = 1e-12);
-    assert_eq!(format!("{k1_hand:.2e}"), "2.14e6", "docs/engine.md's figure");
+    assert_eq!(
+        format!("{k1_hand:.2e}"),
+        "2.14e6",
+        "docs/engine.md's figure"
+    );
     // k_BottomCyl,bend: 5.527e9 by hand, against the printed 5.513e9 (0.25 % apart: disagrees).
     assert_relative_eq!(
         d.step("k_bc_bend").unwrap().value,
