@@ -171,10 +171,26 @@ fn lesson_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     egui::Frame::group(ui.style())
         .stroke(egui::Stroke::new(1.5, MARKER_COLOR))
         .show(ui, |ui| {
+            // The text folds away (on a phone it would cover a third of the screen).
+            let folded_id = egui::Id::unique("lesson_text_folded");
+            let mut folded = ui.data(|d| d.get_temp::<bool>(folded_id).unwrap_or(false));
             ui.horizontal_wrapped(|ui| {
                 ui.strong(format!("Lesson {} of {n}: {}", i + 1, lesson.title));
+                if ui
+                    .small_button(if folded {
+                        "show the text"
+                    } else {
+                        "hide the text"
+                    })
+                    .clicked()
+                {
+                    folded = !folded;
+                    ui.data_mut(|d| d.insert_temp(folded_id, folded));
+                }
             });
-            ui.label(text);
+            if !folded {
+                ui.label(text);
+            }
             ui.horizontal_wrapped(|ui| {
                 if ui.add_enabled(i > 0, egui::Button::new("< Back")).clicked() {
                     ctx.send(AppCommand::Lesson(Some(i - 1)));

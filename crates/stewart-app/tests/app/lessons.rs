@@ -132,3 +132,21 @@ fn closing_a_lesson_puts_back_what_the_user_had() {
     assert!(h.state().lesson().is_none());
     assert_eq!(*h.state().persisted(), before);
 }
+
+/// On a phone the lesson's text folds away with one tap and comes back with another, the
+/// step's buttons staying.
+#[test]
+fn the_lesson_text_folds_away_on_a_phone() {
+    let mut h = common::view_harness(View::Time, 390.0, 844.0);
+    h.state_mut().run_commands([AppCommand::Lesson(Some(0))]);
+    h.run_steps(2);
+    let text = h.state().lesson().map(|(_, t)| t.to_owned()).unwrap();
+    let _ = h.get_by_label(&text);
+    h.get_by_label("hide the text").click();
+    h.run_steps(2);
+    assert!(h.query_by_label(&text).is_none());
+    let _ = h.get_by_label("Next >");
+    h.get_by_label("show the text").click();
+    h.run_steps(2);
+    let _ = h.get_by_label(&text);
+}
