@@ -219,7 +219,7 @@ impl StewartApp {
     /// Brings the derived state up to date with the persisted state (each part only if what it
     /// reads changed), and starts the identification run the first time its view is open.
     pub fn recompute_if_needed(&mut self) {
-        let (_, notices) = self.derived.update(&self.persisted, self.lesson);
+        let notices = self.derived.update(&self.persisted, self.lesson);
         for n in notices {
             self.notice(n);
         }

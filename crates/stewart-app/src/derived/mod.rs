@@ -65,6 +65,19 @@ impl TimeInputs {
             whatif: p.whatif,
         }
     }
+
+    /// Whether `p` holds these inputs (compared in place: the input signal, possibly a long
+    /// loaded history, is cloned only when it changed).
+    fn hold_for(&self, p: &Persisted) -> bool {
+        let s = &p.scenario;
+        self.parameters == s.parameters
+            && self.derivation == s.derivation
+            && self.input == s.input
+            && self.initial == s.initial
+            && self.simulation == s.simulation
+            && self.toggles == p.toggles
+            && self.whatif == p.whatif
+    }
 }
 
 /// Everything the views show that follows from the persisted state.
@@ -99,20 +112,20 @@ impl Derived {
     /// Brings every part up to date with `persisted` and the open lesson step: each part is
     /// computed again only if the inputs it reads changed (the motor data and the docking runs
     /// only while their view is open). Returns the notices for the user (a docking run that
-    /// failed while an older one stays on screen). True in `.0` if anything was computed.
-    pub fn update(&mut self, persisted: &Persisted, lesson: Option<usize>) -> (bool, Vec<String>) {
-        let mut changed = false;
+    /// failed while an older one stays on screen).
+    pub fn update(&mut self, persisted: &Persisted, lesson: Option<usize>) -> Vec<String> {
         let mut notices = Vec::new();
-        let time = TimeInputs::of(persisted);
-        if self.time_inputs.as_ref() != Some(&time) {
+        if !self
+            .time_inputs
+            .as_ref()
+            .is_some_and(|t| t.hold_for(persisted))
+        {
             self.compute_time(persisted);
-            self.time_inputs = Some(time);
-            changed = true;
+            self.time_inputs = Some(TimeInputs::of(persisted));
         }
         match persisted.view {
             View::Motor if self.motor.is_none() => {
                 self.motor = Some(MotorData::new());
-                changed = true;
             }
             View::Docking => {
                 let s = &persisted.scenario;
@@ -130,7 +143,6 @@ impl Derived {
                         (Err(e), _) => self.docking = Some(Err(e)),
                     }
                     self.docking_inputs = Some(inputs);
-                    changed = true;
                 }
             }
             _ => {}
@@ -144,12 +156,11 @@ impl Derived {
                 {
                     self.lesson_text = crate::lessons::text(i, &persisted.scenario);
                     self.lesson_inputs = Some((i, persisted.scenario.clone()));
-                    changed = true;
                 }
             }
             None => self.lesson_inputs = None,
         }
-        (changed, notices)
+        notices
     }
 
     /// Computes the time response, its channels and every analysis of the persisted state.
