@@ -16,6 +16,8 @@ const WASM_BUILD_ARGS: [&str; 6] = [
     "--target",
     WASM_TARGET,
 ];
+/// The release build of every target, linted (see `linted_cargo`); the tests then reuse all of it.
+const LINTED_BUILD_ARGS: [&str; 4] = ["build", "--workspace", "--all-targets", "--release"];
 /// The variable that makes egui_kittest write snapshots instead of comparing them.
 const SNAPSHOT_UPDATE_VAR: &str = "UPDATE_SNAPSHOTS";
 /// Crates that must never appear in the model crate's dependency tree.
@@ -57,6 +59,30 @@ fn cargo() -> Command {
     c
 }
 
+/// Cargo with clippy as the compiler of the workspace's own crates, warnings as errors: the release
+/// build that the tests run is linted while it compiles, so the dependencies are built once (a
+/// separate `cargo clippy` builds all of them again in check mode, about nine minutes on two cores).
+/// Every release build of the workspace in `cargo xtask test` goes through this, so none rebuilds.
+fn linted_cargo() -> Command {
+    let mut c = cargo();
+    c.env("RUSTC_WORKSPACE_WRAPPER", clippy_driver())
+        // How `cargo clippy -- -D warnings` hands its arguments to clippy-driver.
+        .env(
+            "CLIPPY_ARGS",
+            "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__",
+        );
+    c
+}
+
+/// clippy-driver beside the cargo that runs this (rustup's toolchain directory), else from PATH.
+fn clippy_driver() -> PathBuf {
+    let beside = std::env::var_os("CARGO")
+        .map(PathBuf::from)
+        .and_then(|c| c.parent().map(|d| d.join("clippy-driver")))
+        .filter(|p| p.is_file());
+    beside.unwrap_or_else(|| PathBuf::from("clippy-driver"))
+}
+
 fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
     println!("xtask: {what}");
     let status = cmd
@@ -72,7 +98,7 @@ fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
 /// `cargo test --workspace --release`, without UPDATE_SNAPSHOTS: egui_kittest rewrites the
 /// reference images instead of comparing with them when it is set, and the tests must compare.
 fn test_command() -> Command {
-    let mut cmd = cargo();
+    let mut cmd = linted_cargo();
     cmd.args(["test", "--workspace", "--release"])
         .env_remove(SNAPSHOT_UPDATE_VAR);
     cmd
@@ -81,7 +107,7 @@ fn test_command() -> Command {
 /// Runs the workspace tests, echoing their output, and closes with one `N passed, N failed` line.
 fn run_tests() -> Result<(), String> {
     use std::io::{BufRead as _, BufReader};
-    println!("xtask: cargo test (workspace, release)");
+    println!("xtask: cargo test (workspace, release, linted by clippy)");
     let mut child = test_command()
         .stdout(std::process::Stdio::piped())
         .spawn()
@@ -138,16 +164,8 @@ fn test() -> Result<(), String> {
         cargo().args(["fmt", "--all", "--", "--check"]),
     )?;
     run(
-        "cargo clippy (all targets, warnings are errors)",
-        cargo().args([
-            "clippy",
-            "--workspace",
-            "--all-targets",
-            "--release",
-            "--",
-            "-D",
-            "warnings",
-        ]),
+        "clippy: build all targets (release), warnings are errors",
+        linted_cargo().args(LINTED_BUILD_ARGS),
     )?;
     imports::check(&root())?;
     run_tests()?;

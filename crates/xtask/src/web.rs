@@ -9,7 +9,7 @@ use std::process::Command;
 use base64::Engine as _;
 use sha2::Digest as _;
 
-use crate::{cargo, output, root, run};
+use crate::{output, root, run};
 
 const TRUNK_VERSION: &str = "0.21.14";
 /// The gzipped wasm's budget: at most 2.8 MB, the limit issue 10 sets for the app with the docking
@@ -393,8 +393,8 @@ pub fn browser_tests() -> Result<(), String> {
         )?;
     }
     run(
-        "build the stewart CLI (release)",
-        cargo().args(["build", "--release", "-p", "stewart-cli"]),
+        "build the stewart CLI (release; the same build as the tests', so nothing rebuilds)",
+        crate::linted_cargo().args(crate::LINTED_BUILD_ARGS),
     )?;
     let link = output(Command::new(root().join("target/release/stewart")).args([
         "link", "--set", "k4=12345", "--set", "m3=9.5", "--view", "time",
