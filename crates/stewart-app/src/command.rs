@@ -118,6 +118,8 @@ pub enum AppCommand {
     Calibration(CalibrationCommand),
     /// Open lesson step i (0-based), or close the lessons.
     Lesson(Option<usize>),
+    /// Open (true) or close the start screen; closed, it is not shown on the next visit.
+    Welcome(bool),
     /// The animation and the time cursor.
     SetPlayback(Playback),
     /// Freeze the current scenario as baseline A.

@@ -27,6 +27,8 @@ pub struct ViewCtx<'a> {
     pub hide_timing: bool,
     /// The open lesson step (0-based) and its text.
     pub lesson: Option<(usize, &'a str)>,
+    /// Whether the start screen is open.
+    pub welcome: bool,
     commands: &'a mut Vec<AppCommand>,
 }
 
@@ -49,6 +51,7 @@ impl<'a> ViewCtx<'a> {
             can_undo: false,
             hide_timing: false,
             lesson: None,
+            welcome: false,
             commands,
         }
     }

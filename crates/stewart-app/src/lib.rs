@@ -5,6 +5,7 @@
 //! the [`sessions::Sessions`]) -> the [`derived::Derived`] state catches up with what changed ->
 //! the frame is drawn again with it.
 
+pub mod access;
 pub mod app;
 pub mod command;
 pub mod context;

@@ -272,6 +272,8 @@ impl Default for Persisted {
 
 /// The storage key.
 pub const STORAGE_KEY: &str = "stewart_dock_state_v1";
+/// The storage key that marks a visitor who has seen (and closed) the start screen.
+pub const WELCOME_KEY: &str = "stewart_dock_welcome_seen";
 
 impl Persisted {
     /// Reads a stored state; a corrupt or invalid one is an error (the caller falls back to defaults).

@@ -297,6 +297,33 @@ impl WebHandle {
             .unwrap_or_default()
     }
 
+    /// The widgets on the canvas as JSON, `[{role, name, value, toggled, focused, disabled,
+    /// rect: [left, top, width, height] in CSS px}]`, from the last frame's accessibility tree: the
+    /// browser tests find a control here and press it with real events. The first call turns the
+    /// tree on; call again after a frame.
+    pub fn widgets(&self) -> String {
+        let widgets = self
+            .runner
+            .app_mut::<StewartApp>()
+            .map(|a| a.access_widgets())
+            .unwrap_or_default();
+        serde_json::to_string(&widgets).unwrap_or_default()
+    }
+
+    /// Where plot `id` was last drawn, as JSON `{bounds: [x0, x1, y0, y1], rect: [left, top,
+    /// width, height]}` (plot coordinates; CSS px), or null.
+    pub fn plot_placed(&self, id: &str) -> Option<String> {
+        let (bounds, rect) = self.runner.app_mut::<StewartApp>()?.plot_placed(id)?;
+        Some(serde_json::json!({ "bounds": bounds, "rect": rect }).to_string())
+    }
+
+    /// egui's pixels per point: the screen's density (2 on a high-density screen) times the zoom.
+    pub fn pixels_per_point(&self) -> f32 {
+        self.runner
+            .app_mut::<StewartApp>()
+            .map_or(1.0, |a| a.pixels_per_point())
+    }
+
     /// Asks eframe for a new frame, so a change made through the handle is drawn.
     fn request_repaint(&self) {
         if let Some(app) = self.runner.app_mut::<StewartApp>() {

@@ -478,11 +478,25 @@ pub fn browser_tests() -> Result<(), String> {
             .env("OUT_DIR", &out_dir)
             .env("CHROMIUM", "/usr/bin/chromium"),
     );
-    // The size budget is a gate like the browser checks; both are reported before failing.
+    // The same page driven as a person drives it: real wheel, keys, clicks and touches.
+    let person = run(
+        "browser tests as a person (real wheel, key, click and touch events)",
+        Command::new("node")
+            .current_dir(&e2e)
+            .arg("person.mjs")
+            .env("APP_URL", format!("http://127.0.0.1:{port}/"))
+            .env("OUT_DIR", &out_dir)
+            .env("CHROMIUM", "/usr/bin/chromium"),
+    );
+    // The size budget is a gate like the browser checks; all are reported before failing.
     let size = check_wasm_size();
-    match (browser, size) {
-        (Ok(()), Ok(())) => Ok(()),
-        (Err(e), Ok(())) | (Ok(()), Err(e)) => Err(e),
-        (Err(a), Err(b)) => Err(format!("{a}; {b}")),
+    let errors: Vec<String> = [browser, person, size]
+        .into_iter()
+        .filter_map(Result::err)
+        .collect();
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors.join("; "))
     }
 }

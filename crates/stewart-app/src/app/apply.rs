@@ -126,6 +126,12 @@ impl StewartApp {
                 self.persisted.calibration = c;
             }
             AppCommand::Calibration(c) => self.calibration(c),
+            AppCommand::Welcome(open) => {
+                if !open && self.welcome {
+                    self.welcome_to_store = true;
+                }
+                self.welcome = open;
+            }
             AppCommand::Lesson(None) => {
                 self.lesson = None;
                 if let Some(before) = self.before_lesson.take() {

@@ -19,7 +19,7 @@ use crate::context::ViewCtx;
 use crate::derived::Derived;
 use crate::sessions::Sessions;
 use crate::sessions::map::MAP_FRAME_BUDGET_MS;
-use crate::state::{Persisted, STORAGE_KEY, View};
+use crate::state::{Persisted, STORAGE_KEY, View, WELCOME_KEY};
 use crate::views::Views;
 
 /// How long a notice stays on screen [s] (unless dismissed sooner).
@@ -57,6 +57,10 @@ pub struct StewartApp {
     /// What the user had before the lesson opened: put back when it closes (a lesson's own
     /// settings are never saved as the user's).
     before_lesson: Option<Persisted>,
+    /// Whether the start screen is open (on a first visit, or from "Start here").
+    pub welcome: bool,
+    /// The start screen was closed: remember in storage that this visitor has seen it.
+    welcome_to_store: bool,
     /// egui's context, to ask for a frame when something outside egui (the web handle)
     /// changed the state.
     egui_ctx: Option<egui::Context>,
@@ -89,6 +93,8 @@ impl StewartApp {
             hide_timing: false,
             lesson: None,
             before_lesson: None,
+            welcome: false,
+            welcome_to_store: false,
             egui_ctx: None,
             last_export: None,
             dry_run_saves: false,
@@ -100,8 +106,13 @@ impl StewartApp {
     /// Builds the app from eframe's creation context: stored state, then the URL fragment.
     pub fn from_creation(cc: &eframe::CreationContext<'_>, fragment: Option<String>) -> Self {
         cc.egui_ctx.set_fonts(crate::fonts::definitions());
+        cc.egui_ctx.add_plugin(crate::access::AccessTree::default());
         let mut notices = Vec::new();
         let mut persisted = Persisted::default();
+        // A first visit (nothing stored, no link to open) starts on the start screen.
+        let first_visit = cc.storage.is_none_or(|s| {
+            s.get_string(STORAGE_KEY).is_none() && s.get_string(WELCOME_KEY).is_none()
+        }) && fragment.is_none();
         if let Some(storage) = cc.storage
             && let Some(text) = storage.get_string(STORAGE_KEY)
         {
@@ -115,6 +126,7 @@ impl StewartApp {
         let mut app = Self::new(persisted);
         app.notices = notices;
         app.egui_ctx = Some(cc.egui_ctx.clone());
+        app.welcome = first_visit;
         if let Some(fragment) = fragment {
             app.open_fragment(&fragment);
         }
@@ -139,6 +151,33 @@ impl StewartApp {
     /// The notices shown.
     pub fn notices(&self) -> &[String] {
         &self.notices
+    }
+
+    /// The widgets of the last frame's accessibility tree. The first call turns the tree on, so
+    /// it is empty until a frame has been drawn after it.
+    pub fn access_widgets(&self) -> Vec<crate::access::Widget> {
+        let Some(ctx) = &self.egui_ctx else {
+            return Vec::new();
+        };
+        ctx.enable_accesskit();
+        ctx.request_repaint();
+        ctx.plugin_opt::<crate::access::AccessTree>()
+            .map(|p| p.lock().widgets().to_vec())
+            .unwrap_or_default()
+    }
+
+    /// Where plot `id` was last drawn: bounds `[x0, x1, y0, y1]` and rectangle `[left, top,
+    /// width, height]` (points).
+    pub fn plot_placed(&self, id: &str) -> Option<([f64; 4], [f32; 4])> {
+        let ctx = self.egui_ctx.as_ref()?;
+        crate::figure::ui::placed(ctx, id).map(|(b, r)| ([b.x[0], b.x[1], b.y[0], b.y[1]], r))
+    }
+
+    /// egui's pixels per point (the screen's density times the zoom).
+    pub fn pixels_per_point(&self) -> f32 {
+        self.egui_ctx
+            .as_ref()
+            .map_or(1.0, egui::Context::pixels_per_point)
     }
 
     /// Asks egui for a new frame (after a change made outside a frame, e.g. by the web handle).
@@ -231,6 +270,13 @@ impl StewartApp {
     /// Saves to storage if the state differs from what was saved last (not while a lesson is
     /// open: its settings are the lesson's, and closing it puts the user's back).
     fn save_if_needed(&mut self, frame: &mut eframe::Frame) {
+        if self.welcome_to_store
+            && let Some(storage) = frame.storage_mut()
+        {
+            storage.set_string(WELCOME_KEY, "seen".to_owned());
+            storage.flush();
+            self.welcome_to_store = false;
+        }
         if self.lesson.is_some() || self.saved.as_ref() == Some(&self.persisted) {
             return;
         }
@@ -277,6 +323,7 @@ impl StewartApp {
             ctx.can_undo = !self.undo.is_empty();
             ctx.hide_timing = self.hide_timing;
             ctx.lesson = self.lesson.map(|i| (i, self.derived.lesson_text.as_str()));
+            ctx.welcome = self.welcome;
             self.views.ui(&mut ctx, ui);
         }
         commands.extend(

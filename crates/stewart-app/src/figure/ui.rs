@@ -49,7 +49,19 @@ fn reset_id(fig: &Figure) -> Id {
     Id::unique(("figure_reset", &fig.id))
 }
 fn bounds_id(fig: &Figure) -> Id {
-    Id::unique(("figure_bounds", &fig.id))
+    bounds_id_of(&fig.id)
+}
+fn bounds_id_of(id: &str) -> Id {
+    Id::unique(("figure_bounds", id))
+}
+fn place_id(id: &str) -> Id {
+    Id::unique(("figure_place", id))
+}
+
+/// Where plot `id` was last drawn: its axes' bounds (plot coordinates: log10 on a log axis) and
+/// its rectangle on screen (left, top, width, height in points). The browser tests read it.
+pub fn placed(ctx: &egui::Context, id: &str) -> Option<(Bounds, [f32; 4])> {
+    ctx.data(|d| Some((d.get_temp(bounds_id_of(id))?, d.get_temp(place_id(id))?)))
 }
 
 /// The saves the user asked for since the last call.
@@ -325,7 +337,14 @@ pub fn show<'a, R>(
         x: [b.min()[0], b.max()[0]],
         y: [b.min()[1], b.max()[1]],
     };
-    ui.data_mut(|d| d.insert_temp(bounds_id(fig), bounds));
+    let r = response.response.rect;
+    ui.data_mut(|d| {
+        d.insert_temp(bounds_id(fig), bounds);
+        d.insert_temp(
+            place_id(&fig.id),
+            [r.left(), r.top(), r.width(), r.height()],
+        );
+    });
     response
 }
 

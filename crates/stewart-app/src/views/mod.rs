@@ -5,6 +5,7 @@
 pub mod calibrate;
 pub mod derive;
 pub mod docking;
+pub mod field;
 pub mod frf;
 pub mod layout;
 pub mod modes;
@@ -14,6 +15,7 @@ pub mod stack;
 pub mod sysid;
 pub mod time;
 pub mod top_bar;
+pub mod welcome;
 pub mod whatif;
 
 use crate::command::AppCommand;
@@ -59,20 +61,47 @@ pub struct Views {
     last_view: Option<View>,
 }
 
-/// Touch-sized controls: taller rows, wider padding.
-fn touch_sized(ui: &mut egui::Ui) {
-    let s = ui.style_mut();
-    s.spacing.interact_size.y = 36.0;
-    s.spacing.button_padding = egui::vec2(10.0, 8.0);
-    s.spacing.item_spacing = egui::vec2(10.0, 8.0);
-    s.spacing.slider_width = s.spacing.slider_width.max(160.0);
+/// The size of small text (legends, footnotes) [points].
+pub const SMALL_TEXT: f32 = 11.5;
+
+/// The height of a control on a phone [points]: a finger's target.
+pub const TOUCH_TARGET: f32 = 44.0;
+
+/// On a phone, controls a finger can hit everywhere, menus and lists included (44 px tall, wider
+/// padding), and labels that a swipe scrolls instead of selecting their text; egui's own
+/// spacing otherwise.
+fn set_touch_style(ctx: &egui::Context, touch: bool) {
+    ctx.all_styles_mut(|s| {
+        let plain = egui::style::Spacing::default();
+        if touch {
+            s.spacing.interact_size.y = TOUCH_TARGET;
+            s.spacing.button_padding = egui::vec2(10.0, 8.0);
+            s.spacing.item_spacing = egui::vec2(10.0, 8.0);
+            s.spacing.slider_width = plain.slider_width.max(160.0);
+        } else {
+            s.spacing.interact_size.y = plain.interact_size.y;
+            s.spacing.button_padding = plain.button_padding;
+            s.spacing.item_spacing = plain.item_spacing;
+            s.spacing.slider_width = plain.slider_width;
+        }
+        s.interaction.selectable_labels = !touch;
+        // Small text (legends, footnotes, small buttons) readable: egui's 9 px is too small.
+        s.text_styles.insert(
+            egui::TextStyle::Small,
+            egui::FontId::proportional(SMALL_TEXT),
+        );
+    });
 }
 
 impl Views {
     /// Draws every panel and the open view, laid out for the window's width.
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         let layout = Layout::for_width(ui.ctx().content_rect().width());
+        if self.layout.map(|l| l == Layout::Narrow) != Some(layout == Layout::Narrow) {
+            set_touch_style(ui.ctx(), layout == Layout::Narrow);
+        }
         self.layout = Some(layout);
+        welcome::ui(ctx, ui);
         if layout == Layout::Narrow {
             self.narrow_ui(ctx, ui);
             return;
@@ -110,7 +139,6 @@ impl Views {
         }
         self.last_view = Some(ctx.persisted.view);
         egui::Panel::top("top_bar_narrow").show(ui, |ui| {
-            touch_sized(ui);
             self.top_bar
                 .ui(ctx, ui, Layout::Narrow, &mut self.params_open);
             ui.horizontal(|ui| {
@@ -126,7 +154,6 @@ impl Views {
             });
         });
         egui::CentralPanel::default().show(ui, |ui| {
-            touch_sized(ui);
             if self.pane == Pane::View {
                 lesson_ui(ctx, ui);
             }

@@ -35,7 +35,6 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let m = &a.modal;
     let base = ctx.baseline().map(|b| &b.analysis.modal);
     // Scrolls sideways when the window is narrower than the table (nothing is cut off).
-    let right_edge = ui.max_rect().right();
     egui::ScrollArea::horizontal()
         .id_salt("modes_table_scroll")
         .show(ui, |ui| {
@@ -49,13 +48,16 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     if base.is_some() {
                         ui.strong("baseline A f_n [Hz]");
                     }
-                    ui.strong("what it is");
                     ui.end_row();
                     for i in 0..3 {
                         ui.label(format!("{}", i + 1));
                         let animating = ctx.playback.motion == StackMotion::Mode(i);
+                        // A framed button (a selectable label has no frame until hovered).
                         if ui
-                            .selectable_label(animating, format!("animate mode {}", i + 1))
+                            .add(
+                                egui::Button::new(format!("animate mode {}", i + 1))
+                                    .selected(animating),
+                            )
                             .clicked()
                         {
                             let mut pb = *ctx.playback;
@@ -79,16 +81,15 @@ fn modes_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                                 100.0 * d / b.natural_frequencies_hz[i]
                             ));
                         }
-                        // The description wraps within the visible width (it never runs
-                        // under the stack); the table scrolls only below 220 points for it.
-                        let w = (right_edge - ui.cursor().left()).max(220.0);
-                        ui.allocate_ui(egui::vec2(w, 0.0), |ui| {
-                            ui.add(egui::Label::new(m.describe(i)).wrap());
-                        });
                         ui.end_row();
                     }
                 });
         });
+    // What each mode is, in words, under the table (wrapped text in a grid row overlapped the
+    // next row).
+    for i in 0..3 {
+        ui.label(format!("Mode {}: {}.", i + 1, m.describe(i)));
+    }
     ui.add_space(4.0);
     egui::ScrollArea::horizontal()
         .id_salt("shapes_table_scroll")

@@ -1,13 +1,13 @@
 //! The parameter panel: m1..m3, k1..k4, c1 as log sliders and typed fields (engineering notation),
 //! the paper's value marked on each slider, resets, presets and the units switch.
 
-use stewart_model::input::parse_number;
 use stewart_model::params::{ParamKind, ParamName, Parameters};
 use stewart_model::scenario::Scenario;
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::units::{Quantity, Units, format_eng};
+use crate::views::field::{FieldState, NumberField, show_error};
 
 /// The presets shipped in `assets/presets/`, compiled in so they work offline.
 pub const PRESETS: [(&str, &str); 7] = [
@@ -41,23 +41,19 @@ pub const PRESETS: [(&str, &str); 7] = [
     ),
 ];
 
-/// The typed text of each parameter's field and the message for a rejected value.
+/// The state of each parameter's field: its text and the message for a rejected value.
 #[derive(Debug, Clone, Default)]
 pub struct Fields {
-    /// Text per parameter in [`ParamName::ALL`] order (display units).
-    pub text: [String; 8],
-    /// The error shown under a field whose text was rejected.
-    pub error: [Option<String>; 8],
+    /// One per parameter in [`ParamName::ALL`] order (display units).
+    pub state: [FieldState; 8],
 }
 
 impl Fields {
     /// Fields showing the given parameters.
     pub fn from_params(p: &Parameters, units: Units) -> Self {
-        let text =
-            ParamName::ALL.map(|n| format_eng(Quantity::of(n.kind()).to_display(units, p.get(n))));
         Self {
-            text,
-            error: Default::default(),
+            state: ParamName::ALL
+                .map(|n| FieldState::showing(Quantity::of(n.kind()).to_display(units, p.get(n)))),
         }
     }
 }
@@ -96,41 +92,6 @@ impl ParamsPanel {
         if self.shown != Some((*p, units)) {
             self.fields = Fields::from_params(p, units);
             self.shown = Some((*p, units));
-        }
-    }
-
-    /// Puts back into field `index` the model's value (what Escape does), and clears its error.
-    pub fn revert_field(&mut self, p: &Parameters, units: Units, index: usize) {
-        let fresh = Fields::from_params(p, units);
-        self.fields.text[index] = fresh.text[index].clone();
-        self.fields.error[index] = None;
-    }
-
-    /// Applies the text typed into field `index`, like pressing Enter in it: a number in range
-    /// is sent to the app; otherwise the field keeps the text and shows why (the model keeps
-    /// the old value).
-    pub fn commit_field(&mut self, ctx: &mut ViewCtx<'_>, index: usize) {
-        let name = ParamName::ALL[index];
-        let q = Quantity::of(name.kind());
-        let units = ctx.units();
-        let text = self.fields.text[index].trim().to_owned();
-        let Some(display) = parse_number(&text) else {
-            self.fields.error[index] = Some(format!(
-                "'{text}' is not a number: type e.g. 50787, 5.08e4 or 50.8k ({})",
-                q.unit(units)
-            ));
-            return;
-        };
-        match ctx
-            .scenario()
-            .parameters
-            .with(name, q.to_si(units, display))
-        {
-            Ok(p) => {
-                self.fields.error[index] = None;
-                ctx.send(AppCommand::SetParameters(p));
-            }
-            Err(e) => self.fields.error[index] = Some(e.to_string()),
         }
     }
 
@@ -178,10 +139,10 @@ impl ParamsPanel {
         ui.separator();
         match ctx.scenario().source_of(ParamName::C1) {
             Some(src) => {
-                ui.small(format!("c1 is not given by the paper; this one was {src}."));
+                ui.label(format!("c1 is not given by the paper; this one was {src}."));
             }
             None => {
-                ui.small("c1 is not given by the paper: it must be found by experiment (the Calibrate view does that). The default 1e4 N s/m is an assumption.");
+                ui.label("c1 is not given by the paper: it must be found by experiment (the Calibrate view does that). The default 1e4 N s/m is an assumption.");
             }
         }
     }
@@ -215,31 +176,22 @@ impl ParamsPanel {
                 .label(egui::RichText::new(label).strong())
                 .on_hover_text(hover);
             label_id = Some(label.id);
-            let edit = ui.add(
-                egui::TextEdit::singleline(&mut self.fields.text[index])
-                    .desired_width(96.0)
-                    .id_salt(("field", index)),
-            );
-            let edit = edit
-                .labelled_by(label.id)
-                .on_hover_text(format!("{} Accepts 5.08e4 or 50.8k.", name.description()));
             // While it has focus a field shows the model's value in full (221.42487, not
             // 221.4249); moving focus through it changes nothing.
             let display = q.to_display(units, value);
-            let full = crate::units::format_full(display);
-            if edit.gained_focus() && self.fields.text[index] == format_eng(display) {
-                self.fields.text[index] = full.clone();
-            }
-            if edit.lost_focus() {
-                // Enter (or moving on) applies an edit; Escape, or leaving it unedited, puts
-                // back the value the model has.
-                let text = self.fields.text[index].trim();
-                let unedited = text == full || text == format_eng(display);
-                if unedited || ui.input(|i| i.key_pressed(egui::Key::Escape)) {
-                    self.revert_field(&p, units, index);
-                } else {
-                    self.commit_field(ctx, index);
-                }
+            let out = NumberField::new(("field", index), name.as_str(), q.unit(units))
+                .width(96.0)
+                .labelled_by(label.id)
+                .hover(format!("{} Accepts 5.08e4 or 50.8k.", name.description()))
+                .show(ui, &mut self.fields.state[index], display, |v| {
+                    p.with(name, q.to_si(units, v))
+                        .map(|_| ())
+                        .map_err(|e| e.to_string())
+                });
+            if let Some(v) = out.committed
+                && let Ok(next) = p.with(name, q.to_si(units, v))
+            {
+                ctx.send(AppCommand::SetParameters(next));
             }
             ui.label(q.unit(units));
             let at_paper = (value - paper).abs() <= 1e-12 * paper.abs();
@@ -264,9 +216,7 @@ impl ParamsPanel {
                 egui::StrokeKind::Outside,
             );
         }
-        if let Some(e) = &self.fields.error[index] {
-            ui.colored_label(crate::theme::ERROR_COLOR, e);
-        }
+        show_error(ui, self.fields.state[index].error.as_deref());
         let (lo, hi) = slider_range(name);
         let mut display = q.to_display(units, value);
         let (dlo, dhi) = (q.to_display(units, lo), q.to_display(units, hi));
@@ -282,7 +232,14 @@ impl ParamsPanel {
             ))
             .show_value(false)
             .clamping(egui::SliderClamping::Never);
-        let mut response = ui.add_sized([ui.available_width().min(300.0), 18.0], slider);
+        // The slider, and what the parameter is in a few words beside it (the hover says more).
+        let mut response = ui
+            .horizontal(|ui| {
+                let r = ui.add_sized([ui.available_width().min(170.0), 18.0], slider);
+                ui.weak(short_words(name));
+                r
+            })
+            .inner;
         if let Some(id) = label_id {
             response = response.labelled_by(id);
         }
@@ -290,12 +247,26 @@ impl ParamsPanel {
         if response.changed() {
             match p.with(name, q.to_si(units, display)) {
                 Ok(next) => {
-                    self.fields.error[index] = None;
+                    self.fields.state[index].error = None;
                     ctx.send(AppCommand::SetParameters(next));
                 }
-                Err(e) => self.fields.error[index] = Some(e.to_string()),
+                Err(e) => self.fields.state[index].error = Some(e.to_string()),
             }
         }
+    }
+}
+
+/// What a parameter is, in a few words (its description says it in full).
+fn short_words(name: ParamName) -> &'static str {
+    match name {
+        ParamName::M1 => "actuators, platform, sensors",
+        ParamName::M2 => "load ring, I-beams",
+        ParamName::M3 => "crossbeam, 1/3 coil spring",
+        ParamName::K1 => "actuators",
+        ParamName::K2 => "force sensors",
+        ParamName::K3 => "crossbeam",
+        ParamName::K4 => "coil spring",
+        ParamName::C1 => "actuator damping",
     }
 }
 

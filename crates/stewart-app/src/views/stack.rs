@@ -189,10 +189,16 @@ impl StackView {
                 Some(exaggeration_px_per_m)
             };
         });
-        ui.label(format!(
-            "displacements shown ×{:.0}",
-            exaggeration_px_per_m / 3780.0
-        ));
+        // Below 1 the factor keeps two significant digits (×0.13, not ×0).
+        let factor = exaggeration_px_per_m / 3780.0;
+        let digits = if factor >= 10.0 {
+            0
+        } else if factor >= 1.0 {
+            1
+        } else {
+            2
+        };
+        ui.label(format!("displacements shown ×{factor:.digits$}"));
         let docking = ctx.persisted.view == crate::state::View::Docking;
         if docking {
             let (response, painter) =
@@ -380,13 +386,21 @@ fn draw_stack(
             Some(u) => format!("{:+.2} {}", dq.to_display(u, x[i]), dq.unit(u)),
             None => format!("{:+.3}", x[i]),
         };
-        painter.text(
-            pos2(r.right() + 16.0, r.center().y),
-            egui::Align2::LEFT_CENTER,
-            value,
-            egui::FontId::proportional(11.0),
-            ink,
-        );
+        // Beside the block, kept inside the panel: against its right edge when the block
+        // leaves too little room, and inside the block, under its name, when there is none.
+        let font = egui::FontId::proportional(11.0);
+        let text_w = painter
+            .layout_no_wrap(value.clone(), font.clone(), ink)
+            .size()
+            .x;
+        let x_fit = rect.right() - 2.0 - text_w;
+        if x_fit >= r.right() + 4.0 {
+            let pos = pos2((r.right() + 16.0).min(x_fit), r.center().y);
+            painter.text(pos, egui::Align2::LEFT_CENTER, value, font, ink);
+        } else {
+            let pos = pos2(r.center().x, r.center().y + 8.0);
+            painter.text(pos, egui::Align2::CENTER_TOP, value, font, Color32::WHITE);
+        }
         // The rest position, for reference.
         painter.line_segment(
             [

@@ -2,12 +2,14 @@
 //! energies (with the balance check), the input editor, t_end, dt and initial conditions.
 
 use stewart_model::input::{ChirpSweep, InputSignal};
+use stewart_model::scenario::Scenario;
 
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::derived::time_plot::{Channel, PlotData};
 use crate::figure::{Axis, Figure, Mark};
 use crate::units::{Quantity, Units};
+use crate::views::field::{NumberField, in_words, show_error};
 
 /// The title and the quantity of a group of channels.
 fn group_title(id: &str) -> (&'static str, &'static str) {
@@ -215,12 +217,13 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let mut initial = current.initial;
     let mut new_kind = None;
     let fq = Quantity::Force;
+    let mut errors: Vec<String> = Vec::new();
     ui.horizontal_wrapped(|ui| {
         let kinds = [
             "none", "step", "impulse", "ramp", "sine", "chirp", "pulse", "table",
         ];
         let mut kind = current.input.kind_name();
-        egui::ComboBox::new("input_kind", "input Fa")
+        egui::ComboBox::new("input_kind", "actuator force Fa")
             .selected_text(kind)
             .show_ui(ui, |ui| {
                 for k in kinds {
@@ -231,41 +234,86 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             new_kind = Some(default_input(kind, &current.input));
         }
         let f = fq.factor(units);
-        let drag = |ui: &mut egui::Ui, v: &mut f64, factor: f64, suffix: &str, speed: f64| {
-            let mut d = *v / factor;
-            let r = ui.add(
-                egui::DragValue::new(&mut d)
-                    .speed(speed)
-                    .suffix(format!(" {suffix}")),
-            );
-            if r.changed() {
-                *v = d * factor;
-            }
-        };
+        let force = fq.unit(units);
+        let impulse = Quantity::Impulse;
         match input.as_mut() {
             None | Some(InputSignal::None) => {}
             Some(InputSignal::Table { .. }) => {}
             Some(InputSignal::Step { amplitude_n }) => {
-                drag(ui, amplitude_n, f, fq.unit(units), 10.0)
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("step", "amplitude"),
+                    amplitude_n,
+                    (force, f),
+                    |s, v| {
+                        if let InputSignal::Step { amplitude_n } = &mut s.input {
+                            *amplitude_n = v;
+                        }
+                    },
+                );
             }
             Some(InputSignal::Impulse { impulse_n_s }) => {
-                drag(
+                number(
+                    &mut errors,
                     ui,
+                    current,
+                    ("impulse", "impulse"),
                     impulse_n_s,
-                    Quantity::Impulse.factor(units),
-                    Quantity::Impulse.unit(units),
-                    0.1,
+                    (impulse.unit(units), impulse.factor(units)),
+                    |s, v| {
+                        if let InputSignal::Impulse { impulse_n_s } = &mut s.input {
+                            *impulse_n_s = v;
+                        }
+                    },
                 );
             }
             Some(InputSignal::Ramp { rate_n_per_s }) => {
-                drag(ui, rate_n_per_s, f, &format!("{}/s", fq.unit(units)), 10.0)
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("ramp", "rate"),
+                    rate_n_per_s,
+                    (&format!("{force}/s"), f),
+                    |s, v| {
+                        if let InputSignal::Ramp { rate_n_per_s } = &mut s.input {
+                            *rate_n_per_s = v;
+                        }
+                    },
+                );
             }
             Some(InputSignal::Sine {
                 amplitude_n,
                 frequency_hz,
             }) => {
-                drag(ui, amplitude_n, f, fq.unit(units), 10.0);
-                drag(ui, frequency_hz, 1.0, "Hz", 0.1);
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("sine", "amplitude"),
+                    amplitude_n,
+                    (force, f),
+                    |s, v| {
+                        if let InputSignal::Sine { amplitude_n, .. } = &mut s.input {
+                            *amplitude_n = v;
+                        }
+                    },
+                );
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("sine", "frequency"),
+                    frequency_hz,
+                    ("Hz", 1.0),
+                    |s, v| {
+                        if let InputSignal::Sine { frequency_hz, .. } = &mut s.input {
+                            *frequency_hz = v;
+                        }
+                    },
+                );
             }
             Some(InputSignal::Chirp {
                 amplitude_n,
@@ -274,16 +322,88 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                 duration_s,
                 sweep,
             }) => {
-                drag(ui, amplitude_n, f, fq.unit(units), 10.0);
-                drag(ui, f0_hz, 1.0, "Hz (start)", 0.1);
-                drag(ui, f1_hz, 1.0, "Hz (end)", 1.0);
-                drag(ui, duration_s, 1.0, "s", 0.01);
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("chirp", "amplitude"),
+                    amplitude_n,
+                    (force, f),
+                    |s, v| {
+                        if let InputSignal::Chirp { amplitude_n, .. } = &mut s.input {
+                            *amplitude_n = v;
+                        }
+                    },
+                );
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("chirp", "from"),
+                    f0_hz,
+                    ("Hz", 1.0),
+                    |s, v| {
+                        if let InputSignal::Chirp { f0_hz, .. } = &mut s.input {
+                            *f0_hz = v;
+                        }
+                    },
+                );
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("chirp", "to"),
+                    f1_hz,
+                    ("Hz", 1.0),
+                    |s, v| {
+                        if let InputSignal::Chirp { f1_hz, .. } = &mut s.input {
+                            *f1_hz = v;
+                        }
+                    },
+                );
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("chirp", "over"),
+                    duration_s,
+                    ("s", 1.0),
+                    |s, v| {
+                        if let InputSignal::Chirp { duration_s, .. } = &mut s.input {
+                            *duration_s = v;
+                        }
+                    },
+                );
                 ui.selectable_value(sweep, ChirpSweep::Linear, "linear");
                 ui.selectable_value(sweep, ChirpSweep::Logarithmic, "log");
             }
             Some(InputSignal::Pulse { peak_n, duration_s }) => {
-                drag(ui, peak_n, f, &format!("{} peak", fq.unit(units)), 10.0);
-                drag(ui, duration_s, 1.0, "s", 0.001);
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("pulse", "peak"),
+                    peak_n,
+                    (force, f),
+                    |s, v| {
+                        if let InputSignal::Pulse { peak_n, .. } = &mut s.input {
+                            *peak_n = v;
+                        }
+                    },
+                );
+                number(
+                    &mut errors,
+                    ui,
+                    current,
+                    ("pulse", "lasting"),
+                    duration_s,
+                    ("s", 1.0),
+                    |s, v| {
+                        if let InputSignal::Pulse { duration_s, .. } = &mut s.input {
+                            *duration_s = v;
+                        }
+                    },
+                );
             }
         }
         if let Some(rows) = table_rows {
@@ -293,57 +413,65 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         }
     });
     ui.horizontal_wrapped(|ui| {
-        ui.label("t_end");
-        ui.add(
-            egui::DragValue::new(&mut simulation.t_end_s)
-                .speed(0.01)
-                .range(1e-4..=1e3)
-                .suffix(" s"),
+        number(
+            &mut errors,
+            ui,
+            current,
+            ("simulation", "end time t_end"),
+            &mut simulation.t_end_s,
+            ("s", 1.0),
+            |s, v| s.simulation.t_end_s = v,
         );
-        ui.label("dt");
-        ui.add(
-            egui::DragValue::new(&mut simulation.dt_s)
-                .speed(1e-6)
-                .range(1e-7..=1.0)
-                .suffix(" s"),
+        number(
+            &mut errors,
+            ui,
+            current,
+            ("simulation", "time step dt"),
+            &mut simulation.dt_s,
+            ("s", 1.0),
+            |s, v| s.simulation.dt_s = v,
         );
         let samples = simulation.t_end_s / simulation.dt_s;
         ui.label(format!("({samples:.0} steps)"));
     });
+    let dq = Quantity::Displacement;
+    let vq = Quantity::Velocity;
     ui.horizontal_wrapped(|ui| {
-        ui.label("Initial x");
-        let dq = Quantity::Displacement;
-        for i in 0..3 {
-            let mut d = dq.to_display(units, initial.x_m[i]);
-            if ui
-                .add(
-                    egui::DragValue::new(&mut d)
-                        .speed(1.0)
-                        .prefix(format!("x{}: ", i + 1))
-                        .suffix(format!(" {}", dq.unit(units))),
-                )
-                .changed()
-            {
-                initial.x_m[i] = dq.to_si(units, d);
-            }
+        ui.label("at t = 0:");
+        for (i, words) in ["x1", "x2", "x3"].into_iter().enumerate() {
+            number(
+                &mut errors,
+                ui,
+                current,
+                ("initial", words),
+                &mut initial.x_m[i],
+                (dq.unit(units), dq.factor(units)),
+                [
+                    |s: &mut Scenario, v| s.initial.x_m[0] = v,
+                    |s: &mut Scenario, v| s.initial.x_m[1] = v,
+                    |s: &mut Scenario, v| s.initial.x_m[2] = v,
+                ][i],
+            );
         }
-        ui.label("v");
-        let vq = Quantity::Velocity;
-        for i in 0..3 {
-            let mut d = vq.to_display(units, initial.v_m_per_s[i]);
-            if ui
-                .add(
-                    egui::DragValue::new(&mut d)
-                        .speed(0.1)
-                        .prefix(format!("v{}: ", i + 1))
-                        .suffix(format!(" {}", vq.unit(units))),
-                )
-                .changed()
-            {
-                initial.v_m_per_s[i] = vq.to_si(units, d);
-            }
+        for (i, words) in ["v1", "v2", "v3"].into_iter().enumerate() {
+            number(
+                &mut errors,
+                ui,
+                current,
+                ("initial", words),
+                &mut initial.v_m_per_s[i],
+                (vq.unit(units), vq.factor(units)),
+                [
+                    |s: &mut Scenario, v| s.initial.v_m_per_s[0] = v,
+                    |s: &mut Scenario, v| s.initial.v_m_per_s[1] = v,
+                    |s: &mut Scenario, v| s.initial.v_m_per_s[2] = v,
+                ][i],
+            );
         }
     });
+    for e in &errors {
+        show_error(ui, Some(e));
+    }
     let edited = new_kind.is_some()
         || simulation != current.simulation
         || initial != current.initial
@@ -357,6 +485,35 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         s.initial = initial;
         ctx.send(AppCommand::SetScenario(Box::new(s)));
     }
+}
+
+/// A labelled number field for one setting of the scenario (`si`, shown divided by `factor` in
+/// `unit`): a typed value is checked with the rest of the scenario (`edit` puts it in a copy) and
+/// refused in the label's words. Its message goes to `errors`, shown under the rows (a message
+/// inside a wrapped row would break it).
+fn number(
+    errors: &mut Vec<String>,
+    ui: &mut egui::Ui,
+    current: &Scenario,
+    (group, words): (&str, &str),
+    si: &mut f64,
+    (unit, factor): (&str, f64),
+    edit: fn(&mut Scenario, f64),
+) {
+    let label = ui.label(words);
+    let out = NumberField::new(("time view", group, words), words, unit)
+        .width(84.0)
+        .labelled_by(label.id)
+        .show_remembered(ui, *si / factor, |v| {
+            let mut s = current.clone();
+            edit(&mut s, v * factor);
+            s.validate().map_err(|e| in_words(words, &e))
+        });
+    ui.label(unit);
+    if let Some(v) = out.committed {
+        *si = v * factor;
+    }
+    errors.extend(out.error);
 }
 
 fn default_input(kind: &str, current: &InputSignal) -> InputSignal {

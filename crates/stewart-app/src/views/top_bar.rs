@@ -26,6 +26,19 @@ impl TopBar {
     ) {
         ui.horizontal_wrapped(|ui| {
             ui.strong("Stewart Dock");
+            if ui
+                .button(
+                    egui::RichText::new("Start here")
+                        .color(crate::theme::MARKER_COLOR)
+                        .strong(),
+                )
+                .on_hover_text(
+                    "what this is, and three ways in: a lesson, a docking test, the model",
+                )
+                .clicked()
+            {
+                ctx.send(AppCommand::Welcome(true));
+            }
             ui.separator();
             if layout == Layout::Medium {
                 let label = if *params_open {

@@ -229,8 +229,15 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let base_x = base_sweep.map(xs).unwrap_or_default();
     let base_lines = base_sweep.map(|b| sweep_lines(b, units));
     let x_axis = Axis::new(sweep.parameter.as_str(), q.unit(units)).log10();
-    let h = ((ui.available_height() - 20.0) / 2.0).max(166.0);
-    let plot_w = (ui.available_width() / 2.0 - 8.0).max(200.0);
+    // Two plots a row; one, full width, on a narrow screen (a phone), where two would not fit.
+    let per_row = if ui.available_width() < 560.0 { 1 } else { 2 };
+    let h = if per_row == 1 {
+        220.0
+    } else {
+        ((ui.available_height() - 20.0) / 2.0).max(166.0)
+    };
+    #[allow(clippy::cast_precision_loss)]
+    let plot_w = (ui.available_width() / per_row as f32 - 8.0).max(160.0);
     let mut dragged_to = None;
     let link = egui::Id::unique("whatif_plots");
     // A log axis leaves out what is not positive (a gap, not a made-up tiny value).
@@ -327,7 +334,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         })
         .inner
     };
-    for pair in figures.chunks(2) {
+    for pair in figures.chunks(per_row) {
         ui.horizontal(|ui| {
             for fig in pair {
                 dragged_to = dragged_to.or(series_plot(ui, fig));

@@ -5,8 +5,16 @@ use stewart_app::StewartApp;
 use stewart_app::command::{AppCommand, Playback};
 use stewart_app::state::View;
 
-/// A fresh app in a window of this size [points].
+/// A fresh app in a window of this size [points], as a returning visitor sees it (no start
+/// screen).
 pub fn app_harness(width: f32, height: f32) -> Harness<'static, StewartApp> {
+    let mut h = first_visit_harness(width, height);
+    h.state_mut().welcome = false;
+    h
+}
+
+/// The app as a first visitor opens it: nothing stored, no link, so the start screen is open.
+pub fn first_visit_harness(width: f32, height: f32) -> Harness<'static, StewartApp> {
     Harness::builder()
         .with_size(egui::vec2(width, height))
         .build_eframe(|cc| {

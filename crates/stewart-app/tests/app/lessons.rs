@@ -150,3 +150,24 @@ fn the_lesson_text_folds_away_on_a_phone() {
     h.run_steps(2);
     let _ = h.get_by_label(&text);
 }
+
+/// A first visit opens on the start screen: what this is and three ways in. "Run a docking test"
+/// opens the docking view and closes it; "Start here" in the top bar opens it again, and "Begin
+/// the lessons" opens lesson 1.
+#[test]
+fn a_first_visit_starts_on_the_start_screen() {
+    let mut h = common::first_visit_harness(1280.0, 800.0);
+    h.run_steps(2);
+    h.get_by_label("Begin the lessons");
+    h.get_by_label("Change the model");
+    h.get_by_label("Run a docking test").click();
+    h.run_steps(3);
+    assert_eq!(h.state().persisted().view, View::Docking);
+    assert!(h.query_by_label("Begin the lessons").is_none());
+    h.get_by_label("Start here").click();
+    h.run_steps(3);
+    h.get_by_label("Begin the lessons").click();
+    h.run_steps(3);
+    assert!(h.query_by_label("Begin the lessons").is_none());
+    h.get_by_label_contains("Lesson 1 of");
+}

@@ -60,14 +60,16 @@ fn an_invalid_value_is_rejected_with_its_message_and_not_applied() {
         h.state().scenario().parameters.m1_kg,
         Parameters::paper().m1_kg
     );
-    let msg = h.state().views.params.fields.error[0]
+    let msg = h.state().views.params.fields.state[0]
+        .error
         .clone()
         .unwrap_or_default();
     assert!(msg.contains("m1") && msg.contains("kg"), "{msg}");
     h.get_by_label_contains("is out of range");
     field_replace(&mut h, "m1", "abc");
     assert!(
-        h.state().views.params.fields.error[0]
+        h.state().views.params.fields.state[0]
+            .error
             .clone()
             .unwrap_or_default()
             .contains("not a number")
@@ -92,7 +94,7 @@ fn reset_preset_and_units() {
     h.run_steps(2);
     // m1 = 2167.079 kg = 4777.6 lb (0.45359237 kg per lb, computed here independently).
     let lb = format!("{:.1}", 2167.079 / 0.453_592_37);
-    let shown = h.state().views.params.fields.text[0].clone();
+    let shown = h.state().views.params.fields.state[0].text.clone();
     assert!(shown.starts_with(&lb[..5]), "{shown} vs {lb}");
     assert!(
         h.get_all_by_label_contains("lbf/in").count() >= 4,
@@ -278,7 +280,7 @@ fn tabbing_through_the_parameters_changes_nothing() {
     for _ in 0..30 {
         h.key_press(egui::Key::Tab);
         h.run_steps(1);
-        saw_full_m2 |= h.state().views.params.fields.text[1] == "221.42487";
+        saw_full_m2 |= h.state().views.params.fields.state[1].text == "221.42487";
     }
     h.key_press(egui::Key::Escape);
     h.run_steps(2);

@@ -11,6 +11,7 @@ use crate::figure::model::cell_step;
 use crate::figure::{Axis, ColourScale, Figure, HeatMap, Marker, Scale};
 use crate::state::MapQuantity;
 use crate::units::format_eng;
+use crate::views::field::{NumberField, in_words};
 
 /// The heat map's legend names of its markers.
 const UNSTABLE: &str = "unstable loop (free or in contact)";
@@ -21,22 +22,46 @@ const STABLE_DELAYS: &str = "stable delays (current settings)";
 fn axis_ui(ui: &mut egui::Ui, name: &str, a: &mut MapAxis) {
     let l = ui.label(format!("{name} axis"));
     egui::ComboBox::from_id_salt(format!("map_axis_{name}"))
-        .selected_text(a.variable.as_str())
+        .selected_text(variable_words(a.variable))
         .show_ui(ui, |ui| {
             for v in MapVariable::ALL {
-                ui.selectable_value(&mut a.variable, v, v.as_str());
+                ui.selectable_value(&mut a.variable, v, variable_words(v));
             }
         })
         .response
         .labelled_by(l.id);
-    let speed = |v: f64| (v.abs() * 0.01).max(1e-6);
-    let (slo, shi) = (speed(a.lo), speed(a.hi));
-    let l = ui.label("from");
-    ui.add(egui::DragValue::new(&mut a.lo).speed(slo).max_decimals(6))
-        .labelled_by(l.id);
-    let l = ui.label("to");
-    ui.add(egui::DragValue::new(&mut a.hi).speed(shi).max_decimals(6))
-        .labelled_by(l.id);
+    let unit = a.variable.unit();
+    for (end, words) in [(0, "from"), (1, "to")] {
+        let l = ui.label(words);
+        let base = *a;
+        let value = if end == 0 { a.lo } else { a.hi };
+        let what = format!(
+            "the {name} axis's {}",
+            if end == 0 { "start" } else { "end" }
+        );
+        ui.vertical(|ui| {
+            let out = NumberField::new(("map axis", name, end), &what, unit)
+                .width(64.0)
+                .labelled_by(l.id)
+                .show_remembered(ui, value, |v| {
+                    let mut next = base;
+                    if end == 0 {
+                        next.lo = v;
+                    } else {
+                        next.hi = v;
+                    }
+                    next.validate().map_err(|e| in_words(&what, &e))
+                });
+            if let Some(v) = out.committed {
+                if end == 0 {
+                    a.lo = v;
+                } else {
+                    a.hi = v;
+                }
+            }
+            crate::views::field::show_error(ui, out.error.as_deref());
+        });
+    }
     let l = ui.label("points");
     ui.add(egui::DragValue::new(&mut a.points).range(1..=201))
         .labelled_by(l.id);
@@ -44,8 +69,20 @@ fn axis_ui(ui: &mut egui::Ui, name: &str, a: &mut MapAxis) {
     ui.end_row();
 }
 
-pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-    ui.strong("Map: one facility against the ideal docking over two settings");
+/// A map variable as its quantity and unit read ("loop delay [s]").
+fn variable_words(v: MapVariable) -> String {
+    match v.unit() {
+        "" => v.quantity().to_owned(),
+        unit => format!("{} [{unit}]", v.quantity()),
+    }
+}
+
+/// Draws the map; `scroll_here` brings its title to the top of the view.
+pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool) {
+    let title = ui.strong("Map: one facility against the ideal docking over two settings");
+    if scroll_here {
+        title.scroll_to_me(Some(egui::Align::Min));
+    }
     let current = ctx.persisted.docking_map;
     let mut next = current;
     egui::Grid::new("map_axes").num_columns(9).show(ui, |ui| {
@@ -182,20 +219,28 @@ fn diverging(t: f64) -> Color32 {
 
 /// The colour of a cell value, and the scale's ends and middle for the legend.
 /// Centred on 0 (the error) or 1 (a ratio; the restitution of a lossless contact), reaching the
-/// 90th percentile of the distance from the centre, so a few diverged cells do not wash out
-/// the rest (cells beyond are drawn at the end colour).
+/// 90th percentile of the distance from the centre over the cells where the loop is stable, so
+/// the unstable corner (dotted, its numbers huge) does not wash out the rest: cells beyond are
+/// drawn at the end colour. All cells count when none is stable.
 fn colour_scale(map: &DockingMap, q: MapQuantity) -> (f64, f64) {
     let centre = if q == MapQuantity::RestitutionError {
         0.0
     } else {
         1.0
     };
-    let mut d: Vec<f64> = (0..map.y.len())
-        .flat_map(|r| (0..map.x.len()).map(move |c| (r, c)))
-        .filter_map(|(r, c)| quantity_of(map, q, r, c))
-        .filter(|v| v.is_finite())
-        .map(|v| (v - centre).abs())
-        .collect();
+    let distances = |stable_only: bool| -> Vec<f64> {
+        (0..map.y.len())
+            .flat_map(|r| (0..map.x.len()).map(move |c| (r, c)))
+            .filter(|&(r, c)| !stable_only || map.stable[r][c])
+            .filter_map(|(r, c)| quantity_of(map, q, r, c))
+            .filter(|v| v.is_finite())
+            .map(|v| (v - centre).abs())
+            .collect()
+    };
+    let mut d = distances(true);
+    if d.is_empty() {
+        d = distances(false);
+    }
     d.sort_by(f64::total_cmp);
     #[allow(
         clippy::cast_precision_loss,
@@ -337,14 +382,22 @@ fn map_figure(
     fig
 }
 
+fn with_unit(v: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        format_eng(v)
+    } else {
+        format!("{} {unit}", format_eng(v))
+    }
+}
+
 /// The hover text of a cell: its inputs, the three quantities and the loop's verdict.
 fn cell_text(map: &DockingMap, axes: (MapAxis, MapAxis), (c, r): (usize, usize)) -> String {
     format!(
-        "{} = {}\n{} = {}\nrestitution {}\nerror {}\npeak force ratio {}\nloop {}\nclick to load this case",
-        axes.0.variable.as_str(),
-        format_eng(map.x[c]),
-        axes.1.variable.as_str(),
-        format_eng(map.y[r]),
+        "{} {}\n{} {}\nrestitution {}\nerror {}\npeak force ratio {}\nloop {}\nclick to load this case",
+        axes.0.variable.quantity(),
+        with_unit(map.x[c], axes.0.variable.unit()),
+        axes.1.variable.quantity(),
+        with_unit(map.y[r], axes.1.variable.unit()),
         map.restitution[r][c].map_or("-".to_owned(), |v| format!("{v:.4}")),
         map.restitution_error[r][c].map_or("-".to_owned(), |v| format!("{v:+.4}")),
         map.peak_force_ratio[r][c].map_or("-".to_owned(), |v| format!("{v:.4}")),

@@ -16,6 +16,8 @@ pub use settings::{PRESETS, Preset, parse_with_unit};
 pub struct DockingView {
     /// The index of the preset last chosen.
     pub preset: usize,
+    /// "Go to the map" was pressed: scroll to it this frame.
+    scroll_to_map: bool,
 }
 
 impl DockingView {
@@ -30,7 +32,16 @@ impl DockingView {
         // Plots and the map take the view's width, whatever a wide row above would ask for.
         let width = ui.available_width();
         ui.set_max_width(width);
-        ui.heading("Docking test: what the facility does to the contact");
+        ui.horizontal_wrapped(|ui| {
+            ui.heading("Docking test: what the facility does to the contact");
+            if ui
+                .button("Go to the map")
+                .on_hover_text("the map of one facility over two settings, below the runs")
+                .clicked()
+            {
+                self.scroll_to_map = true;
+            }
+        });
         ui.label(
             "A vehicle closes on a unilateral spring-damper contact. The ideal docking is the vehicle \
              against a rigid target; the facility emulates it with hardware in the loop: the \
@@ -70,6 +81,6 @@ impl DockingView {
             }
         }
         ui.separator();
-        map::map_ui(ctx, ui);
+        map::map_ui(ctx, ui, std::mem::take(&mut self.scroll_to_map));
     }
 }

@@ -2,6 +2,9 @@
 
 use stewart_model::docking::{DockingSettings, Facility};
 
+pub use crate::views::field::parse_with_unit;
+use crate::views::field::{NumberField, capitalized, in_words};
+
 /// A preset: a name, where its numbers come from, and what it sets (from the defaults).
 pub struct Preset {
     /// The menu name.
@@ -115,111 +118,163 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
     ui.spacing_mut().slider_width = 90.0;
     // Two sliders a row, one on a narrow screen (a phone).
     let one_column = ui.available_width() < 640.0;
+    let mut errors: Vec<String> = Vec::new();
     egui::Grid::new("docking_settings")
         .num_columns(4)
         .spacing([10.0, 4.0])
         .show(ui, |ui| {
-            slider(
+            errors.extend(slider(
                 ui,
-                "closing velocity [m/s]",
-                &mut s.closing_velocity_m_s,
-                0.005..=0.3,
-                false,
-                "IDSS: 0.05-0.10 m/s",
-            );
+                s,
+                Control {
+                    label: "closing velocity [m/s]",
+                    what: "the speed at which the vehicle approaches the docking mechanism",
+                    source: "IDSS: 0.05-0.10 m/s",
+                    range: 0.005..=0.3,
+                    log: false,
+                },
+                |s| &mut s.closing_velocity_m_s,
+            ));
             if one_column {
                 ui.end_row();
             }
-            slider(
+            errors.extend(slider(
                 ui,
-                "vehicle mass [kg] *",
-                &mut s.vehicle_mass_kg,
-                10.0..=1e5,
-                true,
-                ASSUMED,
-            );
+                s,
+                Control {
+                    label: "vehicle mass [kg] *",
+                    what: "the mass of the emulated vehicle that the facility's computer simulates",
+                    source: ASSUMED,
+                    range: 10.0..=1e5,
+                    log: true,
+                },
+                |s| &mut s.vehicle_mass_kg,
+            ));
             ui.end_row();
-            slider(
+            errors.extend(slider(
                 ui,
-                "contact stiffness [N/m] *",
-                &mut s.contact_stiffness_n_per_m,
-                1e3..=1e7,
-                true,
-                ASSUMED,
-            );
+                s,
+                Control {
+                    label: "contact stiffness [N/m] *",
+                    what: "the stiffness of the contact between the two docking halves",
+                    source: ASSUMED,
+                    range: 1e3..=1e7,
+                    log: true,
+                },
+                |s| &mut s.contact_stiffness_n_per_m,
+            ));
             if one_column {
                 ui.end_row();
             }
-            slider(
+            errors.extend(slider(
                 ui,
-                "contact damping [N s/m] *",
-                &mut s.contact_damping_n_s_per_m,
-                0.0..=2e4,
-                false,
-                ASSUMED,
-            );
+                s,
+                Control {
+                    label: "contact damping [N s/m] *",
+                    what: "the damping of the contact between the two halves",
+                    source: ASSUMED,
+                    range: 0.0..=2e4,
+                    log: false,
+                },
+                |s| &mut s.contact_damping_n_s_per_m,
+            ));
             ui.end_row();
-            slider(ui, "gap [m] *", &mut s.gap_m, 0.0..=0.02, false, ASSUMED);
+            errors.extend(slider(
+                ui,
+                s,
+                Control {
+                    label: "gap [m] *",
+                    what: "the distance the vehicle travels before the halves touch",
+                    source: ASSUMED,
+                    range: 0.0..=0.02,
+                    log: false,
+                },
+                |s| &mut s.gap_m,
+            ));
             if one_column {
                 ui.end_row();
             }
-            slider(
+            errors.extend(slider(
                 ui,
-                "capture stroke [m] *",
-                &mut s.capture_stroke_m,
-                0.0..=0.01,
-                false,
-                "0 = no latch; otherwise assumed",
-            );
+                s,
+                Control {
+                    label: "capture stroke [m] *",
+                    what: "how far the halves press together before the capture latch holds them both ways",
+                    source: "0 = no latch; otherwise assumed",
+                    range: 0.0..=0.01,
+                    log: false,
+                },
+                |s| &mut s.capture_stroke_m,
+            ));
             ui.end_row();
-            slider(
+            errors.extend(slider(
                 ui,
-                "loop delay [s] *",
-                &mut s.delay_s,
-                0.0..=0.05,
-                false,
-                ASSUMED,
-            );
+                s,
+                Control {
+                    label: "loop delay [s] *",
+                    what: "the time from a force measurement to the platform's response to it",
+                    source: ASSUMED,
+                    range: 0.0..=0.05,
+                    log: false,
+                },
+                |s| &mut s.delay_s,
+            ));
             if one_column {
                 ui.end_row();
             }
-            slider(
+            errors.extend(slider(
                 ui,
-                "control rate [Hz] *",
-                &mut s.control_rate_hz,
-                100.0..=1e5,
-                true,
-                ASSUMED,
-            );
+                s,
+                Control {
+                    label: "control rate [Hz] *",
+                    what: "how often the facility's computer samples the force and commands the platform",
+                    source: ASSUMED,
+                    range: 100.0..=1e5,
+                    log: true,
+                },
+                |s| &mut s.control_rate_hz,
+            ));
             ui.end_row();
-            slider(
+            errors.extend(slider(
                 ui,
-                "servo bandwidth [Hz]",
-                &mut s.servo_bandwidth_hz,
-                0.5..=100.0,
-                true,
-                "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
-            );
+                s,
+                Control {
+                    label: "servo bandwidth [Hz]",
+                    what: "how fast the platform's position servo follows its command",
+                    source: "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
+                    range: 0.5..=100.0,
+                    log: true,
+                },
+                |s| &mut s.servo_bandwidth_hz,
+            ));
             if one_column {
                 ui.end_row();
             }
-            slider(
+            errors.extend(slider(
                 ui,
-                "servo damping *",
-                &mut s.servo_damping,
-                0.05..=2.0,
-                false,
-                ASSUMED,
-            );
+                s,
+                Control {
+                    label: "servo damping *",
+                    what: "the damping ratio of the platform's position servo",
+                    source: ASSUMED,
+                    range: 0.05..=2.0,
+                    log: false,
+                },
+                |s| &mut s.servo_damping,
+            ));
             ui.end_row();
-            slider(
+            errors.extend(slider(
                 ui,
-                "simulated time [s]",
-                &mut s.t_end_s,
-                0.2..=10.0,
-                true,
-                "",
-            );
+                s,
+                Control {
+                    label: "simulated time [s]",
+                    what: "how long each docking run lasts",
+                    source: "",
+                    range: 0.2..=10.0,
+                    log: true,
+                },
+                |s| &mut s.t_end_s,
+            ));
             if one_column {
                 ui.end_row();
             }
@@ -231,6 +286,9 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
             });
             ui.end_row();
         });
+    for e in &errors {
+        crate::views::field::show_error(ui, Some(e));
+    }
     ui.horizontal_wrapped(|ui| {
         ui.checkbox(&mut s.sensor_compensation, "sensor compensation")
             .on_hover_text("subtract the model's m2, m3 inertia and k4 x3 from the sensor reading");
@@ -238,47 +296,76 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
     });
 }
 
-#[allow(clippy::too_many_arguments)]
-fn slider(
-    ui: &mut egui::Ui,
-    label: &str,
-    value: &mut f64,
+/// One docking control: its label (words, unit in brackets, "*" when assumed), what it is, where
+/// its default comes from, and its slider's range.
+struct Control {
+    label: &'static str,
+    what: &'static str,
+    source: &'static str,
     range: std::ops::RangeInclusive<f64>,
     log: bool,
-    note: &str,
-) {
-    let l = ui.label(label);
-    // The unit in the label's brackets, which a typed value may carry ("5ms", "50.8k N/m").
-    let unit = label
-        .split_once('[')
-        .and_then(|(_, u)| u.split_once(']'))
-        .map_or("", |(u, _)| u)
-        .to_owned();
-    let r = ui
-        .add(
-            egui::Slider::new(value, range)
-                .logarithmic(log)
-                .clamping(egui::SliderClamping::Never)
-                .max_decimals(6)
-                // Typed values apply on Enter or when the field loses focus, never half typed.
-                .update_while_editing(false)
-                .custom_parser(move |text| parse_with_unit(text, &unit)),
-        )
-        .labelled_by(l.id);
-    if !note.is_empty() {
-        r.on_hover_text(note);
-    }
 }
 
-/// A typed value in plain or engineering notation, with or without the field's unit
-/// (`5ms` in seconds is 0.005, `50.8k N/m` is 50,800); anything else is refused (`None`: the
-/// field keeps its value).
-pub fn parse_with_unit(text: &str, unit: &str) -> Option<f64> {
-    let t = text.trim();
-    let t = if unit.is_empty() {
-        t
-    } else {
-        t.strip_suffix(unit).map_or(t, str::trim_end)
+/// A slider to drag and a field to type the setting `field` of `s` into; a typed value is
+/// checked with the other settings and refused in the label's words (the message returned, for
+/// the caller to show under the grid: one inside a grid cell would widen its column).
+fn slider(
+    ui: &mut egui::Ui,
+    s: &mut DockingSettings,
+    control: Control,
+    field: fn(&mut DockingSettings) -> &mut f64,
+) -> Option<String> {
+    let Control {
+        label,
+        what,
+        source,
+        range,
+        log,
+    } = control;
+    let l = ui.label(label);
+    // The label's words ("control rate") and the unit in its brackets ("Hz"), which a typed
+    // value may carry ("5ms", "50.8k N/m").
+    let (words, unit) = match label.split_once('[') {
+        Some((w, rest)) => (w.trim(), rest.split_once(']').map_or("", |(u, _)| u)),
+        None => (label.trim_end_matches(" *").trim(), ""),
     };
-    stewart_model::input::parse_number(t)
+    let hover = match source {
+        "" => format!("{}: {what}.", capitalized(words)),
+        ASSUMED => format!(
+            "{}: {what}. Its value is assumed: no public source gives it.",
+            capitalized(words)
+        ),
+        _ => format!("{}: {what}. Source: {source}.", capitalized(words)),
+    };
+    let base = *s;
+    let check = move |v: f64| {
+        let mut next = base;
+        *field(&mut next) = v;
+        next.validate().map_err(|e| in_words(words, &e))
+    };
+    let value = field(s);
+    let mut error = None;
+    ui.horizontal(|ui| {
+        let r = ui
+            .add(
+                egui::Slider::new(&mut *value, range)
+                    .logarithmic(log)
+                    .clamping(egui::SliderClamping::Never)
+                    .show_value(false),
+            )
+            .labelled_by(l.id);
+        r.on_hover_text(&hover);
+        let out = NumberField::new(("docking field", label), words, unit)
+            .width(72.0)
+            .labelled_by(l.id)
+            .hover(format!(
+                "{hover} Type a value (e.g. 1.5k or 5ms) and press Enter."
+            ))
+            .show_remembered(ui, *value, check);
+        if let Some(v) = out.committed {
+            *value = v;
+        }
+        error = out.error;
+    });
+    error
 }
