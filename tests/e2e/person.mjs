@@ -39,8 +39,12 @@ const scenario = async (page) => JSON.parse(await app(page, () => window.stewart
 // The widgets on the canvas (the first call turns the tree on; the next frame fills it).
 async function widgets(page) {
   await app(page, () => window.stewartApp.widgets());
-  await page.waitForTimeout(200);
-  return JSON.parse(await app(page, () => window.stewartApp.widgets()));
+  for (let i = 0; i < 20; i++) {
+    await page.waitForTimeout(150);
+    const ws = JSON.parse(await app(page, () => window.stewartApp.widgets()));
+    if (ws.length > 0) return ws;
+  }
+  return [];
 }
 const named = (ws, name, role) => ws.filter((w) => w.rect && w.name === name && (!role || w.role === role));
 const one = (ws, name, role) => named(ws, name, role)[0];
@@ -66,8 +70,8 @@ const shot = (page, name) => page.screenshot({ path: join(OUT_DIR, `person-${nam
 
 const browser = await launch();
 try {
-  // 1. The wheel over a plot scrolls the page and leaves the plot's bounds as they were; Ctrl +
-  // wheel zooms it, and "Reset view" puts it back.
+  // 1. Ctrl + wheel over a plot zooms it, and "Reset view" puts it back; the plain wheel over a
+  // plot scrolls the page and leaves the plot's bounds as they were.
   {
     const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });
     const page = await ctx.newPage();
@@ -79,6 +83,27 @@ try {
       if (box) await clickOn(page, box);
     }
     await page.waitForTimeout(400);
+    // Ctrl + wheel over the plot is the deliberate zoom; the header then offers "Reset view".
+    await page.waitForTimeout(800);
+    const p2 = await placed(page, "time_x");
+    await page.mouse.move(p2.rect[0] + p2.rect[2] / 2, p2.rect[1] + p2.rect[3] / 2);
+    await page.waitForTimeout(200);
+    await page.keyboard.down("Control");
+    await page.mouse.wheel(0, -240);
+    await page.waitForTimeout(300);
+    await page.keyboard.up("Control");
+    await page.waitForTimeout(500);
+    const zoomed = await placed(page, "time_x");
+    ws = await widgets(page);
+    const reset = one(ws, "Reset view", "Button");
+    const zoomWorked = zoomed.bounds.some((v, i) => Math.abs(v - p2.bounds[i]) > 1e-6 * Math.max(1, Math.abs(v)));
+    await shot(page, "zoomed");
+    if (reset) await clickOn(page, reset);
+    await page.waitForTimeout(500);
+    const back = await placed(page, "time_x");
+    const restored = back.bounds.every((v, i) => Math.abs(v - p2.bounds[i]) <= 1e-6 * Math.max(1, Math.abs(p2.bounds[i])));
+    check("Ctrl + wheel zooms the plot and 'Reset view' puts it back", zoomWorked && reset != null && restored,
+      `bounds ${JSON.stringify(p2.bounds.map((v) => +v.toPrecision(4)))} -> zoomed ${JSON.stringify(zoomed.bounds.map((v) => +v.toPrecision(4)))}; reset button ${reset != null}; restored ${restored}`);
     const before = await placed(page, "time_x");
     const [x, y] = [before.rect[0] + before.rect[2] / 2, before.rect[1] + before.rect[3] / 2];
     await page.mouse.move(x, y);
@@ -93,23 +118,6 @@ try {
     check("wheel over a plot: the page scrolls and the plot's bounds stay", same && moved > 40,
       `plot moved up ${moved.toFixed(0)} px; bounds ${JSON.stringify(before.bounds.map((v) => +v.toPrecision(4)))} -> ${JSON.stringify(after.bounds.map((v) => +v.toPrecision(4)))}`);
     await shot(page, "wheel-scrolled");
-    // Ctrl + wheel over the plot is the deliberate zoom; the header then offers "Reset view".
-    const p2 = await placed(page, "time_x");
-    await page.mouse.move(p2.rect[0] + p2.rect[2] / 2, p2.rect[1] + p2.rect[3] / 2);
-    await page.keyboard.down("Control");
-    await page.mouse.wheel(0, -240);
-    await page.keyboard.up("Control");
-    await page.waitForTimeout(500);
-    const zoomed = await placed(page, "time_x");
-    ws = await widgets(page);
-    const reset = one(ws, "Reset view", "Button");
-    const zoomWorked = zoomed.bounds.some((v, i) => Math.abs(v - p2.bounds[i]) > 1e-6 * Math.max(1, Math.abs(v)));
-    if (reset) await clickOn(page, reset);
-    await page.waitForTimeout(500);
-    const back = await placed(page, "time_x");
-    const restored = back.bounds.every((v, i) => Math.abs(v - p2.bounds[i]) <= 1e-6 * Math.max(1, Math.abs(p2.bounds[i])));
-    check("Ctrl + wheel zooms the plot and 'Reset view' puts it back", zoomWorked && reset != null && restored,
-      `zoomed ${zoomWorked}, reset button ${reset != null}, restored ${restored}`);
     await ctx.close();
   }
 
@@ -263,7 +271,7 @@ try {
     const exportButton = one(ws, "Export", "Button");
     if (exportButton) await clickOn(page, exportButton);
     ws = await widgets(page);
-    const png = ws.find((w) => w.rect && w.role === "Button" && w.name.startsWith("PNG"));
+    const png = ws.find((w) => w.rect && w.role === "Button" && w.name.includes("PNG"));
     if (png) {
       const dl = page.waitForEvent("download", { timeout: 20000 }).catch(() => null);
       await clickOn(page, png);
@@ -356,9 +364,10 @@ try {
 // 8. A real high-density screen (Chromium's --force-device-scale-factor=2, not the DevTools
 // emulation): the desktop layout at 1280 x 800 CSS px, drawn at two pixels per CSS pixel.
 {
-  const hidpi = await launch(["--force-device-scale-factor=2"]);
+  const hidpi = await launch(["--force-device-scale-factor=2", "--window-size=1280,800"]);
   try {
-    const ctx = await hidpi.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: undefined });
+    // No viewport emulation (Playwright's would set the ratio to 1): the window as launched.
+    const ctx = await hidpi.newContext({ viewport: null });
     const page = await ctx.newPage();
     const problems = await open(page, APP_URL + "#view=time");
     const dpr = await app(page, () => window.devicePixelRatio);

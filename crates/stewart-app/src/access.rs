@@ -68,7 +68,18 @@ fn flatten(update: &accesskit::TreeUpdate) -> Vec<Widget> {
         let Some(node) = by_id.get(&id) else {
             continue;
         };
-        out.push(widget(node, id == update.focus));
+        let mut w = widget(node, id == update.focus);
+        if w.name.is_empty() {
+            // Named by its label (a text field beside "m1"), as a screen reader names it.
+            w.name = node
+                .labelled_by()
+                .iter()
+                .filter_map(|l| by_id.get(l))
+                .map(|l| l.value().or(l.label()).unwrap_or_default())
+                .collect::<Vec<_>>()
+                .join(" ");
+        }
+        out.push(w);
         for child in node.children().iter().rev() {
             stack.push(*child);
         }

@@ -1,4 +1,4 @@
-//! The colours every view shares for errors, notices and markers.
+//! The colours every view shares for errors, notices and markers, and the touch target size.
 
 /// Red for errors.
 pub const ERROR_COLOR: egui::Color32 = egui::Color32::from_rgb(220, 60, 60);
@@ -6,3 +6,16 @@ pub const ERROR_COLOR: egui::Color32 = egui::Color32::from_rgb(220, 60, 60);
 pub const NOTICE_COLOR: egui::Color32 = egui::Color32::from_rgb(230, 160, 40);
 /// Yellow for cursors and markers.
 pub const MARKER_COLOR: egui::Color32 = egui::Color32::from_rgb(240, 190, 60);
+
+/// The height of a control on a phone [points]: a finger's target.
+pub const TOUCH_TARGET: f32 = 44.0;
+
+/// A small button on a desktop; a full-size one where controls are touch-sized (a phone), so a
+/// finger can hit it.
+pub fn small_button<'a>(ui: &egui::Ui, button: egui::Button<'a>) -> egui::Button<'a> {
+    if ui.spacing().interact_size.y >= TOUCH_TARGET {
+        button
+    } else {
+        button.small()
+    }
+}

@@ -127,7 +127,10 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
         let zoomed = ui.data(|d| d.get_temp::<bool>(zoomed_id(fig)).unwrap_or(false));
         if zoomed
             && ui
-                .small_button("Reset view")
+                .add(crate::theme::small_button(
+                    ui,
+                    egui::Button::new("Reset view"),
+                ))
                 .on_hover_text("Back to the whole curve (a double click on the plot does the same)")
                 .clicked()
         {

@@ -64,9 +64,6 @@ pub struct Views {
 /// The size of small text (legends, footnotes) [points].
 pub const SMALL_TEXT: f32 = 11.5;
 
-/// The height of a control on a phone [points]: a finger's target.
-pub const TOUCH_TARGET: f32 = 44.0;
-
 /// On a phone, controls a finger can hit everywhere, menus and lists included (44 px tall, wider
 /// padding), and labels that a swipe scrolls instead of selecting their text; egui's own
 /// spacing otherwise.
@@ -74,7 +71,7 @@ fn set_touch_style(ctx: &egui::Context, touch: bool) {
     ctx.all_styles_mut(|s| {
         let plain = egui::style::Spacing::default();
         if touch {
-            s.spacing.interact_size.y = TOUCH_TARGET;
+            s.spacing.interact_size.y = crate::theme::TOUCH_TARGET;
             s.spacing.button_padding = egui::vec2(10.0, 8.0);
             s.spacing.item_spacing = egui::vec2(10.0, 8.0);
             s.spacing.slider_width = plain.slider_width.max(160.0);
@@ -204,11 +201,14 @@ fn lesson_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             ui.horizontal_wrapped(|ui| {
                 ui.strong(format!("Lesson {} of {n}: {}", i + 1, lesson.title));
                 if ui
-                    .small_button(if folded {
-                        "show the text"
-                    } else {
-                        "hide the text"
-                    })
+                    .add(crate::theme::small_button(
+                        ui,
+                        egui::Button::new(if folded {
+                            "show the text"
+                        } else {
+                            "hide the text"
+                        }),
+                    ))
                     .clicked()
                 {
                     folded = !folded;
@@ -258,7 +258,10 @@ fn notices_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     for (i, n) in ctx.notices.iter().enumerate() {
                         ui.horizontal_wrapped(|ui| {
                             ui.colored_label(NOTICE_COLOR, format!("Notice: {n}"));
-                            if ui.small_button("dismiss").clicked() {
+                            if ui
+                                .add(crate::theme::small_button(ui, egui::Button::new("dismiss")))
+                                .clicked()
+                            {
                                 dismiss = Some(i);
                             }
                         });

@@ -196,7 +196,10 @@ impl ParamsPanel {
             ui.label(q.unit(units));
             let at_paper = (value - paper).abs() <= 1e-12 * paper.abs();
             if ui
-                .add_enabled(!at_paper, egui::Button::new("reset").small())
+                .add_enabled(
+                    !at_paper,
+                    crate::theme::small_button(ui, egui::Button::new("reset")),
+                )
                 .on_hover_text(format!(
                     "reset to the paper's {} {}",
                     format_eng(q.to_display(units, paper)),

@@ -237,7 +237,13 @@ impl StackView {
         } else if let Some((label, x)) = shape_motion(ctx) {
             ui.horizontal_wrapped(|ui| {
                 ui.label(label);
-                if ui.small_button("back to the time response").clicked() {
+                if ui
+                    .add(crate::theme::small_button(
+                        ui,
+                        egui::Button::new("back to the time response"),
+                    ))
+                    .clicked()
+                {
                     pb.motion = StackMotion::Time;
                 }
             });

@@ -26,11 +26,16 @@ impl TopBar {
     ) {
         ui.horizontal_wrapped(|ui| {
             ui.strong("Stewart Dock");
+            // Filled like a selected tab, so it stands out from the other buttons in either theme.
+            let selection = ui.visuals().selection;
             if ui
-                .button(
-                    egui::RichText::new("Start here")
-                        .color(crate::theme::MARKER_COLOR)
-                        .strong(),
+                .add(
+                    egui::Button::new(
+                        egui::RichText::new("Start here")
+                            .color(selection.stroke.color)
+                            .strong(),
+                    )
+                    .fill(selection.bg_fill),
                 )
                 .on_hover_text(
                     "what this is, and three ways in: a lesson, a docking test, the model",
