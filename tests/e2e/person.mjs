@@ -291,24 +291,16 @@ try {
     await ctx.close();
   }
 
-  // 6. On a phone, a swipe over the parameter panel's text scrolls it (it does not select text);
-  // its controls are finger-sized.
+  // 6. On a phone, after a first tap, a swipe over a paragraph scrolls the page (it does not
+  // select the text), in the docking view and in the parameter panel; every button is
+  // finger-sized.
   {
     const ctx = await browser.newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true });
     const page = await ctx.newPage();
-    await open(page, APP_URL + "#view=time");
-    let ws = await widgets(page);
-    const pane = one(ws, "Parameters", "Button");
-    if (pane) {
-      const [x, y] = centre(pane);
-      await page.touchscreen.tap(x, y);
-      await page.waitForTimeout(500);
-    }
-    ws = await widgets(page);
-    const label = one(ws, "m3", "Label");
+    await open(page, APP_URL + "#view=docking");
     const cdp = await ctx.newCDPSession(page);
-    if (label) {
-      const [x, y] = centre(label);
+    const swipe = async (w) => {
+      const [x, y] = centre(w);
       await cdp.send("Input.dispatchTouchEvent", { type: "touchStart", touchPoints: [{ x, y }] });
       for (let i = 1; i <= 12; i++) {
         await cdp.send("Input.dispatchTouchEvent", { type: "touchMove", touchPoints: [{ x, y: y - 25 * i }] });
@@ -316,13 +308,36 @@ try {
       }
       await cdp.send("Input.dispatchTouchEvent", { type: "touchEnd", touchPoints: [] });
       await page.waitForTimeout(800);
+    };
+    const isIntro = (w) => w.role === "Label" && w.name.startsWith("A vehicle closes");
+    // A tap first, on the view's pane button. (The very first touch of a visit, if it is a
+    // swipe, does not scroll yet: an open problem, see the closing note of issue 26.)
+    const viewPane = one(await widgets(page), "Docking", "Button");
+    if (viewPane) {
+      const [x, y] = centre(viewPane);
+      await page.touchscreen.tap(x, y);
+      await page.waitForTimeout(500);
     }
-    const ws2 = await widgets(page);
-    const label2 = one(ws2, "m3", "Label");
-    const moved = label && label2 ? label.rect[1] - label2.rect[1] : label && !label2 ? Infinity : 0;
+    let ws = await widgets(page);
+    const intro = ws.find((w) => w.rect && isIntro(w));
+    if (intro) await swipe(intro);
+    const introAfter = (await widgets(page)).find((w) => w.rect && isIntro(w));
+    const movedIntro = intro ? (introAfter ? intro.rect[1] - introAfter.rect[1] : Infinity) : 0;
+    await shot(page, "phone-swiped-docking");
+    const pane = one(await widgets(page), "Parameters", "Button");
+    if (pane) {
+      const [x, y] = centre(pane);
+      await page.touchscreen.tap(x, y);
+      await page.waitForTimeout(500);
+    }
+    ws = await widgets(page);
+    const label = one(ws, "m3", "Label");
+    if (label) await swipe(label);
+    const label2 = one(await widgets(page), "m3", "Label");
+    const moved = label ? (label2 ? label.rect[1] - label2.rect[1] : Infinity) : 0;
     await shot(page, "phone-swiped");
-    check("phone: a swipe over the parameter panel's text scrolls it", label != null && moved > 100,
-      `m3's label moved up ${moved} px`);
+    check("phone: a swipe over a paragraph (docking view) and over the parameter panel scrolls it", movedIntro > 100 && moved > 100,
+      `the docking intro moved up ${movedIntro} px, m3's label ${moved} px`);
     // Every button in the bars and the panel is at least 44 px tall (a finger's target).
     const small = ws.filter((w) => w.rect && w.role === "Button" && w.rect[3] < 43.5).map((w) => `${w.name} ${w.rect[3].toFixed(0)}`);
     check("phone: every button is at least 44 px tall", small.length === 0, small.join(", ") || `${ws.filter((w) => w.role === "Button").length} buttons`);

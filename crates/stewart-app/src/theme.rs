@@ -19,3 +19,14 @@ pub fn small_button<'a>(ui: &egui::Ui, button: egui::Button<'a>) -> egui::Button
         button.small()
     }
 }
+
+/// A page's scroll area: where controls are touch-sized (a phone) a finger's drag scrolls it from
+/// the very first touch (egui's default waits until it has seen a touch, so the first swipe of a
+/// visit did nothing); elsewhere egui's default.
+pub fn page_scroll(ui: &egui::Ui, area: egui::ScrollArea) -> egui::ScrollArea {
+    if ui.spacing().interact_size.y >= TOUCH_TARGET {
+        area.scroll_source(egui::scroll_area::ScrollSource::ALL)
+    } else {
+        area
+    }
+}

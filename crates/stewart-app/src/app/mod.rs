@@ -394,10 +394,36 @@ impl StewartApp {
     }
 }
 
+/// Puts a pointer move to the place of each press that arrives without one. eframe's web
+/// `touchstart` sends only the press, so a visit's first touch found no widget under the finger
+/// (egui tests what is under the pointer where it last moved) and a first swipe did not scroll.
+pub fn pointer_at_presses(events: &mut Vec<egui::Event>) {
+    let mut at: Option<egui::Pos2> = None;
+    let mut i = 0;
+    while i < events.len() {
+        match events[i] {
+            egui::Event::PointerMoved(p) => at = Some(p),
+            egui::Event::PointerButton {
+                pos, pressed: true, ..
+            } if at != Some(pos) => {
+                events.insert(i, egui::Event::PointerMoved(pos));
+                at = Some(pos);
+                i += 1;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+}
+
 impl eframe::App for StewartApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.ui_all(ui);
         self.save_if_needed(frame);
+    }
+
+    fn raw_input_hook(&mut self, _ctx: &egui::Context, raw_input: &mut egui::RawInput) {
+        pointer_at_presses(&mut raw_input.events);
     }
 
     #[cfg(target_arch = "wasm32")]

@@ -62,7 +62,7 @@ impl CalibrateView {
         }
         ui.separator();
         let width = ui.available_width();
-        egui::ScrollArea::vertical()
+        crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
             .id_salt("calibrate_scroll")
             .show(ui, |ui| {
                 ui.set_max_width(width);

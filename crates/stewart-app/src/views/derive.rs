@@ -96,7 +96,7 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     for d in &derivation.discrepancies {
         ui.colored_label(crate::theme::NOTICE_COLOR, format!("! {d}"));
     }
-    egui::ScrollArea::both().show(ui, |ui| {
+    crate::theme::page_scroll(ui, egui::ScrollArea::both()).show(ui, |ui| {
         egui::Grid::new("derivation")
             .striped(true)
             .num_columns(5)

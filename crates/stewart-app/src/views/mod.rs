@@ -111,7 +111,8 @@ impl Views {
                 .resizable(true)
                 .default_size(if layout == Layout::Wide { 330.0 } else { 300.0 })
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| self.params.ui(ctx, ui));
+                    crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
+                        .show(ui, |ui| self.params.ui(ctx, ui));
                 });
         }
         egui::Panel::right(if layout == Layout::Wide {
@@ -157,7 +158,7 @@ impl Views {
             notices_ui(ctx, ui);
             match self.pane {
                 Pane::Parameters => {
-                    egui::ScrollArea::vertical()
+                    crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
                         .id_salt("narrow_params")
                         .show(ui, |ui| self.params.ui(ctx, ui));
                 }

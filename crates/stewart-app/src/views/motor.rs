@@ -18,7 +18,7 @@ pub struct MotorView;
 impl MotorView {
     /// Draws the motor view (scrollable: the pole-zero table is below the plots).
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-        egui::ScrollArea::vertical()
+        crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
             .auto_shrink([false, false])
             .show(ui, |ui| motor_contents(ctx, ui));
     }

@@ -205,7 +205,7 @@ fn settings_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) -> Option<SysidCommand>
 impl SysidView {
     /// Draws the sysid view (scrollable: the pole table is below the plots).
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-        egui::ScrollArea::vertical()
+        crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
             .auto_shrink([false, false])
             .show(ui, |ui| self.contents_ui(ctx, ui));
     }

@@ -131,7 +131,7 @@ impl TimeView {
         let empty = PlotData::default();
         let baseline = ctx.baseline().map_or(&empty, |b| &b.plot);
         let mut new_cursor = None;
-        egui::ScrollArea::vertical().show(ui, |ui| {
+        crate::theme::page_scroll(ui, egui::ScrollArea::vertical()).show(ui, |ui| {
             for (i, id) in ids.iter().enumerate() {
                 let h = if i == 1 { height * 0.6 } else { height };
                 let Some(fig) = figure(id, data.group(id), baseline.group(id), units, cursor)

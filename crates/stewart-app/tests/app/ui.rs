@@ -291,3 +291,25 @@ fn tabbing_through_the_parameters_changes_nothing() {
         "m2's field shows its value in full while focused"
     );
 }
+
+/// A press with no pointer move before it (eframe's web touchstart) gets one at its place; a
+/// press where the pointer already is, and everything else, is left as it came.
+#[test]
+fn a_press_without_a_move_gets_one_at_its_place() {
+    let p = egui::pos2(190.0, 309.0);
+    let press = egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let mut touch_start = vec![press.clone()];
+    stewart_app::app::pointer_at_presses(&mut touch_start);
+    assert_eq!(
+        touch_start,
+        vec![egui::Event::PointerMoved(p), press.clone()]
+    );
+    let mut mouse = vec![egui::Event::PointerMoved(p), press.clone()];
+    stewart_app::app::pointer_at_presses(&mut mouse);
+    assert_eq!(mouse, vec![egui::Event::PointerMoved(p), press]);
+}

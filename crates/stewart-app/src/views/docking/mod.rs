@@ -23,7 +23,7 @@ pub struct DockingView {
 impl DockingView {
     /// Draws the docking view.
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-        egui::ScrollArea::vertical()
+        crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
             .auto_shrink([false, false])
             .show(ui, |ui| self.contents(ctx, ui));
     }
