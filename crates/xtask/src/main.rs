@@ -17,7 +17,16 @@ const WASM_BUILD_ARGS: [&str; 6] = [
     WASM_TARGET,
 ];
 /// The release build of every target, linted (see `linted_cargo`); the tests then reuse all of it.
-const LINTED_BUILD_ARGS: [&str; 4] = ["build", "--workspace", "--all-targets", "--release"];
+const LINTED_BUILD_ARGS: [&str; 5] = [
+    "build",
+    "--workspace",
+    "--all-targets",
+    "--profile",
+    TEST_PROFILE,
+];
+/// The profile the tests build and run in (Cargo.toml's `[profile.ci]`: release, dependencies at
+/// opt-level 1).
+pub const TEST_PROFILE: &str = "ci";
 /// The variable that makes egui_kittest write snapshots instead of comparing them.
 const SNAPSHOT_UPDATE_VAR: &str = "UPDATE_SNAPSHOTS";
 /// Crates that must never appear in the model crate's dependency tree.
@@ -95,11 +104,11 @@ fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
     }
 }
 
-/// `cargo test --workspace --release`, without UPDATE_SNAPSHOTS: egui_kittest rewrites the
+/// `cargo test --workspace --profile ci`, without UPDATE_SNAPSHOTS: egui_kittest rewrites the
 /// reference images instead of comparing with them when it is set, and the tests must compare.
 fn test_command() -> Command {
     let mut cmd = linted_cargo();
-    cmd.args(["test", "--workspace", "--release"])
+    cmd.args(["test", "--workspace", "--profile", TEST_PROFILE])
         .env_remove(SNAPSHOT_UPDATE_VAR);
     cmd
 }
@@ -107,7 +116,7 @@ fn test_command() -> Command {
 /// Runs the workspace tests, echoing their output, and closes with one `N passed, N failed` line.
 fn run_tests() -> Result<(), String> {
     use std::io::{BufRead as _, BufReader};
-    println!("xtask: cargo test (workspace, release, linted by clippy)");
+    println!("xtask: cargo test (workspace, profile ci, linted by clippy)");
     let mut child = test_command()
         .stdout(std::process::Stdio::piped())
         .spawn()
@@ -164,7 +173,7 @@ fn test() -> Result<(), String> {
         cargo().args(["fmt", "--all", "--", "--check"]),
     )?;
     run(
-        "clippy: build all targets (release), warnings are errors",
+        "clippy: build all targets (profile ci), warnings are errors",
         linted_cargo().args(LINTED_BUILD_ARGS),
     )?;
     imports::check(&root())?;
@@ -307,7 +316,7 @@ mod tests {
             .any(|(k, v)| k == SNAPSHOT_UPDATE_VAR && v.is_none());
         assert!(cleared, "cargo test would inherit {SNAPSHOT_UPDATE_VAR}");
         let args: Vec<_> = cmd.get_args().collect();
-        assert_eq!(args, ["test", "--workspace", "--release"]);
+        assert_eq!(args, ["test", "--workspace", "--profile", "ci"]);
     }
 
     #[test]

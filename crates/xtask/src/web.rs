@@ -124,6 +124,14 @@ fn ensure_web_tools() -> Result<(PathBuf, PathBuf), String> {
     Ok((trunk, bindgen))
 }
 
+/// The CLI that the test build made (the browser checks compare with it).
+fn stewart_cli() -> PathBuf {
+    root()
+        .join("target")
+        .join(crate::TEST_PROFILE)
+        .join("stewart")
+}
+
 /// Builds the release web app into dist/ with Trunk, then puts the loader's hash into the CSP.
 pub fn build_web() -> Result<PathBuf, String> {
     let toolchain = crate::ensure_wasm_toolchain()?;
@@ -393,15 +401,15 @@ pub fn browser_tests() -> Result<(), String> {
         )?;
     }
     run(
-        "build the stewart CLI (release; the same build as the tests', so nothing rebuilds)",
+        "build the stewart CLI (the same build as the tests', so nothing rebuilds)",
         crate::linted_cargo().args(crate::LINTED_BUILD_ARGS),
     )?;
-    let link = output(Command::new(root().join("target/release/stewart")).args([
+    let link = output(Command::new(stewart_cli()).args([
         "link", "--set", "k4=12345", "--set", "m3=9.5", "--view", "time",
     ]))
     .ok_or("stewart link failed")?;
     let modal = output(
-        Command::new(root().join("target/release/stewart"))
+        Command::new(stewart_cli())
             .args(["modal", "--json", "--set", "k4=12345", "--set", "m3=9.5"]),
     )
     .ok_or("stewart modal failed")?;
@@ -412,13 +420,13 @@ pub fn browser_tests() -> Result<(), String> {
         "closing_velocity_m_s=0.08",
     ];
     let dock = output(
-        Command::new(root().join("target/release/stewart"))
+        Command::new(stewart_cli())
             .args(["dock", "--json"])
             .args(dock_sets),
     )
     .ok_or("stewart dock failed")?;
     let dock_map = output(
-        Command::new(root().join("target/release/stewart"))
+        Command::new(stewart_cli())
             .args([
                 "dock",
                 "--json",
@@ -434,7 +442,7 @@ pub fn browser_tests() -> Result<(), String> {
     let _ = std::fs::create_dir_all(&out_dir);
     // A synthetic test the browser loads through its file input, and the CLI's calibration of it.
     let cal_csv = out_dir.join("bench-test.csv");
-    output(Command::new(root().join("target/release/stewart")).args([
+    output(Command::new(stewart_cli()).args([
         "calibrate",
         "--synthesize",
         &cal_csv.to_string_lossy(),
@@ -450,7 +458,7 @@ pub fn browser_tests() -> Result<(), String> {
         "11",
     ]))
     .ok_or("stewart calibrate --synthesize failed")?;
-    let cal = output(Command::new(root().join("target/release/stewart")).args([
+    let cal = output(Command::new(stewart_cli()).args([
         "calibrate",
         "--input",
         &cal_csv.to_string_lossy(),

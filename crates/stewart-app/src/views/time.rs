@@ -92,8 +92,10 @@ pub struct TimeView;
 impl TimeView {
     /// Draws the time view.
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+        // Open on a desktop; closed at first on a phone, where its fields would push the plots
+        // below the screen.
         egui::CollapsingHeader::new("Input and simulation settings")
-            .default_open(true)
+            .default_open(ui.available_width() >= 560.0)
             .show(ui, |ui| input_editor_ui(ctx, ui));
         ui.horizontal_wrapped(|ui| {
             ui.label("Show:");

@@ -171,3 +171,22 @@ fn a_first_visit_starts_on_the_start_screen() {
     assert!(h.query_by_label("Begin the lessons").is_none());
     h.get_by_label_contains("Lesson 1 of");
 }
+
+/// Lesson 5 has no latch: its contact loop, unstable behind the 10 ms delay, lasts one touch
+/// (shorter than its doubling time), and the docking view says that it adds energy during the
+/// touch instead of raising the alarm; lesson 6 (latched) still raises it.
+#[test]
+fn an_unlatched_unstable_contact_is_explained_not_alarmed() {
+    let mut h = common::app_harness(1400.0, 1000.0);
+    h.state_mut().run_commands([AppCommand::Lesson(Some(4))]);
+    h.run_steps(4);
+    assert_eq!(h.state().scenario().docking.capture_stroke_m, 0.0);
+    h.get_by_label_contains("adds energy during that touch");
+    h.state_mut().run_commands([AppCommand::Lesson(Some(5))]);
+    h.run_steps(4);
+    assert!(h.state().scenario().docking.capture_stroke_m > 0.0);
+    assert!(
+        h.query_by_label_contains("adds energy during that touch")
+            .is_none()
+    );
+}

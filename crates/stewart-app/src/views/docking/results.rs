@@ -95,6 +95,42 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
     );
 }
 
+/// When the only unstable loop is the contact's, there is no latch and the run separated within
+/// one touch shorter than the growth's doubling time: the sentence that says what that
+/// instability does (it adds energy during the touch), else `None`.
+fn touch_only_instability(d: &DockingData) -> Option<String> {
+    let s = &d.run.stability;
+    if s.stable || d.settings.capture_stroke_m > 0.0 {
+        return None;
+    }
+    let unstable: Vec<_> = s
+        .configurations
+        .iter()
+        .filter(|c| c.allowed && !c.stable)
+        .collect();
+    let [contact] = unstable.as_slice() else {
+        return None;
+    };
+    if contact.configuration != Configuration::Contact {
+        return None;
+    }
+    let doubling = contact.limiting.as_ref()?.doubling_time_s?;
+    let (_, m) = d
+        .facilities
+        .iter()
+        .find(|(f, _)| *f == d.settings.facility)?;
+    if m.touches != 1 || m.contact_duration_s >= doubling || m.restitution.is_none() {
+        return None;
+    }
+    Some(format!(
+        "The loop in contact is unstable at this delay (held in contact it would grow, doubling \
+         every {doubling:.3} s), but with no latch the halves touch once, for {:.3} s, and part: \
+         the instability adds energy during that touch (the restitution above the ideal's) \
+         instead of running away.",
+        m.contact_duration_s
+    ))
+}
+
 /// Why a facility's run has no docking figures, if it has none: it diverged, it grows without
 /// bound, or its numbers are unphysical (the vehicle moving on through the contact, or an energy
 /// gain no contact can give).
@@ -126,8 +162,14 @@ pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
         };
         ui.colored_label(crate::theme::ERROR_COLOR, text);
     }
+    // Without a latch an unstable contact loop lasts one touch: shorter than its doubling time,
+    // it adds energy (the restitution above) instead of running away, so it is said so, in the
+    // notice colour, not as an alarm.
+    let touch_only = touch_only_instability(d);
     if s.stable {
         ui.label(&s.verdict);
+    } else if let Some(sentence) = &touch_only {
+        ui.colored_label(crate::theme::NOTICE_COLOR, sentence);
     } else {
         ui.colored_label(crate::theme::ERROR_COLOR, &s.verdict);
     }
@@ -168,6 +210,8 @@ pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
         );
         if c.stable {
             ui.label(text);
+        } else if touch_only.is_some() {
+            ui.colored_label(crate::theme::NOTICE_COLOR, text);
         } else {
             ui.colored_label(crate::theme::ERROR_COLOR, text);
         }

@@ -93,7 +93,14 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
         let label = ui.label("preset");
         let mut chosen = None;
         egui::ComboBox::from_id_salt("docking_preset")
-            .selected_text(PRESETS.get(*preset).map_or("", |p| p.name))
+            // The preset's name only while the settings are still its own (a lesson or an edit
+            // makes them the user's).
+            .selected_text(
+                PRESETS
+                    .get(*preset)
+                    .filter(|p| (p.settings)() == *s)
+                    .map_or("(own settings)", |p| p.name),
+            )
             .show_ui(ui, |ui| {
                 for (i, p) in PRESETS.iter().enumerate() {
                     if ui
@@ -112,7 +119,7 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
             *s = (PRESETS[i].settings)();
         }
     });
-    if let Some(p) = PRESETS.get(*preset) {
+    if let Some(p) = PRESETS.get(*preset).filter(|p| (p.settings)() == *s) {
         ui.weak(format!("{}: {}", p.name, p.source));
     }
     ui.spacing_mut().slider_width = 90.0;
