@@ -249,7 +249,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("step", "amplitude"),
                     amplitude_n,
                     (force, f),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Step { amplitude_n } = &mut s.input {
                             *amplitude_n = v;
                         }
@@ -264,7 +264,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("impulse", "impulse"),
                     impulse_n_s,
                     (impulse.unit(units), impulse.factor(units)),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Impulse { impulse_n_s } = &mut s.input {
                             *impulse_n_s = v;
                         }
@@ -279,7 +279,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("ramp", "rate"),
                     rate_n_per_s,
                     (&format!("{force}/s"), f),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Ramp { rate_n_per_s } = &mut s.input {
                             *rate_n_per_s = v;
                         }
@@ -297,7 +297,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("sine", "amplitude"),
                     amplitude_n,
                     (force, f),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Sine { amplitude_n, .. } = &mut s.input {
                             *amplitude_n = v;
                         }
@@ -310,7 +310,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("sine", "frequency"),
                     frequency_hz,
                     ("Hz", 1.0),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Sine { frequency_hz, .. } = &mut s.input {
                             *frequency_hz = v;
                         }
@@ -331,7 +331,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("chirp", "amplitude"),
                     amplitude_n,
                     (force, f),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Chirp { amplitude_n, .. } = &mut s.input {
                             *amplitude_n = v;
                         }
@@ -344,7 +344,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("chirp", "from"),
                     f0_hz,
                     ("Hz", 1.0),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Chirp { f0_hz, .. } = &mut s.input {
                             *f0_hz = v;
                         }
@@ -357,7 +357,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("chirp", "to"),
                     f1_hz,
                     ("Hz", 1.0),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Chirp { f1_hz, .. } = &mut s.input {
                             *f1_hz = v;
                         }
@@ -370,7 +370,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("chirp", "over"),
                     duration_s,
                     ("s", 1.0),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Chirp { duration_s, .. } = &mut s.input {
                             *duration_s = v;
                         }
@@ -387,7 +387,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("pulse", "peak"),
                     peak_n,
                     (force, f),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Pulse { peak_n, .. } = &mut s.input {
                             *peak_n = v;
                         }
@@ -400,7 +400,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ("pulse", "lasting"),
                     duration_s,
                     ("s", 1.0),
-                    |s, v| {
+                    &|s, v| {
                         if let InputSignal::Pulse { duration_s, .. } = &mut s.input {
                             *duration_s = v;
                         }
@@ -422,7 +422,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             ("simulation", "end time t_end"),
             &mut simulation.t_end_s,
             ("s", 1.0),
-            |s, v| s.simulation.t_end_s = v,
+            &|s, v| s.simulation.t_end_s = v,
         );
         number(
             &mut errors,
@@ -431,7 +431,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             ("simulation", "time step dt"),
             &mut simulation.dt_s,
             ("s", 1.0),
-            |s, v| s.simulation.dt_s = v,
+            &|s, v| s.simulation.dt_s = v,
         );
         let samples = simulation.t_end_s / simulation.dt_s;
         ui.label(format!("({samples:.0} steps)"));
@@ -448,11 +448,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                 ("initial", words),
                 &mut initial.x_m[i],
                 (dq.unit(units), dq.factor(units)),
-                [
-                    |s: &mut Scenario, v| s.initial.x_m[0] = v,
-                    |s: &mut Scenario, v| s.initial.x_m[1] = v,
-                    |s: &mut Scenario, v| s.initial.x_m[2] = v,
-                ][i],
+                &|s, v| s.initial.x_m[i] = v,
             );
         }
         for (i, words) in ["v1", "v2", "v3"].into_iter().enumerate() {
@@ -463,11 +459,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                 ("initial", words),
                 &mut initial.v_m_per_s[i],
                 (vq.unit(units), vq.factor(units)),
-                [
-                    |s: &mut Scenario, v| s.initial.v_m_per_s[0] = v,
-                    |s: &mut Scenario, v| s.initial.v_m_per_s[1] = v,
-                    |s: &mut Scenario, v| s.initial.v_m_per_s[2] = v,
-                ][i],
+                &|s, v| s.initial.v_m_per_s[i] = v,
             );
         }
     });
@@ -500,7 +492,7 @@ fn number(
     (group, words): (&str, &str),
     si: &mut f64,
     (unit, factor): (&str, f64),
-    edit: fn(&mut Scenario, f64),
+    edit: &dyn Fn(&mut Scenario, f64),
 ) {
     let label = ui.label(words);
     let out = NumberField::new(("time view", group, words), words, unit)

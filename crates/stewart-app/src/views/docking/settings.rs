@@ -130,160 +130,11 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
         .num_columns(4)
         .spacing([10.0, 4.0])
         .show(ui, |ui| {
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "closing velocity [m/s]",
-                    what: "the speed at which the vehicle approaches the docking mechanism",
-                    source: "IDSS: 0.05-0.10 m/s",
-                    range: 0.005..=0.3,
-                    log: false,
-                },
-                |s| &mut s.closing_velocity_m_s,
-            ));
-            if one_column {
-                ui.end_row();
-            }
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "vehicle mass [kg] *",
-                    what: "the mass of the emulated vehicle that the facility's computer simulates",
-                    source: ASSUMED,
-                    range: 10.0..=1e5,
-                    log: true,
-                },
-                |s| &mut s.vehicle_mass_kg,
-            ));
-            ui.end_row();
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "contact stiffness [N/m] *",
-                    what: "the stiffness of the contact between the two docking halves",
-                    source: ASSUMED,
-                    range: 1e3..=1e7,
-                    log: true,
-                },
-                |s| &mut s.contact_stiffness_n_per_m,
-            ));
-            if one_column {
-                ui.end_row();
-            }
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "contact damping [N s/m] *",
-                    what: "the damping of the contact between the two halves",
-                    source: ASSUMED,
-                    range: 0.0..=2e4,
-                    log: false,
-                },
-                |s| &mut s.contact_damping_n_s_per_m,
-            ));
-            ui.end_row();
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "gap [m] *",
-                    what: "the distance the vehicle travels before the halves touch",
-                    source: ASSUMED,
-                    range: 0.0..=0.02,
-                    log: false,
-                },
-                |s| &mut s.gap_m,
-            ));
-            if one_column {
-                ui.end_row();
-            }
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "capture stroke [m] *",
-                    what: "how far the halves press together before the capture latch holds them both ways",
-                    source: "0 = no latch; otherwise assumed",
-                    range: 0.0..=0.01,
-                    log: false,
-                },
-                |s| &mut s.capture_stroke_m,
-            ));
-            ui.end_row();
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "loop delay [s] *",
-                    what: "the time from a force measurement to the platform's response to it",
-                    source: ASSUMED,
-                    range: 0.0..=0.05,
-                    log: false,
-                },
-                |s| &mut s.delay_s,
-            ));
-            if one_column {
-                ui.end_row();
-            }
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "control rate [Hz] *",
-                    what: "how often the facility's computer samples the force and commands the platform",
-                    source: ASSUMED,
-                    range: 100.0..=1e5,
-                    log: true,
-                },
-                |s| &mut s.control_rate_hz,
-            ));
-            ui.end_row();
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "servo bandwidth [Hz]",
-                    what: "how fast the platform's position servo follows its command",
-                    source: "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
-                    range: 0.5..=100.0,
-                    log: true,
-                },
-                |s| &mut s.servo_bandwidth_hz,
-            ));
-            if one_column {
-                ui.end_row();
-            }
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "servo damping *",
-                    what: "the damping ratio of the platform's position servo",
-                    source: ASSUMED,
-                    range: 0.05..=2.0,
-                    log: false,
-                },
-                |s| &mut s.servo_damping,
-            ));
-            ui.end_row();
-            errors.extend(slider(
-                ui,
-                s,
-                Control {
-                    label: "simulated time [s]",
-                    what: "how long each docking run lasts",
-                    source: "",
-                    range: 0.2..=10.0,
-                    log: true,
-                },
-                |s| &mut s.t_end_s,
-            ));
-            if one_column {
-                ui.end_row();
+            for (i, control) in CONTROLS.iter().enumerate() {
+                errors.extend(slider(ui, s, control));
+                if i % 2 == 1 || one_column {
+                    ui.end_row();
+                }
             }
             ui.label("contact on");
             ui.horizontal(|ui| {
@@ -304,30 +155,119 @@ pub(super) fn settings_ui(preset: &mut usize, ui: &mut egui::Ui, s: &mut Docking
 }
 
 /// One docking control: its label (words, unit in brackets, "*" when assumed), what it is, where
-/// its default comes from, and its slider's range.
+/// its default comes from, its slider's range and spacing, and the setting it edits.
 struct Control {
     label: &'static str,
     what: &'static str,
     source: &'static str,
-    range: std::ops::RangeInclusive<f64>,
+    range: (f64, f64),
     log: bool,
+    field: fn(&mut DockingSettings) -> &mut f64,
 }
 
-/// A slider to drag and a field to type the setting `field` of `s` into; a typed value is
+/// The slider-and-field controls, two a row (one on a phone), in this order.
+const CONTROLS: [Control; 11] = [
+    Control {
+        label: "closing velocity [m/s]",
+        what: "the speed at which the vehicle approaches the docking mechanism",
+        source: "IDSS: 0.05-0.10 m/s",
+        range: (0.005, 0.3),
+        log: false,
+        field: |s| &mut s.closing_velocity_m_s,
+    },
+    Control {
+        label: "vehicle mass [kg] *",
+        what: "the mass of the emulated vehicle that the facility's computer simulates",
+        source: ASSUMED,
+        range: (10.0, 1e5),
+        log: true,
+        field: |s| &mut s.vehicle_mass_kg,
+    },
+    Control {
+        label: "contact stiffness [N/m] *",
+        what: "the stiffness of the contact between the two docking halves",
+        source: ASSUMED,
+        range: (1e3, 1e7),
+        log: true,
+        field: |s| &mut s.contact_stiffness_n_per_m,
+    },
+    Control {
+        label: "contact damping [N s/m] *",
+        what: "the damping of the contact between the two halves",
+        source: ASSUMED,
+        range: (0.0, 2e4),
+        log: false,
+        field: |s| &mut s.contact_damping_n_s_per_m,
+    },
+    Control {
+        label: "gap [m] *",
+        what: "the distance the vehicle travels before the halves touch",
+        source: ASSUMED,
+        range: (0.0, 0.02),
+        log: false,
+        field: |s| &mut s.gap_m,
+    },
+    Control {
+        label: "capture stroke [m] *",
+        what: "how far the halves press together before the capture latch holds them both ways",
+        source: "0 = no latch; otherwise assumed",
+        range: (0.0, 0.01),
+        log: false,
+        field: |s| &mut s.capture_stroke_m,
+    },
+    Control {
+        label: "loop delay [s] *",
+        what: "the time from a force measurement to the platform's response to it",
+        source: ASSUMED,
+        range: (0.0, 0.05),
+        log: false,
+        field: |s| &mut s.delay_s,
+    },
+    Control {
+        label: "control rate [Hz] *",
+        what: "how often the facility's computer samples the force and commands the platform",
+        source: ASSUMED,
+        range: (100.0, 1e5),
+        log: true,
+        field: |s| &mut s.control_rate_hz,
+    },
+    Control {
+        label: "servo bandwidth [Hz]",
+        what: "how fast the platform's position servo follows its command",
+        source: "7 Hz: NASA MSFC's test bed (NTRS 19930013120)",
+        range: (0.5, 100.0),
+        log: true,
+        field: |s| &mut s.servo_bandwidth_hz,
+    },
+    Control {
+        label: "servo damping *",
+        what: "the damping ratio of the platform's position servo",
+        source: ASSUMED,
+        range: (0.05, 2.0),
+        log: false,
+        field: |s| &mut s.servo_damping,
+    },
+    Control {
+        label: "simulated time [s]",
+        what: "how long each docking run lasts",
+        source: "",
+        range: (0.2, 10.0),
+        log: true,
+        field: |s| &mut s.t_end_s,
+    },
+];
+
+/// A slider to drag and a field to type the control's setting of `s` into; a typed value is
 /// checked with the other settings and refused in the label's words (the message returned, for
 /// the caller to show under the grid: one inside a grid cell would widen its column).
-fn slider(
-    ui: &mut egui::Ui,
-    s: &mut DockingSettings,
-    control: Control,
-    field: fn(&mut DockingSettings) -> &mut f64,
-) -> Option<String> {
-    let Control {
+fn slider(ui: &mut egui::Ui, s: &mut DockingSettings, control: &Control) -> Option<String> {
+    let &Control {
         label,
         what,
         source,
         range,
         log,
+        field,
     } = control;
     let l = ui.label(label);
     // The label's words ("control rate") and the unit in its brackets ("Hz"), which a typed
@@ -355,7 +295,7 @@ fn slider(
     ui.horizontal(|ui| {
         let r = ui
             .add(
-                egui::Slider::new(&mut *value, range)
+                egui::Slider::new(&mut *value, range.0..=range.1)
                     .logarithmic(log)
                     .clamping(egui::SliderClamping::Never)
                     .show_value(false),
