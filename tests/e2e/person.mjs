@@ -118,6 +118,30 @@ try {
     check("wheel over a plot: the page scrolls and the plot's bounds stay", same && moved > 40,
       `plot moved up ${moved.toFixed(0)} px; bounds ${JSON.stringify(before.bounds.map((v) => +v.toPrecision(4)))} -> ${JSON.stringify(after.bounds.map((v) => +v.toPrecision(4)))}`);
     await shot(page, "wheel-scrolled");
+    // The wheel on to the end of the page, then Ctrl + wheel over a plot still on screen (below
+    // the settings, which stay; the displacement plot has gone under them) zooms it.
+    for (let i = 0; i < 20; i++) {
+      await page.mouse.wheel(0, 120);
+      await page.waitForTimeout(60);
+    }
+    await page.waitForTimeout(800);
+    const fold = one(await widgets(page), "Load path: peak forces, ranked");
+    const v = await placed(page, "time_v");
+    const shown = fold && v && v.rect[1] > fold.rect[1] + fold.rect[3] && v.rect[1] + v.rect[3] < 800;
+    if (shown) {
+      await page.mouse.move(v.rect[0] + v.rect[2] / 2, v.rect[1] + v.rect[3] / 2);
+      await page.waitForTimeout(300);
+      await page.keyboard.down("Control");
+      await page.mouse.wheel(0, -240);
+      await page.waitForTimeout(300);
+      await page.keyboard.up("Control");
+      await page.waitForTimeout(500);
+    }
+    const vz = shown ? await placed(page, "time_v") : null;
+    const zoomedAtEnd = vz != null && vz.bounds.some((b, i) => Math.abs(b - v.bounds[i]) > 1e-6 * Math.max(1, Math.abs(b)));
+    check("after a wheel scroll to the end of the page, Ctrl + wheel still zooms a plot on screen", zoomedAtEnd,
+      shown ? `velocities ${JSON.stringify(v.bounds.map((b) => +b.toPrecision(4)))} -> ${JSON.stringify(vz.bounds.map((b) => +b.toPrecision(4)))}` : "the velocity plot is not on screen below the settings");
+    await shot(page, "zoomed-at-end");
     await ctx.close();
   }
 
@@ -291,7 +315,7 @@ try {
     await ctx.close();
   }
 
-  // 6. On a phone, after a first tap, a swipe over a paragraph scrolls the page (it does not
+  // 6. On a phone, a swipe as the visit's first touch, over a paragraph, scrolls the page (it does not
   // select the text), in the docking view and in the parameter panel; every button is
   // finger-sized.
   {
@@ -310,14 +334,7 @@ try {
       await page.waitForTimeout(800);
     };
     const isIntro = (w) => w.role === "Label" && w.name.startsWith("A vehicle closes");
-    // A tap first, on the view's pane button. (The very first touch of a visit, if it is a
-    // swipe, does not scroll yet: an open problem, see the closing note of issue 26.)
-    const viewPane = one(await widgets(page), "Docking", "Button");
-    if (viewPane) {
-      const [x, y] = centre(viewPane);
-      await page.touchscreen.tap(x, y);
-      await page.waitForTimeout(500);
-    }
+    // The very first touch of the visit is the swipe (no tap before it).
     let ws = await widgets(page);
     const intro = ws.find((w) => w.rect && isIntro(w));
     if (intro) await swipe(intro);

@@ -179,7 +179,8 @@ fn test() -> Result<(), String> {
     imports::check(&root())?;
     run_tests()?;
     model_has_no_ui_dependency()?;
-    wasm_check()?;
+    // The engine's wasm32 build is part of the browser build (the app depends on it), so it is
+    // not built a second time on its own here; `cargo xtask wasm` builds it alone.
     web::browser_tests()?;
     println!("xtask: all checks passed");
     Ok(())

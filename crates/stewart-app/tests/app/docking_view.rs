@@ -286,3 +286,37 @@ fn an_unstable_emulation_gets_a_verdict_not_figures() {
     let _ = h.get_by_label(verdict);
     let _ = h.get_by_label("delay (shown)");
 }
+
+/// The preset menu names a preset only while the settings are that preset's: an edit (a lesson's,
+/// or the user's) makes them "(own settings)", and choosing the settings back gives the name back.
+#[test]
+fn the_preset_menu_names_a_preset_only_while_its_settings_are_unchanged() {
+    use egui_kittest::kittest::{By, Queryable as _};
+    const DEFAULTS: &str = "IDSS slow approach (the defaults)";
+    let shows = |h: &Harness<'static, StewartApp>, text: &str| {
+        h.query_all(By::new().label_contains(text))
+            .chain(h.query_all(By::new().value(text)))
+            .next()
+            .is_some()
+    };
+    let mut h = harness();
+    assert!(shows(&h, DEFAULTS), "the defaults are not named");
+    assert!(!shows(&h, "(own settings)"));
+    let defaults = h.state().persisted().scenario.docking.clone();
+    let edited = DockingSettings {
+        delay_s: 0.03,
+        ..defaults.clone()
+    };
+    h.state_mut().run_commands([AppCommand::SetDocking(edited)]);
+    h.run_steps(2);
+    assert!(
+        shows(&h, "(own settings)"),
+        "an edited setting kept the preset's name"
+    );
+    assert!(!shows(&h, DEFAULTS));
+    h.state_mut()
+        .run_commands([AppCommand::SetDocking(defaults)]);
+    h.run_steps(2);
+    assert!(shows(&h, DEFAULTS));
+    assert!(!shows(&h, "(own settings)"));
+}
