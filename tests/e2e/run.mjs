@@ -446,7 +446,7 @@ try {
   await pubContext.close();
 
   // 8c. Every lesson link opens its step (its view, its computed text) with no console error.
-  const lessonViews = ["time", "modes", "frf", "whatif", "docking", "docking"];
+  const lessonViews = ["time", "modes", "frf", "whatif", "docking", "docking", "docking"];
   const lessonProblems = [];
   for (let n = 1; n <= lessonViews.length; n++) {
     const lctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });

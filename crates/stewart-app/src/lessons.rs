@@ -1,12 +1,13 @@
-//! The guided lessons: six steps through what this model teaches (the stack bouncing on the
+//! The guided lessons: seven steps through what this model teaches (the stack bouncing on the
 //! actuators, the two stiff local modes, what damping does, the coil-spring what-if, why a
-//! delayed facility adds energy, and when a latched contact goes unstable). Each step sets the
+//! delayed facility adds energy, when a latched contact goes unstable, and the compensator that
+//! takes the delay's energy back out). Each step sets the
 //! scenario, the view and the highlighted control; its text is written from numbers the engine
 //! computes for the scenario on screen, so it stays true when the model changes.
 
 use stewart_model::ModelError;
 use stewart_model::docking::{
-    Configuration, DockingSettings, Facility, loop_stability, run_facility,
+    Compensator, Configuration, DockingSettings, Facility, loop_stability, run_facility,
 };
 use stewart_model::modal::{ModalAnalysis, static_deflection};
 use stewart_model::scenario::Scenario;
@@ -29,7 +30,7 @@ pub struct Lesson {
 }
 
 /// The steps, in order (`#lesson=1` is the first).
-pub const LESSONS: [Lesson; 6] = [
+pub const LESSONS: [Lesson; 7] = [
     Lesson {
         title: "The whole stack bounces on the actuators",
         view: View::Time,
@@ -71,6 +72,13 @@ pub const LESSONS: [Lesson; 6] = [
         highlight: None,
         scenario: latched_contact,
         text: latch_text,
+    },
+    Lesson {
+        title: "A compensator takes the delay's energy back out",
+        view: View::Docking,
+        highlight: None,
+        scenario: compensated_impact,
+        text: compensation_text,
     },
 ];
 
@@ -223,6 +231,43 @@ fn latch_text(s: &Scenario) -> Result<String, ModelError> {
         } else {
             "above 1: it grows, unstable"
         }
+    ))
+}
+
+fn compensated_impact() -> Scenario {
+    let mut s = delayed_impact();
+    s.docking.compensator = Compensator::VirtualDamping;
+    s
+}
+
+fn compensation_text(s: &Scenario) -> Result<String, ModelError> {
+    let d = &s.docking;
+    let p = &s.parameters;
+    let with = |c: Compensator| -> Result<Option<f64>, ModelError> {
+        let settings = DockingSettings {
+            compensator: c,
+            ..*d
+        };
+        Ok(run_facility(p, &settings, d.facility, None)?
+            .metrics
+            .restitution)
+    };
+    let ideal = run_facility(p, d, Facility::Ideal, None)?
+        .metrics
+        .restitution;
+    let e = |r: Option<f64>| r.map_or_else(|| "none".to_owned(), |v| format!("{v:.3}"));
+    let damping = DockingSettings {
+        compensator: Compensator::VirtualDamping,
+        ..*d
+    };
+    Ok(format!(
+        "The same late impact (ideal restitution {}, {} with the {:.0} ms delay alone). The delayed spring acts like a spring with a negative damper of k T, so the vehicle simulation can add a positive one while the vehicle is in contact: virtual damping of {} N s/m gives restitution {}. A prediction from a contact model (a Smith predictor: the model's force of now, corrected by what the measurement says it got wrong a delay ago) gives {}. Choose a compensator in the row under the settings, then set k_hat apart from the truth and see how much each relies on the model.",
+        e(ideal),
+        e(with(Compensator::None)?),
+        1e3 * d.delay_s,
+        short(damping.virtual_damping_n_s_per_m()),
+        e(with(Compensator::VirtualDamping)?),
+        e(with(Compensator::Prediction)?),
     ))
 }
 

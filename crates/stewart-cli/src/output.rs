@@ -8,7 +8,7 @@ use serde_json::json;
 use stewart_model::ParamName;
 use stewart_model::calibrate::CalibrationReport;
 use stewart_model::derivation::{Agreement, Derivation};
-use stewart_model::docking::{DockingMap, DockingReport};
+use stewart_model::docking::{CompensationReport, DockingMap, DockingReport, EmulatedSummary};
 use stewart_model::frf::{Bode, FrequencyResponse};
 use stewart_model::modal::{ComplexValue, ModalAnalysis};
 use stewart_model::motor::MotorReport;
@@ -270,6 +270,9 @@ pub fn docking_text(r: &DockingReport) {
     );
     println!("{:<24} {:>14} {:>14}", "latched", "", e.latched);
     println!("{:<24} {:>14} {:>14}", "touches", "", e.touches);
+    if let Some(c) = &r.compensation {
+        compensation_text(c, e);
+    }
     if e.diverged {
         println!("the emulation diverged (an unstable loop): figures up to that moment");
     } else if let Some(g) = e.growth_rate_per_s {
@@ -320,6 +323,36 @@ pub fn docking_text(r: &DockingReport) {
         },
         s.critical_delay_s
             .map_or_else(|| "-".to_owned(), |d| format!("{d:.6e} s"))
+    );
+}
+
+/// A compensated run: the compensator, its estimates, and the facility without it beside.
+fn compensation_text(c: &CompensationReport, e: &EmulatedSummary) {
+    let vd = c
+        .virtual_damping_n_s_per_m
+        .map_or_else(String::new, |d| format!(", virtual damping {d:.6e} N s/m"));
+    println!(
+        "compensator: {} (k_hat {:.6e} N/m, c_hat {:.6e} N s/m, delay_hat {:.6e} s{vd})",
+        c.compensator, c.k_hat_n_per_m, c.c_hat_n_s_per_m, c.delay_hat_s
+    );
+    let u = &c.uncompensated;
+    println!("{:<24} {:>14} {:>14}", "", "compensated", "without");
+    println!(
+        "{:<24} {:>14} {:>14}",
+        "restitution",
+        or_dash(e.restitution, 6),
+        or_dash(u.restitution, 6)
+    );
+    println!(
+        "{:<24} {:>14.3} {:>14.3}",
+        "peak contact force [N]", e.peak_contact_force_n, u.peak_contact_force_n
+    );
+    println!(
+        "{:<24} {:>14.6} {:>14.6}",
+        "energy after/before", e.energy_ratio, u.energy_ratio
+    );
+    println!(
+        "the loop verdicts below are the uncompensated loop's (the compensated loop is not analysed)"
     );
 }
 

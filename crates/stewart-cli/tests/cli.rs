@@ -709,7 +709,19 @@ fn dock_help_lists_every_setting_and_the_verdicts_name_every_configuration() {
             .find(|l| l.trim_start().starts_with(name))
             .unwrap_or_else(|| panic!("--help does not list {name}:\n{out}"));
         let default = defaults.get(name).unwrap();
-        assert!(line.contains(&format!("(default {default})")), "{line}");
+        // An estimate defaults to the setting it estimates.
+        let estimate = stewart_model::docking::settings::ESTIMATES
+            .iter()
+            .find(|(e, _)| *e == name);
+        match estimate {
+            Some((_, truth)) => {
+                assert!(
+                    line.contains(&format!("(default: the true {truth})")),
+                    "{line}"
+                );
+            }
+            None => assert!(line.contains(&format!("(default {default})")), "{line}"),
+        }
         // A unit in brackets, or the allowed values for the switches and the mass index.
         assert!(
             line.contains('[')
@@ -1072,4 +1084,46 @@ fn calibrate_refuses_bad_input_with_one_line() {
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+/// `--compensation NAME` runs the compensated facility and reports the compensator, its
+/// estimates and the uncompensated run beside it, which is the same command's run without it;
+/// an unknown name is refused with the names allowed, and `--set k_hat=...` sets the estimate.
+#[test]
+fn dock_compensation_reports_the_run_without_it_beside() {
+    let base = [
+        "dock",
+        "--facility",
+        "delay",
+        "--set",
+        "delay_s=0.012",
+        "--json",
+    ];
+    let plain = json(&base);
+    assert!(plain.get("compensation").is_none(), "{plain}");
+    let mut args = base.to_vec();
+    args.extend(["--compensation", "prediction", "--set", "k_hat=1.2e5"]);
+    let v = json(&args);
+    let c = &v["compensation"];
+    assert_eq!(c["compensator"], "prediction");
+    assert_eq!(c["k_hat_n_per_m"], 1.2e5);
+    assert_eq!(c["delay_hat_s"], 0.012);
+    assert_eq!(
+        c["uncompensated"]["restitution"],
+        plain["emulated"]["restitution"]
+    );
+    assert_ne!(
+        v["emulated"]["restitution"],
+        plain["emulated"]["restitution"]
+    );
+    assert_eq!(c["loop_analysed"], false);
+    let (code, _, err) = stewart(&["dock", "--compensation", "smith"]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("compensator") && err.contains("virtual_damping, prediction"),
+        "{err}"
+    );
+    let (code, _, err) = stewart(&["dock", "--set", "k_hat=-3"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("k_hat_n_per_m"), "{err}");
 }

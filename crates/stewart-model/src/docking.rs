@@ -1,6 +1,8 @@
 //! The docking test: a contact event, the ideal docking it should be, and what the facility's hardware in the loop does to it.
 //!
 //! - [`settings`]: vehicle, contact, facility and loop timing ([`DockingSettings`]).
+//! - [`compensation`]: what the vehicle simulation does to the force it reads (virtual damping,
+//!   a prediction from a contact model), from estimates that can differ from the truth.
 //! - [`contact`]: the unilateral Kelvin-Voigt contact with its optional capture latch, and the
 //!   ideal docking's closed forms ([`IdealImpact`]).
 //! - [`engine`]: exact piecewise-linear propagation with matrix exponentials and event location.
@@ -10,6 +12,7 @@
 //!   loop's eigenvalues.
 //! - [`map`]: restitution, its error, peak force ratio and stability over two variables.
 
+pub mod compensation;
 pub mod contact;
 pub mod engine;
 pub mod map;
@@ -20,6 +23,7 @@ pub mod stability;
 
 use serde::{Deserialize, Serialize};
 
+pub use compensation::Compensator;
 pub use contact::{ContactMode, IdealImpact};
 pub use engine::{ContactEvent, EventKind};
 pub use map::{DockingMap, MapAxis, MapJob, MapVariable, docking_map};
@@ -55,6 +59,30 @@ pub struct DockingRun {
     pub series: Option<DockingSeries>,
     /// The ideal docking's own time series (its vehicle motion), when asked for.
     pub ideal_series: Option<DockingSeries>,
+    /// With a compensator on a sampled facility: what it was and what the same facility does
+    /// without it.
+    pub compensation: Option<CompensationReport>,
+}
+
+/// A compensated run's compensator, its estimates and the uncompensated run beside it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompensationReport {
+    /// The compensator.
+    pub compensator: Compensator,
+    /// The estimates in use (the truth unless set apart).
+    pub k_hat_n_per_m: f64,
+    /// [N s/m]
+    pub c_hat_n_s_per_m: f64,
+    /// [s]
+    pub delay_hat_s: f64,
+    /// The virtual damping `damping_gain k_hat (delay_hat + T / 2)` [N s/m], for
+    /// `virtual_damping`.
+    pub virtual_damping_n_s_per_m: Option<f64>,
+    /// The same facility without the compensator: restitution, peak force, energy ratio.
+    pub uncompensated: EmulatedSummary,
+    /// Whether the stability verdicts are the compensated loop's. Not yet: they are the
+    /// uncompensated loop's, and a compensated run's growth is not inferred from them.
+    pub loop_analysed: bool,
 }
 
 /// Runs `settings.facility` and the ideal docking and analyses the latched loop.
@@ -67,7 +95,34 @@ pub fn simulate_docking(
     let emulated = run_facility(params, settings, settings.facility, output_dt_s)?;
     let ideal = run_facility(params, settings, Facility::Ideal, output_dt_s)?;
     let stability = loop_stability(params, settings)?;
-    let growth_rate_per_s = unbounded_growth(&stability, emulated.metrics.ends_in);
+    let compensated =
+        settings.compensator != Compensator::None && settings.facility != Facility::Ideal;
+    let compensation = if compensated {
+        let plain = DockingSettings {
+            compensator: Compensator::None,
+            ..*settings
+        };
+        let without = run_facility(params, &plain, settings.facility, None)?;
+        let growth = unbounded_growth(&stability, without.metrics.ends_in);
+        Some(CompensationReport {
+            compensator: settings.compensator,
+            k_hat_n_per_m: settings.k_hat(),
+            c_hat_n_s_per_m: settings.c_hat(),
+            delay_hat_s: settings.delay_hat(),
+            virtual_damping_n_s_per_m: (settings.compensator == Compensator::VirtualDamping)
+                .then(|| settings.virtual_damping_n_s_per_m()),
+            uncompensated: emulated_summary(&without.metrics, growth),
+            loop_analysed: false,
+        })
+    } else {
+        None
+    };
+    // The verdicts are the uncompensated loop's: a compensated run's growth is not read from them.
+    let growth_rate_per_s = if compensated {
+        None
+    } else {
+        unbounded_growth(&stability, emulated.metrics.ends_in)
+    };
     let series = emulated.series.map(|mut s| {
         s.ideal_contact_force_n = ideal
             .series
@@ -84,6 +139,7 @@ pub fn simulate_docking(
         growth_rate_per_s,
         series,
         ideal_series: ideal.series,
+        compensation,
     })
 }
 
@@ -158,6 +214,25 @@ pub struct DockingReport {
     pub emulated: EmulatedSummary,
     /// The loop's stability in every configuration.
     pub stability: LoopStability,
+    /// With a compensator: what it was and the uncompensated run beside it (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compensation: Option<CompensationReport>,
+}
+
+/// A facility run's figures as a report gives them.
+fn emulated_summary(e: &ContactMetrics, growth_rate_per_s: Option<f64>) -> EmulatedSummary {
+    EmulatedSummary {
+        restitution: e.restitution,
+        peak_contact_force_n: e.peak_contact_force_n,
+        contact_duration_s: e.contact_duration_s,
+        energy_ratio: e.energy_ratio,
+        latched: e.latched,
+        first_contact_s: e.first_contact_s,
+        touches: e.touches,
+        diverged: e.diverged,
+        grows: growth_rate_per_s.is_some(),
+        growth_rate_per_s,
+    }
 }
 
 impl DockingRun {
@@ -171,19 +246,9 @@ impl DockingRun {
                 peak_contact_force_n: i.peak_contact_force_n,
                 contact_duration_s: i.contact_duration_s,
             },
-            emulated: EmulatedSummary {
-                restitution: e.restitution,
-                peak_contact_force_n: e.peak_contact_force_n,
-                contact_duration_s: e.contact_duration_s,
-                energy_ratio: e.energy_ratio,
-                latched: e.latched,
-                first_contact_s: e.first_contact_s,
-                touches: e.touches,
-                diverged: e.diverged,
-                grows: self.growth_rate_per_s.is_some(),
-                growth_rate_per_s: self.growth_rate_per_s,
-            },
+            emulated: emulated_summary(e, self.growth_rate_per_s),
             stability: self.stability.clone(),
+            compensation: self.compensation.clone(),
         }
     }
 }

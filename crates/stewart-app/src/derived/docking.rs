@@ -1,7 +1,8 @@
 //! The docking view's runs: the chosen facility's run against the ideal docking (with time series and the loop's stability) and every facility's metrics, for one set of parameters and settings.
 
 use stewart_model::docking::{
-    ContactMetrics, DockingRun, DockingSettings, Facility, run_facility, simulate_docking,
+    Compensator, ContactMetrics, DockingRun, DockingSettings, Facility, run_facility,
+    simulate_docking,
 };
 use stewart_model::params::Parameters;
 
@@ -15,7 +16,8 @@ pub struct DockingData {
     pub settings: DockingSettings,
     /// The chosen facility's run, the ideal docking and the latched loop (the CLI's `stewart dock`).
     pub run: DockingRun,
-    /// Every facility's metrics, from ideal to real (the same settings otherwise).
+    /// Every facility's metrics, from ideal to real (the same settings otherwise, without the
+    /// compensator: a compensated run is `run.emulated`, shown beside them).
     pub facilities: [(Facility, ContactMetrics); 3],
     /// Wall time of this computation [ms].
     pub compute_ms: f64,
@@ -28,14 +30,20 @@ impl DockingData {
         let start = web_time::Instant::now();
         let dt = settings.t_end_s / DOCKING_PLOT_SAMPLES;
         let run = simulate_docking(params, settings, Some(dt)).map_err(|e| e.to_string())?;
+        // The facilities as they are; the compensated run, when there is one, beside them.
+        let compensated = run.compensation.is_some();
+        let plain = DockingSettings {
+            compensator: Compensator::None,
+            ..*settings
+        };
         let mut facilities = Vec::with_capacity(3);
         for f in Facility::ALL {
-            let metrics = if f == settings.facility {
+            let metrics = if f == settings.facility && !compensated {
                 run.emulated.clone()
             } else if f == Facility::Ideal {
                 run.ideal.clone()
             } else {
-                run_facility(params, settings, f, None)
+                run_facility(params, &plain, f, None)
                     .map_err(|e| e.to_string())?
                     .metrics
             };

@@ -38,6 +38,13 @@ pub fn docking_changes(then: &DockingSettings, now: &DockingSettings) -> Vec<Str
                 now.facility.as_str()
             )
         }))
+        .chain((then.compensator != now.compensator).then(|| {
+            format!(
+                "compensator {} -> {}",
+                then.compensator.as_str(),
+                now.compensator.as_str()
+            )
+        }))
         .collect()
 }
 

@@ -37,8 +37,8 @@ pub fn ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         if big(
             ui,
             "Begin the lessons",
-            "Six short steps for a class: how the stack bounces, its modes, damping, the coil \
-             spring, and what a docking test with a delay does.",
+            "Seven short steps for a class: how the stack bounces, its modes, damping, the coil \
+             spring, what a docking test with a delay does, and how a compensator undoes it.",
         ) {
             chosen = Some(vec![AppCommand::Lesson(Some(0))]);
         }

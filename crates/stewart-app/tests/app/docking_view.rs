@@ -302,10 +302,10 @@ fn the_preset_menu_names_a_preset_only_while_its_settings_are_unchanged() {
     let mut h = harness();
     assert!(shows(&h, DEFAULTS), "the defaults are not named");
     assert!(!shows(&h, "(own settings)"));
-    let defaults = h.state().persisted().scenario.docking.clone();
+    let defaults = h.state().persisted().scenario.docking;
     let edited = DockingSettings {
         delay_s: 0.03,
-        ..defaults.clone()
+        ..defaults
     };
     h.state_mut().run_commands([AppCommand::SetDocking(edited)]);
     h.run_steps(2);
@@ -319,4 +319,85 @@ fn the_preset_menu_names_a_preset_only_while_its_settings_are_unchanged() {
     h.run_steps(2);
     assert!(shows(&h, DEFAULTS));
     assert!(!shows(&h, "(own settings)"));
+}
+
+/// Choosing a compensator (a click on its radio button) runs the shown facility compensated and
+/// adds its row beside the plain facilities, which stay as they are; the row's restitution is a
+/// separate engine run of the same settings. A typed k_hat is the estimate in use, "use the
+/// truth" takes it back, and a negative one is refused under the field, the settings kept.
+#[test]
+fn a_compensator_chosen_on_screen_runs_beside_the_plain_facilities() {
+    use egui_kittest::kittest::Queryable as _;
+    use stewart_model::docking::Compensator;
+    let mut h = harness();
+    let plain = shown(&h);
+    h.get_by_label("prediction").click();
+    h.run_steps(3);
+    let s = h.state().persisted().scenario.docking;
+    assert_eq!(s.compensator, Compensator::Prediction);
+    let d = shown(&h);
+    let p = Parameters::paper();
+    let alone = run_facility(&p, &s, Facility::Platform, None)
+        .unwrap()
+        .metrics;
+    assert_eq!(d.run.emulated.restitution, alone.restitution);
+    for ((f, a), (_, b)) in d.facilities.iter().zip(&plain.facilities) {
+        assert_eq!(
+            a.restitution, b.restitution,
+            "{f} changed with the compensator"
+        );
+    }
+    assert!(h.query_by_label("platform + prediction (shown)").is_some());
+    // Closer to the ideal than the plain platform (0.8148 against 0.7441 at the defaults).
+    let ideal = d.run.ideal.restitution.unwrap();
+    let err = |e: Option<f64>| (e.unwrap() - ideal).abs();
+    assert!(err(d.run.emulated.restitution) < 0.2 * err(plain.run.emulated.restitution));
+
+    let type_into = |h: &mut Harness<'static, StewartApp>, label: &str, text: &str| {
+        // The field is named by its label (as a screen reader reads it).
+        let field = h
+            .query_all(
+                egui_kittest::kittest::By::new()
+                    .label(label)
+                    .role(egui::accesskit::Role::TextInput),
+            )
+            .map(|n| n.rect())
+            .next()
+            .unwrap_or_else(|| panic!("no field named {label}"))
+            .center();
+        h.event(egui::Event::PointerMoved(field));
+        for pressed in [true, false] {
+            h.event(egui::Event::PointerButton {
+                pos: field,
+                button: egui::PointerButton::Primary,
+                pressed,
+                modifiers: egui::Modifiers::NONE,
+            });
+        }
+        h.run_steps(2);
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.event(egui::Event::Text(text.to_owned()));
+        h.key_press(egui::Key::Enter);
+        h.run_steps(3);
+    };
+    type_into(&mut h, "k_hat [N/m]", "120k");
+    assert_eq!(
+        h.state().persisted().scenario.docking.k_hat_n_per_m,
+        Some(1.2e5)
+    );
+    h.run_steps(3);
+    h.snapshot("docking_compensated");
+    type_into(&mut h, "k_hat [N/m]", "-5");
+    assert_eq!(
+        h.state().persisted().scenario.docking.k_hat_n_per_m,
+        Some(1.2e5)
+    );
+    assert!(
+        h.query_by_label_contains("Stiffness estimate must be")
+            .is_some(),
+        "no message under the field"
+    );
+    h.get_by_label("use the truth").click();
+    h.run_steps(3);
+    assert_eq!(h.state().persisted().scenario.docking.k_hat_n_per_m, None);
 }

@@ -74,6 +74,13 @@ fn the_numbers_follow_the_model() {
             .1
             .contains(&format!("{theory:.3}"))
     );
+    // The compensation step's virtual damping against k (delay + T/2), computed here.
+    h.state_mut().run_commands([AppCommand::Lesson(Some(6))]);
+    h.run_steps(2);
+    let d = h.state().scenario().docking;
+    let c_v = d.contact_stiffness_n_per_m * (d.delay_s + 0.5 / d.control_rate_hz);
+    let text = h.state().lesson().unwrap().1.to_owned();
+    assert!(text.contains(&format!("{c_v:.0} N s/m")), "{c_v}: {text}");
 }
 
 #[test]
@@ -85,7 +92,7 @@ fn lesson_links_open_their_step_and_bad_ones_keep_the_page() {
     assert_eq!(h.state().persisted().view, View::Frf);
     // The highlighted control: c1 in the parameter panel.
     assert_eq!(LESSONS[2].highlight, Some(ParamName::C1));
-    for bad in ["#lesson=0", "#lesson=7", "#lesson=abc", "#lesson=100000"] {
+    for bad in ["#lesson=0", "#lesson=8", "#lesson=abc", "#lesson=100000"] {
         h.state_mut().open_fragment(bad);
         h.run_steps(1);
         assert!(!h.state().notices().is_empty(), "{bad}");

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use stewart_model::docking::{Facility, MapAxis, docking_map, simulate_docking};
+use stewart_model::docking::{Compensator, Facility, MapAxis, docking_map, simulate_docking};
+use stewart_model::names::Named as _;
 
 use crate::args::ModelArgs;
 use crate::error::CliError;
@@ -17,6 +18,11 @@ pub struct DockArgs {
     /// The facility (default: the scenario's, `platform` if none).
     #[arg(long, value_enum)]
     facility: Option<FacilityArg>,
+    /// The compensator in the vehicle simulation's force path: none, virtual_damping or
+    /// prediction (default: the scenario's, none if none). Its estimates are --set k_hat=...,
+    /// c_hat=..., delay_hat=... (the truth unless set), damping_gain=... for virtual_damping.
+    #[arg(long, value_name = "NAME")]
+    compensation: Option<String>,
     /// Print JSON (the run's figures, or the map with two --map).
     #[arg(long)]
     json: bool,
@@ -59,6 +65,9 @@ pub fn run(a: &DockArgs) -> Result<(), CliError> {
     let mut scenario = a.model.docking_scenario()?;
     if let Some(f) = a.facility {
         scenario.docking.facility = f.into();
+    }
+    if let Some(name) = &a.compensation {
+        scenario.docking.compensator = Compensator::parse(name)?;
     }
     let (params, settings) = (&scenario.parameters, &scenario.docking);
     if !a.map.is_empty() {

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::compensation::Compensator;
 use super::run::run_facility;
 use super::settings::DockingSettings;
 use super::settings::Facility;
@@ -231,8 +232,16 @@ pub struct DockingMap {
     /// Emulated over ideal peak contact force.
     pub peak_force_ratio: Vec<Vec<Option<f64>>>,
     /// Whether the loop is stable in that cell in every configuration the settings allow
-    /// (free and in contact; latched is the same loop as in contact).
+    /// (free and in contact; latched is the same loop as in contact). With a compensator, the
+    /// uncompensated loop's (the compensated loop is not analysed yet).
     pub stable: Vec<Vec<bool>>,
+    /// The compensator of the runs (written only when there is one).
+    #[serde(default, skip_serializing_if = "no_compensator")]
+    pub compensator: Compensator,
+}
+
+fn no_compensator(c: &Compensator) -> bool {
+    *c == Compensator::None
 }
 
 /// A map computed a few cells at a time (the app spreads it over frames).
@@ -301,6 +310,11 @@ impl MapJob {
                 restitution_error: vec![vec![None; cols]; rows],
                 peak_force_ratio: vec![vec![None; cols]; rows],
                 stable: vec![vec![false; cols]; rows],
+                compensator: if settings.facility == Facility::Ideal {
+                    Compensator::None
+                } else {
+                    settings.compensator
+                },
             },
             next: 0,
             free: std::collections::HashMap::new(),

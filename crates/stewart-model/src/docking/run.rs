@@ -3,6 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::compensation::{ForceLaw, LawInputs};
 use super::contact::ContactMode;
 use super::engine::{
     ContactEvent, Core, DIVERGENCE_LIMIT, Layout, Mat, PlatformLayout, Recorder, Vect,
@@ -557,13 +558,32 @@ impl DelayLine {
     }
 }
 
+/// The compensator of a run's settings, `None` when it is `none`.
+fn force_law(s: &DockingSettings, plan: &PeriodPlan) -> Option<ForceLaw> {
+    ForceLaw::new(LawInputs {
+        compensator: s.compensator,
+        vehicle_mass_kg: s.vehicle_mass_kg,
+        closing_velocity_m_s: s.closing_velocity_m_s,
+        gap_m: s.gap_m,
+        capture_stroke_m: s.capture_stroke_m,
+        period_s: plan.period,
+        delay_frac_s: plan.frac,
+        k_hat_n_per_m: s.k_hat(),
+        c_hat_n_s_per_m: s.c_hat(),
+        delay_hat_s: s.delay_hat(),
+        virtual_damping_n_s_per_m: s.virtual_damping_n_s_per_m(),
+    })
+}
+
 /// Drives a sampled facility: `sample` reads the vehicle's force sample and sets the held
-/// actuator force at the start of each period.
+/// actuator force at the start of each period; `law`, the compensator, turns each sample into
+/// the force the vehicle simulation applies when the sample arrives.
 fn run_sampled<const N: usize>(
     core: &mut Core<N>,
     plan: &PeriodPlan,
     mut rec: Option<&mut Recorder>,
     mut sample: impl FnMut(&mut Core<N>, usize) -> f64,
+    mut law: Option<ForceLaw>,
     early_stop: bool,
 ) -> Result<Outcome, ModelError> {
     let mut line = DelayLine::new(plan.delay_periods);
@@ -575,6 +595,7 @@ fn run_sampled<const N: usize>(
     let n = plan.delay_periods;
     let u = core.layout.u;
     let v = core.layout.v;
+    let p = core.layout.p;
     for k in 0..plan.periods {
         #[allow(clippy::cast_precision_loss)]
         let t_k = k as f64 * plan.period;
@@ -582,6 +603,9 @@ fn run_sampled<const N: usize>(
         if core.close_touch_due(SAMPLE_TOUCH_WINDOW_PERIODS * plan.period) {
             out.recorded = None;
             out.pending = None;
+        }
+        if let Some(l) = law.as_mut() {
+            l.period_start(k, core.z[p], core.z[v]);
         }
         let value = sample(core, k);
         line.push(k, value);
@@ -593,6 +617,7 @@ fn run_sampled<const N: usize>(
         // Without outputs, a period of two one-step pieces where nothing happens goes in one
         // product (the pending release velocity is read at a piece's start: not while pending).
         let whole = rec.is_none()
+            && law.is_none()
             && plan.frac > 0.0
             && plan.counts == [1, 1]
             && out.pending.is_none()
@@ -610,14 +635,22 @@ fn run_sampled<const N: usize>(
             if count == 0 {
                 continue;
             }
-            core.z[u] = line.get(index);
+            let t_piece = if piece == 0 { t_k } else { t_k + plan.frac };
+            core.z[u] = match law.as_mut() {
+                // The arrival's key (see ForceLaw): the pieces of period k are arrivals k and k + 1
+                // with a fractional delay, arrival k + 1 without.
+                Some(l) => {
+                    let arrival = k + piece + usize::from(plan.frac == 0.0);
+                    l.held(arrival, line.get(index), t_piece, core.z[p], core.z[v])
+                }
+                None => line.get(index),
+            };
             if let (Some(j), Some(jr)) = (index, out.pending)
                 && j == jr
             {
                 out.recorded = Some(core.z[v]);
                 out.pending = None;
             }
-            let t_piece = if piece == 0 { t_k } else { t_k + plan.frac };
             #[allow(clippy::cast_precision_loss)]
             let t_next_period = (k + 1) as f64 * plan.period;
             let piece_end = if piece == 0 && plan.frac > 0.0 {
@@ -666,11 +699,13 @@ fn run_delay(
     let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
     let mut core = small_core(s, false, plan.lengths);
     let early = rec.is_none();
+    let law = force_law(s, &plan);
     let out = run_sampled(
         &mut core,
         &plan,
         rec,
         |core, _| core.contact_force(core.mode, &core.z),
+        law,
         early,
     )?;
     Ok(finish(&mut core, s, &out))
@@ -712,6 +747,7 @@ fn run_platform(
     let mut v_prev = v0;
     let mut tare = 0.0;
     let compensate = s.sensor_compensation;
+    let law = force_law(s, &plan);
     let out = run_sampled(
         &mut core,
         &plan,
@@ -733,6 +769,7 @@ fn run_platform(
             core.z[10] = gains.actuator(&z, a);
             raw - estimate - tare
         },
+        law,
         false,
     )?;
     Ok(finish(&mut core, s, &out))

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::compensation::Compensator;
 use crate::error::{ModelError, check_positive, check_range};
 use crate::names::Named;
 
@@ -100,6 +101,17 @@ pub struct DockingSettings {
     pub sensor_compensation: bool,
     /// Simulated time [s]. Default 2 s.
     pub t_end_s: f64,
+    /// The compensator in the vehicle simulation's force path (default `none`; see
+    /// [`super::compensation`]).
+    pub compensator: Compensator,
+    /// The virtual damping's gain on `k_hat (delay_hat + T / 2)`. Default 1 (first-order theory).
+    pub damping_gain: f64,
+    /// The compensators' estimate of the contact stiffness [N/m]; `None`: the true value.
+    pub k_hat_n_per_m: Option<f64>,
+    /// The compensators' estimate of the contact damping [N s/m]; `None`: the true value.
+    pub c_hat_n_s_per_m: Option<f64>,
+    /// The compensators' estimate of the loop delay [s]; `None`: the true value.
+    pub delay_hat_s: Option<f64>,
 }
 
 impl Default for DockingSettings {
@@ -119,12 +131,24 @@ impl Default for DockingSettings {
             servo_damping: 0.7,
             sensor_compensation: true,
             t_end_s: 2.0,
+            compensator: Compensator::None,
+            damping_gain: 1.0,
+            k_hat_n_per_m: None,
+            c_hat_n_s_per_m: None,
+            delay_hat_s: None,
         }
     }
 }
 
+/// The estimates' names, each with the true setting it defaults to.
+pub const ESTIMATES: [(&str, &str); 3] = [
+    ("k_hat_n_per_m", "contact_stiffness_n_per_m"),
+    ("c_hat_n_s_per_m", "contact_damping_n_s_per_m"),
+    ("delay_hat_s", "delay_s"),
+];
+
 /// The names `set` accepts, in the order of the fields.
-pub const DOCKING_NAMES: [&str; 13] = [
+pub const DOCKING_NAMES: [&str; 17] = [
     "vehicle_mass_kg",
     "closing_velocity_m_s",
     "gap_m",
@@ -138,11 +162,15 @@ pub const DOCKING_NAMES: [&str; 13] = [
     "servo_damping",
     "sensor_compensation",
     "t_end_s",
+    "damping_gain",
+    "k_hat_n_per_m",
+    "c_hat_n_s_per_m",
+    "delay_hat_s",
 ];
 
 /// Each name [`DockingSettings::set`] accepts, with its unit and range, in the order of
 /// [`DOCKING_NAMES`]: what `stewart dock --help` lists.
-pub const DOCKING_SETTING_HELP: [(&str, &str); 13] = [
+pub const DOCKING_SETTING_HELP: [(&str, &str); 17] = [
     (
         "vehicle_mass_kg",
         "the vehicles' relative mass [kg], 1e-3 to 1e9",
@@ -189,6 +217,22 @@ pub const DOCKING_SETTING_HELP: [(&str, &str); 13] = [
         "subtract the model's m2, m3 inertia and k4 x3 from the sensor: 0 or 1",
     ),
     ("t_end_s", "the simulated time [s], above 0 up to 100"),
+    (
+        "damping_gain",
+        "virtual_damping: the gain on k_hat (delay_hat + T/2) [-], 0 to 10",
+    ),
+    (
+        "k_hat_n_per_m",
+        "the compensator's contact stiffness estimate [N/m] (k_hat), above 0 up to 1e10",
+    ),
+    (
+        "c_hat_n_s_per_m",
+        "the compensator's contact damping estimate [N s/m] (c_hat), 0 to 1e9",
+    ),
+    (
+        "delay_hat_s",
+        "the compensator's delay estimate [s] (delay_hat), 0 to 1",
+    ),
 ];
 
 /// The docking settings as help text, one per line.
@@ -197,9 +241,13 @@ pub fn docking_settings_help() -> String {
         String::from("Docking settings for --set NAME=VALUE (besides m1 m2 m3 k1 k2 k3 k4 c1):\n");
     let defaults = DockingSettings::default();
     for (name, what) in DOCKING_SETTING_HELP {
-        let default = defaults
-            .get(name)
-            .map_or_else(String::new, |v| format!(" (default {v})"));
+        let truth = ESTIMATES.iter().find(|(e, _)| *e == name).map(|(_, t)| t);
+        let default = match truth {
+            Some(t) => format!(" (default: the true {t})"),
+            None => defaults
+                .get(name)
+                .map_or_else(String::new, |v| format!(" (default {v})")),
+        };
         out.push_str(&format!("  {name:<27} {what}{default}\n"));
     }
     out
@@ -232,10 +280,32 @@ impl DockingSettings {
         (whole, frac)
     }
 
-    /// The value of a [`DOCKING_NAMES`] field (`sensor_compensation` as 0 or 1), `None` for
-    /// another name.
+    /// The compensators' contact stiffness estimate [N/m] (the truth unless set apart).
+    pub fn k_hat(&self) -> f64 {
+        self.k_hat_n_per_m.unwrap_or(self.contact_stiffness_n_per_m)
+    }
+
+    /// The compensators' contact damping estimate [N s/m] (the truth unless set apart).
+    pub fn c_hat(&self) -> f64 {
+        self.c_hat_n_s_per_m
+            .unwrap_or(self.contact_damping_n_s_per_m)
+    }
+
+    /// The compensators' delay estimate [s] (the truth unless set apart).
+    pub fn delay_hat(&self) -> f64 {
+        self.delay_hat_s.unwrap_or(self.delay_s)
+    }
+
+    /// The virtual damping `damping_gain k_hat (delay_hat + T / 2)` [N s/m] (see
+    /// [`super::compensation`]).
+    pub fn virtual_damping_n_s_per_m(&self) -> f64 {
+        self.damping_gain * self.k_hat() * (self.delay_hat() + 0.5 * self.control_period_s())
+    }
+
+    /// The value of a [`DOCKING_NAMES`] field (`sensor_compensation` as 0 or 1, an estimate as
+    /// the value in use: the truth unless set apart), `None` for another name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        Some(match name.trim().to_ascii_lowercase().as_str() {
+        Some(match canonical(name).as_str() {
             "vehicle_mass_kg" => self.vehicle_mass_kg,
             "closing_velocity_m_s" => self.closing_velocity_m_s,
             "gap_m" => self.gap_m,
@@ -249,6 +319,10 @@ impl DockingSettings {
             "servo_damping" => self.servo_damping,
             "sensor_compensation" => f64::from(u8::from(self.sensor_compensation)),
             "t_end_s" => self.t_end_s,
+            "damping_gain" => self.damping_gain,
+            "k_hat_n_per_m" => self.k_hat(),
+            "c_hat_n_s_per_m" => self.c_hat(),
+            "delay_hat_s" => self.delay_hat(),
             _ => return None,
         })
     }
@@ -265,14 +339,16 @@ impl DockingSettings {
                 limit: format!("{MAX_DOCKING_STEPS}"),
             });
         }
-        let delay_samples = self.delay_s * self.control_rate_hz;
-        #[allow(clippy::cast_precision_loss)]
-        if delay_samples > MAX_DELAY_SAMPLES as f64 {
-            return Err(ModelError::TooLarge {
-                what: "delay samples (delay_s x control_rate_hz)".to_owned(),
-                requested: format!("{delay_samples:.3e}"),
-                limit: format!("{MAX_DELAY_SAMPLES}"),
-            });
+        for (name, delay) in [("delay_s", self.delay_s), ("delay_hat_s", self.delay_hat())] {
+            let delay_samples = delay * self.control_rate_hz;
+            #[allow(clippy::cast_precision_loss)]
+            if delay_samples > MAX_DELAY_SAMPLES as f64 {
+                return Err(ModelError::TooLarge {
+                    what: format!("delay samples ({name} x control_rate_hz)"),
+                    requested: format!("{delay_samples:.3e}"),
+                    limit: format!("{MAX_DELAY_SAMPLES}"),
+                });
+            }
         }
         Ok(())
     }
@@ -313,6 +389,16 @@ impl DockingSettings {
         check_positive("servo_bandwidth_hz", self.servo_bandwidth_hz, 1e5, "Hz")?;
         check_range("servo_damping", self.servo_damping, 0.0, 10.0, "")?;
         check_positive("t_end_s", self.t_end_s, 100.0, "s")?;
+        check_range("damping_gain", self.damping_gain, 0.0, 10.0, "")?;
+        if let Some(k) = self.k_hat_n_per_m {
+            check_positive("k_hat_n_per_m", k, 1e10, "N/m")?;
+        }
+        if let Some(c) = self.c_hat_n_s_per_m {
+            check_range("c_hat_n_s_per_m", c, 0.0, 1e9, "N s/m")?;
+        }
+        if let Some(d) = self.delay_hat_s {
+            check_range("delay_hat_s", d, 0.0, 1.0, "s")?;
+        }
         Ok(())
     }
 
@@ -321,7 +407,7 @@ impl DockingSettings {
     /// the caller can try the platform parameters. The value is range-checked; the other
     /// fields' consistency is checked by [`DockingSettings::validate`].
     pub fn set(&mut self, name: &str, value: f64) -> Result<bool, ModelError> {
-        let key = name.trim().to_ascii_lowercase();
+        let key = canonical(name);
         let mut next = *self;
         match key.as_str() {
             "vehicle_mass_kg" => next.vehicle_mass_kg = value,
@@ -360,6 +446,10 @@ impl DockingSettings {
                 }
             }
             "t_end_s" => next.t_end_s = value,
+            "damping_gain" => next.damping_gain = value,
+            "k_hat_n_per_m" => next.k_hat_n_per_m = Some(value),
+            "c_hat_n_s_per_m" => next.c_hat_n_s_per_m = Some(value),
+            "delay_hat_s" => next.delay_hat_s = Some(value),
             _ => return Ok(false),
         }
         let mut probe = Self::default();
@@ -388,8 +478,24 @@ impl DockingSettings {
             "servo_damping" => self.servo_damping = from.servo_damping,
             "sensor_compensation" => self.sensor_compensation = from.sensor_compensation,
             "t_end_s" => self.t_end_s = from.t_end_s,
+            "damping_gain" => self.damping_gain = from.damping_gain,
+            "k_hat_n_per_m" => self.k_hat_n_per_m = from.k_hat_n_per_m,
+            "c_hat_n_s_per_m" => self.c_hat_n_s_per_m = from.c_hat_n_s_per_m,
+            "delay_hat_s" => self.delay_hat_s = from.delay_hat_s,
             _ => return false,
         }
         true
+    }
+}
+
+/// A setting's name lower-cased and trimmed, the estimates' short names (`k_hat`, `c_hat`,
+/// `delay_hat`) spelled out.
+fn canonical(name: &str) -> String {
+    let key = name.trim().to_ascii_lowercase();
+    match key.as_str() {
+        "k_hat" => "k_hat_n_per_m".to_owned(),
+        "c_hat" => "c_hat_n_s_per_m".to_owned(),
+        "delay_hat" => "delay_hat_s".to_owned(),
+        _ => key,
     }
 }

@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 use stewart_model::Parameters;
 use stewart_model::docking::{
-    Configuration, ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact, MapAxis,
-    MapVariable, SampledLoop, docking_map, loop_stability, run_facility, simulate_docking,
+    Compensator, Configuration, ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact,
+    MapAxis, MapVariable, SampledLoop, docking_map, loop_stability, run_facility, simulate_docking,
 };
 use stewart_model::scenario::Scenario;
 
@@ -649,6 +649,9 @@ proptest! {
         compensation in proptest::bool::ANY,
         t_end in 0.05f64..0.6,
         facility in prop_oneof![Just(Facility::Ideal), Just(Facility::Delay), Just(Facility::Platform)],
+        compensator in prop_oneof![Just(Compensator::None), Just(Compensator::VirtualDamping), Just(Compensator::Prediction)],
+        k_hat_factor in 0.5f64..2.0,
+        delay_hat_factor in 0.5f64..2.0,
     ) {
         let s = DockingSettings {
             facility,
@@ -665,6 +668,11 @@ proptest! {
             servo_damping,
             sensor_compensation: compensation,
             t_end_s: t_end,
+            compensator,
+            damping_gain: 1.0,
+            k_hat_n_per_m: Some(k * k_hat_factor),
+            c_hat_n_s_per_m: None,
+            delay_hat_s: Some(delay * delay_hat_factor),
         };
         let p = Parameters::paper();
         // The runs only: the latched loop's critical-delay search scans delays up to 1 s, which
@@ -685,7 +693,7 @@ proptest! {
 
     /// Arbitrary numbers through `set`: a change or one clear error, never a panic.
     #[test]
-    fn set_never_panics(index in 0usize..13, value in proptest::num::f64::ANY) {
+    fn set_never_panics(index in 0usize..stewart_model::docking::DOCKING_NAMES.len(), value in proptest::num::f64::ANY) {
         let name = stewart_model::docking::DOCKING_NAMES[index];
         let mut s = DockingSettings::default();
         match s.set(name, value) {

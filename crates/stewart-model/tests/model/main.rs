@@ -3,6 +3,7 @@
 //! file pipeline and energy totals.
 
 mod calibrate;
+mod compensation;
 mod docking;
 mod energy_totals;
 mod loop_stability;

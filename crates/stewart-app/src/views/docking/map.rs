@@ -176,6 +176,16 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
          contact). Green bar on the delay axis: the delays at which the current settings' loop is \
          stable. Grey: no restitution (latched, no contact, or not released). Ring: the current case.",
     );
+    if map.compensator != stewart_model::docking::Compensator::None {
+        ui.colored_label(
+            crate::theme::NOTICE_COLOR,
+            format!(
+                "The restitutions are the facility's with {}; the stability boundary and the \
+                 dots are the uncompensated loop's (the compensated loop is not analysed yet).",
+                map.compensator.as_str().replace('_', " ")
+            ),
+        );
+    }
     if let Some((c, r)) = hit.clicked {
         let mut s = here;
         let ok = axes.0.variable.apply(&mut s, map.x[c]).is_ok()

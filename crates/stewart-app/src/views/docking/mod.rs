@@ -1,7 +1,9 @@
 //! The docking view: the settings with presets, ideal against emulated for every facility, the
 //! loop's stability, the contact force, vehicle velocity and platform motion over time, and the map.
-//! `settings.rs` draws the settings, `results.rs` the runs, `map.rs` the map.
+//! `settings.rs` draws the settings, `compensation.rs` the compensator's, `results.rs` the runs,
+//! `map.rs` the map.
 
+mod compensation;
 mod map;
 mod results;
 mod settings;
@@ -52,6 +54,7 @@ impl DockingView {
         let current = ctx.scenario().docking;
         let mut next = current;
         settings::settings_ui(&mut self.preset, ui, &mut next);
+        compensation::compensation_ui(ui, &mut next);
         if next != current {
             ctx.send(AppCommand::SetDocking(next));
         }

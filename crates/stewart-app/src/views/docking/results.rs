@@ -18,7 +18,6 @@ pub fn restitution_text(m: &ContactMetrics) -> String {
 
 pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
     ui.strong("Ideal against emulated, every facility (the same settings)");
-    let ideal = &d.run.ideal;
     egui::ScrollArea::horizontal()
         .id_salt("docking_table_scroll")
         .show(ui, |ui| {
@@ -39,51 +38,27 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
                         ui.strong(h);
                     }
                     ui.end_row();
+                    let compensation = d.run.compensation.as_ref();
+                    let shown = d.settings.facility;
                     for (f, m) in &d.facilities {
-                        let name = if *f == d.settings.facility {
+                        let name = if *f == shown && compensation.is_none() {
                             format!("{f} (shown)")
                         } else {
                             f.to_string()
                         };
-                        ui.label(name);
                         // A run that diverged or grows without bound has no docking figures.
-                        let grows = *f == d.settings.facility
-                            && d.run
-                                .growth_rate_per_s
-                                .is_some_and(|g| (g * d.settings.t_end_s).exp() >= 2.0);
-                        if let Some(verdict) = verdict(m, grows) {
-                            ui.colored_label(crate::theme::ERROR_COLOR, verdict);
-                            for _ in 0..4 {
-                                ui.label("-");
-                            }
-                            ui.label(
-                                m.first_contact_s
-                                    .map_or("-".to_owned(), |t| format!("{t:.4}")),
-                            );
-                            ui.end_row();
-                            continue;
-                        }
-                        let text = restitution_text(m);
-                        match (m.restitution, ideal.restitution) {
-                            (Some(e), Some(i)) if *f != Facility::Ideal && e > i + 1e-6 => ui
-                                .colored_label(
-                                    crate::theme::ERROR_COLOR,
-                                    format!("{text} (+{:.4})", e - i),
-                                ),
-                            (Some(e), Some(i)) if *f != Facility::Ideal => {
-                                ui.label(format!("{text} ({:+.4})", e - i))
-                            }
-                            _ => ui.label(text),
+                        let growth = if *f != shown {
+                            None
+                        } else if let Some(c) = compensation {
+                            c.uncompensated.growth_rate_per_s
+                        } else {
+                            d.run.growth_rate_per_s
                         };
-                        ui.label(format!("{:.1}", m.peak_contact_force_n));
-                        ui.label(format!("{:.4}", m.contact_duration_s));
-                        ui.label(format!("{:.4}", m.energy_ratio));
-                        ui.label(m.touches.to_string());
-                        ui.label(
-                            m.first_contact_s
-                                .map_or("-".to_owned(), |t| format!("{t:.4}")),
-                        );
-                        ui.end_row();
+                        table_row(ui, d, &name, *f, m, growth);
+                    }
+                    if let Some(c) = compensation {
+                        let name = format!("{shown} + {} (shown)", c.compensator);
+                        table_row(ui, d, &name, shown, &d.run.emulated, None);
                     }
                 });
         });
@@ -93,6 +68,50 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
          vehicle's energy after the impact over before. A run that diverged or grows without \
          bound has no figures: its numbers are not a docking result.",
     );
+}
+
+/// One row of the table: a facility's run, or a verdict in words when its figures are not a
+/// docking result (`growth`: the run's growth rate, when it grows).
+fn table_row(
+    ui: &mut egui::Ui,
+    d: &DockingData,
+    name: &str,
+    f: Facility,
+    m: &ContactMetrics,
+    growth: Option<f64>,
+) {
+    let ideal = &d.run.ideal;
+    ui.label(name);
+    let grows = growth.is_some_and(|g| (g * d.settings.t_end_s).exp() >= 2.0);
+    if let Some(verdict) = verdict(m, grows) {
+        ui.colored_label(crate::theme::ERROR_COLOR, verdict);
+        for _ in 0..4 {
+            ui.label("-");
+        }
+        ui.label(
+            m.first_contact_s
+                .map_or("-".to_owned(), |t| format!("{t:.4}")),
+        );
+        ui.end_row();
+        return;
+    }
+    let text = restitution_text(m);
+    match (m.restitution, ideal.restitution) {
+        (Some(e), Some(i)) if f != Facility::Ideal && e > i + 1e-6 => {
+            ui.colored_label(crate::theme::ERROR_COLOR, format!("{text} (+{:.4})", e - i))
+        }
+        (Some(e), Some(i)) if f != Facility::Ideal => ui.label(format!("{text} ({:+.4})", e - i)),
+        _ => ui.label(text),
+    };
+    ui.label(format!("{:.1}", m.peak_contact_force_n));
+    ui.label(format!("{:.4}", m.contact_duration_s));
+    ui.label(format!("{:.4}", m.energy_ratio));
+    ui.label(m.touches.to_string());
+    ui.label(
+        m.first_contact_s
+            .map_or("-".to_owned(), |t| format!("{t:.4}")),
+    );
+    ui.end_row();
 }
 
 /// When the only unstable loop is the contact's, there is no latch and the run separated within

@@ -1,0 +1,157 @@
+//! The docking view's compensation settings: which compensator the vehicle simulation applies, its gain, and the estimates it works from (the truth unless set apart).
+
+use stewart_model::docking::{Compensator, DockingSettings};
+
+use crate::views::field::{NumberField, in_words};
+
+/// One estimate: its label, words, unit, the setting it lives in and the true value it defaults to.
+struct Estimate {
+    label: &'static str,
+    words: &'static str,
+    unit: &'static str,
+    what: &'static str,
+    field: fn(&mut DockingSettings) -> &mut Option<f64>,
+    truth: fn(&DockingSettings) -> f64,
+}
+
+const ESTIMATES: [Estimate; 3] = [
+    Estimate {
+        label: "k_hat [N/m]",
+        words: "Stiffness estimate",
+        unit: "N/m",
+        what: "the contact stiffness the compensator assumes",
+        field: |s| &mut s.k_hat_n_per_m,
+        truth: |s| s.contact_stiffness_n_per_m,
+    },
+    Estimate {
+        label: "c_hat [N s/m]",
+        words: "Damping estimate",
+        unit: "N s/m",
+        what: "the contact damping the prediction's model assumes",
+        field: |s| &mut s.c_hat_n_s_per_m,
+        truth: |s| s.contact_damping_n_s_per_m,
+    },
+    Estimate {
+        label: "delay_hat [s]",
+        words: "Delay estimate",
+        unit: "s",
+        what: "the loop delay the compensator assumes",
+        field: |s| &mut s.delay_hat_s,
+        truth: |s| s.delay_s,
+    },
+];
+
+/// What each compensator does, for its hover.
+fn about(c: Compensator) -> &'static str {
+    match c {
+        Compensator::None => {
+            "The vehicle simulation applies the force as measured: sampled and late."
+        }
+        Compensator::VirtualDamping => {
+            "The simulation adds a damping force c_v v while the vehicle is in contact, against \
+             the negative damping k T that the delay gives the contact spring: c_v = gain x k_hat \
+             x (delay_hat + T/2), T/2 for the sample hold."
+        }
+        Compensator::Prediction => {
+            "The simulation predicts the contact force of now from a contact model (k_hat, c_hat) \
+             on the vehicle's own motion, corrected by what the measurement says the model got \
+             wrong delay_hat ago (a Smith predictor). With exact estimates only the sampling is \
+             left of the delay."
+        }
+    }
+}
+
+/// The compensator's row and, when one is chosen, its gain and estimates; refused entries are
+/// explained under the rows in the label's words.
+pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label("compensator");
+        for c in Compensator::ALL {
+            let words = c.as_str().replace('_', " ");
+            ui.radio_value(&mut s.compensator, c, words)
+                .on_hover_text(about(c));
+        }
+    });
+    if s.compensator == Compensator::None {
+        return;
+    }
+    let mut errors: Vec<String> = Vec::new();
+    egui::Grid::new("docking_compensation")
+        .num_columns(3)
+        .spacing([10.0, 4.0])
+        .show(ui, |ui| {
+            if s.compensator == Compensator::VirtualDamping {
+                let l = ui.label("damping gain");
+                let base = *s;
+                let out = NumberField::new("docking damping gain", "Damping gain", "")
+                    .width(72.0)
+                    .labelled_by(l.id)
+                    .hover("The gain on k_hat (delay_hat + T/2); 1 is first-order theory.")
+                    .show_remembered(ui, s.damping_gain, move |v| {
+                        let next = DockingSettings {
+                            damping_gain: v,
+                            ..base
+                        };
+                        next.validate().map_err(|e| in_words("Damping gain", &e))
+                    });
+                if let Some(v) = out.committed {
+                    s.damping_gain = v;
+                }
+                errors.extend(out.error);
+                ui.weak(format!("c_v = {:.4e} N s/m", s.virtual_damping_n_s_per_m()));
+                ui.end_row();
+            }
+            for e in &ESTIMATES {
+                errors.extend(estimate_row(ui, s, e));
+                ui.end_row();
+            }
+        });
+    for e in &errors {
+        crate::views::field::show_error(ui, Some(e.as_str()));
+    }
+    ui.weak(
+        "The loop verdicts below are the uncompensated loop's: the compensated loop is not \
+         analysed yet.",
+    );
+}
+
+/// An estimate's field (its value in use) and whether it is the truth, with a button back to it.
+fn estimate_row(ui: &mut egui::Ui, s: &mut DockingSettings, e: &Estimate) -> Option<String> {
+    let l = ui.label(e.label);
+    let truth = (e.truth)(s);
+    let mut copy = *s;
+    let value = (*(e.field)(&mut copy)).unwrap_or(truth);
+    let base = *s;
+    let field = e.field;
+    let words = e.words;
+    let out = NumberField::new(("docking estimate", e.label), e.words, e.unit)
+        .width(72.0)
+        .labelled_by(l.id)
+        .hover(format!(
+            "{}: {}. The truth unless you type another value.",
+            e.words, e.what
+        ))
+        .show_remembered(ui, value, move |v| {
+            let mut next = base;
+            *field(&mut next) = Some(v);
+            next.validate().map_err(|err| in_words(words, &err))
+        });
+    if let Some(v) = out.committed {
+        *(e.field)(s) = Some(v);
+    }
+    if (e.field)(s).is_some() {
+        if ui
+            .add(crate::theme::small_button(
+                ui,
+                egui::Button::new("use the truth").small(),
+            ))
+            .on_hover_text(format!("{} back to the true value", e.words))
+            .clicked()
+        {
+            *(e.field)(s) = None;
+        }
+    } else {
+        ui.weak("(the truth)");
+    }
+    out.error
+}

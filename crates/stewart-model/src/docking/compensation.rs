@@ -1,0 +1,236 @@
+//! The compensators in the vehicle simulation's force path: a virtual damping against the delay's negative damping, and a Smith-like prediction of the contact force from a contact model.
+//!
+//! Both act where the vehicle simulation takes a force sample into use (the instant the sample
+//! arrives, `delay_s` after it was taken) and hold their result until the next sample arrives, so
+//! the loop stays piecewise constant and is still propagated exactly between samples. They work
+//! from *estimates* (`k_hat`, `c_hat`, `delay_hat`), which default to the truth and can be set
+//! apart to try model error.
+//!
+//! - `virtual_damping`: `u = F_measured + c_v v` while the vehicle's own position says it is in
+//!   contact, with `c_v = damping_gain k_hat (delay_hat + T / 2)`: the delayed spring
+//!   `k x(t - T) ~ k x - k T x'` has a negative damping `k T` (the hold adds half a period), which
+//!   this cancels to first order.
+//! - `prediction`: `u = F_model(now) + F_measured - F_model(now - delay_hat)`, the model a
+//!   unilateral Kelvin-Voigt contact (`k_hat`, `c_hat`, the gap, the capture latch) on the
+//!   simulated vehicle's own motion. With exact estimates on the delay facility the measured
+//!   force equals the model's at the instant it was taken, so the vehicle feels the contact
+//!   force of *now*: the delay is gone and only the sampling is left. Out of contact both model
+//!   terms vanish and the measurement passes through.
+
+use serde::{Deserialize, Serialize};
+
+use crate::names::Named;
+
+/// Which compensator the vehicle simulation applies to the force it reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Compensator {
+    /// The force as measured (sampled, delayed).
+    #[default]
+    None,
+    /// A damping force added in the simulation against the delay's negative damping.
+    VirtualDamping,
+    /// The force predicted `delay_hat` ahead from a contact model and the vehicle's own state.
+    Prediction,
+}
+
+impl Compensator {
+    /// All of them, in the order they are listed.
+    pub const ALL: [Self; 3] = [Self::None, Self::VirtualDamping, Self::Prediction];
+
+    /// The name used in JSON and on the command line.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::VirtualDamping => "virtual_damping",
+            Self::Prediction => "prediction",
+        }
+    }
+}
+
+impl Named for Compensator {
+    const KIND: &'static str = "compensator";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        self.as_str()
+    }
+}
+
+impl std::fmt::Display for Compensator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What the compensator needs of the run: the vehicle, the contact's geometry, the loop timing
+/// and the estimates (all resolved: an unset estimate is the truth).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LawInputs {
+    pub compensator: Compensator,
+    pub vehicle_mass_kg: f64,
+    pub closing_velocity_m_s: f64,
+    pub gap_m: f64,
+    pub capture_stroke_m: f64,
+    pub period_s: f64,
+    /// The true delay's fraction of a period: samples arrive that far into a period.
+    pub delay_frac_s: f64,
+    pub k_hat_n_per_m: f64,
+    pub c_hat_n_s_per_m: f64,
+    pub delay_hat_s: f64,
+    /// The settings' `virtual_damping_n_s_per_m()` [N s/m].
+    pub virtual_damping_n_s_per_m: f64,
+}
+
+/// The running compensator: the vehicle's state at each period start and the force applied at
+/// each arrival, as far back as `delay_hat` reaches, so the vehicle's past state is known exactly
+/// (it moves under the held force alone: `p' = v`, `v' = -u / m`).
+///
+/// Arrivals are keyed by when they happen: with a fractional delay the force held from period
+/// `m`'s start is arrival `m` and the one arriving `frac` into it is arrival `m + 1`; without, the
+/// one arriving at period `m`'s start is arrival `m + 1`. Before the first real sample arrives
+/// the measured force is the tared 0, and the compensator acts on it all the same (a prediction
+/// sees a contact that starts before the first sample is back).
+pub(crate) struct ForceLaw {
+    i: LawInputs,
+    c_v: f64,
+    len: usize,
+    /// `(period, p, v)` at each period start.
+    states: Vec<(usize, f64, f64)>,
+    /// `(arrival, u)`: the force applied at each arrival.
+    applied: Vec<(usize, f64)>,
+    /// When the model's own contact latched (its penetration reached the stroke).
+    latched_at_s: Option<f64>,
+}
+
+impl ForceLaw {
+    /// `None` for [`Compensator::None`]: the measured force is used as it is.
+    pub fn new(i: LawInputs) -> Option<Self> {
+        if i.compensator == Compensator::None {
+            return None;
+        }
+        let reach = (i.delay_hat_s / i.period_s).ceil();
+        // Validated: delay_hat_s x control_rate_hz is bounded.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let reach = if reach.is_finite() && reach > 0.0 {
+            reach as usize
+        } else {
+            0
+        };
+        let len = reach + 8;
+        Some(Self {
+            i,
+            c_v: i.virtual_damping_n_s_per_m,
+            len,
+            states: vec![(usize::MAX, 0.0, 0.0); len],
+            applied: vec![(usize::MAX, 0.0); len],
+            latched_at_s: None,
+        })
+    }
+
+    /// The vehicle's state at the start of period `k`.
+    pub fn period_start(&mut self, k: usize, p: f64, v: f64) {
+        let len = self.len;
+        self.states[k % len] = (k, p, v);
+    }
+
+    /// The force applied from arrival `j` on, `measured` being the measured force arriving,
+    /// computed the first time (at `t_s`, the vehicle at `p`, `v`) and held after.
+    pub fn held(&mut self, j: usize, measured: f64, t_s: f64, p: f64, v: f64) -> f64 {
+        let len = self.len;
+        let (stored, u) = self.applied[j % len];
+        if stored == j {
+            return u;
+        }
+        let i = self.i;
+        if i.capture_stroke_m > 0.0
+            && self.latched_at_s.is_none()
+            && p - i.gap_m >= i.capture_stroke_m
+        {
+            self.latched_at_s = Some(t_s);
+        }
+        let u = match i.compensator {
+            Compensator::None => measured,
+            Compensator::VirtualDamping => {
+                let in_contact = p > i.gap_m || self.latched_at_s.is_some();
+                if in_contact {
+                    measured + self.c_v * v
+                } else {
+                    measured
+                }
+            }
+            Compensator::Prediction => {
+                let then = t_s - i.delay_hat_s;
+                let (p0, v0) = self.state_at(then);
+                self.model_force(p, v, t_s) + measured - self.model_force(p0, v0, then)
+            }
+        };
+        self.applied[j % len] = (j, u);
+        u
+    }
+
+    /// The model's contact force on the vehicle at `p`, `v` at time `t_s`.
+    fn model_force(&self, p: f64, v: f64, t_s: f64) -> f64 {
+        let i = &self.i;
+        let d = p - i.gap_m;
+        let f = i.k_hat_n_per_m * d + i.c_hat_n_s_per_m * v;
+        if self.latched_at_s.is_some_and(|t0| t_s >= t0) {
+            f
+        } else if d > 0.0 {
+            f.max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// The force applied at arrival `j`, 0 if it is not (or no longer) known.
+    fn applied_value(&self, j: usize) -> f64 {
+        let (stored, u) = self.applied[j % self.len];
+        if stored == j { u } else { 0.0 }
+    }
+
+    /// The vehicle's state at `t_s` (at most `delay_hat` back): from the state at the start of
+    /// that period, under the forces held in it; before the run, the steady approach.
+    fn state_at(&self, t_s: f64) -> (f64, f64) {
+        let i = &self.i;
+        if t_s <= 0.0 {
+            return (i.closing_velocity_m_s * t_s, i.closing_velocity_m_s);
+        }
+        let ratio = (t_s / i.period_s).floor();
+        // Non-negative and finite here.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let mut m = ratio as usize;
+        // The newest period start recorded (rounding can put t_s a hair into the next period).
+        while self.states[m % self.len].0 != m && m > 0 {
+            m -= 1;
+        }
+        let (stored, mut p, mut v) = self.states[m % self.len];
+        if stored != m {
+            return (i.closing_velocity_m_s * t_s, i.closing_velocity_m_s);
+        }
+        #[allow(clippy::cast_precision_loss)]
+        let t_m = m as f64 * i.period_s;
+        let pieces: [(f64, f64, usize); 2] = if i.delay_frac_s > 0.0 {
+            [
+                (t_m, t_m + i.delay_frac_s, m),
+                (t_m + i.delay_frac_s, f64::INFINITY, m + 1),
+            ]
+        } else {
+            [
+                (t_m, f64::INFINITY, m + 1),
+                (f64::INFINITY, f64::INFINITY, 0),
+            ]
+        };
+        for (from, to, j) in pieces {
+            let end = to.min(t_s);
+            if end <= from {
+                break;
+            }
+            let h = end - from;
+            let a = -self.applied_value(j) / i.vehicle_mass_kg;
+            p += v * h + 0.5 * a * h * h;
+            v += a * h;
+        }
+        (p, v)
+    }
+}

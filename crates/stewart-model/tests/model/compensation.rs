@@ -1,0 +1,251 @@
+//! The compensators checked against what they must give, computed another way: the prediction
+//! against the same facility at zero delay (the sampling alone), the virtual damping against
+//! the uncompensated error it must cut, the prediction under a wrong stiffness estimate against
+//! an independent loop written here, and bad estimates refused by name.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use stewart_model::Parameters;
+use stewart_model::docking::{
+    Compensator, ContactMetrics, DockingSettings, Facility, run_facility, simulate_docking,
+};
+
+fn delay_run(s: &DockingSettings) -> ContactMetrics {
+    run_facility(&Parameters::paper(), s, Facility::Delay, None)
+        .unwrap()
+        .metrics
+}
+
+/// 1000 kg on 1e5 N/m (w = 10 rad/s), the default 2.03 mm gap, on the delay facility.
+fn ten_rad_s(c: f64, rate_hz: f64, delay_s: f64) -> DockingSettings {
+    DockingSettings {
+        facility: Facility::Delay,
+        vehicle_mass_kg: 1000.0,
+        contact_stiffness_n_per_m: 1e5,
+        contact_damping_n_s_per_m: c,
+        control_rate_hz: rate_hz,
+        delay_s,
+        ..DockingSettings::default()
+    }
+}
+
+/// With exact estimates the prediction hands the vehicle the contact force of the instant the
+/// sample arrives, so the delay is gone and only the sampling is left: the run equals the same
+/// facility at zero delay, its sample grid shifted by the delay's fraction of a period (the
+/// same as starting `v0 frac` closer, the restitution and the peak force unchanged). Limit:
+/// 1e-9 on the restitution (order 1) and 1e-9 relative on the peak force, at delays from a
+/// fraction of a period to 100 periods (where the uncompensated loop is far off), with and
+/// without contact damping.
+#[test]
+fn prediction_with_exact_estimates_leaves_only_the_sampling() {
+    for c in [0.0, 2000.0] {
+        for delay in [0.0004, 0.001, 0.005, 0.012_34, 0.03, 0.1] {
+            let s = ten_rad_s(c, 1000.0, delay);
+            let t = s.control_period_s();
+            let frac = delay - (delay / t + 1e-9).floor() * t;
+            let frac = if frac < 1e-9 * t { 0.0 } else { frac };
+            let reference = delay_run(&DockingSettings {
+                delay_s: 0.0,
+                gap_m: s.gap_m - s.closing_velocity_m_s * frac,
+                ..s
+            });
+            let plain = delay_run(&s);
+            let predicted = delay_run(&DockingSettings {
+                compensator: Compensator::Prediction,
+                ..s
+            });
+            let (e, e0) = (
+                predicted.restitution.unwrap(),
+                reference.restitution.unwrap(),
+            );
+            assert!(
+                (e - e0).abs() < 1e-9,
+                "c {c}, delay {delay}: predicted {e}, zero delay {e0} (uncompensated {:?})",
+                plain.restitution
+            );
+            let (f, f0) = (
+                predicted.peak_contact_force_n,
+                reference.peak_contact_force_n,
+            );
+            assert!(
+                (f - f0).abs() < 1e-9 * f0,
+                "c {c}, delay {delay}: {f} vs {f0}"
+            );
+            // The delay matters without the compensator (so the check above is not trivial).
+            assert!(
+                plain.restitution.is_none_or(|p| (p - e0).abs() > 1e-4),
+                "c {c}, delay {delay}: {:?} vs {e0}",
+                plain.restitution
+            );
+        }
+    }
+}
+
+/// First-order theory: the delayed spring's negative damping is k T (T the delay plus the hold's
+/// half period), so a virtual damping k_hat (delay_hat + T_s / 2) cancels it to first order.
+/// On a lossless contact (ideal restitution 1, the closed form) it cuts the restitution error at
+/// least tenfold for w T <= 0.02 (the test's limit), at 100 kHz so the hold is small.
+#[test]
+fn virtual_damping_cuts_the_restitution_error_tenfold() {
+    for delay in [0.0002, 0.001, 0.002] {
+        let s = ten_rad_s(0.0, 1e5, delay);
+        let without = delay_run(&s).restitution.unwrap() - 1.0;
+        let with = delay_run(&DockingSettings {
+            compensator: Compensator::VirtualDamping,
+            ..s
+        })
+        .restitution
+        .unwrap()
+            - 1.0;
+        assert!(
+            with.abs() * 10.0 <= without.abs(),
+            "delay {delay}: error {with:e} with, {without:e} without"
+        );
+        // The uncompensated error is the first-order one (pi w T / 2), so it is the delay's.
+        let first_order = std::f64::consts::PI * 10.0 * (delay + 0.5e-5) / 2.0;
+        assert!(
+            (without - first_order).abs() < 0.05 * first_order,
+            "{without} vs {first_order}"
+        );
+    }
+}
+
+/// The prediction with k_hat 20 % high (c = 0, delay 5 periods at 1 kHz) against an independent
+/// loop written here: the vehicle moves under the held force in closed form
+/// (`p += v T - u T^2 / 2m`, `v -= u T / m`), the sample is the true spring force k max(d, 0) at
+/// each instant, and the force applied when sample j arrives (n periods later) is
+/// `F_model(now) + F_j - F_model(t_j)` with `F_model = k_hat max(d, 0)`. Limit: 1e-9 on the
+/// restitution; and the error is not negligible (it differs from the exact estimate's by more
+/// than 1e-3).
+#[test]
+fn prediction_under_a_wrong_stiffness_matches_an_independent_loop() {
+    let s = ten_rad_s(0.0, 1000.0, 0.005);
+    let k_hat = 1.2 * s.contact_stiffness_n_per_m;
+    let engine = delay_run(&DockingSettings {
+        compensator: Compensator::Prediction,
+        k_hat_n_per_m: Some(k_hat),
+        ..s
+    })
+    .restitution
+    .unwrap();
+    let exact = delay_run(&DockingSettings {
+        compensator: Compensator::Prediction,
+        ..s
+    })
+    .restitution
+    .unwrap();
+
+    let (m, k, gap, v0) = (
+        s.vehicle_mass_kg,
+        s.contact_stiffness_n_per_m,
+        s.gap_m,
+        s.closing_velocity_m_s,
+    );
+    let t = s.control_period_s();
+    let n = 5;
+    let truth = |p: f64| k * (p - gap).max(0.0);
+    let model = |p: f64| k_hat * (p - gap).max(0.0);
+    let (mut p, mut v) = (0.0_f64, v0);
+    let mut past: Vec<f64> = Vec::new();
+    let mut measured: Vec<f64> = Vec::new();
+    for step in 0..2000 {
+        past.push(p);
+        measured.push(truth(p));
+        let u = if step >= n {
+            let j = step - n;
+            model(p) + measured[j] - model(past[j])
+        } else {
+            0.0
+        };
+        p += v * t - u * t * t / (2.0 * m);
+        v -= u * t / m;
+    }
+    let independent = -v / v0;
+    assert!(
+        (engine - independent).abs() < 1e-9,
+        "engine {engine}, independent loop {independent}"
+    );
+    assert!((engine - exact).abs() > 1e-3, "{engine} vs {exact}");
+}
+
+/// Every estimate is checked by name with its range, and a bad one leaves the settings as they
+/// were; the short names k_hat, c_hat and delay_hat are accepted.
+#[test]
+fn bad_estimates_are_refused_by_name() {
+    let mut s = DockingSettings::default();
+    for (name, bad) in [
+        ("k_hat", f64::NAN),
+        ("k_hat_n_per_m", -1.0),
+        ("c_hat", -5.0),
+        ("delay_hat", 2.0),
+        ("delay_hat_s", f64::INFINITY),
+        ("damping_gain", -0.1),
+        ("damping_gain", 11.0),
+    ] {
+        let before = s;
+        let err = s.set(name, bad).unwrap_err().to_string();
+        let full = match name {
+            "k_hat" => "k_hat_n_per_m",
+            "c_hat" => "c_hat_n_s_per_m",
+            "delay_hat" => "delay_hat_s",
+            other => other,
+        };
+        assert!(err.starts_with(full), "{name}={bad}: {err}");
+        assert_eq!(s, before);
+    }
+    assert_eq!(s.set("k_hat", 2e5), Ok(true));
+    assert_eq!(s.k_hat(), 2e5);
+    assert_eq!(s.get("delay_hat_s"), Some(s.delay_s));
+    // delay_hat x control rate is bounded like the delay itself.
+    s.control_rate_hz = 1e6;
+    assert_eq!(s.set("delay_hat", 0.5), Ok(true));
+    assert!(s.validate().is_err());
+    // A scenario file naming an unknown compensator is refused with the names allowed.
+    let err = serde_json::from_str::<DockingSettings>(r#"{"compensator": "smith"}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("prediction"), "{err}");
+}
+
+/// A compensated run reports its compensator, estimates and the uncompensated run beside it,
+/// which is the plain run of the same settings; the ideal docking has no compensation.
+#[test]
+fn a_compensated_run_reports_the_uncompensated_one_beside_it() {
+    let p = Parameters::paper();
+    let s = DockingSettings {
+        compensator: Compensator::VirtualDamping,
+        ..ten_rad_s(2000.0, 1000.0, 0.005)
+    };
+    let run = simulate_docking(&p, &s, None).unwrap();
+    let c = run.compensation.clone().unwrap();
+    let plain = delay_run(&DockingSettings {
+        compensator: Compensator::None,
+        ..s
+    });
+    assert_eq!(c.uncompensated.restitution, plain.restitution);
+    assert_eq!(c.k_hat_n_per_m, s.contact_stiffness_n_per_m);
+    let expected = 1e5 * (0.005 + 0.0005);
+    assert!((c.virtual_damping_n_s_per_m.unwrap() - expected).abs() < 1e-9 * expected);
+    assert!(!c.loop_analysed);
+    let ideal = simulate_docking(
+        &p,
+        &DockingSettings {
+            facility: Facility::Ideal,
+            ..s
+        },
+        None,
+    )
+    .unwrap();
+    assert!(ideal.compensation.is_none());
+    // Uncompensated runs serialise without the key (the CLI's JSON unchanged).
+    let plain_run = simulate_docking(
+        &p,
+        &DockingSettings {
+            compensator: Compensator::None,
+            ..s
+        },
+        None,
+    )
+    .unwrap();
+    let json = serde_json::to_string(&plain_run.report()).unwrap();
+    assert!(!json.contains("compensation"), "{json}");
+}
