@@ -16,6 +16,15 @@
 //!   force equals the model's at the instant it was taken, so the vehicle feels the contact
 //!   force of *now*: the delay is gone and only the sampling is left. Out of contact both model
 //!   terms vanish and the measurement passes through.
+//! - `passivity`: a time-domain passivity observer and controller (Hannaford and Ryu 2002) at the
+//!   port where the force meets the vehicle's velocity. The observer is the energy the port has
+//!   taken from the vehicle, `E = sum u (p_(n+1) - p_n)` over the held intervals: exact, since
+//!   the vehicle moves under the held force alone (so its kinetic energy is `E0 - E` exactly).
+//!   At each arrival the controller keeps the measured force unless the next interval would
+//!   leave `E` negative (the loop creating energy); then it adds the damping `alpha v` that
+//!   brings `E` exactly back to 0 at the next arrival, never more: `u` is the root nearest the
+//!   measured force of `E + u (v h - u h^2 / 2m) = 0`, `h` the interval. So the vehicle never
+//!   leaves with more energy than it came with, at any delay.
 
 use serde::{Deserialize, Serialize};
 
@@ -32,11 +41,19 @@ pub enum Compensator {
     VirtualDamping,
     /// The force predicted `delay_hat` ahead from a contact model and the vehicle's own state.
     Prediction,
+    /// A passivity observer and controller: a variable damping that dissipates what the loop
+    /// has created.
+    Passivity,
 }
 
 impl Compensator {
     /// All of them, in the order they are listed.
-    pub const ALL: [Self; 3] = [Self::None, Self::VirtualDamping, Self::Prediction];
+    pub const ALL: [Self; 4] = [
+        Self::None,
+        Self::VirtualDamping,
+        Self::Prediction,
+        Self::Passivity,
+    ];
 
     /// The name used in JSON and on the command line.
     pub const fn as_str(self) -> &'static str {
@@ -44,6 +61,7 @@ impl Compensator {
             Self::None => "none",
             Self::VirtualDamping => "virtual_damping",
             Self::Prediction => "prediction",
+            Self::Passivity => "passivity",
         }
     }
 }
@@ -101,6 +119,10 @@ pub(crate) struct ForceLaw {
     applied: Vec<(usize, f64)>,
     /// When the model's own contact latched (its penetration reached the stroke).
     latched_at_s: Option<f64>,
+    /// The passivity observer: the energy the port has taken from the vehicle [J].
+    port_energy_j: f64,
+    /// The vehicle's position and the force applied at the last arrival.
+    last: Option<(f64, f64)>,
 }
 
 impl ForceLaw {
@@ -125,6 +147,8 @@ impl ForceLaw {
             states: vec![(usize::MAX, 0.0, 0.0); len],
             applied: vec![(usize::MAX, 0.0); len],
             latched_at_s: None,
+            port_energy_j: 0.0,
+            last: None,
         })
     }
 
@@ -164,7 +188,17 @@ impl ForceLaw {
                 let (p0, v0) = self.state_at(then);
                 self.model_force(p, v, t_s) + measured - self.model_force(p0, v0, then)
             }
+            Compensator::Passivity => {
+                if let Some((p_last, u_last)) = self.last {
+                    self.port_energy_j += u_last * (p - p_last);
+                }
+                // Arrival j + 1 comes at j T + frac (arrival 0 at 0, see above).
+                #[allow(clippy::cast_precision_loss)]
+                let h = j as f64 * i.period_s + i.delay_frac_s - t_s;
+                passive_force(measured, self.port_energy_j, v, h, i.vehicle_mass_kg)
+            }
         };
+        self.last = Some((p, u));
         self.applied[j % len] = (j, u);
         u
     }
@@ -232,5 +266,31 @@ impl ForceLaw {
             v += a * h;
         }
         (p, v)
+    }
+}
+
+/// The passivity controller's force for the next interval `h`: the measured force `u_meas`
+/// unless it would leave the port energy `energy_j` negative at the interval's end, else the
+/// force nearest it that leaves exactly 0 (the work over the interval of a held force `u` on the
+/// vehicle at velocity `v` is `u (v h - u h^2 / 2m)`, exactly).
+pub(crate) fn passive_force(u_meas: f64, energy_j: f64, v: f64, h: f64, m: f64) -> f64 {
+    let work = |u: f64| u * (v * h - u * h * h / (2.0 * m));
+    if h.is_nan() || h <= 0.0 || energy_j + work(u_meas) >= 0.0 {
+        return u_meas;
+    }
+    // energy + work(u) = 0:  a u^2 + b u + c = 0 with a = h^2 / 2m, b = -v h, c = -energy.
+    let (a, b, c) = (h * h / (2.0 * m), -v * h, -energy_j);
+    // The vehicle's kinetic energy is its initial one minus energy_j, so b^2 - 4ac >= 0 up to
+    // rounding.
+    let root = (b * b - 4.0 * a * c).max(0.0).sqrt();
+    let q = -0.5 * (b + b.signum() * root);
+    if q == 0.0 {
+        return u_meas;
+    }
+    let (u1, u2) = (q / a, c / q);
+    if (u1 - u_meas).abs() <= (u2 - u_meas).abs() {
+        u1
+    } else {
+        u2
     }
 }

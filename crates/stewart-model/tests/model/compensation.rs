@@ -249,3 +249,85 @@ fn a_compensated_run_reports_the_uncompensated_one_beside_it() {
     let json = serde_json::to_string(&plain_run.report()).unwrap();
     assert!(!json.contains("compensation"), "{json}");
 }
+
+/// The passivity controller on a lossless contact (the ideal restitution 1, the closed form):
+/// the vehicle never leaves faster than it came, at any delay (its observer is exact: the
+/// vehicle moves under the held force alone, so its kinetic energy is the initial one minus the
+/// port's energy, which the controller keeps from going negative at every arrival). Limit:
+/// restitution at most 1 + 1e-9, where the uncompensated facility exceeds 1; and it dissipates
+/// only what the loop created (no more than 5 % below 1: it is not a damper on the real
+/// contact).
+#[test]
+fn passivity_lets_no_vehicle_leave_a_lossless_contact_faster_than_it_came() {
+    for (rate, delay) in [
+        (1000.0, 0.001),
+        (1000.0, 0.005),
+        (1000.0, 0.0123),
+        (1e4, 0.03),
+    ] {
+        let s = ten_rad_s(0.0, rate, delay);
+        let plain = delay_run(&s).restitution.unwrap();
+        let passive = delay_run(&DockingSettings {
+            compensator: Compensator::Passivity,
+            ..s
+        });
+        let e = passive.restitution.unwrap();
+        assert!(plain > 1.0 + 1e-3, "rate {rate}, delay {delay}: {plain}");
+        assert!(
+            e <= 1.0 + 1e-9,
+            "rate {rate}, delay {delay}: {e} (uncompensated {plain})"
+        );
+        assert!(e >= 0.95, "rate {rate}, delay {delay}: {e}");
+    }
+}
+
+/// A latched contact behind three times its critical delay (the uncompensated loop's, found by
+/// the stability analysis; c / k = 20 ms here) grows without bound uncompensated; with the
+/// passivity controller the run stays bounded over 20 s: the vehicle's speed never exceeds its
+/// closing speed (its kinetic energy is bounded by the initial one, to 1e-9 relative on the
+/// speed) and it stays within 0.1 m of the target.
+#[test]
+fn passivity_keeps_a_latched_contact_bounded_past_its_critical_delay() {
+    let p = Parameters::paper();
+    let base = DockingSettings {
+        capture_stroke_m: 0.001,
+        t_end_s: 20.0,
+        ..ten_rad_s(2000.0, 1000.0, 0.0)
+    };
+    let stability = stewart_model::docking::loop_stability(&p, &base).unwrap();
+    let critical = stability
+        .configuration(stewart_model::docking::Configuration::Latched)
+        .and_then(|c| c.critical_delay_s)
+        .unwrap();
+    let s = DockingSettings {
+        delay_s: 3.0 * critical,
+        ..base
+    };
+    let plain = run_facility(&p, &s, Facility::Delay, None).unwrap().metrics;
+    assert!(plain.latched);
+    let grows = simulate_docking(&p, &s, None).unwrap().growth_rate_per_s;
+    assert!(plain.diverged || grows.is_some(), "{plain:?}");
+    let run = run_facility(
+        &p,
+        &DockingSettings {
+            compensator: Compensator::Passivity,
+            ..s
+        },
+        Facility::Delay,
+        Some(1e-3),
+    )
+    .unwrap();
+    assert!(run.metrics.latched && !run.metrics.diverged);
+    let series = run.series.unwrap();
+    let v0 = s.closing_velocity_m_s;
+    let fastest = series
+        .vehicle_velocity_m_s
+        .iter()
+        .fold(0.0_f64, |a, v| a.max(v.abs()));
+    assert!(fastest <= v0 * (1.0 + 1e-9), "{fastest} against {v0}");
+    let farthest = series
+        .vehicle_position_m
+        .iter()
+        .fold(0.0_f64, |a, x| a.max((x - s.gap_m).abs()));
+    assert!(farthest < 0.1, "{farthest} m");
+}

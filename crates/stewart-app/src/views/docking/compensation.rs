@@ -58,6 +58,12 @@ fn about(c: Compensator) -> &'static str {
              wrong delay_hat ago (a Smith predictor). With exact estimates only the sampling is \
              left of the delay."
         }
+        Compensator::Passivity => {
+            "A passivity observer and controller (Hannaford and Ryu): the simulation keeps count \
+             of the energy the contact has taken from the vehicle, and when the loop would give \
+             back more than it took it adds exactly the damping that brings the count back to \
+             zero, never more. The vehicle never leaves faster than it came, at any delay."
+        }
     }
 }
 
@@ -101,7 +107,13 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
                 ui.weak(format!("c_v = {:.4e} N s/m", s.virtual_damping_n_s_per_m()));
                 ui.end_row();
             }
-            for e in &ESTIMATES {
+            // The estimates this compensator works from (the passivity controller needs none).
+            let used: &[&str] = match s.compensator {
+                Compensator::VirtualDamping => &["k_hat [N/m]", "delay_hat [s]"],
+                Compensator::Prediction => &["k_hat [N/m]", "c_hat [N s/m]", "delay_hat [s]"],
+                Compensator::None | Compensator::Passivity => &[],
+            };
+            for e in ESTIMATES.iter().filter(|e| used.contains(&e.label)) {
                 errors.extend(estimate_row(ui, s, e));
                 ui.end_row();
             }
