@@ -331,8 +331,12 @@ fn compensation_text(c: &CompensationReport, e: &EmulatedSummary) {
     let vd = c
         .virtual_damping_n_s_per_m
         .map_or_else(String::new, |d| format!(", virtual damping {d:.6e} N s/m"));
+    let lead = match (c.lead_ratio, c.lead_time_constant_s) {
+        (Some(a), Some(tau)) => format!(", lead ratio {a:.6}, time constant {tau:.6e} s"),
+        _ => String::new(),
+    };
     println!(
-        "compensator: {} (k_hat {:.6e} N/m, c_hat {:.6e} N s/m, delay_hat {:.6e} s{vd})",
+        "compensator: {} (k_hat {:.6e} N/m, c_hat {:.6e} N s/m, delay_hat {:.6e} s{vd}{lead})",
         c.compensator, c.k_hat_n_per_m, c.c_hat_n_s_per_m, c.delay_hat_s
     );
     let u = &c.uncompensated;

@@ -720,6 +720,9 @@ fn dock_help_lists_every_setting_and_the_verdicts_name_every_configuration() {
                     "{line}"
                 );
             }
+            None if stewart_model::docking::settings::TUNED.contains(&name) => {
+                assert!(line.contains("(default: tuned"), "{line}");
+            }
             None => assert!(line.contains(&format!("(default {default})")), "{line}"),
         }
         // A unit in brackets, or the allowed values for the switches and the mass index.

@@ -78,6 +78,10 @@ pub struct CompensationReport {
     /// The virtual damping `damping_gain k_hat (delay_hat + T / 2)` [N s/m], for
     /// `virtual_damping`.
     pub virtual_damping_n_s_per_m: Option<f64>,
+    /// The phase lead's ratio `a` and time constant `tau` [s], for `phase_lead`.
+    pub lead_ratio: Option<f64>,
+    /// [s]
+    pub lead_time_constant_s: Option<f64>,
     /// The same facility without the compensator: restitution, peak force, energy ratio.
     pub uncompensated: EmulatedSummary,
     /// Whether the stability verdicts are the compensated loop's. Not yet: they are the
@@ -111,6 +115,10 @@ pub fn simulate_docking(
             delay_hat_s: settings.delay_hat(),
             virtual_damping_n_s_per_m: (settings.compensator == Compensator::VirtualDamping)
                 .then(|| settings.virtual_damping_n_s_per_m()),
+            lead_ratio: (settings.compensator == Compensator::PhaseLead)
+                .then(|| settings.lead_filter().0),
+            lead_time_constant_s: (settings.compensator == Compensator::PhaseLead)
+                .then(|| settings.lead_filter().1),
             uncompensated: emulated_summary(&without.metrics, growth),
             loop_analysed: false,
         })

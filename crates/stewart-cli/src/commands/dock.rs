@@ -19,7 +19,7 @@ pub struct DockArgs {
     #[arg(long, value_enum)]
     facility: Option<FacilityArg>,
     /// The compensator in the vehicle simulation's force path: none, virtual_damping,
-    /// prediction or passivity (default: the scenario's, none if none). Its estimates are --set k_hat=...,
+    /// prediction, phase_lead or passivity (default: the scenario's, none if none). Its estimates are --set k_hat=...,
     /// c_hat=..., delay_hat=... (the truth unless set), damping_gain=... for virtual_damping.
     #[arg(long, value_name = "NAME")]
     compensation: Option<String>,

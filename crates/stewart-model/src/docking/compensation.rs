@@ -16,6 +16,10 @@
 //!   force equals the model's at the instant it was taken, so the vehicle feels the contact
 //!   force of *now*: the delay is gone and only the sampling is left. Out of contact both model
 //!   terms vanish and the measurement passes through.
+//! - `phase_lead`: a lead filter `(1 + a tau s) / (1 + tau s)` on the measured force, discretised
+//!   exactly for the held samples (`a u + (1 - a) x`, `x` the first-order lag of the samples,
+//!   `x <- e^(-h/tau) x + (1 - e^(-h/tau)) u` over each interval `h`), tuned by default to give back
+//!   the phase the delay costs at the contact frequency.
 //! - `passivity`: a time-domain passivity observer and controller (Hannaford and Ryu 2002) at the
 //!   port where the force meets the vehicle's velocity. The observer is the energy the port has
 //!   taken from the vehicle, `E = sum u (p_(n+1) - p_n)` over the held intervals: exact, since
@@ -41,6 +45,8 @@ pub enum Compensator {
     VirtualDamping,
     /// The force predicted `delay_hat` ahead from a contact model and the vehicle's own state.
     Prediction,
+    /// A lead filter on the measured force, giving back the phase the delay costs.
+    PhaseLead,
     /// A passivity observer and controller: a variable damping that dissipates what the loop
     /// has created.
     Passivity,
@@ -48,10 +54,11 @@ pub enum Compensator {
 
 impl Compensator {
     /// All of them, in the order they are listed.
-    pub const ALL: [Self; 4] = [
+    pub const ALL: [Self; 5] = [
         Self::None,
         Self::VirtualDamping,
         Self::Prediction,
+        Self::PhaseLead,
         Self::Passivity,
     ];
 
@@ -61,6 +68,7 @@ impl Compensator {
             Self::None => "none",
             Self::VirtualDamping => "virtual_damping",
             Self::Prediction => "prediction",
+            Self::PhaseLead => "phase_lead",
             Self::Passivity => "passivity",
         }
     }
@@ -98,6 +106,8 @@ pub(crate) struct LawInputs {
     pub delay_hat_s: f64,
     /// The settings' `virtual_damping_n_s_per_m()` [N s/m].
     pub virtual_damping_n_s_per_m: f64,
+    /// The settings' `lead_filter()`: the ratio and the time constant [s].
+    pub lead: (f64, f64),
 }
 
 /// The running compensator: the vehicle's state at each period start and the force applied at
@@ -123,6 +133,8 @@ pub(crate) struct ForceLaw {
     port_energy_j: f64,
     /// The vehicle's position and the force applied at the last arrival.
     last: Option<(f64, f64)>,
+    /// The phase lead's lag state (its value at the next arrival) [N].
+    lag_n: f64,
 }
 
 impl ForceLaw {
@@ -149,6 +161,7 @@ impl ForceLaw {
             latched_at_s: None,
             port_energy_j: 0.0,
             last: None,
+            lag_n: 0.0,
         })
     }
 
@@ -188,19 +201,32 @@ impl ForceLaw {
                 let (p0, v0) = self.state_at(then);
                 self.model_force(p, v, t_s) + measured - self.model_force(p0, v0, then)
             }
+            Compensator::PhaseLead => {
+                let (a, tau) = i.lead;
+                let y = a * measured + (1.0 - a) * self.lag_n;
+                let beta = (-Self::interval(&i, j, t_s) / tau).exp();
+                self.lag_n = beta * self.lag_n + (1.0 - beta) * measured;
+                y
+            }
             Compensator::Passivity => {
                 if let Some((p_last, u_last)) = self.last {
                     self.port_energy_j += u_last * (p - p_last);
                 }
-                // Arrival j + 1 comes at j T + frac (arrival 0 at 0, see above).
-                #[allow(clippy::cast_precision_loss)]
-                let h = j as f64 * i.period_s + i.delay_frac_s - t_s;
+                let h = Self::interval(&i, j, t_s);
                 passive_force(measured, self.port_energy_j, v, h, i.vehicle_mass_kg)
             }
         };
         self.last = Some((p, u));
         self.applied[j % len] = (j, u);
         u
+    }
+
+    /// The time from arrival `j` (at `t_s`) to the next: arrival `j + 1` comes at `j T + frac`
+    /// (arrival 0 at 0, see above) [s].
+    fn interval(i: &LawInputs, j: usize, t_s: f64) -> f64 {
+        #[allow(clippy::cast_precision_loss)]
+        let next = j as f64 * i.period_s + i.delay_frac_s;
+        next - t_s
     }
 
     /// The model's contact force on the vehicle at `p`, `v` at time `t_s`.

@@ -572,6 +572,7 @@ fn force_law(s: &DockingSettings, plan: &PeriodPlan) -> Option<ForceLaw> {
         c_hat_n_s_per_m: s.c_hat(),
         delay_hat_s: s.delay_hat(),
         virtual_damping_n_s_per_m: s.virtual_damping_n_s_per_m(),
+        lead: s.lead_filter(),
     })
 }
 

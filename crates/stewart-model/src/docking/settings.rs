@@ -112,6 +112,11 @@ pub struct DockingSettings {
     pub c_hat_n_s_per_m: Option<f64>,
     /// The compensators' estimate of the loop delay [s]; `None`: the true value.
     pub delay_hat_s: Option<f64>,
+    /// The phase lead's ratio `a` of `(1 + a tau s) / (1 + tau s)`; `None`: tuned (see
+    /// [`DockingSettings::lead_filter`]).
+    pub lead_ratio: Option<f64>,
+    /// The phase lead's time constant `tau` [s]; `None`: tuned.
+    pub lead_time_constant_s: Option<f64>,
 }
 
 impl Default for DockingSettings {
@@ -136,9 +141,17 @@ impl Default for DockingSettings {
             k_hat_n_per_m: None,
             c_hat_n_s_per_m: None,
             delay_hat_s: None,
+            lead_ratio: None,
+            lead_time_constant_s: None,
         }
     }
 }
+
+/// The phase lead's settings, tuned unless set.
+pub const TUNED: [&str; 2] = ["lead_ratio", "lead_time_constant_s"];
+
+/// The largest phase the tuned lead gives [rad] (60 degrees: one lead stage's ratio stays below 14).
+pub const MAX_LEAD_PHASE_RAD: f64 = std::f64::consts::FRAC_PI_3;
 
 /// The estimates' names, each with the true setting it defaults to.
 pub const ESTIMATES: [(&str, &str); 3] = [
@@ -148,7 +161,7 @@ pub const ESTIMATES: [(&str, &str); 3] = [
 ];
 
 /// The names `set` accepts, in the order of the fields.
-pub const DOCKING_NAMES: [&str; 17] = [
+pub const DOCKING_NAMES: [&str; 19] = [
     "vehicle_mass_kg",
     "closing_velocity_m_s",
     "gap_m",
@@ -166,11 +179,13 @@ pub const DOCKING_NAMES: [&str; 17] = [
     "k_hat_n_per_m",
     "c_hat_n_s_per_m",
     "delay_hat_s",
+    "lead_ratio",
+    "lead_time_constant_s",
 ];
 
 /// Each name [`DockingSettings::set`] accepts, with its unit and range, in the order of
 /// [`DOCKING_NAMES`]: what `stewart dock --help` lists.
-pub const DOCKING_SETTING_HELP: [(&str, &str); 17] = [
+pub const DOCKING_SETTING_HELP: [(&str, &str); 19] = [
     (
         "vehicle_mass_kg",
         "the vehicles' relative mass [kg], 1e-3 to 1e9",
@@ -233,6 +248,14 @@ pub const DOCKING_SETTING_HELP: [(&str, &str); 17] = [
         "delay_hat_s",
         "the compensator's delay estimate [s] (delay_hat), 0 to 1",
     ),
+    (
+        "lead_ratio",
+        "phase_lead: the ratio a of (1 + a tau s)/(1 + tau s) [-], 1 to 1000",
+    ),
+    (
+        "lead_time_constant_s",
+        "phase_lead: the time constant tau [s], above 0 up to 10",
+    ),
 ];
 
 /// The docking settings as help text, one per line.
@@ -244,6 +267,9 @@ pub fn docking_settings_help() -> String {
         let truth = ESTIMATES.iter().find(|(e, _)| *e == name).map(|(_, t)| t);
         let default = match truth {
             Some(t) => format!(" (default: the true {t})"),
+            None if TUNED.contains(&name) => {
+                " (default: tuned to the phase the delay costs at the contact frequency)".to_owned()
+            }
             None => defaults
                 .get(name)
                 .map_or_else(String::new, |v| format!(" (default {v})")),
@@ -302,6 +328,21 @@ impl DockingSettings {
         self.damping_gain * self.k_hat() * (self.delay_hat() + 0.5 * self.control_period_s())
     }
 
+    /// The phase lead `(1 + a tau s) / (1 + tau s)` as `(a, tau)`: each as set, else tuned to
+    /// give the phase the delay costs at the contact frequency, `phi = w T_hat` with
+    /// `w = sqrt(k_hat / m)`, `T_hat = delay_hat + T / 2` (at most [`MAX_LEAD_PHASE_RAD`]), at its
+    /// peak: `a = (1 + sin phi) / (1 - sin phi)`, `tau = 1 / (w sqrt(a))`.
+    pub fn lead_filter(&self) -> (f64, f64) {
+        let w = (self.k_hat() / self.vehicle_mass_kg).sqrt();
+        let phi = (w * (self.delay_hat() + 0.5 * self.control_period_s())).min(MAX_LEAD_PHASE_RAD);
+        let tuned_a = (1.0 + phi.sin()) / (1.0 - phi.sin());
+        let a = self.lead_ratio.unwrap_or(tuned_a);
+        let tau = self
+            .lead_time_constant_s
+            .unwrap_or_else(|| 1.0 / (w * a.sqrt()));
+        (a, tau)
+    }
+
     /// The value of a [`DOCKING_NAMES`] field (`sensor_compensation` as 0 or 1, an estimate as
     /// the value in use: the truth unless set apart), `None` for another name.
     pub fn get(&self, name: &str) -> Option<f64> {
@@ -323,6 +364,8 @@ impl DockingSettings {
             "k_hat_n_per_m" => self.k_hat(),
             "c_hat_n_s_per_m" => self.c_hat(),
             "delay_hat_s" => self.delay_hat(),
+            "lead_ratio" => self.lead_filter().0,
+            "lead_time_constant_s" => self.lead_filter().1,
             _ => return None,
         })
     }
@@ -399,6 +442,12 @@ impl DockingSettings {
         if let Some(d) = self.delay_hat_s {
             check_range("delay_hat_s", d, 0.0, 1.0, "s")?;
         }
+        if let Some(a) = self.lead_ratio {
+            check_range("lead_ratio", a, 1.0, 1000.0, "")?;
+        }
+        if let Some(t) = self.lead_time_constant_s {
+            check_positive("lead_time_constant_s", t, 10.0, "s")?;
+        }
         Ok(())
     }
 
@@ -450,6 +499,8 @@ impl DockingSettings {
             "k_hat_n_per_m" => next.k_hat_n_per_m = Some(value),
             "c_hat_n_s_per_m" => next.c_hat_n_s_per_m = Some(value),
             "delay_hat_s" => next.delay_hat_s = Some(value),
+            "lead_ratio" => next.lead_ratio = Some(value),
+            "lead_time_constant_s" => next.lead_time_constant_s = Some(value),
             _ => return Ok(false),
         }
         let mut probe = Self::default();
@@ -482,6 +533,8 @@ impl DockingSettings {
             "k_hat_n_per_m" => self.k_hat_n_per_m = from.k_hat_n_per_m,
             "c_hat_n_s_per_m" => self.c_hat_n_s_per_m = from.c_hat_n_s_per_m,
             "delay_hat_s" => self.delay_hat_s = from.delay_hat_s,
+            "lead_ratio" => self.lead_ratio = from.lead_ratio,
+            "lead_time_constant_s" => self.lead_time_constant_s = from.lead_time_constant_s,
             _ => return false,
         }
         true

@@ -331,3 +331,59 @@ fn passivity_keeps_a_latched_contact_bounded_past_its_critical_delay() {
         .fold(0.0_f64, |a, x| a.max((x - s.gap_m).abs()));
     assert!(farthest < 0.1, "{farthest} m");
 }
+
+/// The tuned phase lead gives, at the contact frequency w = sqrt(k_hat / m), the phase the delay
+/// costs there, w (delay_hat + T/2): the continuous filter's phase atan(a tau w) - atan(tau w)
+/// against that formula (1e-12 rad), at its peak (lower at w x 1.01 and w / 1.01); the phase is
+/// capped at 60 degrees.
+#[test]
+fn the_phase_lead_is_tuned_to_the_phase_the_delay_costs() {
+    let phase = |a: f64, tau: f64, w: f64| (a * tau * w).atan() - (tau * w).atan();
+    for delay in [0.001, 0.005, 0.02] {
+        let s = ten_rad_s(2000.0, 1000.0, delay);
+        let (a, tau) = s.lead_filter();
+        let w = (s.contact_stiffness_n_per_m / s.vehicle_mass_kg).sqrt();
+        let lost = w * (delay + 0.5e-3);
+        assert!(
+            (phase(a, tau, w) - lost).abs() < 1e-12,
+            "{delay}: {}",
+            phase(a, tau, w)
+        );
+        assert!(phase(a, tau, w * 1.01) < phase(a, tau, w));
+        assert!(phase(a, tau, w / 1.01) < phase(a, tau, w));
+    }
+    let far = ten_rad_s(2000.0, 1000.0, 0.5);
+    let (a, tau) = far.lead_filter();
+    let w = 10.0;
+    assert!((phase(a, tau, w) - std::f64::consts::FRAC_PI_3).abs() < 1e-12);
+}
+
+/// The tuned phase lead cuts the restitution error (against the ideal docking, itself held to
+/// its closed forms in docking.rs) at least 2.5-fold at 1 to 10 ms on the lossless and the
+/// damped contact at 10 kHz (measured: about 3-fold lossless, 5-fold damped; a lead tuned to
+/// the contact frequency is not exact for a half-sine impact, whose onset step it amplifies).
+#[test]
+fn the_phase_lead_cuts_the_restitution_error() {
+    for delay in [0.001, 0.002, 0.005, 0.01] {
+        for c in [0.0, 2000.0] {
+            let s = ten_rad_s(c, 1e4, delay);
+            let ideal = run_facility(&Parameters::paper(), &s, Facility::Ideal, None)
+                .unwrap()
+                .metrics
+                .restitution
+                .unwrap();
+            let plain = delay_run(&s).restitution.unwrap() - ideal;
+            let lead = delay_run(&DockingSettings {
+                compensator: Compensator::PhaseLead,
+                ..s
+            })
+            .restitution
+            .unwrap()
+                - ideal;
+            assert!(
+                lead.abs() * 2.5 <= plain.abs(),
+                "delay {delay}, c {c}: error {lead:e} with the lead, {plain:e} without"
+            );
+        }
+    }
+}

@@ -649,7 +649,7 @@ proptest! {
         compensation in proptest::bool::ANY,
         t_end in 0.05f64..0.6,
         facility in prop_oneof![Just(Facility::Ideal), Just(Facility::Delay), Just(Facility::Platform)],
-        compensator in prop_oneof![Just(Compensator::None), Just(Compensator::VirtualDamping), Just(Compensator::Prediction)],
+        compensator in prop_oneof![Just(Compensator::None), Just(Compensator::VirtualDamping), Just(Compensator::Prediction), Just(Compensator::PhaseLead), Just(Compensator::Passivity)],
         k_hat_factor in 0.5f64..2.0,
         delay_hat_factor in 0.5f64..2.0,
     ) {
@@ -673,6 +673,8 @@ proptest! {
             k_hat_n_per_m: Some(k * k_hat_factor),
             c_hat_n_s_per_m: None,
             delay_hat_s: Some(delay * delay_hat_factor),
+            lead_ratio: None,
+            lead_time_constant_s: None,
         };
         let p = Parameters::paper();
         // The runs only: the latched loop's critical-delay search scans delays up to 1 s, which

@@ -58,6 +58,12 @@ fn about(c: Compensator) -> &'static str {
              wrong delay_hat ago (a Smith predictor). With exact estimates only the sampling is \
              left of the delay."
         }
+        Compensator::PhaseLead => {
+            "A lead filter (1 + a tau s)/(1 + tau s) on the measured force gives back the phase \
+             the delay costs at the contact frequency, w (delay_hat + T/2) with \
+             w = sqrt(k_hat / m): a and tau are tuned so that the filter's peak phase is that \
+             (at most 60 degrees)."
+        }
         Compensator::Passivity => {
             "A passivity observer and controller (Hannaford and Ryu): the simulation keeps count \
              of the energy the contact has taken from the vehicle, and when the loop would give \
@@ -109,10 +115,25 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
             }
             // The estimates this compensator works from (the passivity controller needs none).
             let used: &[&str] = match s.compensator {
-                Compensator::VirtualDamping => &["k_hat [N/m]", "delay_hat [s]"],
+                Compensator::VirtualDamping | Compensator::PhaseLead => {
+                    &["k_hat [N/m]", "delay_hat [s]"]
+                }
                 Compensator::Prediction => &["k_hat [N/m]", "c_hat [N s/m]", "delay_hat [s]"],
                 Compensator::None | Compensator::Passivity => &[],
             };
+            if s.compensator == Compensator::PhaseLead {
+                let (a, tau) = s.lead_filter();
+                ui.label("lead filter");
+                ui.weak(format!("a = {a:.4}, tau = {:.4} ms", 1e3 * tau));
+                ui.weak(
+                    if s.lead_ratio.is_none() && s.lead_time_constant_s.is_none() {
+                        "(tuned)"
+                    } else {
+                        "(as set)"
+                    },
+                );
+                ui.end_row();
+            }
             for e in ESTIMATES.iter().filter(|e| used.contains(&e.label)) {
                 errors.extend(estimate_row(ui, s, e));
                 ui.end_row();
