@@ -159,8 +159,8 @@ fn sysid(c: &mut Criterion) {
 /// defaults were before this release (gap 2 mm, uncompensated sensor), to compare with it.
 fn docking(c: &mut Criterion) {
     use stewart_model::docking::{
-        DockingSettings, Facility, MapAxis, MapJob, docking_map, loop_stability, loop_stable,
-        run_facility,
+        Compensator, DockingSettings, Facility, MapAxis, MapJob, docking_map, loop_stability,
+        loop_stable, run_facility,
     };
     let p = Parameters::paper();
     let s = DockingSettings::default();
@@ -177,6 +177,13 @@ fn docking(c: &mut Criterion) {
     g.bench_function("platform_run_2s_1khz_series_1ms", |b| {
         b.iter(|| black_box(run_facility(&p, &s, Facility::Platform, Some(1e-3)).unwrap()))
     });
+    // Each compensator on the same run (a compensated run steps each period in its two pieces).
+    for compensator in Compensator::ALL {
+        let sc = DockingSettings { compensator, ..s };
+        g.bench_function(format!("platform_run_2s_1khz_{compensator}"), |b| {
+            b.iter(|| black_box(run_facility(&p, &sc, Facility::Platform, None).unwrap()))
+        });
+    }
     g.bench_function("platform_run_2s_1khz_previous_defaults", |b| {
         b.iter(|| black_box(run_facility(&p, &before, Facility::Platform, None).unwrap()))
     });
@@ -195,6 +202,13 @@ fn docking(c: &mut Criterion) {
         let sf = DockingSettings { facility, ..s };
         g.bench_function(format!("map_41x31_{facility}"), |b| {
             b.iter(|| black_box(docking_map(&p, &sf, &x, &y).unwrap()))
+        });
+        let predicted = DockingSettings {
+            compensator: Compensator::Prediction,
+            ..sf
+        };
+        g.bench_function(format!("map_41x31_{facility}_prediction"), |b| {
+            b.iter(|| black_box(docking_map(&p, &predicted, &x, &y).unwrap()))
         });
         g.bench_function(format!("map_41x31_{facility}_one_thread"), |b| {
             b.iter(|| {
