@@ -355,9 +355,13 @@ fn compensation_text(c: &CompensationReport, e: &EmulatedSummary) {
         "{:<24} {:>14.6} {:>14.6}",
         "energy after/before", e.energy_ratio, u.energy_ratio
     );
-    println!(
-        "the loop verdicts below are the uncompensated loop's (the compensated loop is not analysed)"
-    );
+    if c.loop_analysed {
+        println!("the loop verdicts below are the compensated loop's");
+    } else {
+        println!(
+            "the loop verdicts below are the uncompensated loop's (the compensated loop is not analysed)"
+        );
+    }
 }
 
 /// `stewart dock --map` without `--json`: restitution per cell, rows over y ("u" marks an

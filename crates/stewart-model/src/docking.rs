@@ -84,8 +84,9 @@ pub struct CompensationReport {
     pub lead_time_constant_s: Option<f64>,
     /// The same facility without the compensator: restitution, peak force, energy ratio.
     pub uncompensated: EmulatedSummary,
-    /// Whether the stability verdicts are the compensated loop's. Not yet: they are the
-    /// uncompensated loop's, and a compensated run's growth is not inferred from them.
+    /// Whether the stability verdicts are the compensated loop's ([`Compensator::loop_analysed`]:
+    /// the phase lead's). Otherwise they are the uncompensated loop's, and a compensated run's
+    /// growth is not inferred from them.
     pub loop_analysed: bool,
 }
 
@@ -98,16 +99,22 @@ pub fn simulate_docking(
 ) -> Result<DockingRun, ModelError> {
     let emulated = run_facility(params, settings, settings.facility, output_dt_s)?;
     let ideal = run_facility(params, settings, Facility::Ideal, output_dt_s)?;
+    // The compensated loop's verdicts where the compensator is analysed, the plain loop's else.
     let stability = loop_stability(params, settings)?;
     let compensated =
         settings.compensator != Compensator::None && settings.facility != Facility::Ideal;
+    let analysed = settings.compensator.loop_analysed();
     let compensation = if compensated {
         let plain = DockingSettings {
             compensator: Compensator::None,
             ..*settings
         };
         let without = run_facility(params, &plain, settings.facility, None)?;
-        let growth = unbounded_growth(&stability, without.metrics.ends_in);
+        let growth = if analysed {
+            unbounded_growth(&loop_stability(params, &plain)?, without.metrics.ends_in)
+        } else {
+            unbounded_growth(&stability, without.metrics.ends_in)
+        };
         Some(CompensationReport {
             compensator: settings.compensator,
             k_hat_n_per_m: settings.k_hat(),
@@ -120,13 +127,14 @@ pub fn simulate_docking(
             lead_time_constant_s: (settings.compensator == Compensator::PhaseLead)
                 .then(|| settings.lead_filter().1),
             uncompensated: emulated_summary(&without.metrics, growth),
-            loop_analysed: false,
+            loop_analysed: analysed,
         })
     } else {
         None
     };
-    // The verdicts are the uncompensated loop's: a compensated run's growth is not read from them.
-    let growth_rate_per_s = if compensated {
+    // Where the verdicts are the uncompensated loop's, a compensated run's growth is not read
+    // from them.
+    let growth_rate_per_s = if compensated && !analysed {
         None
     } else {
         unbounded_growth(&stability, emulated.metrics.ends_in)

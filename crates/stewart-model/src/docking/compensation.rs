@@ -74,6 +74,17 @@ impl Compensator {
     }
 }
 
+impl Compensator {
+    /// Whether the stability verdicts analyse the loop with this compensator in it: the linear
+    /// time-invariant ones that act on the sample sequence alone (none, and the phase lead, whose
+    /// filter state joins the loop). The others act on the vehicle's state at arrival
+    /// (`virtual_damping`, `prediction`) or are nonlinear (`passivity`): their runs are
+    /// compensated, the verdicts are the uncompensated loop's.
+    pub const fn loop_analysed(self) -> bool {
+        matches!(self, Self::None | Self::PhaseLead)
+    }
+}
+
 impl Named for Compensator {
     const KIND: &'static str = "compensator";
     const ALL: &'static [Self] = &Self::ALL;

@@ -232,8 +232,8 @@ pub struct DockingMap {
     /// Emulated over ideal peak contact force.
     pub peak_force_ratio: Vec<Vec<Option<f64>>>,
     /// Whether the loop is stable in that cell in every configuration the settings allow
-    /// (free and in contact; latched is the same loop as in contact). With a compensator, the
-    /// uncompensated loop's (the compensated loop is not analysed yet).
+    /// (free and in contact; latched is the same loop as in contact). With a compensator that is
+    /// not [`Compensator::loop_analysed`], the uncompensated loop's.
     pub stable: Vec<Vec<bool>>,
     /// The compensator of the runs (written only when there is one).
     #[serde(default, skip_serializing_if = "no_compensator")]

@@ -19,6 +19,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::compensation::Compensator;
 use super::engine::{balance, balancing_scales, unbalance};
 use super::roots::LoopPolynomial;
 use super::run::{
@@ -189,10 +190,11 @@ impl SampledLoop {
     ) -> Result<Self, ModelError> {
         params.validate()?;
         settings.validate()?;
-        let (phi, g1, g2, c) = match settings.facility {
+        let parts = match settings.facility {
             Facility::Platform => platform_loop(params, settings, configuration)?,
             Facility::Delay | Facility::Ideal => delay_loop(settings, configuration),
         };
+        let (phi, g1, g2, c) = with_compensator(settings, parts);
         let (n, _) = settings.delay_split();
         let poly = LoopPolynomial::new(&phi, &g1, &g2, &c, n)?;
         Ok(Self {
@@ -237,6 +239,38 @@ impl SampledLoop {
 }
 
 type LoopParts = (DMatrix<f64>, DVector<f64>, DVector<f64>, DVector<f64>);
+
+/// The loop with the settings' compensator in it, where it is analysed
+/// ([`Compensator::loop_analysed`]): the phase lead filters the sample sequence,
+/// `y_k = a u_k + (1 - a) xi_k`, `xi_(k+1) = beta xi_k + (1 - beta) u_k`, `beta = e^(-T/tau)`
+/// (the filter commutes with the delay line, so it is applied where the sample is taken): its
+/// state `xi` joins the plant's and the loop's output is `y`. Otherwise the loop as it is.
+fn with_compensator(settings: &DockingSettings, parts: LoopParts) -> LoopParts {
+    let (phi, g1, g2, c) = parts;
+    if settings.compensator != Compensator::PhaseLead {
+        return (phi, g1, g2, c);
+    }
+    let (a, tau) = settings.lead_filter();
+    let beta = (-settings.control_period_s() / tau).exp();
+    let n = phi.nrows();
+    let mut phi_x = DMatrix::zeros(n + 1, n + 1);
+    phi_x.view_mut((0, 0), (n, n)).copy_from(&phi);
+    for j in 0..n {
+        phi_x[(n, j)] = (1.0 - beta) * c[j];
+    }
+    phi_x[(n, n)] = beta;
+    let grow = |g: &DVector<f64>| {
+        let mut out = DVector::zeros(n + 1);
+        out.rows_mut(0, n).copy_from(g);
+        out
+    };
+    let mut c_x = DVector::zeros(n + 1);
+    for j in 0..n {
+        c_x[j] = a * c[j];
+    }
+    c_x[n] = 1.0 - a;
+    (phi_x, grow(&g1), grow(&g2), c_x)
+}
 
 /// Splits the period at the delay's fraction: the lengths of `[0, frac)` and `[frac, T)`.
 fn pieces(settings: &DockingSettings) -> (f64, f64) {

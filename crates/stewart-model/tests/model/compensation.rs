@@ -387,3 +387,108 @@ fn the_phase_lead_cuts_the_restitution_error() {
         }
     }
 }
+
+/// The phase lead is in the loop the stability verdicts analyse: against a discrete-time loop
+/// written here from the equations (the vehicle in closed form under the held force, the
+/// contact force k p + c v sampled, the filter y = a u + (1 - a) xi, xi <- beta xi + (1 - beta) u,
+/// an explicit shift register of n periods of delay, the eigenvalues by nalgebra), the engine's
+/// spectral radius in contact matches to 1e-9 and its verdict agrees at every delay from 0 to 40
+/// periods; the lead (tuned at 5 ms, held fixed) raises the contact loop's critical delay.
+#[test]
+fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
+    use nalgebra::DMatrix;
+    use stewart_model::docking::{Configuration, SampledLoop, loop_stability};
+    let p = Parameters::paper();
+    let tuned = ten_rad_s(2000.0, 1000.0, 0.005);
+    let (a, tau) = tuned.lead_filter();
+    let base = DockingSettings {
+        compensator: Compensator::PhaseLead,
+        lead_ratio: Some(a),
+        lead_time_constant_s: Some(tau),
+        ..tuned
+    };
+    let (m, k, c) = (1000.0, 1e5, 2000.0);
+    let t = 1e-3;
+    let beta = (-t / tau).exp();
+    let radius = |n: usize| -> f64 {
+        // State: p, v, xi, r_1..r_n (r_i = y_(k-i)).
+        let size = 3 + n;
+        let mut mm = DMatrix::<f64>::zeros(size, size);
+        // y_k as a row on the state.
+        let mut y = vec![0.0; size];
+        y[0] = a * k;
+        y[1] = a * c;
+        y[2] = 1.0 - a;
+        // The held force: y_(k-n).
+        let mut held = vec![0.0; size];
+        if n == 0 {
+            held.clone_from(&y);
+        } else {
+            held[2 + n] = 1.0;
+        }
+        for j in 0..size {
+            mm[(0, j)] = -t * t / (2.0 * m) * held[j];
+            mm[(1, j)] = -t / m * held[j];
+        }
+        mm[(0, 0)] += 1.0;
+        mm[(0, 1)] += t;
+        mm[(1, 1)] += 1.0;
+        mm[(2, 0)] = (1.0 - beta) * k;
+        mm[(2, 1)] = (1.0 - beta) * c;
+        mm[(2, 2)] = beta;
+        if n >= 1 {
+            for j in 0..size {
+                mm[(3, j)] = y[j];
+            }
+            for i in 2..=n {
+                mm[(2 + i, 2 + i - 1)] = 1.0;
+            }
+        }
+        // Balanced by a diagonal similarity (positions over T, forces over k T), which leaves
+        // the eigenvalues as they are and the rounding small.
+        let scale: Vec<f64> = (0..size)
+            .map(|i| match i {
+                0 => t,
+                1 => 1.0,
+                _ => k * t,
+            })
+            .collect();
+        let balanced = DMatrix::from_fn(size, size, |i, j| mm[(i, j)] * scale[j] / scale[i]);
+        balanced
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max)
+    };
+    for n in 0..=40 {
+        #[allow(clippy::cast_precision_loss)]
+        let s = DockingSettings {
+            delay_s: n as f64 * t,
+            ..base
+        };
+        let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
+        let (engine, mine) = (lp.spectral_radius(), radius(n));
+        assert!(
+            (engine - mine).abs() < 1e-9,
+            "n {n}: engine {engine}, test {mine}"
+        );
+        assert_eq!(lp.is_stable(), mine < 1.0, "n {n}: {mine}");
+    }
+    let critical = |s: &DockingSettings| {
+        loop_stability(&p, s)
+            .unwrap()
+            .configuration(Configuration::Contact)
+            .and_then(|v| v.critical_delay_s)
+            .unwrap()
+    };
+    let plain = DockingSettings {
+        compensator: Compensator::None,
+        ..base
+    };
+    assert!(
+        critical(&base) > critical(&plain) + 1e-3,
+        "{} vs {}",
+        critical(&base),
+        critical(&plain)
+    );
+}

@@ -142,10 +142,12 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
     for e in &errors {
         crate::views::field::show_error(ui, Some(e.as_str()));
     }
-    ui.weak(
+    ui.weak(if s.compensator.loop_analysed() {
+        "The loop verdicts below are the compensated loop's (the filter's state in the loop)."
+    } else {
         "The loop verdicts below are the uncompensated loop's: the compensated loop is not \
-         analysed yet.",
-    );
+         analysed yet."
+    });
 }
 
 /// An estimate's field (its value in use) and whether it is the truth, with a button back to it.
