@@ -75,13 +75,13 @@ impl Compensator {
 }
 
 impl Compensator {
-    /// Whether the stability verdicts analyse the loop with this compensator in it: the linear
-    /// time-invariant ones that act on the sample sequence alone (none, and the phase lead, whose
-    /// filter state joins the loop). The others act on the vehicle's state at arrival
-    /// (`virtual_damping`, `prediction`) or are nonlinear (`passivity`): their runs are
-    /// compensated, the verdicts are the uncompensated loop's.
+    /// Whether the stability verdicts analyse the loop with this compensator in it: none, the
+    /// phase lead (its filter state joins the loop) and the virtual damping (the force it holds
+    /// joins the loop). The prediction (which reads the vehicle's state a delay back) and the
+    /// passivity controller (nonlinear) are not analysed: their runs are compensated, the
+    /// verdicts are the uncompensated loop's.
     pub const fn loop_analysed(self) -> bool {
-        matches!(self, Self::None | Self::PhaseLead)
+        matches!(self, Self::None | Self::PhaseLead | Self::VirtualDamping)
     }
 }
 

@@ -190,11 +190,11 @@ impl SampledLoop {
     ) -> Result<Self, ModelError> {
         params.validate()?;
         settings.validate()?;
-        let parts = match settings.facility {
+        let pieces = match settings.facility {
             Facility::Platform => platform_loop(params, settings, configuration)?,
             Facility::Delay | Facility::Ideal => delay_loop(settings, configuration),
         };
-        let (phi, g1, g2, c) = with_compensator(settings, parts);
+        let (phi, g1, g2, c) = with_compensator(settings, pieces.compose(settings, configuration));
         let (n, _) = settings.delay_split();
         let poly = LoopPolynomial::new(&phi, &g1, &g2, &c, n)?;
         Ok(Self {
@@ -240,6 +240,82 @@ impl SampledLoop {
 
 type LoopParts = (DMatrix<f64>, DVector<f64>, DVector<f64>, DVector<f64>);
 
+/// One control period in its two pieces, `[0, frac)` and `[frac, T)`, on the (balanced) state
+/// `x` at the period's start: `x_mid = p1 x + q1 w` with `w` the vehicle force held over the
+/// first piece, then `x_next = p2 x_mid + q2 u + r x` with `u` the force arriving at `frac`
+/// (`r`: what the state at the period's start does over the second piece, the platform's
+/// actuator law); `c` the force sample; `last_velocity`: the state's row that holds the
+/// vehicle's velocity at the last sample (the platform's), set to it at each period's end.
+struct Pieces {
+    p1: DMatrix<f64>,
+    q1: DVector<f64>,
+    p2: DMatrix<f64>,
+    q2: DVector<f64>,
+    r: DMatrix<f64>,
+    c: DVector<f64>,
+    last_velocity: Option<usize>,
+}
+
+/// The vehicle's velocity in the balanced state (positions are divided by T; velocities not).
+const VELOCITY: usize = 1;
+
+impl Pieces {
+    /// The loop `x+ = Phi x + G1 u(k-n-1) + G2 u(k-n)`, `u = C x`. With `virtual_damping` in
+    /// contact the force applied at each arrival is `u + c_v v(frac)`, which depends on the
+    /// state half way through the period and is held into the next: the held force `w` joins
+    /// the state (`w+ = u + c_v v_mid`), and the delayed sample enters only at `frac`.
+    fn compose(self, settings: &DockingSettings, configuration: Configuration) -> LoopParts {
+        let Self {
+            p1,
+            q1,
+            p2,
+            q2,
+            r,
+            c,
+            last_velocity,
+        } = self;
+        let n = p1.nrows();
+        let damped = settings.compensator == Compensator::VirtualDamping
+            && configuration != Configuration::Free;
+        if !damped {
+            let mut phi = &p2 * &p1 + &r;
+            let mut g1 = &p2 * &q1;
+            let mut g2 = q2;
+            if let Some(row) = last_velocity {
+                phi.row_mut(row).fill(0.0);
+                phi[(row, VELOCITY)] = 1.0;
+                g1[row] = 0.0;
+                g2[row] = 0.0;
+            }
+            return (phi, g1, g2, c);
+        }
+        let cv = settings.virtual_damping_n_s_per_m();
+        // v_mid = e_v . (p1 x + q1 w)
+        let v_x = p1.row(VELOCITY).transpose();
+        let v_w = q1[VELOCITY];
+        let mut phi = DMatrix::zeros(n + 1, n + 1);
+        let xx = &p2 * &p1 + &r + (&q2 * v_x.transpose()) * cv;
+        let xw = &p2 * &q1 + &q2 * (cv * v_w);
+        phi.view_mut((0, 0), (n, n)).copy_from(&xx);
+        phi.view_mut((0, n), (n, 1)).copy_from(&xw);
+        for j in 0..n {
+            phi[(n, j)] = cv * v_x[j];
+        }
+        phi[(n, n)] = cv * v_w;
+        let mut g2 = DVector::zeros(n + 1);
+        g2.rows_mut(0, n).copy_from(&q2);
+        g2[n] = 1.0;
+        if let Some(row) = last_velocity {
+            phi.row_mut(row).fill(0.0);
+            phi[(row, VELOCITY)] = 1.0;
+            g2[row] = 0.0;
+        }
+        let mut c_x = DVector::zeros(n + 1);
+        c_x.rows_mut(0, n).copy_from(&c);
+        (phi, DVector::zeros(n + 1), g2, c_x)
+    }
+}
+
 /// The loop with the settings' compensator in it, where it is analysed
 /// ([`Compensator::loop_analysed`]): the phase lead filters the sample sequence,
 /// `y_k = a u_k + (1 - a) xi_k`, `xi_(k+1) = beta xi_k + (1 - beta) u_k`, `beta = e^(-T/tau)`
@@ -279,7 +355,7 @@ fn pieces(settings: &DockingSettings) -> (f64, f64) {
     (frac, t - frac)
 }
 
-fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> LoopParts {
+fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> Pieces {
     let t = settings.control_period_s();
     let (h1, h2) = pieces(settings);
     let a = small_matrices(settings, false)[configuration.mode_index()];
@@ -300,14 +376,22 @@ fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> LoopP
             settings.contact_damping_n_s_per_m,
         ]),
     };
-    (&phi2 * &phi1, &phi2 * &g1, g2, c)
+    Pieces {
+        p1: phi1,
+        q1: g1,
+        p2: phi2,
+        q2: g2,
+        r: DMatrix::zeros(2, 2),
+        c,
+        last_velocity: None,
+    }
 }
 
 fn platform_loop(
     params: &Parameters,
     settings: &DockingSettings,
     configuration: Configuration,
-) -> Result<LoopParts, ModelError> {
+) -> Result<Pieces, ModelError> {
     let t = settings.control_period_s();
     let (h1, h2) = pieces(settings);
     let matrices = platform_matrices(params, settings);
@@ -344,22 +428,9 @@ fn platform_loop(
     kf[2] = gains.fa_x1 * t;
     kf[5] = gains.fa_v1;
     kf[8] = -gains.fa_a / t;
-    let gfa = &phi2 * &ga1 + &ga2;
-    let mut phi = &phi2 * &phi1;
-    // The last velocity: row 8 <- v.
-    for i in 0..9 {
-        phi[(8, i)] = 0.0;
-    }
-    phi[(8, 1)] = 1.0;
-    for i in 0..8 {
-        for j in 0..9 {
-            phi[(i, j)] += gfa[i] * kf[j];
-        }
-    }
-    let mut g1 = &phi2 * &gu1;
-    g1[8] = 0.0;
-    let mut g2 = gu2;
-    g2[8] = 0.0;
+    // The actuator force, set from the state at the period's start, acts over both pieces.
+    let p1 = &phi1 + &ga1 * kf.transpose();
+    let r = &ga2 * kf.transpose();
     // The tared, optionally compensated sensor: k2 (x1 - x2) - (m2 x2'' + m3 x3'' + k4 x3).
     let mut c = DVector::zeros(9);
     c[2] = params.k2_n_per_m * t;
@@ -370,7 +441,16 @@ fn platform_loop(
             c[j] -= row[j] * scale[j];
         }
     }
-    Ok((phi, g1, g2, c))
+    Ok(Pieces {
+        p1,
+        q1: gu1,
+        p2: phi2,
+        q2: gu2,
+        r,
+        c,
+        // The last velocity: row 8 <- v.
+        last_velocity: Some(8),
+    })
 }
 
 /// The ideal facility's latched contact sampled at the control period: `exp(max Re(s) T)`

@@ -225,7 +225,8 @@ fn a_compensated_run_reports_the_uncompensated_one_beside_it() {
     assert_eq!(c.k_hat_n_per_m, s.contact_stiffness_n_per_m);
     let expected = 1e5 * (0.005 + 0.0005);
     assert!((c.virtual_damping_n_s_per_m.unwrap() - expected).abs() < 1e-9 * expected);
-    assert!(!c.loop_analysed);
+    // The virtual damping's loop is analysed (its held force joins the loop's state).
+    assert!(c.loop_analysed);
     let ideal = simulate_docking(
         &p,
         &DockingSettings {
@@ -491,4 +492,100 @@ fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
         critical(&base),
         critical(&plain)
     );
+}
+
+/// The virtual damping is in the loop the stability verdicts analyse: against a discrete loop
+/// written here as one control period applied to each unit state (the vehicle in closed form
+/// over the two pieces of the period, the force held over the first piece from the last
+/// arrival, the sample k p + c v arriving n periods and frac late plus c_v times the velocity
+/// at its arrival, an explicit register of samples), the engine's spectral radius in contact
+/// matches to 1e-9 at 0 to 30 periods, on the sample grid and 0.37 of a period off it, with the
+/// same verdict; and the damping raises the contact loop's critical delay.
+#[test]
+fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
+    use nalgebra::{DMatrix, DVector};
+    use stewart_model::docking::{Configuration, SampledLoop, loop_stability};
+    let p = Parameters::paper();
+    let (m, k, c) = (1000.0, 1e5, 2000.0);
+    let t = 1e-3;
+    for frac_periods in [0.0, 0.37] {
+        for n in 0..=30_usize {
+            #[allow(clippy::cast_precision_loss)]
+            let delay = (n as f64 + frac_periods) * t;
+            let s = DockingSettings {
+                compensator: Compensator::VirtualDamping,
+                // A fixed damping, whatever the delay.
+                delay_hat_s: Some(0.005),
+                ..ten_rad_s(c, 1000.0, delay)
+            };
+            let cv = 1e5 * (0.005 + 0.5e-3);
+            let frac = frac_periods * t;
+            let (h1, h2) = (frac, t - frac);
+            // State: p, v, w (held over [0, frac)), r_1..r_n (r_i = u_(k-i)).
+            let size = 3 + n;
+            let step = |x: &DVector<f64>| -> DVector<f64> {
+                let (pp, vv, w) = (x[0], x[1], x[2]);
+                let u_now = k * pp + c * vv;
+                let arriving = if n == 0 { u_now } else { x[2 + n] };
+                let (pm, vm) = (pp + vv * h1 - w * h1 * h1 / (2.0 * m), vv - w * h1 / m);
+                let applied = arriving + cv * vm;
+                let mut y = DVector::zeros(size);
+                y[0] = pm + vm * h2 - applied * h2 * h2 / (2.0 * m);
+                y[1] = vm - applied * h2 / m;
+                y[2] = applied;
+                if n >= 1 {
+                    y[3] = u_now;
+                    for i in 2..=n {
+                        y[2 + i] = x[2 + i - 1];
+                    }
+                }
+                y
+            };
+            let scale: Vec<f64> = (0..size)
+                .map(|i| match i {
+                    0 => t,
+                    1 => 1.0,
+                    _ => k * t,
+                })
+                .collect();
+            let mm = DMatrix::from_fn(size, size, |i, j| {
+                let mut e = DVector::zeros(size);
+                e[j] = 1.0;
+                step(&e)[i] * scale[j] / scale[i]
+            });
+            let mine = mm
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z.norm())
+                .fold(0.0, f64::max);
+            let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
+            let engine = lp.spectral_radius();
+            assert!(
+                (engine - mine).abs() < 1e-9,
+                "frac {frac_periods}, n {n}: engine {engine}, test {mine}"
+            );
+            assert_eq!(
+                lp.is_stable(),
+                mine < 1.0,
+                "frac {frac_periods}, n {n}: {mine}"
+            );
+        }
+    }
+    let critical = |compensator: Compensator| {
+        let s = DockingSettings {
+            compensator,
+            delay_hat_s: Some(0.005),
+            ..ten_rad_s(c, 1000.0, 0.005)
+        };
+        loop_stability(&p, &s)
+            .unwrap()
+            .configuration(Configuration::Contact)
+            .and_then(|v| v.critical_delay_s)
+            .unwrap()
+    };
+    let (with, without) = (
+        critical(Compensator::VirtualDamping),
+        critical(Compensator::None),
+    );
+    assert!(with > without + 1e-3, "{with} vs {without}");
 }
