@@ -1119,7 +1119,11 @@ fn dock_compensation_reports_the_run_without_it_beside() {
         v["emulated"]["restitution"],
         plain["emulated"]["restitution"]
     );
-    assert_eq!(c["loop_analysed"], false);
+    // The prediction's loop is analysed while its delay estimate is the truth, not once set.
+    assert_eq!(c["loop_analysed"], true);
+    let mut apart = args.clone();
+    apart.extend(["--set", "delay_hat=0.01"]);
+    assert_eq!(json(&apart)["compensation"]["loop_analysed"], false);
     let (code, _, err) = stewart(&["dock", "--compensation", "smith"]);
     assert_ne!(code, 0);
     assert!(

@@ -84,8 +84,8 @@ pub struct CompensationReport {
     pub lead_time_constant_s: Option<f64>,
     /// The same facility without the compensator: restitution, peak force, energy ratio.
     pub uncompensated: EmulatedSummary,
-    /// Whether the stability verdicts are the compensated loop's ([`Compensator::loop_analysed`]:
-    /// the phase lead's). Otherwise they are the uncompensated loop's, and a compensated run's
+    /// Whether the stability verdicts are the compensated loop's
+    /// ([`DockingSettings::loop_analysed`]). Otherwise they are the uncompensated loop's, and a compensated run's
     /// growth is not inferred from them.
     pub loop_analysed: bool,
 }
@@ -103,7 +103,7 @@ pub fn simulate_docking(
     let stability = loop_stability(params, settings)?;
     let compensated =
         settings.compensator != Compensator::None && settings.facility != Facility::Ideal;
-    let analysed = settings.compensator.loop_analysed();
+    let analysed = settings.loop_analysed();
     let compensation = if compensated {
         let plain = DockingSettings {
             compensator: Compensator::None,

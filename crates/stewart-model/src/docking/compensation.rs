@@ -75,13 +75,17 @@ impl Compensator {
 }
 
 impl Compensator {
-    /// Whether the stability verdicts analyse the loop with this compensator in it: none, the
-    /// phase lead (its filter state joins the loop) and the virtual damping (the force it holds
-    /// joins the loop). The prediction (which reads the vehicle's state a delay back) and the
-    /// passivity controller (nonlinear) are not analysed: their runs are compensated, the
-    /// verdicts are the uncompensated loop's.
+    /// Whether the stability verdicts can analyse the loop with this compensator in it: none,
+    /// the phase lead (its filter state joins the loop), the virtual damping (the force it holds
+    /// joins the loop) and the prediction while its delay estimate is the truth (it then reads
+    /// the vehicle's state at the instant the arriving sample was taken); see
+    /// `DockingSettings::loop_analysed`. The passivity controller is nonlinear: its runs are
+    /// compensated, the verdicts are the uncompensated loop's.
     pub const fn loop_analysed(self) -> bool {
-        matches!(self, Self::None | Self::PhaseLead | Self::VirtualDamping)
+        matches!(
+            self,
+            Self::None | Self::PhaseLead | Self::VirtualDamping | Self::Prediction
+        )
     }
 }
 

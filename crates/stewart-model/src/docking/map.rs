@@ -232,12 +232,21 @@ pub struct DockingMap {
     /// Emulated over ideal peak contact force.
     pub peak_force_ratio: Vec<Vec<Option<f64>>>,
     /// Whether the loop is stable in that cell in every configuration the settings allow
-    /// (free and in contact; latched is the same loop as in contact). With a compensator that is
-    /// not [`Compensator::loop_analysed`], the uncompensated loop's.
+    /// (free and in contact; latched is the same loop as in contact). When `loop_analysed` is
+    /// false, the uncompensated loop's.
     pub stable: Vec<Vec<bool>>,
     /// The compensator of the runs (written only when there is one).
     #[serde(default, skip_serializing_if = "no_compensator")]
     pub compensator: Compensator,
+    /// Whether `stable` is the compensated loop's ([`DockingSettings::loop_analysed`]; written
+    /// only when it is not).
+    #[serde(skip_serializing_if = "is_yes")]
+    pub loop_analysed: bool,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 fn no_compensator(c: &Compensator) -> bool {
@@ -315,6 +324,7 @@ impl MapJob {
                 } else {
                     settings.compensator
                 },
+                loop_analysed: settings.facility == Facility::Ideal || settings.loop_analysed(),
             },
             next: 0,
             free: std::collections::HashMap::new(),

@@ -328,6 +328,14 @@ impl DockingSettings {
         self.damping_gain * self.k_hat() * (self.delay_hat() + 0.5 * self.control_period_s())
     }
 
+    /// Whether the stability verdicts are the compensated loop's: the compensator can be
+    /// analysed ([`Compensator::loop_analysed`]) and, for the prediction, its delay estimate is
+    /// the truth (at every delay the scan visits).
+    pub fn loop_analysed(&self) -> bool {
+        self.compensator.loop_analysed()
+            && !(self.compensator == Compensator::Prediction && self.delay_hat_s.is_some())
+    }
+
     /// The phase lead `(1 + a tau s) / (1 + tau s)` as `(a, tau)`: each as set, else tuned to
     /// give the phase the delay costs at the contact frequency, `phi = w T_hat` with
     /// `w = sqrt(k_hat / m)`, `T_hat = delay_hat + T / 2` (at most [`MAX_LEAD_PHASE_RAD`]), at its

@@ -260,10 +260,11 @@ struct Pieces {
 const VELOCITY: usize = 1;
 
 impl Pieces {
-    /// The loop `x+ = Phi x + G1 u(k-n-1) + G2 u(k-n)`, `u = C x`. With `virtual_damping` in
-    /// contact the force applied at each arrival is `u + c_v v(frac)`, which depends on the
-    /// state half way through the period and is held into the next: the held force `w` joins
-    /// the state (`w+ = u + c_v v_mid`), and the delayed sample enters only at `frac`.
+    /// The loop `x+ = Phi x + G1 u(k-n-1) + G2 u(k-n)`, `u = C x`. With `virtual_damping` or
+    /// `prediction` in contact the force applied at each arrival is the delayed sample plus a
+    /// feedback `L x(frac)` on the state part way through the period, held into the next: the
+    /// held force `w` joins the state (`w+ = u + L x_mid`), and the delayed sample enters only
+    /// at `frac`.
     fn compose(self, settings: &DockingSettings, configuration: Configuration) -> LoopParts {
         let Self {
             p1,
@@ -275,9 +276,31 @@ impl Pieces {
             last_velocity,
         } = self;
         let n = p1.nrows();
-        let damped = settings.compensator == Compensator::VirtualDamping
-            && configuration != Configuration::Free;
-        if !damped {
+        // The state feedback at each arrival (on the state at frac) and what the delayed
+        // sample becomes: virtual damping adds c_v v; the prediction (its delay estimate the
+        // truth) applies the model's force of now, K_hat x_mid, plus the measured sample less
+        // the model's force at the instant it was taken, (C - K_hat) x delayed. Both only in
+        // contact (the model's force and the damping are off out of contact).
+        let feedback = if configuration == Configuration::Free || !settings.loop_analysed() {
+            None
+        } else {
+            match settings.compensator {
+                Compensator::VirtualDamping => {
+                    let mut l = DVector::zeros(n);
+                    l[VELOCITY] = settings.virtual_damping_n_s_per_m();
+                    Some((l, c.clone()))
+                }
+                Compensator::Prediction => {
+                    let mut l = DVector::zeros(n);
+                    l[0] = settings.k_hat() * settings.control_period_s();
+                    l[VELOCITY] = settings.c_hat();
+                    let delayed = &c - &l;
+                    Some((l, delayed))
+                }
+                _ => None,
+            }
+        };
+        let Some((l, c)) = feedback else {
             let mut phi = &p2 * &p1 + &r;
             let mut g1 = &p2 * &q1;
             let mut g2 = q2;
@@ -288,20 +311,19 @@ impl Pieces {
                 g2[row] = 0.0;
             }
             return (phi, g1, g2, c);
-        }
-        let cv = settings.virtual_damping_n_s_per_m();
-        // v_mid = e_v . (p1 x + q1 w)
-        let v_x = p1.row(VELOCITY).transpose();
-        let v_w = q1[VELOCITY];
+        };
+        // The feedback on the state at frac: l . (p1 x + q1 w).
+        let l_x = p1.transpose() * &l;
+        let l_w = q1.dot(&l);
         let mut phi = DMatrix::zeros(n + 1, n + 1);
-        let xx = &p2 * &p1 + &r + (&q2 * v_x.transpose()) * cv;
-        let xw = &p2 * &q1 + &q2 * (cv * v_w);
+        let xx = &p2 * &p1 + &r + &q2 * l_x.transpose();
+        let xw = &p2 * &q1 + &q2 * l_w;
         phi.view_mut((0, 0), (n, n)).copy_from(&xx);
         phi.view_mut((0, n), (n, 1)).copy_from(&xw);
         for j in 0..n {
-            phi[(n, j)] = cv * v_x[j];
+            phi[(n, j)] = l_x[j];
         }
-        phi[(n, n)] = cv * v_w;
+        phi[(n, n)] = l_w;
         let mut g2 = DVector::zeros(n + 1);
         g2.rows_mut(0, n).copy_from(&q2);
         g2[n] = 1.0;

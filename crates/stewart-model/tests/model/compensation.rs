@@ -589,3 +589,101 @@ fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
     );
     assert!(with > without + 1e-3, "{with} vs {without}");
 }
+
+/// The prediction is in the loop the stability verdicts analyse while its delay estimate is the
+/// truth: against a discrete loop written here (one period applied to each unit state: the
+/// vehicle in closed form over the two pieces, the held force, registers of the positions and
+/// velocities at the last n samples, and the Smith formula F_model(x_mid) + F_j - F_model(x_j)
+/// with k_hat 20 % high and c_hat 30 % low), the engine's spectral radius in contact matches to
+/// 1e-9 at 0 to 30 periods of delay, on the sample grid and 0.37 of a period off it, with the
+/// same verdict; with exact estimates the delay leaves the loop (the same radius at every delay).
+#[test]
+fn the_prediction_loop_matches_an_independent_discrete_loop() {
+    use nalgebra::{DMatrix, DVector};
+    use stewart_model::docking::{Configuration, SampledLoop};
+    let p = Parameters::paper();
+    let (m, k, c) = (1000.0, 1e5, 2000.0);
+    let t = 1e-3;
+    let radius_of = |mm: &DMatrix<f64>| {
+        mm.complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max)
+    };
+    for (k_hat, c_hat) in [(1.2 * k, 0.7 * c), (k, c)] {
+        let mut exact_radii = Vec::new();
+        for frac_periods in [0.0, 0.37] {
+            for n in 0..=30_usize {
+                #[allow(clippy::cast_precision_loss)]
+                let delay = (n as f64 + frac_periods) * t;
+                let s = DockingSettings {
+                    compensator: Compensator::Prediction,
+                    k_hat_n_per_m: Some(k_hat),
+                    c_hat_n_s_per_m: Some(c_hat),
+                    ..ten_rad_s(c, 1000.0, delay)
+                };
+                let frac = frac_periods * t;
+                let (h1, h2) = (frac, t - frac);
+                // State: p, v, w, then p_(k-1)..p_(k-n), v_(k-1)..v_(k-n).
+                let size = 3 + 2 * n;
+                let step = |x: &DVector<f64>| -> DVector<f64> {
+                    let (pp, vv, w) = (x[0], x[1], x[2]);
+                    // The state at the sample arriving now (taken n periods ago).
+                    let (pj, vj) = if n == 0 {
+                        (pp, vv)
+                    } else {
+                        (x[2 + n], x[2 + 2 * n])
+                    };
+                    let (pm, vm) = (pp + vv * h1 - w * h1 * h1 / (2.0 * m), vv - w * h1 / m);
+                    let model = |p: f64, v: f64| k_hat * p + c_hat * v;
+                    let applied = model(pm, vm) + (k * pj + c * vj) - model(pj, vj);
+                    let mut y = DVector::zeros(size);
+                    y[0] = pm + vm * h2 - applied * h2 * h2 / (2.0 * m);
+                    y[1] = vm - applied * h2 / m;
+                    y[2] = applied;
+                    if n >= 1 {
+                        y[3] = pp;
+                        y[3 + n] = vv;
+                        for i in 2..=n {
+                            y[2 + i] = x[2 + i - 1];
+                            y[2 + n + i] = x[2 + n + i - 1];
+                        }
+                    }
+                    y
+                };
+                let scale: Vec<f64> = (0..size)
+                    .map(|i| match i {
+                        0 => t,
+                        1 => 1.0,
+                        2 => k * t,
+                        i if i < 3 + n => t,
+                        _ => 1.0,
+                    })
+                    .collect();
+                let mm = DMatrix::from_fn(size, size, |i, j| {
+                    let mut e = DVector::zeros(size);
+                    e[j] = 1.0;
+                    step(&e)[i] * scale[j] / scale[i]
+                });
+                let mine = radius_of(&mm);
+                let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
+                let engine = lp.spectral_radius();
+                assert!(
+                    (engine - mine).abs() < 1e-9,
+                    "k_hat {k_hat}, frac {frac_periods}, n {n}: engine {engine}, test {mine}"
+                );
+                assert_eq!(lp.is_stable(), mine < 1.0, "n {n}: {mine}");
+                if k_hat == k && frac_periods == 0.0 {
+                    exact_radii.push(engine);
+                }
+            }
+        }
+        if k_hat == k {
+            let first = exact_radii[0];
+            assert!(
+                exact_radii.iter().all(|r| (r - first).abs() < 1e-9),
+                "{exact_radii:?}"
+            );
+        }
+    }
+}

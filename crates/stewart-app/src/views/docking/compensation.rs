@@ -142,8 +142,8 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
     for e in &errors {
         crate::views::field::show_error(ui, Some(e.as_str()));
     }
-    ui.weak(if s.compensator.loop_analysed() {
-        "The loop verdicts below are the compensated loop's (the filter's state in the loop)."
+    ui.weak(if s.loop_analysed() {
+        "The loop verdicts below are the compensated loop's."
     } else {
         "The loop verdicts below are the uncompensated loop's: the compensated loop is not \
          analysed yet."

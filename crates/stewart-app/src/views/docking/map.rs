@@ -176,7 +176,7 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
          contact). Green bar on the delay axis: the delays at which the current settings' loop is \
          stable. Grey: no restitution (latched, no contact, or not released). Ring: the current case.",
     );
-    if !map.compensator.loop_analysed() {
+    if !map.loop_analysed {
         ui.colored_label(
             crate::theme::NOTICE_COLOR,
             format!(
