@@ -66,6 +66,18 @@ function fieldBeside(ws, labelName) {
     .sort((a, b) => a.rect[0] - b.rect[0])[0] || null;
 }
 const placed = async (page, id) => JSON.parse((await app(page, (i) => window.stewartApp.plot_placed(i), id)) || "null");
+// Ctrl + wheel (one zoom step in) at the middle of a placed plot's rectangle.
+async function ctrlZoom(page, plot, settle = 200) {
+  await page.mouse.move(plot.rect[0] + plot.rect[2] / 2, plot.rect[1] + plot.rect[3] / 2);
+  await page.waitForTimeout(settle);
+  await page.keyboard.down("Control");
+  await page.mouse.wheel(0, -240);
+  await page.waitForTimeout(300);
+  await page.keyboard.up("Control");
+  await page.waitForTimeout(500);
+}
+// Whether any of a plot's bounds moved (relative 1e-6).
+const boundsMoved = (a, b) => b.bounds.some((v, i) => Math.abs(v - a.bounds[i]) > 1e-6 * Math.max(1, Math.abs(v)));
 const shot = (page, name) => page.screenshot({ path: join(OUT_DIR, `person-${name}.png`) });
 
 const browser = await launch();
@@ -86,17 +98,11 @@ try {
     // Ctrl + wheel over the plot is the deliberate zoom; the header then offers "Reset view".
     await page.waitForTimeout(800);
     const p2 = await placed(page, "time_x");
-    await page.mouse.move(p2.rect[0] + p2.rect[2] / 2, p2.rect[1] + p2.rect[3] / 2);
-    await page.waitForTimeout(200);
-    await page.keyboard.down("Control");
-    await page.mouse.wheel(0, -240);
-    await page.waitForTimeout(300);
-    await page.keyboard.up("Control");
-    await page.waitForTimeout(500);
+    await ctrlZoom(page, p2);
     const zoomed = await placed(page, "time_x");
     ws = await widgets(page);
     const reset = one(ws, "Reset view", "Button");
-    const zoomWorked = zoomed.bounds.some((v, i) => Math.abs(v - p2.bounds[i]) > 1e-6 * Math.max(1, Math.abs(v)));
+    const zoomWorked = boundsMoved(p2, zoomed);
     await shot(page, "zoomed");
     if (reset) await clickOn(page, reset);
     await page.waitForTimeout(500);
@@ -128,17 +134,9 @@ try {
     const fold = one(await widgets(page), "Load path: peak forces, ranked");
     const v = await placed(page, "time_v");
     const shown = fold && v && v.rect[1] > fold.rect[1] + fold.rect[3] && v.rect[1] + v.rect[3] < 800;
-    if (shown) {
-      await page.mouse.move(v.rect[0] + v.rect[2] / 2, v.rect[1] + v.rect[3] / 2);
-      await page.waitForTimeout(300);
-      await page.keyboard.down("Control");
-      await page.mouse.wheel(0, -240);
-      await page.waitForTimeout(300);
-      await page.keyboard.up("Control");
-      await page.waitForTimeout(500);
-    }
+    if (shown) await ctrlZoom(page, v, 300);
     const vz = shown ? await placed(page, "time_v") : null;
-    const zoomedAtEnd = vz != null && vz.bounds.some((b, i) => Math.abs(b - v.bounds[i]) > 1e-6 * Math.max(1, Math.abs(b)));
+    const zoomedAtEnd = vz != null && boundsMoved(v, vz);
     check("after a wheel scroll to the end of the page, Ctrl + wheel still zooms a plot on screen", zoomedAtEnd,
       shown ? `velocities ${JSON.stringify(v.bounds.map((b) => +b.toPrecision(4)))} -> ${JSON.stringify(vz.bounds.map((b) => +b.toPrecision(4)))}` : "the velocity plot is not on screen below the settings");
     await shot(page, "zoomed-at-end");

@@ -2,7 +2,8 @@
 //!
 //! - [`settings`]: vehicle, contact, facility and loop timing ([`DockingSettings`]).
 //! - [`compensation`]: what the vehicle simulation does to the force it reads (virtual damping,
-//!   a prediction from a contact model), from estimates that can differ from the truth.
+//!   a prediction from a contact model, a phase lead, a passivity controller), from estimates
+//!   that can differ from the truth.
 //! - [`contact`]: the unilateral Kelvin-Voigt contact with its optional capture latch, and the
 //!   ideal docking's closed forms ([`IdealImpact`]).
 //! - [`engine`]: exact piecewise-linear propagation with matrix exponentials and event location.
@@ -105,6 +106,7 @@ pub fn simulate_docking(
         settings.compensator != Compensator::None && settings.facility != Facility::Ideal;
     let analysed = settings.loop_analysed();
     let compensation = if compensated {
+        let lead = (settings.compensator == Compensator::PhaseLead).then(|| settings.lead_filter());
         let plain = DockingSettings {
             compensator: Compensator::None,
             ..*settings
@@ -122,10 +124,8 @@ pub fn simulate_docking(
             delay_hat_s: settings.delay_hat(),
             virtual_damping_n_s_per_m: (settings.compensator == Compensator::VirtualDamping)
                 .then(|| settings.virtual_damping_n_s_per_m()),
-            lead_ratio: (settings.compensator == Compensator::PhaseLead)
-                .then(|| settings.lead_filter().0),
-            lead_time_constant_s: (settings.compensator == Compensator::PhaseLead)
-                .then(|| settings.lead_filter().1),
+            lead_ratio: lead.map(|(a, _)| a),
+            lead_time_constant_s: lead.map(|(_, tau)| tau),
             uncompensated: emulated_summary(&without.metrics, growth),
             loop_analysed: analysed,
         })

@@ -1,6 +1,6 @@
-//! The compensators in the vehicle simulation's force path: a virtual damping against the delay's negative damping, and a Smith-like prediction of the contact force from a contact model.
+//! The compensators in the vehicle simulation's force path: virtual damping, a Smith-like prediction from a contact model, a phase lead, and a passivity observer and controller.
 //!
-//! Both act where the vehicle simulation takes a force sample into use (the instant the sample
+//! Each acts where the vehicle simulation takes a force sample into use (the instant the sample
 //! arrives, `delay_s` after it was taken) and hold their result until the next sample arrives, so
 //! the loop stays piecewise constant and is still propagated exactly between samples. They work
 //! from *estimates* (`k_hat`, `c_hat`, `delay_hat`), which default to the truth and can be set
@@ -72,20 +72,16 @@ impl Compensator {
             Self::Passivity => "passivity",
         }
     }
-}
 
-impl Compensator {
-    /// Whether the stability verdicts can analyse the loop with this compensator in it: none,
-    /// the phase lead (its filter state joins the loop), the virtual damping (the force it holds
-    /// joins the loop) and the prediction while its delay estimate is the truth (it then reads
-    /// the vehicle's state at the instant the arriving sample was taken); see
-    /// `DockingSettings::loop_analysed`. The passivity controller is nonlinear: its runs are
-    /// compensated, the verdicts are the uncompensated loop's.
-    pub const fn loop_analysed(self) -> bool {
-        matches!(
-            self,
-            Self::None | Self::PhaseLead | Self::VirtualDamping | Self::Prediction
-        )
+    /// In words, for a label ("virtual damping").
+    pub const fn words(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::VirtualDamping => "virtual damping",
+            Self::Prediction => "prediction",
+            Self::PhaseLead => "phase lead",
+            Self::Passivity => "passivity",
+        }
     }
 }
 
@@ -136,7 +132,6 @@ pub(crate) struct LawInputs {
 /// sees a contact that starts before the first sample is back).
 pub(crate) struct ForceLaw {
     i: LawInputs,
-    c_v: f64,
     len: usize,
     /// `(period, p, v)` at each period start.
     states: Vec<(usize, f64, f64)>,
@@ -169,7 +164,6 @@ impl ForceLaw {
         let len = reach + 8;
         Some(Self {
             i,
-            c_v: i.virtual_damping_n_s_per_m,
             len,
             states: vec![(usize::MAX, 0.0, 0.0); len],
             applied: vec![(usize::MAX, 0.0); len],
@@ -206,7 +200,7 @@ impl ForceLaw {
             Compensator::VirtualDamping => {
                 let in_contact = p > i.gap_m || self.latched_at_s.is_some();
                 if in_contact {
-                    measured + self.c_v * v
+                    measured + i.virtual_damping_n_s_per_m * v
                 } else {
                     measured
                 }

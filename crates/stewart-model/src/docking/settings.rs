@@ -328,12 +328,18 @@ impl DockingSettings {
         self.damping_gain * self.k_hat() * (self.delay_hat() + 0.5 * self.control_period_s())
     }
 
-    /// Whether the stability verdicts are the compensated loop's: the compensator can be
-    /// analysed ([`Compensator::loop_analysed`]) and, for the prediction, its delay estimate is
-    /// the truth (at every delay the scan visits).
+    /// Whether the stability verdicts are the compensated loop's: with none, the phase lead (its
+    /// filter state joins the loop), the virtual damping (the force it holds joins the loop) and
+    /// the prediction while its delay estimate is the truth at every delay the scan visits (it
+    /// then reads the vehicle's state at the instant the arriving sample was taken). The
+    /// passivity controller is nonlinear: its runs are compensated, the verdicts are the
+    /// uncompensated loop's.
     pub fn loop_analysed(&self) -> bool {
-        self.compensator.loop_analysed()
-            && !(self.compensator == Compensator::Prediction && self.delay_hat_s.is_some())
+        match self.compensator {
+            Compensator::None | Compensator::PhaseLead | Compensator::VirtualDamping => true,
+            Compensator::Prediction => self.delay_hat_s.is_none(),
+            Compensator::Passivity => false,
+        }
     }
 
     /// The phase lead `(1 + a tau s) / (1 + tau s)` as `(a, tau)`: each as set, else tuned to

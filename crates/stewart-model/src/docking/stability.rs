@@ -339,7 +339,7 @@ impl Pieces {
 }
 
 /// The loop with the settings' compensator in it, where it is analysed
-/// ([`Compensator::loop_analysed`]): the phase lead filters the sample sequence,
+/// ([`DockingSettings::loop_analysed`]): the phase lead filters the sample sequence,
 /// `y_k = a u_k + (1 - a) xi_k`, `xi_(k+1) = beta xi_k + (1 - beta) u_k`, `beta = e^(-T/tau)`
 /// (the filter commutes with the delay line, so it is applied where the sample is taken): its
 /// state `xi` joins the plant's and the loop's output is `y`. Otherwise the loop as it is.

@@ -28,6 +28,26 @@ fn ten_rad_s(c: f64, rate_hz: f64, delay_s: f64) -> DockingSettings {
     }
 }
 
+/// The spectral radius of one control period of a loop written as `step` on its state (the
+/// matrix built column by column from the unit states), balanced by the diagonal similarity
+/// `scale` (positions over T, forces over k T), which leaves the eigenvalues as they are and
+/// the rounding small; the eigenvalues by nalgebra.
+fn period_radius(
+    size: usize,
+    scale: &[f64],
+    step: impl Fn(&nalgebra::DVector<f64>) -> nalgebra::DVector<f64>,
+) -> f64 {
+    let mm = nalgebra::DMatrix::from_fn(size, size, |i, j| {
+        let mut e = nalgebra::DVector::zeros(size);
+        e[j] = 1.0;
+        step(&e)[i] * scale[j] / scale[i]
+    });
+    mm.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
 /// With exact estimates the prediction hands the vehicle the contact force of the instant the
 /// sample arrives, so the delay is gone and only the sampling is left: the run equals the same
 /// facility at zero delay, its sample grid shifted by the delay's fraction of a period (the
@@ -445,8 +465,6 @@ fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
                 mm[(2 + i, 2 + i - 1)] = 1.0;
             }
         }
-        // Balanced by a diagonal similarity (positions over T, forces over k T), which leaves
-        // the eigenvalues as they are and the rounding small.
         let scale: Vec<f64> = (0..size)
             .map(|i| match i {
                 0 => t,
@@ -454,12 +472,7 @@ fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
                 _ => k * t,
             })
             .collect();
-        let balanced = DMatrix::from_fn(size, size, |i, j| mm[(i, j)] * scale[j] / scale[i]);
-        balanced
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max)
+        period_radius(size, &scale, |x| &mm * x)
     };
     for n in 0..=40 {
         #[allow(clippy::cast_precision_loss)]
@@ -503,7 +516,7 @@ fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
 /// same verdict; and the damping raises the contact loop's critical delay.
 #[test]
 fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DVector;
     use stewart_model::docking::{Configuration, SampledLoop, loop_stability};
     let p = Parameters::paper();
     let (m, k, c) = (1000.0, 1e5, 2000.0);
@@ -548,16 +561,7 @@ fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
                     _ => k * t,
                 })
                 .collect();
-            let mm = DMatrix::from_fn(size, size, |i, j| {
-                let mut e = DVector::zeros(size);
-                e[j] = 1.0;
-                step(&e)[i] * scale[j] / scale[i]
-            });
-            let mine = mm
-                .complex_eigenvalues()
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0, f64::max);
+            let mine = period_radius(size, &scale, step);
             let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
             let engine = lp.spectral_radius();
             assert!(
@@ -599,17 +603,11 @@ fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
 /// same verdict; with exact estimates the delay leaves the loop (the same radius at every delay).
 #[test]
 fn the_prediction_loop_matches_an_independent_discrete_loop() {
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DVector;
     use stewart_model::docking::{Configuration, SampledLoop};
     let p = Parameters::paper();
     let (m, k, c) = (1000.0, 1e5, 2000.0);
     let t = 1e-3;
-    let radius_of = |mm: &DMatrix<f64>| {
-        mm.complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max)
-    };
     for (k_hat, c_hat) in [(1.2 * k, 0.7 * c), (k, c)] {
         let mut exact_radii = Vec::new();
         for frac_periods in [0.0, 0.37] {
@@ -660,12 +658,7 @@ fn the_prediction_loop_matches_an_independent_discrete_loop() {
                         _ => 1.0,
                     })
                     .collect();
-                let mm = DMatrix::from_fn(size, size, |i, j| {
-                    let mut e = DVector::zeros(size);
-                    e[j] = 1.0;
-                    step(&e)[i] * scale[j] / scale[i]
-                });
-                let mine = radius_of(&mm);
+                let mine = period_radius(size, &scale, step);
                 let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
                 let engine = lp.spectral_radius();
                 assert!(

@@ -79,8 +79,7 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
     ui.horizontal_wrapped(|ui| {
         ui.label("compensator");
         for c in Compensator::ALL {
-            let words = c.as_str().replace('_', " ");
-            ui.radio_value(&mut s.compensator, c, words)
+            ui.radio_value(&mut s.compensator, c, c.words())
                 .on_hover_text(about(c));
         }
     });

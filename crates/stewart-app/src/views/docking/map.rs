@@ -182,7 +182,7 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
             format!(
                 "The restitutions are the facility's with {}; the stability boundary and the \
                  dots are the uncompensated loop's (the compensated loop is not analysed yet).",
-                map.compensator.as_str().replace('_', " ")
+                map.compensator.words()
             ),
         );
     }

@@ -57,7 +57,7 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
                         table_row(ui, d, &name, *f, m, growth);
                     }
                     if let Some(c) = compensation {
-                        let name = format!("{shown} + {} (shown)", c.compensator);
+                        let name = format!("{shown} + {} (shown)", c.compensator.words());
                         table_row(ui, d, &name, shown, &d.run.emulated, None);
                     }
                 });
