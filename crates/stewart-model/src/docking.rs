@@ -19,6 +19,7 @@ pub mod engine;
 pub mod map;
 pub mod roots;
 pub mod run;
+pub mod sensor;
 pub mod settings;
 pub mod stability;
 

@@ -106,7 +106,6 @@ impl std::fmt::Display for Compensator {
 pub(crate) struct LawInputs {
     pub compensator: Compensator,
     pub vehicle_mass_kg: f64,
-    pub closing_velocity_m_s: f64,
     pub gap_m: f64,
     pub capture_stroke_m: f64,
     pub period_s: f64,
@@ -121,22 +120,122 @@ pub(crate) struct LawInputs {
     pub lead: (f64, f64),
 }
 
-/// The running compensator: the vehicle's state at each period start and the force applied at
-/// each arrival, as far back as `delay_hat` reaches, so the vehicle's past state is known exactly
-/// (it moves under the held force alone: `p' = v`, `v' = -u / m`).
+/// The vehicle's past, exactly: its state at each period start and the force applied at each
+/// arrival, as far back as the compensators' `delay_hat` or the command delay reach (it moves
+/// under the held force alone: `p' = v`, `v' = -u / m`).
 ///
 /// Arrivals are keyed by when they happen: with a fractional delay the force held from period
 /// `m`'s start is arrival `m` and the one arriving `frac` into it is arrival `m + 1`; without, the
 /// one arriving at period `m`'s start is arrival `m + 1`. Before the first real sample arrives
-/// the measured force is the tared 0, and the compensator acts on it all the same (a prediction
-/// sees a contact that starts before the first sample is back).
-pub(crate) struct ForceLaw {
-    i: LawInputs,
+/// the measured force is the tared 0.
+pub(crate) struct VehicleHistory {
+    period_s: f64,
+    delay_frac_s: f64,
+    closing_velocity_m_s: f64,
+    vehicle_mass_kg: f64,
     len: usize,
     /// `(period, p, v)` at each period start.
     states: Vec<(usize, f64, f64)>,
     /// `(arrival, u)`: the force applied at each arrival.
     applied: Vec<(usize, f64)>,
+}
+
+impl VehicleHistory {
+    /// A history reaching `reach_s` back.
+    pub fn new(
+        period_s: f64,
+        delay_frac_s: f64,
+        closing_velocity_m_s: f64,
+        vehicle_mass_kg: f64,
+        reach_s: f64,
+    ) -> Self {
+        let reach = (reach_s / period_s).ceil();
+        // Validated: the delays x control_rate_hz are bounded.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let reach = if reach.is_finite() && reach > 0.0 {
+            reach as usize
+        } else {
+            0
+        };
+        let len = reach + 8;
+        Self {
+            period_s,
+            delay_frac_s,
+            closing_velocity_m_s,
+            vehicle_mass_kg,
+            len,
+            states: vec![(usize::MAX, 0.0, 0.0); len],
+            applied: vec![(usize::MAX, 0.0); len],
+        }
+    }
+
+    /// The vehicle's state at the start of period `k`.
+    pub fn period_start(&mut self, k: usize, p: f64, v: f64) {
+        let len = self.len;
+        self.states[k % len] = (k, p, v);
+    }
+
+    /// The force applied from arrival `j` on.
+    pub fn record(&mut self, j: usize, u: f64) {
+        let len = self.len;
+        self.applied[j % len] = (j, u);
+    }
+
+    /// The force applied at arrival `j`, when it is (still) known.
+    pub fn applied(&self, j: usize) -> Option<f64> {
+        let (stored, u) = self.applied[j % self.len];
+        (stored == j).then_some(u)
+    }
+
+    /// The vehicle's state at `t_s` (at most the reach back): from the state at the start of
+    /// that period, under the forces held in it; before the run, the steady approach.
+    pub fn state_at(&self, t_s: f64) -> (f64, f64) {
+        let v0 = self.closing_velocity_m_s;
+        if t_s <= 0.0 {
+            return (v0 * t_s, v0);
+        }
+        let ratio = (t_s / self.period_s).floor();
+        // Non-negative and finite here.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let mut m = ratio as usize;
+        // The newest period start recorded (rounding can put t_s a hair into the next period).
+        while self.states[m % self.len].0 != m && m > 0 {
+            m -= 1;
+        }
+        let (stored, mut p, mut v) = self.states[m % self.len];
+        if stored != m {
+            return (v0 * t_s, v0);
+        }
+        #[allow(clippy::cast_precision_loss)]
+        let t_m = m as f64 * self.period_s;
+        let frac = self.delay_frac_s;
+        let pieces: [(f64, f64, usize); 2] = if frac > 0.0 {
+            [(t_m, t_m + frac, m), (t_m + frac, f64::INFINITY, m + 1)]
+        } else {
+            [
+                (t_m, f64::INFINITY, m + 1),
+                (f64::INFINITY, f64::INFINITY, 0),
+            ]
+        };
+        for (from, to, j) in pieces {
+            let end = to.min(t_s);
+            if end <= from {
+                break;
+            }
+            let h = end - from;
+            let a = -self.applied(j).unwrap_or(0.0) / self.vehicle_mass_kg;
+            p += v * h + 0.5 * a * h * h;
+            v += a * h;
+        }
+        (p, v)
+    }
+}
+
+/// The running compensator: what it holds between arrivals (the latch of its contact model,
+/// the passivity observer, the phase lead's lag); the vehicle's past is in the
+/// [`VehicleHistory`] the run keeps.
+pub(crate) struct ForceLaw {
+    i: LawInputs,
     /// When the model's own contact latched (its penetration reached the stroke).
     latched_at_s: Option<f64>,
     /// The passivity observer: the energy the port has taken from the vehicle [J].
@@ -153,20 +252,8 @@ impl ForceLaw {
         if i.compensator == Compensator::None {
             return None;
         }
-        let reach = (i.delay_hat_s / i.period_s).ceil();
-        // Validated: delay_hat_s x control_rate_hz is bounded.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let reach = if reach.is_finite() && reach > 0.0 {
-            reach as usize
-        } else {
-            0
-        };
-        let len = reach + 8;
         Some(Self {
             i,
-            len,
-            states: vec![(usize::MAX, 0.0, 0.0); len],
-            applied: vec![(usize::MAX, 0.0); len],
             latched_at_s: None,
             port_energy_j: 0.0,
             last: None,
@@ -174,18 +261,22 @@ impl ForceLaw {
         })
     }
 
-    /// The vehicle's state at the start of period `k`.
-    pub fn period_start(&mut self, k: usize, p: f64, v: f64) {
-        let len = self.len;
-        self.states[k % len] = (k, p, v);
+    /// How far back the compensator reads the vehicle's past [s].
+    pub fn reach_s(&self) -> f64 {
+        self.i.delay_hat_s
     }
 
     /// The force applied from arrival `j` on, `measured` being the measured force arriving,
-    /// computed the first time (at `t_s`, the vehicle at `p`, `v`) and held after.
-    pub fn held(&mut self, j: usize, measured: f64, t_s: f64, p: f64, v: f64) -> f64 {
-        let len = self.len;
-        let (stored, u) = self.applied[j % len];
-        if stored == j {
+    /// computed the first time (at `t_s`, the vehicle at `p`, `v`) and held after (in
+    /// `history`).
+    pub fn held(
+        &mut self,
+        j: usize,
+        measured: f64,
+        (t_s, p, v): (f64, f64, f64),
+        history: &mut VehicleHistory,
+    ) -> f64 {
+        if let Some(u) = history.applied(j) {
             return u;
         }
         let i = self.i;
@@ -207,7 +298,7 @@ impl ForceLaw {
             }
             Compensator::Prediction => {
                 let then = t_s - i.delay_hat_s;
-                let (p0, v0) = self.state_at(then);
+                let (p0, v0) = history.state_at(then);
                 self.model_force(p, v, t_s) + measured - self.model_force(p0, v0, then)
             }
             Compensator::PhaseLead => {
@@ -226,12 +317,12 @@ impl ForceLaw {
             }
         };
         self.last = Some((p, u));
-        self.applied[j % len] = (j, u);
+        history.record(j, u);
         u
     }
 
     /// The time from arrival `j` (at `t_s`) to the next: arrival `j + 1` comes at `j T + frac`
-    /// (arrival 0 at 0, see above) [s].
+    /// (arrival 0 at 0, see [`VehicleHistory`]) [s].
     fn interval(i: &LawInputs, j: usize, t_s: f64) -> f64 {
         #[allow(clippy::cast_precision_loss)]
         let next = j as f64 * i.period_s + i.delay_frac_s;
@@ -250,57 +341,6 @@ impl ForceLaw {
         } else {
             0.0
         }
-    }
-
-    /// The force applied at arrival `j`, 0 if it is not (or no longer) known.
-    fn applied_value(&self, j: usize) -> f64 {
-        let (stored, u) = self.applied[j % self.len];
-        if stored == j { u } else { 0.0 }
-    }
-
-    /// The vehicle's state at `t_s` (at most `delay_hat` back): from the state at the start of
-    /// that period, under the forces held in it; before the run, the steady approach.
-    fn state_at(&self, t_s: f64) -> (f64, f64) {
-        let i = &self.i;
-        if t_s <= 0.0 {
-            return (i.closing_velocity_m_s * t_s, i.closing_velocity_m_s);
-        }
-        let ratio = (t_s / i.period_s).floor();
-        // Non-negative and finite here.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let mut m = ratio as usize;
-        // The newest period start recorded (rounding can put t_s a hair into the next period).
-        while self.states[m % self.len].0 != m && m > 0 {
-            m -= 1;
-        }
-        let (stored, mut p, mut v) = self.states[m % self.len];
-        if stored != m {
-            return (i.closing_velocity_m_s * t_s, i.closing_velocity_m_s);
-        }
-        #[allow(clippy::cast_precision_loss)]
-        let t_m = m as f64 * i.period_s;
-        let pieces: [(f64, f64, usize); 2] = if i.delay_frac_s > 0.0 {
-            [
-                (t_m, t_m + i.delay_frac_s, m),
-                (t_m + i.delay_frac_s, f64::INFINITY, m + 1),
-            ]
-        } else {
-            [
-                (t_m, f64::INFINITY, m + 1),
-                (f64::INFINITY, f64::INFINITY, 0),
-            ]
-        };
-        for (from, to, j) in pieces {
-            let end = to.min(t_s);
-            if end <= from {
-                break;
-            }
-            let h = end - from;
-            let a = -self.applied_value(j) / i.vehicle_mass_kg;
-            p += v * h + 0.5 * a * h * h;
-            v += a * h;
-        }
-        (p, v)
     }
 }
 

@@ -263,7 +263,7 @@ pub struct MapJob {
     map: DockingMap,
     next: usize,
     /// The free loop's verdict per setting it depends on (most axes leave it alone).
-    free: std::collections::HashMap<[u64; 8], bool>,
+    free: std::collections::HashMap<[u64; 13], bool>,
 }
 
 impl MapJob {

@@ -3,11 +3,12 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::compensation::{ForceLaw, LawInputs};
+use super::compensation::{ForceLaw, LawInputs, VehicleHistory};
 use super::contact::ContactMode;
 use super::engine::{
     ContactEvent, Core, DIVERGENCE_LIMIT, Layout, Mat, PlatformLayout, Recorder, Vect,
 };
+use super::sensor::SensorPath;
 use super::settings::{DockingSettings, Facility, MAX_DOCKING_STEPS};
 use crate::error::{ModelError, check_positive};
 use crate::params::Parameters;
@@ -416,7 +417,9 @@ pub fn run_facility(
     let mut rec = output_dt_s.map(|dt| Recorder::new(dt, settings.t_end_s));
     let metrics = match facility {
         Facility::Ideal => run_ideal(settings, rec.as_mut())?,
-        Facility::Delay => run_delay(settings, rec.as_mut())?,
+        // A perfect platform: the command delay adds to the loop delay (see
+        // `DockingSettings::command_delay_folded`).
+        Facility::Delay => run_delay(&settings.command_delay_folded(), rec.as_mut())?,
         Facility::Platform => run_platform(params, settings, rec.as_mut())?,
     };
     Ok(FacilityRun {
@@ -563,7 +566,6 @@ fn force_law(s: &DockingSettings, plan: &PeriodPlan) -> Option<ForceLaw> {
     ForceLaw::new(LawInputs {
         compensator: s.compensator,
         vehicle_mass_kg: s.vehicle_mass_kg,
-        closing_velocity_m_s: s.closing_velocity_m_s,
         gap_m: s.gap_m,
         capture_stroke_m: s.capture_stroke_m,
         period_s: plan.period,
@@ -576,17 +578,47 @@ fn force_law(s: &DockingSettings, plan: &PeriodPlan) -> Option<ForceLaw> {
     })
 }
 
+/// What a sampled facility's run takes besides the engine: the period plan, the compensator,
+/// the sensor path and the command delay [s].
+struct Loop {
+    law: Option<ForceLaw>,
+    sensor: SensorPath,
+    command_delay_s: f64,
+    vehicle_mass_kg: f64,
+    early_stop: bool,
+}
+
+impl Loop {
+    fn new(s: &DockingSettings, plan: &PeriodPlan, early_stop: bool) -> Self {
+        Self {
+            law: force_law(s, plan),
+            sensor: SensorPath::new(s),
+            command_delay_s: s.command_delay_s,
+            vehicle_mass_kg: s.vehicle_mass_kg,
+            early_stop,
+        }
+    }
+}
+
 /// Drives a sampled facility: `sample` reads the vehicle's force sample and sets the held
-/// actuator force at the start of each period; `law`, the compensator, turns each sample into
-/// the force the vehicle simulation applies when the sample arrives.
+/// actuator force at the start of each period, given the vehicle's state the platform's
+/// command is computed from (`command_delay_s` before the period's start); the sample then
+/// passes the sensor path (noise, filter) and the delay line, and the compensator turns it
+/// into the force the vehicle simulation applies when it arrives.
 fn run_sampled<const N: usize>(
     core: &mut Core<N>,
     plan: &PeriodPlan,
     mut rec: Option<&mut Recorder>,
-    mut sample: impl FnMut(&mut Core<N>, usize) -> f64,
-    mut law: Option<ForceLaw>,
-    early_stop: bool,
+    mut sample: impl FnMut(&mut Core<N>, usize, (f64, f64)) -> f64,
+    lp: Loop,
 ) -> Result<Outcome, ModelError> {
+    let Loop {
+        mut law,
+        mut sensor,
+        command_delay_s,
+        vehicle_mass_kg,
+        early_stop,
+    } = lp;
     let mut line = DelayLine::new(plan.delay_periods);
     let mut out = Outcome {
         pending: None,
@@ -597,6 +629,14 @@ fn run_sampled<const N: usize>(
     let u = core.layout.u;
     let v = core.layout.v;
     let p = core.layout.p;
+    let v0 = core.z[v];
+    let mut history = (law.is_some() || command_delay_s > 0.0).then(|| {
+        let reach = law
+            .as_ref()
+            .map_or(0.0, ForceLaw::reach_s)
+            .max(command_delay_s);
+        VehicleHistory::new(plan.period, plan.frac, v0, vehicle_mass_kg, reach)
+    });
     for k in 0..plan.periods {
         #[allow(clippy::cast_precision_loss)]
         let t_k = k as f64 * plan.period;
@@ -605,16 +645,31 @@ fn run_sampled<const N: usize>(
             out.recorded = None;
             out.pending = None;
         }
-        if let Some(l) = law.as_mut() {
-            l.period_start(k, core.z[p], core.z[v]);
+        if let Some(h) = history.as_mut() {
+            h.period_start(k, core.z[p], core.z[v]);
         }
-        let value = sample(core, k);
+        let reference = match history.as_ref() {
+            Some(h) if command_delay_s > 0.0 => h.state_at(t_k - command_delay_s),
+            _ => (core.z[p], core.z[v]),
+        };
+        let value = sensor.pass(sample(core, k, reference));
         line.push(k, value);
         let pieces: [(usize, Option<usize>); 2] = if plan.frac > 0.0 {
             [(0, k.checked_sub(n + 1)), (1, k.checked_sub(n))]
         } else {
             [(0, k.checked_sub(n)), (1, None)]
         };
+        if law.is_none()
+            && let Some(h) = history.as_mut()
+        {
+            // The arrival's key (see VehicleHistory): the pieces of period k are arrivals k and
+            // k + 1 with a fractional delay, arrival k + 1 without.
+            for (piece, index) in pieces {
+                if plan.counts[piece] > 0 {
+                    h.record(k + piece + usize::from(plan.frac == 0.0), line.get(index));
+                }
+            }
+        }
         // Without outputs, a period of two one-step pieces where nothing happens goes in one
         // product (the pending release velocity is read at a piece's start: not while pending).
         let whole = rec.is_none()
@@ -637,14 +692,12 @@ fn run_sampled<const N: usize>(
                 continue;
             }
             let t_piece = if piece == 0 { t_k } else { t_k + plan.frac };
-            core.z[u] = match law.as_mut() {
-                // The arrival's key (see ForceLaw): the pieces of period k are arrivals k and k + 1
-                // with a fractional delay, arrival k + 1 without.
-                Some(l) => {
+            core.z[u] = match (law.as_mut(), history.as_mut()) {
+                (Some(l), Some(h)) => {
                     let arrival = k + piece + usize::from(plan.frac == 0.0);
-                    l.held(arrival, line.get(index), t_piece, core.z[p], core.z[v])
+                    l.held(arrival, line.get(index), (t_piece, core.z[p], core.z[v]), h)
                 }
-                None => line.get(index),
+                _ => line.get(index),
             };
             if let (Some(j), Some(jr)) = (index, out.pending)
                 && j == jr
@@ -699,15 +752,13 @@ fn run_delay(
     let w = contact_omega(s, s.vehicle_mass_kg);
     let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
     let mut core = small_core(s, false, plan.lengths);
-    let early = rec.is_none();
-    let law = force_law(s, &plan);
+    let lp = Loop::new(s, &plan, rec.is_none());
     let out = run_sampled(
         &mut core,
         &plan,
         rec,
-        |core, _| core.contact_force(core.mode, &core.z),
-        law,
-        early,
+        |core, _, _| core.contact_force(core.mode, &core.z),
+        lp,
     )?;
     Ok(finish(&mut core, s, &out))
 }
@@ -727,7 +778,10 @@ fn run_platform(
     let v0 = s.closing_velocity_m_s;
     let mut z0 = Vect::<11>::zeros();
     z0[1] = v0;
+    // The structure tracks the steady approach along the static shape: with a command delay,
+    // the reference of `command_delay_s` ago, `p = -v0 command_delay_s`.
     for i in 0..3 {
+        z0[2 + i] = -sh[i] * v0 * s.command_delay_s / sc;
         z0[5 + i] = sh[i] * v0 / sc;
     }
     z0[8] = 1.0;
@@ -748,15 +802,17 @@ fn run_platform(
     let mut v_prev = v0;
     let mut tare = 0.0;
     let compensate = s.sensor_compensation;
-    let law = force_law(s, &plan);
+    let limits = ActuatorLimits::new(s);
+    let mut fa_prev = None;
+    let lp = Loop::new(s, &plan, false);
     let out = run_sampled(
         &mut core,
         &plan,
         rec,
-        |core, k| {
+        |core, k, reference| {
             let z = core.z;
-            let a = (z[1] - v_prev) / plan.period;
-            v_prev = z[1];
+            let a = (reference.1 - v_prev) / plan.period;
+            v_prev = reference.1;
             let raw = p.k2_n_per_m * (z[2] - z[3]);
             let estimate = if compensate {
                 comp_rows[core.mode.index()].dot(&z)
@@ -767,11 +823,12 @@ fn run_platform(
                 tare = raw - estimate;
                 core.sensor_tare = tare;
             }
-            core.z[10] = gains.actuator(&z, a);
+            let fa = limits.apply(gains.actuator(&z, reference, a), fa_prev);
+            fa_prev = Some(fa);
+            core.z[10] = fa;
             raw - estimate - tare
         },
-        law,
-        false,
+        lp,
     )?;
     Ok(finish(&mut core, s, &out))
 }
@@ -804,8 +861,40 @@ impl PlatformGains {
         }
     }
 
-    fn actuator(&self, z: &Vect<11>, a: f64) -> f64 {
-        self.fa_p * z[0] + self.fa_v * z[1] + self.fa_x1 * z[2] + self.fa_v1 * z[5] + self.fa_a * a
+    /// The actuator command from the structure's state `z` and the vehicle's state the
+    /// command is computed from (`(p, v)`, `command_delay_s` old) and acceleration `a`.
+    fn actuator(&self, z: &Vect<11>, (p, v): (f64, f64), a: f64) -> f64 {
+        self.fa_p * p + self.fa_v * v + self.fa_x1 * z[2] + self.fa_v1 * z[5] + self.fa_a * a
+    }
+}
+
+/// The servo's limits on the held actuator command, applied at each sample instant: the rate
+/// limit against the last held command (none on the first), then the force limit.
+#[derive(Debug, Clone, Copy)]
+struct ActuatorLimits {
+    force_n: Option<f64>,
+    step_n: Option<f64>,
+}
+
+impl ActuatorLimits {
+    fn new(s: &DockingSettings) -> Self {
+        Self {
+            force_n: s.actuator_force_limit_n,
+            step_n: s
+                .actuator_rate_limit_n_per_s
+                .map(|r| r * s.control_period_s()),
+        }
+    }
+
+    fn apply(self, command: f64, last: Option<f64>) -> f64 {
+        let mut fa = command;
+        if let (Some(step), Some(last)) = (self.step_n, last) {
+            fa = fa.clamp(last - step, last + step);
+        }
+        if let Some(limit) = self.force_n {
+            fa = fa.clamp(-limit, limit);
+        }
+        fa
     }
 }
 

@@ -117,6 +117,26 @@ pub struct DockingSettings {
     pub lead_ratio: Option<f64>,
     /// The phase lead's time constant `tau` [s]; `None`: tuned.
     pub lead_time_constant_s: Option<f64>,
+    /// The command (actuation) delay from the vehicle simulation to the platform's servo [s],
+    /// apart from the force-measurement delay `delay_s`. Default 0. On the platform the servo
+    /// tracks the vehicle's state `command_delay_s` earlier (exact, from the vehicle's own
+    /// history); on the delay facility's perfect platform it adds to the loop delay.
+    pub command_delay_s: f64,
+    /// The standard deviation of the Gaussian noise added to each force sample [N]. Default 0.
+    pub sensor_noise_n: f64,
+    /// The noise's seed: the same seed gives the same noise on every path. Default 1.
+    pub noise_seed: u64,
+    /// The sensor filter's cut-off [Hz]: a low-pass on the force samples (exponential smoothing
+    /// `y_k = b y_(k-1) + (1 - b) x_k`, `b = e^(-2 pi f_c T)`, one or two stages), below the
+    /// Nyquist frequency; `None`: no filter (default).
+    pub sensor_filter_hz: Option<f64>,
+    /// The sensor filter's order: 1 or 2 stages (default 1).
+    pub sensor_filter_order: u8,
+    /// The servo's actuator force limit `|Fa| <= limit` [N], on the held command; `None`: none.
+    pub actuator_force_limit_n: Option<f64>,
+    /// The servo's rate limit on the held command, `|Fa_k - Fa_(k-1)| <= rate T` [N/s]; `None`:
+    /// none.
+    pub actuator_rate_limit_n_per_s: Option<f64>,
 }
 
 impl Default for DockingSettings {
@@ -143,6 +163,13 @@ impl Default for DockingSettings {
             delay_hat_s: None,
             lead_ratio: None,
             lead_time_constant_s: None,
+            command_delay_s: 0.0,
+            sensor_noise_n: 0.0,
+            noise_seed: 1,
+            sensor_filter_hz: None,
+            sensor_filter_order: 1,
+            actuator_force_limit_n: None,
+            actuator_rate_limit_n_per_s: None,
         }
     }
 }
@@ -153,15 +180,26 @@ pub const TUNED: [&str; 2] = ["lead_ratio", "lead_time_constant_s"];
 /// The largest phase the tuned lead gives [rad] (60 degrees: one lead stage's ratio stays below 14).
 pub const MAX_LEAD_PHASE_RAD: f64 = std::f64::consts::FRAC_PI_3;
 
-/// The estimates' names, each with the true setting it defaults to.
+/// The estimates' names, each with the true setting it defaults to (`delay_hat_s`: the whole
+/// loop delay, `delay_s + command_delay_s`).
 pub const ESTIMATES: [(&str, &str); 3] = [
     ("k_hat_n_per_m", "contact_stiffness_n_per_m"),
     ("c_hat_n_s_per_m", "contact_damping_n_s_per_m"),
-    ("delay_hat_s", "delay_s"),
+    ("delay_hat_s", "delay_s + command_delay_s"),
 ];
 
+/// The settings that are off unless set (a filter, a limit): `get` reads them as infinity.
+pub const OFF_UNLESS_SET: [&str; 3] = [
+    "sensor_filter_hz",
+    "actuator_force_limit_n",
+    "actuator_rate_limit_n_per_s",
+];
+
+/// Largest noise seed (seeds are read as numbers: whole and exact in a double).
+pub const MAX_NOISE_SEED: f64 = 9_007_199_254_740_991.0;
+
 /// The names `set` accepts, in the order of the fields.
-pub const DOCKING_NAMES: [&str; 19] = [
+pub const DOCKING_NAMES: [&str; 26] = [
     "vehicle_mass_kg",
     "closing_velocity_m_s",
     "gap_m",
@@ -181,11 +219,18 @@ pub const DOCKING_NAMES: [&str; 19] = [
     "delay_hat_s",
     "lead_ratio",
     "lead_time_constant_s",
+    "command_delay_s",
+    "sensor_noise_n",
+    "noise_seed",
+    "sensor_filter_hz",
+    "sensor_filter_order",
+    "actuator_force_limit_n",
+    "actuator_rate_limit_n_per_s",
 ];
 
 /// Each name [`DockingSettings::set`] accepts, with its unit and range, in the order of
 /// [`DOCKING_NAMES`]: what `stewart dock --help` lists.
-pub const DOCKING_SETTING_HELP: [(&str, &str); 19] = [
+pub const DOCKING_SETTING_HELP: [(&str, &str); 26] = [
     (
         "vehicle_mass_kg",
         "the vehicles' relative mass [kg], 1e-3 to 1e9",
@@ -256,6 +301,31 @@ pub const DOCKING_SETTING_HELP: [(&str, &str); 19] = [
         "lead_time_constant_s",
         "phase_lead: the time constant tau [s], above 0 up to 10",
     ),
+    (
+        "command_delay_s",
+        "the command delay from the vehicle simulation to the platform [s], 0 to 1",
+    ),
+    (
+        "sensor_noise_n",
+        "the force samples' Gaussian noise, standard deviation [N], 0 to 1e9",
+    ),
+    (
+        "noise_seed",
+        "the noise's seed, a whole number from 0 to 2^53 - 1",
+    ),
+    (
+        "sensor_filter_hz",
+        "the sensor low-pass filter's cut-off [Hz], above 0 and below control_rate_hz / 2",
+    ),
+    ("sensor_filter_order", "the sensor filter's stages: 1 or 2"),
+    (
+        "actuator_force_limit_n",
+        "the servo's force limit |Fa| [N], above 0 up to 1e12",
+    ),
+    (
+        "actuator_rate_limit_n_per_s",
+        "the servo's rate limit on Fa [N/s], above 0 up to 1e15",
+    ),
 ];
 
 /// The docking settings as help text, one per line.
@@ -270,6 +340,7 @@ pub fn docking_settings_help() -> String {
             None if TUNED.contains(&name) => {
                 " (default: tuned to the phase the delay costs at the contact frequency)".to_owned()
             }
+            None if OFF_UNLESS_SET.contains(&name) => " (default: none)".to_owned(),
             None => defaults
                 .get(name)
                 .map_or_else(String::new, |v| format!(" (default {v})")),
@@ -317,9 +388,42 @@ impl DockingSettings {
             .unwrap_or(self.contact_damping_n_s_per_m)
     }
 
-    /// The compensators' delay estimate [s] (the truth unless set apart).
+    /// The compensators' delay estimate [s] (the truth unless set apart: the whole loop delay,
+    /// measurement plus command).
     pub fn delay_hat(&self) -> f64 {
-        self.delay_hat_s.unwrap_or(self.delay_s)
+        self.delay_hat_s.unwrap_or_else(|| self.loop_delay_s())
+    }
+
+    /// The whole loop delay, force measurement plus command, `delay_s + command_delay_s` [s].
+    pub fn loop_delay_s(&self) -> f64 {
+        self.delay_s + self.command_delay_s
+    }
+
+    /// The settings with the command delay folded into the measurement delay
+    /// (`delay_s + command_delay_s`, no command delay; an unset delay estimate stays the truth).
+    ///
+    /// On the delay facility's perfect platform this is the facility itself: the vehicle feels
+    /// the contact at its own position `command_delay_s + delay_s` earlier either way. On the
+    /// platform it is the loop the stability verdicts analyse: the vehicle is linear and
+    /// time-invariant and its state reaches the loop only through the servo's reference, so a
+    /// vehicle read `command_delay_s` late is a vehicle whose forces arrive that much later (the
+    /// same loop, its vehicle shifted in time).
+    pub fn command_delay_folded(&self) -> Self {
+        let mut s = *self;
+        s.delay_s = self.loop_delay_s();
+        s.command_delay_s = 0.0;
+        s
+    }
+
+    /// The sensor filter's pole per control period `b = e^(-2 pi f_c T)` and its stages, when
+    /// there is a filter.
+    pub fn sensor_filter(&self) -> Option<(f64, u8)> {
+        self.sensor_filter_hz.map(|f| {
+            (
+                (-std::f64::consts::TAU * f * self.control_period_s()).exp(),
+                self.sensor_filter_order,
+            )
+        })
     }
 
     /// The virtual damping `damping_gain k_hat (delay_hat + T / 2)` [N s/m] (see
@@ -331,13 +435,20 @@ impl DockingSettings {
     /// Whether the stability verdicts are the compensated loop's: with none, the phase lead (its
     /// filter state joins the loop), the virtual damping (the force it holds joins the loop) and
     /// the prediction while its delay estimate is the truth at every delay the scan visits (it
-    /// then reads the vehicle's state at the instant the arriving sample was taken). The
-    /// passivity controller is nonlinear: its runs are compensated, the verdicts are the
-    /// uncompensated loop's.
+    /// then reads the vehicle's state at the instant the arriving sample was taken), without a
+    /// sensor filter (which it does not model) and, on the platform, without a command delay
+    /// (its model then reads the vehicle ahead of the platform's reference). The passivity
+    /// controller is nonlinear: its runs are compensated, the verdicts are the uncompensated
+    /// loop's. The sensor filter's stages and the command delay are always in the loop; the
+    /// force and rate limits are not (the verdicts hold while they do not act).
     pub fn loop_analysed(&self) -> bool {
         match self.compensator {
             Compensator::None | Compensator::PhaseLead | Compensator::VirtualDamping => true,
-            Compensator::Prediction => self.delay_hat_s.is_none(),
+            Compensator::Prediction => {
+                self.delay_hat_s.is_none()
+                    && self.sensor_filter_hz.is_none()
+                    && (self.facility != Facility::Platform || self.command_delay_s == 0.0)
+            }
             Compensator::Passivity => false,
         }
     }
@@ -380,6 +491,17 @@ impl DockingSettings {
             "delay_hat_s" => self.delay_hat(),
             "lead_ratio" => self.lead_filter().0,
             "lead_time_constant_s" => self.lead_filter().1,
+            "command_delay_s" => self.command_delay_s,
+            "sensor_noise_n" => self.sensor_noise_n,
+            // Whole and at most 2^53 - 1: exact.
+            #[allow(clippy::cast_precision_loss)]
+            "noise_seed" => self.noise_seed as f64,
+            "sensor_filter_hz" => self.sensor_filter_hz.unwrap_or(f64::INFINITY),
+            "sensor_filter_order" => f64::from(self.sensor_filter_order),
+            "actuator_force_limit_n" => self.actuator_force_limit_n.unwrap_or(f64::INFINITY),
+            "actuator_rate_limit_n_per_s" => {
+                self.actuator_rate_limit_n_per_s.unwrap_or(f64::INFINITY)
+            }
             _ => return None,
         })
     }
@@ -396,7 +518,22 @@ impl DockingSettings {
                 limit: format!("{MAX_DOCKING_STEPS}"),
             });
         }
-        for (name, delay) in [("delay_s", self.delay_s), ("delay_hat_s", self.delay_hat())] {
+        if let Some(f) = self.sensor_filter_hz
+            && f >= 0.5 * self.control_rate_hz
+        {
+            return Err(ModelError::out_of_range(
+                "sensor_filter_hz",
+                f,
+                format!(
+                    "above 0 and below the Nyquist frequency control_rate_hz / 2 = {} Hz",
+                    0.5 * self.control_rate_hz
+                ),
+            ));
+        }
+        for (name, delay) in [
+            ("delay_s + command_delay_s", self.loop_delay_s()),
+            ("delay_hat_s", self.delay_hat()),
+        ] {
             let delay_samples = delay * self.control_rate_hz;
             #[allow(clippy::cast_precision_loss)]
             if delay_samples > MAX_DELAY_SAMPLES as f64 {
@@ -462,6 +599,32 @@ impl DockingSettings {
         if let Some(t) = self.lead_time_constant_s {
             check_positive("lead_time_constant_s", t, 10.0, "s")?;
         }
+        check_range("command_delay_s", self.command_delay_s, 0.0, 1.0, "s")?;
+        check_range("sensor_noise_n", self.sensor_noise_n, 0.0, 1e9, "N")?;
+        #[allow(clippy::cast_precision_loss)]
+        if self.noise_seed as f64 > MAX_NOISE_SEED {
+            return Err(ModelError::out_of_range(
+                "noise_seed",
+                self.noise_seed as f64,
+                "a whole number from 0 to 2^53 - 1",
+            ));
+        }
+        if let Some(f) = self.sensor_filter_hz {
+            check_positive("sensor_filter_hz", f, 5e5, "Hz")?;
+        }
+        if !(1..=2).contains(&self.sensor_filter_order) {
+            return Err(ModelError::out_of_range(
+                "sensor_filter_order",
+                f64::from(self.sensor_filter_order),
+                "1 or 2 (the filter's stages)",
+            ));
+        }
+        if let Some(f) = self.actuator_force_limit_n {
+            check_positive("actuator_force_limit_n", f, 1e12, "N")?;
+        }
+        if let Some(r) = self.actuator_rate_limit_n_per_s {
+            check_positive("actuator_rate_limit_n_per_s", r, 1e15, "N/s")?;
+        }
         Ok(())
     }
 
@@ -515,6 +678,36 @@ impl DockingSettings {
             "delay_hat_s" => next.delay_hat_s = Some(value),
             "lead_ratio" => next.lead_ratio = Some(value),
             "lead_time_constant_s" => next.lead_time_constant_s = Some(value),
+            "command_delay_s" => next.command_delay_s = value,
+            "sensor_noise_n" => next.sensor_noise_n = value,
+            "noise_seed" => {
+                if value.fract() == 0.0 && (0.0..=MAX_NOISE_SEED).contains(&value) {
+                    // Whole, non-negative and below 2^53.
+                    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                    let seed = value as u64;
+                    next.noise_seed = seed;
+                } else {
+                    return Err(ModelError::out_of_range(
+                        "noise_seed",
+                        value,
+                        "a whole number from 0 to 2^53 - 1",
+                    ));
+                }
+            }
+            "sensor_filter_hz" => next.sensor_filter_hz = Some(value),
+            "sensor_filter_order" => {
+                if value == 1.0 || value == 2.0 {
+                    next.sensor_filter_order = if value == 1.0 { 1 } else { 2 };
+                } else {
+                    return Err(ModelError::out_of_range(
+                        "sensor_filter_order",
+                        value,
+                        "1 or 2 (the filter's stages)",
+                    ));
+                }
+            }
+            "actuator_force_limit_n" => next.actuator_force_limit_n = Some(value),
+            "actuator_rate_limit_n_per_s" => next.actuator_rate_limit_n_per_s = Some(value),
             _ => return Ok(false),
         }
         let mut probe = Self::default();
@@ -549,6 +742,15 @@ impl DockingSettings {
             "delay_hat_s" => self.delay_hat_s = from.delay_hat_s,
             "lead_ratio" => self.lead_ratio = from.lead_ratio,
             "lead_time_constant_s" => self.lead_time_constant_s = from.lead_time_constant_s,
+            "command_delay_s" => self.command_delay_s = from.command_delay_s,
+            "sensor_noise_n" => self.sensor_noise_n = from.sensor_noise_n,
+            "noise_seed" => self.noise_seed = from.noise_seed,
+            "sensor_filter_hz" => self.sensor_filter_hz = from.sensor_filter_hz,
+            "sensor_filter_order" => self.sensor_filter_order = from.sensor_filter_order,
+            "actuator_force_limit_n" => self.actuator_force_limit_n = from.actuator_force_limit_n,
+            "actuator_rate_limit_n_per_s" => {
+                self.actuator_rate_limit_n_per_s = from.actuator_rate_limit_n_per_s;
+            }
             _ => return false,
         }
         true

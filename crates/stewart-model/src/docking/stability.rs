@@ -190,6 +190,9 @@ impl SampledLoop {
     ) -> Result<Self, ModelError> {
         params.validate()?;
         settings.validate()?;
+        // The command delay as a later arrival of the vehicle's forces (exact: see
+        // DockingSettings::command_delay_folded).
+        let settings = &settings.command_delay_folded();
         let pieces = match settings.facility {
             Facility::Platform => platform_loop(params, settings, configuration)?,
             Facility::Delay | Facility::Ideal => delay_loop(settings, configuration),
@@ -338,25 +341,38 @@ impl Pieces {
     }
 }
 
-/// The loop with the settings' compensator in it, where it is analysed
-/// ([`DockingSettings::loop_analysed`]): the phase lead filters the sample sequence,
-/// `y_k = a u_k + (1 - a) xi_k`, `xi_(k+1) = beta xi_k + (1 - beta) u_k`, `beta = e^(-T/tau)`
-/// (the filter commutes with the delay line, so it is applied where the sample is taken): its
-/// state `xi` joins the plant's and the loop's output is `y`. Otherwise the loop as it is.
+/// The loop with the sample filters in it: the sensor filter's stages, then the phase lead
+/// where it is analysed ([`DockingSettings::loop_analysed`]). Each filters the sample
+/// sequence and commutes with the delay line, so it is applied where the sample is taken: a
+/// stage `y_k = d u_k + e xi_k`, `xi_(k+1) = b xi_k + (1 - b) u_k` adds its state `xi` to the
+/// plant's and makes `y` the loop's output. The phase lead is `d = a`, `e = 1 - a`,
+/// `b = e^(-T/tau)`; a smoothing stage `y_k = b y_(k-1) + (1 - b) u_k` is `xi_k = y_(k-1)`:
+/// `d = 1 - b`, `e = b`.
 fn with_compensator(settings: &DockingSettings, parts: LoopParts) -> LoopParts {
-    let (phi, g1, g2, c) = parts;
-    if settings.compensator != Compensator::PhaseLead {
-        return (phi, g1, g2, c);
+    let mut parts = parts;
+    if let Some((b, order)) = settings.sensor_filter() {
+        for _ in 0..order {
+            parts = with_stage(parts, 1.0 - b, b, b);
+        }
     }
-    let (a, tau) = settings.lead_filter();
-    let beta = (-settings.control_period_s() / tau).exp();
+    if settings.compensator == Compensator::PhaseLead {
+        let (a, tau) = settings.lead_filter();
+        let b = (-settings.control_period_s() / tau).exp();
+        parts = with_stage(parts, a, 1.0 - a, b);
+    }
+    parts
+}
+
+/// One filter stage on the loop's sample (see [`with_compensator`]).
+fn with_stage(parts: LoopParts, d: f64, e: f64, b: f64) -> LoopParts {
+    let (phi, g1, g2, c) = parts;
     let n = phi.nrows();
     let mut phi_x = DMatrix::zeros(n + 1, n + 1);
     phi_x.view_mut((0, 0), (n, n)).copy_from(&phi);
     for j in 0..n {
-        phi_x[(n, j)] = (1.0 - beta) * c[j];
+        phi_x[(n, j)] = (1.0 - b) * c[j];
     }
-    phi_x[(n, n)] = beta;
+    phi_x[(n, n)] = b;
     let grow = |g: &DVector<f64>| {
         let mut out = DVector::zeros(n + 1);
         out.rows_mut(0, n).copy_from(g);
@@ -364,9 +380,9 @@ fn with_compensator(settings: &DockingSettings, parts: LoopParts) -> LoopParts {
     };
     let mut c_x = DVector::zeros(n + 1);
     for j in 0..n {
-        c_x[j] = a * c[j];
+        c_x[j] = d * c[j];
     }
-    c_x[n] = 1.0 - a;
+    c_x[n] = e;
     (phi_x, grow(&g1), grow(&g2), c_x)
 }
 
@@ -516,8 +532,14 @@ pub fn loop_stable(params: &Parameters, settings: &DockingSettings) -> Result<bo
 }
 
 /// The settings the free loop depends on (not the contact's, the approach's or the run's
-/// length), as bits: equal keys, equal free loops (for the same parameters).
-pub fn free_loop_key(s: &DockingSettings) -> [u64; 8] {
+/// length), as bits: equal keys, equal free loops (for the same parameters). The phase lead,
+/// tuned from the contact's estimates, is in the free loop too.
+pub fn free_loop_key(s: &DockingSettings) -> [u64; 13] {
+    let (lead_a, lead_tau) = if s.compensator == Compensator::PhaseLead {
+        s.lead_filter()
+    } else {
+        (0.0, 0.0)
+    };
     [
         s.facility as u64,
         s.vehicle_mass_kg.to_bits(),
@@ -527,6 +549,11 @@ pub fn free_loop_key(s: &DockingSettings) -> [u64; 8] {
         s.servo_bandwidth_hz.to_bits(),
         s.servo_damping.to_bits(),
         u64::from(s.sensor_compensation),
+        s.command_delay_s.to_bits(),
+        s.sensor_filter_hz.unwrap_or(0.0).to_bits(),
+        u64::from(s.sensor_filter_order),
+        lead_a.to_bits(),
+        lead_tau.to_bits(),
     ]
 }
 
@@ -562,7 +589,9 @@ pub fn loop_stability(
     }
     let period = settings.control_period_s();
     #[allow(clippy::cast_precision_loss)]
-    let limit = CRITICAL_DELAY_SEARCH_S.min(MAX_DELAY_SAMPLES as f64 * period * (1.0 - 1e-9));
+    let limit = CRITICAL_DELAY_SEARCH_S.min(MAX_DELAY_SAMPLES as f64 * period * (1.0 - 1e-9))
+        - settings.command_delay_s;
+    let limit = limit.max(0.0);
     let (free, contact) = both(
         || configuration_verdict(params, settings, Configuration::Free, limit),
         || configuration_verdict(params, settings, Configuration::Contact, limit),

@@ -652,7 +652,16 @@ proptest! {
         compensator in prop_oneof![Just(Compensator::None), Just(Compensator::VirtualDamping), Just(Compensator::Prediction), Just(Compensator::PhaseLead), Just(Compensator::Passivity)],
         k_hat_factor in 0.5f64..2.0,
         delay_hat_factor in 0.5f64..2.0,
+        honest in (
+            prop_oneof![Just(0.0), 0.0f64..0.01],
+            prop_oneof![Just(0.0), 0.0f64..50.0],
+            prop_oneof![Just(None), (1.0f64..99.0).prop_map(Some)],
+            1u8..=2,
+            prop_oneof![Just(None), (10.0f64..1e5).prop_map(Some)],
+            prop_oneof![Just(None), (1e3f64..1e8).prop_map(Some)],
+        ),
     ) {
+        let (command_delay, noise, filter, order, force_limit, rate_limit) = honest;
         let s = DockingSettings {
             facility,
             vehicle_mass_kg: mass,
@@ -675,6 +684,13 @@ proptest! {
             delay_hat_s: Some(delay * delay_hat_factor),
             lead_ratio: None,
             lead_time_constant_s: None,
+            command_delay_s: command_delay,
+            sensor_noise_n: noise,
+            noise_seed: 7,
+            sensor_filter_hz: filter,
+            sensor_filter_order: order,
+            actuator_force_limit_n: force_limit,
+            actuator_rate_limit_n_per_s: rate_limit,
         };
         let p = Parameters::paper();
         // The runs only: the latched loop's critical-delay search scans delays up to 1 s, which

@@ -6,6 +6,7 @@ mod calibrate;
 mod compensation;
 mod docking;
 mod energy_totals;
+mod honest_loop;
 mod loop_stability;
 mod pipeline;
 mod properties;
