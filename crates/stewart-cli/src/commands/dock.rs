@@ -19,8 +19,12 @@ pub struct DockArgs {
     #[arg(long, value_enum)]
     facility: Option<FacilityArg>,
     /// The compensator in the vehicle simulation's force path: none, virtual_damping,
-    /// prediction, phase_lead or passivity (default: the scenario's, none if none). Its estimates are --set k_hat=...,
-    /// c_hat=..., delay_hat=... (the truth unless set), damping_gain=... for virtual_damping.
+    /// prediction, phase_lead or passivity (default: the scenario's, none if none). Its
+    /// estimates are --set k_hat=..., c_hat=..., delay_hat=... (the truth unless set),
+    /// damping_gain=... for virtual_damping. The loop's command delay, noise, filter and servo
+    /// limits are --set command_delay_s=..., sensor_noise_n=..., noise_seed=...,
+    /// sensor_filter_hz=..., sensor_filter_order=..., actuator_force_limit_n=...,
+    /// actuator_rate_limit_n_per_s=....
     #[arg(long, value_name = "NAME")]
     compensation: Option<String>,
     /// Print JSON (the run's figures, or the map with two --map).
@@ -33,8 +37,12 @@ pub struct DockArgs {
     /// The CSV's output step [s].
     #[arg(long = "dt-s", value_name = "S", default_value_t = 1e-4)]
     dt_s: f64,
-    /// A map axis `NAME=LO:HI:N[:log]` (NAME: delay_s, contact_stiffness_n_per_m,
-    /// vehicle_mass_kg, closing_velocity_m_s, servo_bandwidth_hz); give it twice, x then y.
+    /// A map axis `NAME=LO:HI:N[:log]`; give it twice, x then y. NAME: delay_s,
+    /// contact_stiffness_n_per_m, vehicle_mass_kg, closing_velocity_m_s, servo_bandwidth_hz,
+    /// command_delay_s, sensor_filter_hz, sensor_noise_n; a compensator's damping_gain,
+    /// lead_ratio, lead_time_constant_s, delay_hat_s; or an estimate's error: k_hat_error and
+    /// c_hat_error (relative: k_hat = (1 + e) k), delay_hat_error_s (delay_hat = the loop
+    /// delay + e).
     #[arg(long, value_name = "NAME=LO:HI:N[:log]")]
     map: Vec<String>,
 }

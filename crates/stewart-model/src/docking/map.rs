@@ -1,4 +1,4 @@
-//! Maps over two of delay, contact stiffness, vehicle mass, closing velocity and servo bandwidth: restitution, its error, peak force ratio and latched-loop stability per cell.
+//! Maps over two of the docking's, the loop's and the compensators' settings or the estimates' errors: restitution, its error, peak force ratio and loop stability per cell.
 
 use serde::{Deserialize, Serialize};
 
@@ -17,9 +17,9 @@ pub const MAX_MAP_AXIS_POINTS: usize = 401;
 /// Most cells in one map.
 pub const MAX_MAP_CELLS: usize = 40_000;
 
-/// The quantities a map can vary.
+/// The quantities a map can vary: the docking's, the loop's and the compensators' settings
+/// and the estimates' errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
 pub enum MapVariable {
     /// `delay_s` [s]
     #[serde(rename = "delay_s")]
@@ -36,19 +36,60 @@ pub enum MapVariable {
     /// `servo_bandwidth_hz` [Hz]
     #[serde(rename = "servo_bandwidth_hz")]
     ServoBandwidth,
+    /// `command_delay_s` [s]
+    #[serde(rename = "command_delay_s")]
+    CommandDelay,
+    /// `sensor_filter_hz` [Hz]
+    #[serde(rename = "sensor_filter_hz")]
+    SensorFilter,
+    /// `sensor_noise_n` [N]
+    #[serde(rename = "sensor_noise_n")]
+    SensorNoise,
+    /// `damping_gain` [-]
+    #[serde(rename = "damping_gain")]
+    DampingGain,
+    /// `lead_ratio` [-]
+    #[serde(rename = "lead_ratio")]
+    LeadRatio,
+    /// `lead_time_constant_s` [s]
+    #[serde(rename = "lead_time_constant_s")]
+    LeadTimeConstant,
+    /// `delay_hat_s` [s]
+    #[serde(rename = "delay_hat_s")]
+    DelayHat,
+    /// `k_hat_error`: the stiffness estimate's relative error, `k_hat = (1 + e) k` [-]
+    #[serde(rename = "k_hat_error")]
+    KHatError,
+    /// `c_hat_error`: the damping estimate's relative error, `c_hat = (1 + e) c` [-]
+    #[serde(rename = "c_hat_error")]
+    CHatError,
+    /// `delay_hat_error_s`: the delay estimate's error, `delay_hat = delay + command delay + e`
+    /// [s]
+    #[serde(rename = "delay_hat_error_s")]
+    DelayHatError,
 }
 
 impl MapVariable {
-    /// All five.
-    pub const ALL: [Self; 5] = [
+    /// All of them.
+    pub const ALL: [Self; 15] = [
         Self::Delay,
         Self::ContactStiffness,
         Self::VehicleMass,
         Self::ClosingVelocity,
         Self::ServoBandwidth,
+        Self::CommandDelay,
+        Self::SensorFilter,
+        Self::SensorNoise,
+        Self::DampingGain,
+        Self::LeadRatio,
+        Self::LeadTimeConstant,
+        Self::DelayHat,
+        Self::KHatError,
+        Self::CHatError,
+        Self::DelayHatError,
     ];
 
-    /// The settings name.
+    /// The settings name (for an error, the map's own name).
     pub const fn as_str(self) -> &'static str {
         match self {
             Self::Delay => "delay_s",
@@ -56,6 +97,16 @@ impl MapVariable {
             Self::VehicleMass => "vehicle_mass_kg",
             Self::ClosingVelocity => "closing_velocity_m_s",
             Self::ServoBandwidth => "servo_bandwidth_hz",
+            Self::CommandDelay => "command_delay_s",
+            Self::SensorFilter => "sensor_filter_hz",
+            Self::SensorNoise => "sensor_noise_n",
+            Self::DampingGain => "damping_gain",
+            Self::LeadRatio => "lead_ratio",
+            Self::LeadTimeConstant => "lead_time_constant_s",
+            Self::DelayHat => "delay_hat_s",
+            Self::KHatError => "k_hat_error",
+            Self::CHatError => "c_hat_error",
+            Self::DelayHatError => "delay_hat_error_s",
         }
     }
 
@@ -67,34 +118,107 @@ impl MapVariable {
             Self::VehicleMass => "vehicle mass",
             Self::ClosingVelocity => "closing velocity",
             Self::ServoBandwidth => "servo bandwidth",
+            Self::CommandDelay => "command delay",
+            Self::SensorFilter => "sensor filter cut-off",
+            Self::SensorNoise => "sensor noise",
+            Self::DampingGain => "virtual damping gain",
+            Self::LeadRatio => "phase lead ratio",
+            Self::LeadTimeConstant => "phase lead time constant",
+            Self::DelayHat => "delay estimate",
+            Self::KHatError => "stiffness estimate error",
+            Self::CHatError => "damping estimate error",
+            Self::DelayHatError => "delay estimate error",
         }
     }
 
-    /// Its SI unit (`N/m`).
+    /// Its SI unit (`N/m`; empty for a ratio).
     pub const fn unit(self) -> &'static str {
         match self {
-            Self::Delay => "s",
+            Self::Delay
+            | Self::CommandDelay
+            | Self::LeadTimeConstant
+            | Self::DelayHat
+            | Self::DelayHatError => "s",
             Self::ContactStiffness => "N/m",
             Self::VehicleMass => "kg",
             Self::ClosingVelocity => "m/s",
-            Self::ServoBandwidth => "Hz",
+            Self::ServoBandwidth | Self::SensorFilter => "Hz",
+            Self::SensorNoise => "N",
+            Self::DampingGain | Self::LeadRatio | Self::KHatError | Self::CHatError => "",
         }
+    }
+
+    /// The compensators that read this variable, in words, when only some do.
+    pub fn read_by(self) -> Option<(&'static str, fn(Compensator) -> bool)> {
+        match self {
+            Self::DampingGain => Some(("the virtual_damping compensator", |c| {
+                c == Compensator::VirtualDamping
+            })),
+            Self::LeadRatio | Self::LeadTimeConstant => {
+                Some(("the phase_lead compensator", |c| c == Compensator::PhaseLead))
+            }
+            Self::DelayHat | Self::KHatError | Self::DelayHatError => {
+                Some(("a compensator (virtual_damping, prediction or phase_lead)", |c| {
+                    matches!(
+                        c,
+                        Compensator::VirtualDamping | Compensator::Prediction | Compensator::PhaseLead
+                    )
+                }))
+            }
+            Self::CHatError => Some(("the prediction compensator", |c| {
+                c == Compensator::Prediction
+            })),
+            _ => None,
+        }
+    }
+
+    /// An estimate's error: set relative to the truth, so applied after the other axis.
+    pub const fn is_error(self) -> bool {
+        matches!(self, Self::KHatError | Self::CHatError | Self::DelayHatError)
     }
 
     /// Its value in `settings` [SI].
     pub fn value(self, settings: &DockingSettings) -> f64 {
         match self {
-            Self::Delay => settings.delay_s,
-            Self::ContactStiffness => settings.contact_stiffness_n_per_m,
-            Self::VehicleMass => settings.vehicle_mass_kg,
-            Self::ClosingVelocity => settings.closing_velocity_m_s,
-            Self::ServoBandwidth => settings.servo_bandwidth_hz,
+            Self::KHatError => settings.k_hat() / settings.contact_stiffness_n_per_m - 1.0,
+            Self::CHatError => {
+                if settings.contact_damping_n_s_per_m > 0.0 {
+                    settings.c_hat() / settings.contact_damping_n_s_per_m - 1.0
+                } else {
+                    0.0
+                }
+            }
+            Self::DelayHatError => settings.delay_hat() - settings.loop_delay_s(),
+            v => settings.get(v.as_str()).unwrap_or(f64::NAN),
         }
     }
 
-    /// Sets this variable in `settings`, range-checked.
+    /// Sets this variable in `settings`, range-checked (an error against the settings' truth).
     pub fn apply(self, settings: &mut DockingSettings, value: f64) -> Result<(), ModelError> {
-        settings.set(self.as_str(), value).map(|_| ())
+        let error = |range: &str| ModelError::out_of_range(self.as_str(), value, range);
+        match self {
+            Self::KHatError | Self::CHatError => {
+                if !(value.is_finite() && value > -1.0 && value <= 10.0) {
+                    return Err(error("above -1 up to 10 (the estimate's relative error)"));
+                }
+                let (name, truth) = if self == Self::KHatError {
+                    ("k_hat_n_per_m", settings.contact_stiffness_n_per_m)
+                } else {
+                    ("c_hat_n_s_per_m", settings.contact_damping_n_s_per_m)
+                };
+                settings.set(name, (1.0 + value) * truth).map(|_| ())
+            }
+            Self::DelayHatError => {
+                let truth = settings.loop_delay_s();
+                if !(value.is_finite() && truth + value >= 0.0 && value <= 1.0) {
+                    return Err(error(
+                        "at most 1 s, and no less than minus the loop delay (delay_hat_s >= 0)",
+                    ));
+                }
+                settings.set("delay_hat_s", truth + value).map(|_| ())
+            }
+            v => settings.set(v.as_str(), value).map(|_| ()),
+        }
     }
 }
 
@@ -287,6 +411,20 @@ impl MapJob {
                 ),
             ));
         }
+        for v in [x.variable, y.variable] {
+            if let Some((who, reads)) = v.read_by()
+                && !reads(settings.compensator)
+            {
+                return Err(ModelError::parse(
+                    "map axes",
+                    format!(
+                        "{} is read only by {who}, and the compensator is {}: choose one that reads it",
+                        v.as_str(),
+                        settings.compensator.as_str()
+                    ),
+                ));
+            }
+        }
         let cells = x.points * y.points;
         if cells > MAX_MAP_CELLS {
             return Err(ModelError::TooLarge {
@@ -414,8 +552,14 @@ fn corner(
     y: f64,
 ) -> Result<DockingSettings, ModelError> {
     let mut s = *settings;
-    xv.apply(&mut s, x)?;
-    yv.apply(&mut s, y)?;
+    // An estimate's error is relative to the truth the other axis may set.
+    if xv.is_error() && !yv.is_error() {
+        yv.apply(&mut s, y)?;
+        xv.apply(&mut s, x)?;
+    } else {
+        xv.apply(&mut s, x)?;
+        yv.apply(&mut s, y)?;
+    }
     Ok(s)
 }
 

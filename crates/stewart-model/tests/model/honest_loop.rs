@@ -427,3 +427,54 @@ fn the_command_delay_lowers_the_critical_force_delay_by_itself() {
         );
     }
 }
+
+/// A map over an estimate's error against the truth it is relative to: each cell is the run of
+/// the settings it names (`k_hat = (1 + e) k` with that cell's k, whichever axis is x), its
+/// verdict the loop's at those settings; a variable no compensator of the settings reads is
+/// refused by name.
+#[test]
+fn a_map_over_an_estimate_error_is_the_runs_it_names() {
+    use stewart_model::docking::{Compensator, loop_stable};
+    let p = Parameters::paper();
+    let s = DockingSettings {
+        facility: Facility::Delay,
+        compensator: Compensator::VirtualDamping,
+        t_end_s: 0.6,
+        ..DockingSettings::default()
+    };
+    let err = MapAxis::parse("k_hat_error=-0.3:0.3:3").unwrap();
+    let stiff = MapAxis::parse("contact_stiffness_n_per_m=5e4:2e5:3").unwrap();
+    for (x, y) in [(err, stiff), (stiff, err)] {
+        let map = docking_map(&p, &s, &x, &y).unwrap();
+        for (r, yv) in map.y.iter().enumerate() {
+            for (c, xv) in map.x.iter().enumerate() {
+                let (e, k) = if x.variable == MapVariable::KHatError {
+                    (*xv, *yv)
+                } else {
+                    (*yv, *xv)
+                };
+                let cell = DockingSettings {
+                    contact_stiffness_n_per_m: k,
+                    k_hat_n_per_m: Some((1.0 + e) * k),
+                    ..s
+                };
+                let run = run_facility(&p, &cell, Facility::Delay, None).unwrap();
+                assert_eq!(map.restitution[r][c], run.metrics.restitution, "e {e}, k {k}");
+                assert_eq!(map.stable[r][c], loop_stable(&p, &cell).unwrap());
+            }
+        }
+        // The error changes the run: the cells of one row differ.
+        let row = if x.variable == MapVariable::KHatError {
+            map.restitution[0].clone()
+        } else {
+            map.restitution.iter().map(|r| r[0]).collect()
+        };
+        assert!(row[0] != row[2], "{row:?}");
+    }
+    let plain = DockingSettings {
+        compensator: Compensator::None,
+        ..s
+    };
+    let refused = docking_map(&p, &plain, &err, &stiff).unwrap_err().to_string();
+    assert!(refused.contains("k_hat_error"), "{refused}");
+}
