@@ -335,8 +335,14 @@ fn compensation_text(c: &CompensationReport, e: &EmulatedSummary) {
         (Some(a), Some(tau)) => format!(", lead ratio {a:.6}, time constant {tau:.6e} s"),
         _ => String::new(),
     };
+    let kv = match (c.virtual_stiffness_n_per_m, c.series_stiffness_n_per_m) {
+        (Some(kv), Some(series)) => format!(
+            ", virtual spring {kv:.6e} N/m: the docking emulated is the contact in series with it, {series:.6e} N/m"
+        ),
+        _ => String::new(),
+    };
     println!(
-        "compensator: {} (k_hat {:.6e} N/m, c_hat {:.6e} N s/m, delay_hat {:.6e} s{vd}{lead})",
+        "compensator: {} (k_hat {:.6e} N/m, c_hat {:.6e} N s/m, delay_hat {:.6e} s{vd}{lead}{kv})",
         c.compensator, c.k_hat_n_per_m, c.c_hat_n_s_per_m, c.delay_hat_s
     );
     let u = &c.uncompensated;

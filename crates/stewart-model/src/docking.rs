@@ -84,6 +84,13 @@ pub struct CompensationReport {
     pub lead_ratio: Option<f64>,
     /// [s]
     pub lead_time_constant_s: Option<f64>,
+    /// The virtual compliance's spring `k_v` [N/m], for `virtual_compliance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub virtual_stiffness_n_per_m: Option<f64>,
+    /// The docking the virtual compliance emulates: the contact in series with `k_v`,
+    /// `k_hat k_v / (k_hat + k_v)` [N/m] (what its restitution is to be judged against).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series_stiffness_n_per_m: Option<f64>,
     /// The same facility without the compensator: restitution, peak force, energy ratio.
     pub uncompensated: EmulatedSummary,
     /// Whether the stability verdicts are the compensated loop's
@@ -108,6 +115,7 @@ pub fn simulate_docking(
     let analysed = settings.loop_analysed();
     let compensation = if compensated {
         let lead = (settings.compensator == Compensator::PhaseLead).then(|| settings.lead_filter());
+        let compliance = settings.compensator == Compensator::VirtualCompliance;
         let plain = DockingSettings {
             compensator: Compensator::None,
             ..*settings
@@ -127,6 +135,11 @@ pub fn simulate_docking(
                 .then(|| settings.virtual_damping_n_s_per_m()),
             lead_ratio: lead.map(|(a, _)| a),
             lead_time_constant_s: lead.map(|(_, tau)| tau),
+            virtual_stiffness_n_per_m: compliance.then(|| settings.virtual_stiffness()),
+            series_stiffness_n_per_m: compliance.then(|| {
+                let (k, kv) = (settings.k_hat(), settings.virtual_stiffness());
+                k * kv / (k + kv)
+            }),
             uncompensated: emulated_summary(&without.metrics, growth),
             loop_analysed: analysed,
         })

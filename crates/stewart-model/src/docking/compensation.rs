@@ -1,4 +1,4 @@
-//! The compensators in the vehicle simulation's force path: virtual damping, a Smith-like prediction from a contact model, a phase lead, and a passivity observer and controller.
+//! The compensators in the vehicle simulation's force path: virtual damping, a Smith-like prediction from a contact model, a phase lead, a passivity observer and controller, and a virtual compliance in series with the real contact.
 //!
 //! Each acts where the vehicle simulation takes a force sample into use (the instant the sample
 //! arrives, `delay_s` after it was taken) and hold their result until the next sample arrives, so
@@ -29,6 +29,14 @@
 //!   brings `E` exactly back to 0 at the next arrival, never more: `u` is the root nearest the
 //!   measured force of `E + u (v h - u h^2 / 2m) = 0`, `h` the interval. So the vehicle never
 //!   leaves with more energy than it came with, at any delay.
+//! - `virtual_compliance`: a virtual spring `k_v` in series with the real contact (the hybrid
+//!   approach of the DLR docking simulator): the platform is commanded to the vehicle's position
+//!   less the spring's deflection `F_measured / k_v`, and the vehicle feels the measured force.
+//!   The docking emulated is the real contact in series with the spring, stiffness
+//!   `k k_v / (k + k_v)`: a lower contact frequency for the delay to act on. The loop through the
+//!   spring alone (the platform backing off by what it measured) is stable at any delay while
+//!   `k < k_v`. The perfect platform of the delay facility jumps to each new command; the
+//!   platform's servo takes it as its reference.
 
 use serde::{Deserialize, Serialize};
 
@@ -50,16 +58,20 @@ pub enum Compensator {
     /// A passivity observer and controller: a variable damping that dissipates what the loop
     /// has created.
     Passivity,
+    /// A virtual spring in series with the real contact: the platform backs off by the
+    /// measured force over its stiffness.
+    VirtualCompliance,
 }
 
 impl Compensator {
     /// All of them, in the order they are listed.
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 6] = [
         Self::None,
         Self::VirtualDamping,
         Self::Prediction,
         Self::PhaseLead,
         Self::Passivity,
+        Self::VirtualCompliance,
     ];
 
     /// The name used in JSON and on the command line.
@@ -70,6 +82,7 @@ impl Compensator {
             Self::Prediction => "prediction",
             Self::PhaseLead => "phase_lead",
             Self::Passivity => "passivity",
+            Self::VirtualCompliance => "virtual_compliance",
         }
     }
 
@@ -81,6 +94,7 @@ impl Compensator {
             Self::Prediction => "prediction",
             Self::PhaseLead => "phase lead",
             Self::Passivity => "passivity",
+            Self::VirtualCompliance => "virtual compliance",
         }
     }
 }
@@ -181,6 +195,25 @@ impl VehicleHistory {
         self.applied[j % len] = (j, u);
     }
 
+    /// The force held on the vehicle at `t_s` (0 before the run or beyond the reach).
+    pub fn force_at(&self, t_s: f64) -> f64 {
+        if t_s < 0.0 {
+            return 0.0;
+        }
+        let ratio = (t_s / self.period_s).floor();
+        // Non-negative and finite here.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let m = ratio as usize;
+        #[allow(clippy::cast_precision_loss)]
+        let into = t_s - m as f64 * self.period_s;
+        let j = if self.delay_frac_s > 0.0 {
+            m + usize::from(into >= self.delay_frac_s)
+        } else {
+            m + 1
+        };
+        self.applied(j).unwrap_or(0.0)
+    }
+
     /// The force applied at arrival `j`, when it is (still) known.
     pub fn applied(&self, j: usize) -> Option<f64> {
         let (stored, u) = self.applied[j % self.len];
@@ -247,9 +280,13 @@ pub(crate) struct ForceLaw {
 }
 
 impl ForceLaw {
-    /// `None` for [`Compensator::None`]: the measured force is used as it is.
+    /// `None` for [`Compensator::None`] and [`Compensator::VirtualCompliance`]: the measured
+    /// force is used as it is.
     pub fn new(i: LawInputs) -> Option<Self> {
-        if i.compensator == Compensator::None {
+        if matches!(
+            i.compensator,
+            Compensator::None | Compensator::VirtualCompliance
+        ) {
             return None;
         }
         Some(Self {
@@ -287,7 +324,8 @@ impl ForceLaw {
             self.latched_at_s = Some(t_s);
         }
         let u = match i.compensator {
-            Compensator::None => measured,
+            // The compliance acts on the platform's command, not on the force.
+            Compensator::None | Compensator::VirtualCompliance => measured,
             Compensator::VirtualDamping => {
                 let in_contact = p > i.gap_m || self.latched_at_s.is_some();
                 if in_contact {

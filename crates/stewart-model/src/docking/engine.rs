@@ -275,6 +275,46 @@ impl<const N: usize> Core<N> {
         }
     }
 
+    /// Moves the contact's active half by `per_newton` times the held vehicle force (the
+    /// virtual compliance's platform command, `p - u / k_v`): the penetration, the force and
+    /// their rates are rebuilt on it. The held force changes only at sample arrivals, where the
+    /// driver calls [`Core::settle_jump`].
+    pub fn set_reference_offset(
+        &mut self,
+        per_newton: f64,
+        stiffness: f64,
+        damping: f64,
+        stroke: f64,
+    ) {
+        let l = self.layout;
+        self.d_row[l.u] = per_newton;
+        let mut f_row = self.d_row * stiffness;
+        f_row[l.vc] += damping;
+        self.f_row = f_row;
+        let mut latch_row = self.d_row;
+        latch_row[l.one] -= stroke;
+        self.latch_row = latch_row;
+        self.f_rate_row = self.a.map(|m| m.tr_mul(&self.f_row));
+        self.d_rate_row = self.a[ContactMode::Open.index()].tr_mul(&self.d_row);
+    }
+
+    /// After the active half jumped (a new held force under the virtual compliance): an open
+    /// contact now pressed closes, a closed one now pulling or apart opens, one past the stroke
+    /// latches, at once.
+    pub fn settle_jump(&mut self) {
+        let z = self.z;
+        let (d, f) = (self.d_row.dot(&z), self.f_row.dot(&z));
+        match self.mode {
+            ContactMode::Open if d > 0.0 && f > 0.0 => self.apply_event(EventFn::Close, self.t),
+            ContactMode::Closed if f < 0.0 || d < 0.0 => self.apply_event(EventFn::Open, self.t),
+            _ => {}
+        }
+        if self.mode == ContactMode::Closed && self.latch_enabled && self.latch_row.dot(&z) > 0.0 {
+            self.apply_event(EventFn::Latch, self.t);
+        }
+        self.note_force(&z);
+    }
+
     /// `exp(A_mode h)`, checked.
     fn propagator(&self, mode: ContactMode, h: f64) -> Result<Mat<N>, ModelError> {
         let ah = self.a_balanced[mode.index()] * h;

@@ -154,17 +154,20 @@ impl MapVariable {
             Self::DampingGain => Some(("the virtual_damping compensator", |c| {
                 c == Compensator::VirtualDamping
             })),
-            Self::LeadRatio | Self::LeadTimeConstant => {
-                Some(("the phase_lead compensator", |c| c == Compensator::PhaseLead))
-            }
-            Self::DelayHat | Self::KHatError | Self::DelayHatError => {
-                Some(("a compensator (virtual_damping, prediction or phase_lead)", |c| {
+            Self::LeadRatio | Self::LeadTimeConstant => Some(("the phase_lead compensator", |c| {
+                c == Compensator::PhaseLead
+            })),
+            Self::DelayHat | Self::KHatError | Self::DelayHatError => Some((
+                "a compensator (virtual_damping, prediction or phase_lead)",
+                |c| {
                     matches!(
                         c,
-                        Compensator::VirtualDamping | Compensator::Prediction | Compensator::PhaseLead
+                        Compensator::VirtualDamping
+                            | Compensator::Prediction
+                            | Compensator::PhaseLead
                     )
-                }))
-            }
+                },
+            )),
             Self::CHatError => Some(("the prediction compensator", |c| {
                 c == Compensator::Prediction
             })),
@@ -174,7 +177,10 @@ impl MapVariable {
 
     /// An estimate's error: set relative to the truth, so applied after the other axis.
     pub const fn is_error(self) -> bool {
-        matches!(self, Self::KHatError | Self::CHatError | Self::DelayHatError)
+        matches!(
+            self,
+            Self::KHatError | Self::CHatError | Self::DelayHatError
+        )
     }
 
     /// Its value in `settings` [SI].

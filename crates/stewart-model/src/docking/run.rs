@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::compensation::{ForceLaw, LawInputs, VehicleHistory};
+use super::compensation::{Compensator, ForceLaw, LawInputs, VehicleHistory};
 use super::contact::ContactMode;
 use super::engine::{
     ContactEvent, Core, DIVERGENCE_LIMIT, Layout, Mat, PlatformLayout, Recorder, Vect,
@@ -585,16 +585,29 @@ struct Loop {
     sensor: SensorPath,
     command_delay_s: f64,
     vehicle_mass_kg: f64,
+    /// The virtual compliance on the platform: the command's offset per newton of held force,
+    /// `-1 / k_v` (0 without).
+    command_offset_per_n: f64,
+    /// The virtual compliance on the delay facility: the active half jumps with each new held
+    /// force.
+    jumps: bool,
     early_stop: bool,
 }
 
 impl Loop {
     fn new(s: &DockingSettings, plan: &PeriodPlan, early_stop: bool) -> Self {
+        let compliance = s.compensator == Compensator::VirtualCompliance;
         Self {
             law: force_law(s, plan),
             sensor: SensorPath::new(s),
             command_delay_s: s.command_delay_s,
             vehicle_mass_kg: s.vehicle_mass_kg,
+            command_offset_per_n: if compliance && s.facility == Facility::Platform {
+                -1.0 / s.virtual_stiffness()
+            } else {
+                0.0
+            },
+            jumps: compliance && s.facility != Facility::Platform,
             early_stop,
         }
     }
@@ -617,6 +630,8 @@ fn run_sampled<const N: usize>(
         mut sensor,
         command_delay_s,
         vehicle_mass_kg,
+        command_offset_per_n,
+        jumps,
         early_stop,
     } = lp;
     let mut line = DelayLine::new(plan.delay_periods);
@@ -648,10 +663,14 @@ fn run_sampled<const N: usize>(
         if let Some(h) = history.as_mut() {
             h.period_start(k, core.z[p], core.z[v]);
         }
-        let reference = match history.as_ref() {
-            Some(h) if command_delay_s > 0.0 => h.state_at(t_k - command_delay_s),
-            _ => (core.z[p], core.z[v]),
+        let (mut reference, held) = match history.as_ref() {
+            Some(h) if command_delay_s > 0.0 => (
+                h.state_at(t_k - command_delay_s),
+                h.force_at(t_k - command_delay_s),
+            ),
+            _ => ((core.z[p], core.z[v]), core.z[u]),
         };
+        reference.0 += command_offset_per_n * held;
         let value = sensor.pass(sample(core, k, reference));
         line.push(k, value);
         let pieces: [(usize, Option<usize>); 2] = if plan.frac > 0.0 {
@@ -671,9 +690,11 @@ fn run_sampled<const N: usize>(
             }
         }
         // Without outputs, a period of two one-step pieces where nothing happens goes in one
-        // product (the pending release velocity is read at a piece's start: not while pending).
+        // product (the pending release velocity is read at a piece's start: not while pending;
+        // not when the active half jumps at the arrival).
         let whole = rec.is_none()
             && law.is_none()
+            && !jumps
             && plan.frac > 0.0
             && plan.counts == [1, 1]
             && out.pending.is_none()
@@ -699,6 +720,18 @@ fn run_sampled<const N: usize>(
                 }
                 _ => line.get(index),
             };
+            if jumps {
+                let before = core.mode;
+                core.settle_jump();
+                match core.mode {
+                    m if m == before => {}
+                    ContactMode::Open => out.pending = Some(k + 1),
+                    _ => {
+                        out.recorded = None;
+                        out.pending = None;
+                    }
+                }
+            }
             if let (Some(j), Some(jr)) = (index, out.pending)
                 && j == jr
             {
@@ -752,6 +785,14 @@ fn run_delay(
     let w = contact_omega(s, s.vehicle_mass_kg);
     let plan = period_plan(s, MAX_STEP_CONTACT_RADIANS / w)?;
     let mut core = small_core(s, false, plan.lengths);
+    if s.compensator == Compensator::VirtualCompliance {
+        core.set_reference_offset(
+            -1.0 / s.virtual_stiffness(),
+            s.contact_stiffness_n_per_m,
+            s.contact_damping_n_s_per_m,
+            s.capture_stroke_m,
+        );
+    }
     let lp = Loop::new(s, &plan, rec.is_none());
     let out = run_sampled(
         &mut core,

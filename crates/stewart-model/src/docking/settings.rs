@@ -137,6 +137,9 @@ pub struct DockingSettings {
     /// The servo's rate limit on the held command, `|Fa_k - Fa_(k-1)| <= rate T` [N/s]; `None`:
     /// none.
     pub actuator_rate_limit_n_per_s: Option<f64>,
+    /// The virtual compliance's spring `k_v` [N/m]; `None`: three times `k_hat` (see
+    /// [`DockingSettings::virtual_stiffness`]).
+    pub virtual_stiffness_n_per_m: Option<f64>,
 }
 
 impl Default for DockingSettings {
@@ -170,12 +173,22 @@ impl Default for DockingSettings {
             sensor_filter_order: 1,
             actuator_force_limit_n: None,
             actuator_rate_limit_n_per_s: None,
+            virtual_stiffness_n_per_m: None,
         }
     }
 }
 
-/// The phase lead's settings, tuned unless set.
-pub const TUNED: [&str; 2] = ["lead_ratio", "lead_time_constant_s"];
+/// The compensators' settings that are tuned unless set.
+pub const TUNED: [&str; 3] = [
+    "lead_ratio",
+    "lead_time_constant_s",
+    "virtual_stiffness_n_per_m",
+];
+
+/// The virtual compliance's default spring over `k_hat`: the series contact is 3/4 as stiff
+/// (its frequency 0.87 of the contact's), and the loop through the spring, of gain
+/// `k / k_v = 1/3`, is stable at any delay.
+pub const VIRTUAL_STIFFNESS_RATIO: f64 = 3.0;
 
 /// The largest phase the tuned lead gives [rad] (60 degrees: one lead stage's ratio stays below 14).
 pub const MAX_LEAD_PHASE_RAD: f64 = std::f64::consts::FRAC_PI_3;
@@ -199,7 +212,7 @@ pub const OFF_UNLESS_SET: [&str; 3] = [
 pub const MAX_NOISE_SEED: f64 = 9_007_199_254_740_991.0;
 
 /// The names `set` accepts, in the order of the fields.
-pub const DOCKING_NAMES: [&str; 26] = [
+pub const DOCKING_NAMES: [&str; 27] = [
     "vehicle_mass_kg",
     "closing_velocity_m_s",
     "gap_m",
@@ -226,11 +239,12 @@ pub const DOCKING_NAMES: [&str; 26] = [
     "sensor_filter_order",
     "actuator_force_limit_n",
     "actuator_rate_limit_n_per_s",
+    "virtual_stiffness_n_per_m",
 ];
 
 /// Each name [`DockingSettings::set`] accepts, with its unit and range, in the order of
 /// [`DOCKING_NAMES`]: what `stewart dock --help` lists.
-pub const DOCKING_SETTING_HELP: [(&str, &str); 26] = [
+pub const DOCKING_SETTING_HELP: [(&str, &str); 27] = [
     (
         "vehicle_mass_kg",
         "the vehicles' relative mass [kg], 1e-3 to 1e9",
@@ -326,6 +340,10 @@ pub const DOCKING_SETTING_HELP: [(&str, &str); 26] = [
         "actuator_rate_limit_n_per_s",
         "the servo's rate limit on Fa [N/s], above 0 up to 1e15",
     ),
+    (
+        "virtual_stiffness_n_per_m",
+        "virtual_compliance: the virtual spring k_v in series with the contact [N/m], above 0 up to 1e12",
+    ),
 ];
 
 /// The docking settings as help text, one per line.
@@ -337,6 +355,9 @@ pub fn docking_settings_help() -> String {
         let truth = ESTIMATES.iter().find(|(e, _)| *e == name).map(|(_, t)| t);
         let default = match truth {
             Some(t) => format!(" (default: the true {t})"),
+            None if name == "virtual_stiffness_n_per_m" => {
+                format!(" (default: {VIRTUAL_STIFFNESS_RATIO} k_hat)")
+            }
             None if TUNED.contains(&name) => {
                 " (default: tuned to the phase the delay costs at the contact frequency)".to_owned()
             }
@@ -426,6 +447,13 @@ impl DockingSettings {
         })
     }
 
+    /// The virtual compliance's spring `k_v` [N/m]: as set, else
+    /// [`VIRTUAL_STIFFNESS_RATIO`] `k_hat`.
+    pub fn virtual_stiffness(&self) -> f64 {
+        self.virtual_stiffness_n_per_m
+            .unwrap_or(VIRTUAL_STIFFNESS_RATIO * self.k_hat())
+    }
+
     /// The virtual damping `damping_gain k_hat (delay_hat + T / 2)` [N s/m] (see
     /// [`super::compensation`]).
     pub fn virtual_damping_n_s_per_m(&self) -> f64 {
@@ -443,7 +471,10 @@ impl DockingSettings {
     /// force and rate limits are not (the verdicts hold while they do not act).
     pub fn loop_analysed(&self) -> bool {
         match self.compensator {
-            Compensator::None | Compensator::PhaseLead | Compensator::VirtualDamping => true,
+            Compensator::None
+            | Compensator::PhaseLead
+            | Compensator::VirtualDamping
+            | Compensator::VirtualCompliance => true,
             Compensator::Prediction => {
                 self.delay_hat_s.is_none()
                     && self.sensor_filter_hz.is_none()
@@ -502,6 +533,7 @@ impl DockingSettings {
             "actuator_rate_limit_n_per_s" => {
                 self.actuator_rate_limit_n_per_s.unwrap_or(f64::INFINITY)
             }
+            "virtual_stiffness_n_per_m" => self.virtual_stiffness(),
             _ => return None,
         })
     }
@@ -625,6 +657,9 @@ impl DockingSettings {
         if let Some(r) = self.actuator_rate_limit_n_per_s {
             check_positive("actuator_rate_limit_n_per_s", r, 1e15, "N/s")?;
         }
+        if let Some(k) = self.virtual_stiffness_n_per_m {
+            check_positive("virtual_stiffness_n_per_m", k, 1e12, "N/m")?;
+        }
         Ok(())
     }
 
@@ -708,6 +743,7 @@ impl DockingSettings {
             }
             "actuator_force_limit_n" => next.actuator_force_limit_n = Some(value),
             "actuator_rate_limit_n_per_s" => next.actuator_rate_limit_n_per_s = Some(value),
+            "virtual_stiffness_n_per_m" => next.virtual_stiffness_n_per_m = Some(value),
             _ => return Ok(false),
         }
         let mut probe = Self::default();
@@ -751,6 +787,9 @@ impl DockingSettings {
             "actuator_rate_limit_n_per_s" => {
                 self.actuator_rate_limit_n_per_s = from.actuator_rate_limit_n_per_s;
             }
+            "virtual_stiffness_n_per_m" => {
+                self.virtual_stiffness_n_per_m = from.virtual_stiffness_n_per_m;
+            }
             _ => return false,
         }
         true
@@ -763,6 +802,7 @@ fn canonical(name: &str) -> String {
     let key = name.trim().to_ascii_lowercase();
     match key.as_str() {
         "k_hat" => "k_hat_n_per_m".to_owned(),
+        "k_v" => "virtual_stiffness_n_per_m".to_owned(),
         "c_hat" => "c_hat_n_s_per_m".to_owned(),
         "delay_hat" => "delay_hat_s".to_owned(),
         _ => key,

@@ -263,6 +263,46 @@ struct Pieces {
 const VELOCITY: usize = 1;
 
 impl Pieces {
+    /// The pieces with the force held on the vehicle at the period's start, `w`, in the state
+    /// (the virtual compliance reads it): `w` is the force that arrives at `frac`
+    /// (`w+ = u(k - n)`); the sample gains `on_sample w`; `actuator`, the effect on the state over
+    /// each piece of the actuator force `w` adds (held over the whole period, like the rest of
+    /// the actuator law).
+    fn with_held_force(
+        self,
+        on_sample: f64,
+        actuator: Option<(DVector<f64>, DVector<f64>)>,
+    ) -> Self {
+        let n = self.p1.nrows();
+        let grow = |m: &DMatrix<f64>| {
+            let mut out = DMatrix::zeros(n + 1, n + 1);
+            out.view_mut((0, 0), (n, n)).copy_from(m);
+            out
+        };
+        let grow_v = |v: &DVector<f64>, last: f64| {
+            let mut out = DVector::zeros(n + 1);
+            out.rows_mut(0, n).copy_from(v);
+            out[n] = last;
+            out
+        };
+        let mut p1 = grow(&self.p1);
+        p1[(n, n)] = 1.0;
+        let mut r = grow(&self.r);
+        if let Some((a1, a2)) = actuator {
+            p1.view_mut((0, n), (n, 1)).copy_from(&a1);
+            r.view_mut((0, n), (n, 1)).copy_from(&a2);
+        }
+        Self {
+            p1,
+            q1: grow_v(&self.q1, 0.0),
+            p2: grow(&self.p2),
+            q2: grow_v(&self.q2, 1.0),
+            r,
+            c: grow_v(&self.c, on_sample),
+            last_velocity: self.last_velocity,
+        }
+    }
+
     /// The loop `x+ = Phi x + G1 u(k-n-1) + G2 u(k-n)`, `u = C x`. With `virtual_damping` or
     /// `prediction` in contact the force applied at each arrival is the delayed sample plus a
     /// feedback `L x(frac)` on the state part way through the period, held into the next: the
@@ -414,7 +454,7 @@ fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> Piece
             settings.contact_damping_n_s_per_m,
         ]),
     };
-    Pieces {
+    let pieces = Pieces {
         p1: phi1,
         q1: g1,
         p2: phi2,
@@ -422,6 +462,18 @@ fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> Piece
         r: DMatrix::zeros(2, 2),
         c,
         last_velocity: None,
+    };
+    if settings.compensator == Compensator::VirtualCompliance {
+        // The active half at p - w / k_v: the contact force reads -k / k_v of the held force.
+        let on_w = match configuration {
+            Configuration::Free => 0.0,
+            Configuration::Contact | Configuration::Latched => {
+                -settings.contact_stiffness_n_per_m / settings.virtual_stiffness()
+            }
+        };
+        pieces.with_held_force(on_w, None)
+    } else {
+        pieces
     }
 }
 
@@ -479,7 +531,7 @@ fn platform_loop(
             c[j] -= row[j] * scale[j];
         }
     }
-    Ok(Pieces {
+    let pieces = Pieces {
         p1,
         q1: gu1,
         p2: phi2,
@@ -488,6 +540,13 @@ fn platform_loop(
         c,
         // The last velocity: row 8 <- v.
         last_velocity: Some(8),
+    };
+    Ok(if settings.compensator == Compensator::VirtualCompliance {
+        // The servo's reference p - w / k_v: Fa gains -fa_p / k_v of the held force.
+        let per_n = -gains.fa_p / settings.virtual_stiffness();
+        pieces.with_held_force(0.0, Some((ga1 * per_n, ga2 * per_n)))
+    } else {
+        pieces
     })
 }
 

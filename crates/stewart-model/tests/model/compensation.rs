@@ -680,3 +680,153 @@ fn the_prediction_loop_matches_an_independent_discrete_loop() {
         }
     }
 }
+
+/// One period of the virtual compliance's delay loop, written here from the equations: the
+/// force held on the vehicle at the period's start `w`, the sample (the contact force of the
+/// platform at `p - w / k_v`) `y = contact(p - w / k_v - g, v)`, the sample `n` periods and
+/// `frac` old arriving at `frac` and held into the next period (`w+`), the vehicle in closed
+/// form over both pieces. `regs[i]` is the sample `i + 1` periods old; returns the new state.
+#[allow(clippy::too_many_arguments)]
+fn compliance_period(
+    (p, v, w): (f64, f64, f64),
+    regs: &[f64],
+    y: f64,
+    m: f64,
+    t: f64,
+    frac: f64,
+) -> ((f64, f64, f64), Vec<f64>) {
+    let n = regs.len();
+    let arriving = if n == 0 { y } else { regs[n - 1] };
+    let (p1, v1) = (p + v * frac - w * frac * frac / (2.0 * m), v - w * frac / m);
+    let h = t - frac;
+    let p2 = p1 + v1 * h - arriving * h * h / (2.0 * m);
+    let v2 = v1 - arriving * h / m;
+    let mut next = Vec::with_capacity(n);
+    if n > 0 {
+        next.push(y);
+        next.extend_from_slice(&regs[..n - 1]);
+    }
+    ((p2, v2, arriving), next)
+}
+
+/// The virtual compliance is in the loop the verdicts analyse: against the period written
+/// above applied to each unit state (contact `k (p - w / k_v) + c v`), the engine's spectral
+/// radius in contact matches to 1e-9 at 0 to 30 periods of delay, on the sample grid and 0.37
+/// of a period off it, with the same verdict.
+#[test]
+fn the_virtual_compliance_loop_matches_an_independent_discrete_loop() {
+    use nalgebra::DVector;
+    use stewart_model::docking::{Configuration, SampledLoop};
+    let p = Parameters::paper();
+    let (m, k, c, t) = (1000.0, 1e5, 2000.0, 1e-3);
+    let kv = 3.0 * k;
+    for off in [0.0, 0.37] {
+        for n in 0..=30usize {
+            let size = 3 + n;
+            let step = |x: &DVector<f64>| {
+                let (pos, vel, w) = (x[0], x[1], x[2]);
+                let y = k * (pos - w / kv) + c * vel;
+                let regs: Vec<f64> = (0..n).map(|i| x[3 + i]).collect();
+                let ((p2, v2, w2), next) =
+                    compliance_period((pos, vel, w), &regs, y, m, t, off * t);
+                let mut out = DVector::zeros(size);
+                out[0] = p2;
+                out[1] = v2;
+                out[2] = w2;
+                for (i, r) in next.iter().enumerate() {
+                    out[3 + i] = *r;
+                }
+                out
+            };
+            let scale: Vec<f64> = (0..size)
+                .map(|i| match i {
+                    0 => t,
+                    1 => 1.0,
+                    _ => k * t,
+                })
+                .collect();
+            let mine = period_radius(size, &scale, step);
+            #[allow(clippy::cast_precision_loss)]
+            let s = DockingSettings {
+                compensator: Compensator::VirtualCompliance,
+                ..ten_rad_s(c, 1000.0, (n as f64 + off) * t)
+            };
+            let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
+            let engine = lp.spectral_radius();
+            assert!(
+                (engine - mine).abs() < 1e-9,
+                "n {n}, off {off}: engine {engine}, test {mine}"
+            );
+            assert_eq!(lp.is_stable(), mine < 1.0, "n {n}, off {off}: {mine}");
+        }
+    }
+}
+
+/// A virtual compliance run against the same period written above, run here as a whole
+/// impact (the platform at `p - w / k_v` touching when its penetration and force are positive,
+/// the vehicle coasting once all the contact's samples have arrived): the restitution matches
+/// to 1e-9 on and off the sample grid, with and without contact damping. On a lossless
+/// contact the docking emulated is the series spring `k k_v / (k + k_v)`: its contact lasts
+/// longer than the contact's own (pi / w) and the delay's restitution error is cut below 0.9
+/// of the uncompensated one.
+#[test]
+fn the_virtual_compliance_run_matches_an_independent_loop() {
+    let (m, k, t) = (1000.0, 1e5, 1e-3);
+    let kv = 3.0 * k;
+    for c in [0.0, 2000.0] {
+        for delay in [0.005, 0.00537, 0.012] {
+            let s = DockingSettings {
+                compensator: Compensator::VirtualCompliance,
+                ..ten_rad_s(c, 1000.0, delay)
+            };
+            let engine = delay_run(&s);
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let n = (delay / t + 1e-9).floor() as usize;
+            #[allow(clippy::cast_precision_loss)]
+            let frac = delay - n as f64 * t;
+            let frac = if frac < 1e-12 { 0.0 } else { frac };
+            let g = s.gap_m;
+            let v0 = s.closing_velocity_m_s;
+            let (mut state, mut regs) = ((0.0, v0, 0.0), vec![0.0; n]);
+            let mut last_force = 0;
+            for step in 0..5000 {
+                let (pos, vel, w) = state;
+                let d = pos - w / kv - g;
+                let f = k * d + c * vel;
+                let y = if d > 0.0 && f > 0.0 { f } else { 0.0 };
+                if y != 0.0 {
+                    last_force = step;
+                }
+                let (next, r) = compliance_period(state, &regs, y, m, t, frac);
+                state = next;
+                regs = r;
+                if step > last_force + n + 3 && last_force > 0 {
+                    break;
+                }
+            }
+            let mine = -state.1 / v0;
+            let e = engine.restitution.unwrap();
+            assert!(
+                (e - mine).abs() < 1e-9,
+                "c {c}, delay {delay}: engine {e}, test {mine}"
+            );
+            if c == 0.0 && delay == 0.005 {
+                let plain = delay_run(&DockingSettings {
+                    compensator: Compensator::None,
+                    ..s
+                });
+                let series = k * kv / (k + kv);
+                assert!(engine.contact_duration_s > 1.05 * std::f64::consts::PI * (m / k).sqrt());
+                assert!(
+                    (engine.contact_duration_s - std::f64::consts::PI * (m / series).sqrt()).abs()
+                        < 0.05 * engine.contact_duration_s,
+                    "{} vs the series spring's {}",
+                    engine.contact_duration_s,
+                    std::f64::consts::PI * (m / series).sqrt()
+                );
+                let (err, plain_err) = (e - 1.0, plain.restitution.unwrap() - 1.0);
+                assert!(err.abs() < 0.9 * plain_err.abs(), "{err} vs {plain_err}");
+            }
+        }
+    }
+}

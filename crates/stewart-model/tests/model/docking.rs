@@ -649,7 +649,7 @@ proptest! {
         compensation in proptest::bool::ANY,
         t_end in 0.05f64..0.6,
         facility in prop_oneof![Just(Facility::Ideal), Just(Facility::Delay), Just(Facility::Platform)],
-        compensator in prop_oneof![Just(Compensator::None), Just(Compensator::VirtualDamping), Just(Compensator::Prediction), Just(Compensator::PhaseLead), Just(Compensator::Passivity)],
+        compensator in prop_oneof![Just(Compensator::None), Just(Compensator::VirtualDamping), Just(Compensator::Prediction), Just(Compensator::PhaseLead), Just(Compensator::Passivity), Just(Compensator::VirtualCompliance)],
         k_hat_factor in 0.5f64..2.0,
         delay_hat_factor in 0.5f64..2.0,
         honest in (
@@ -691,6 +691,7 @@ proptest! {
             sensor_filter_order: order,
             actuator_force_limit_n: force_limit,
             actuator_rate_limit_n_per_s: rate_limit,
+            virtual_stiffness_n_per_m: None,
         };
         let p = Parameters::paper();
         // The runs only: the latched loop's critical-delay search scans delays up to 1 s, which

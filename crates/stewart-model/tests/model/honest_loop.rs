@@ -459,7 +459,10 @@ fn a_map_over_an_estimate_error_is_the_runs_it_names() {
                     ..s
                 };
                 let run = run_facility(&p, &cell, Facility::Delay, None).unwrap();
-                assert_eq!(map.restitution[r][c], run.metrics.restitution, "e {e}, k {k}");
+                assert_eq!(
+                    map.restitution[r][c], run.metrics.restitution,
+                    "e {e}, k {k}"
+                );
                 assert_eq!(map.stable[r][c], loop_stable(&p, &cell).unwrap());
             }
         }
@@ -475,6 +478,8 @@ fn a_map_over_an_estimate_error_is_the_runs_it_names() {
         compensator: Compensator::None,
         ..s
     };
-    let refused = docking_map(&p, &plain, &err, &stiff).unwrap_err().to_string();
+    let refused = docking_map(&p, &plain, &err, &stiff)
+        .unwrap_err()
+        .to_string();
     assert!(refused.contains("k_hat_error"), "{refused}");
 }
