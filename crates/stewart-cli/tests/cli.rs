@@ -720,16 +720,24 @@ fn dock_help_lists_every_setting_and_the_verdicts_name_every_configuration() {
                     "{line}"
                 );
             }
+            None if name == "virtual_stiffness_n_per_m" => {
+                assert!(line.contains("(default: 3 k_hat)"), "{line}");
+            }
             None if stewart_model::docking::settings::TUNED.contains(&name) => {
                 assert!(line.contains("(default: tuned"), "{line}");
             }
+            None if stewart_model::docking::settings::OFF_UNLESS_SET.contains(&name) => {
+                assert!(line.contains("(default: none)"), "{line}");
+            }
             None => assert!(line.contains(&format!("(default {default})")), "{line}"),
         }
-        // A unit in brackets, or the allowed values for the switches and the mass index.
+        // A unit in brackets, or the allowed values for the switches, the indices and the seed.
         assert!(
             line.contains('[')
                 || line.contains("0 or 1")
+                || line.contains("1 or 2")
                 || line.contains("1, 2 or 3")
+                || line.contains("whole number")
                 || name == "servo_damping",
             "{line}"
         );
@@ -1133,4 +1141,54 @@ fn dock_compensation_reports_the_run_without_it_beside() {
     let (code, _, err) = stewart(&["dock", "--set", "k_hat=-3"]);
     assert_ne!(code, 0);
     assert!(err.contains("k_hat_n_per_m"), "{err}");
+}
+
+/// The honest loop from the command line: the virtual compliance reports its spring and the
+/// series stiffness (3 k_hat and k k_v / (k + k_v), computed here), the delay estimate's truth
+/// is the whole loop delay, a filter at or above Nyquist and a fractional seed are refused by
+/// name, and a map over an estimate's error writes its axis by that name.
+#[test]
+fn dock_takes_the_honest_loop_and_maps_over_an_estimate_error() {
+    let v = json(&[
+        "dock",
+        "--compensation",
+        "virtual_compliance",
+        "--set",
+        "command_delay_s=0.002",
+        "--set",
+        "sensor_filter_hz=40",
+        "--json",
+    ]);
+    let c = &v["compensation"];
+    let (k, kv) = (1e5, 3e5);
+    assert_eq!(c["virtual_stiffness_n_per_m"], kv);
+    let series = c["series_stiffness_n_per_m"].as_f64().unwrap();
+    assert!((series - k * kv / (k + kv)).abs() < 1e-6, "{series}");
+    assert!((c["delay_hat_s"].as_f64().unwrap() - 0.007).abs() < 1e-15);
+    for (set, name) in [
+        ("sensor_filter_hz=500", "sensor_filter_hz"),
+        ("noise_seed=1.5", "noise_seed"),
+        ("sensor_filter_order=3", "sensor_filter_order"),
+        ("actuator_force_limit_n=-1", "actuator_force_limit_n"),
+        ("command_delay_s=nan", "command_delay_s"),
+    ] {
+        let (code, _, err) = stewart(&["dock", "--set", set]);
+        assert_ne!(code, 0, "{set}");
+        assert!(err.contains(name), "{set}: {err}");
+    }
+    let map = json(&[
+        "dock",
+        "--compensation",
+        "virtual_damping",
+        "--map",
+        "k_hat_error=-0.2:0.2:3",
+        "--map",
+        "delay_s=0.002:0.006:2",
+        "--set",
+        "t_end_s=0.6",
+        "--json",
+    ]);
+    assert_eq!(map["x_name"], "k_hat_error");
+    assert_eq!(map["x"].as_array().unwrap().len(), 3);
+    assert_eq!(map["compensator"], "virtual_damping");
 }

@@ -1,8 +1,8 @@
 //! The docking view's runs: the chosen facility's run against the ideal docking (with time series and the loop's stability) and every facility's metrics, for one set of parameters and settings.
 
 use stewart_model::docking::{
-    Compensator, ContactMetrics, DockingRun, DockingSettings, Facility, run_facility,
-    simulate_docking,
+    Compensator, ContactMetrics, DockingRun, DockingSeries, DockingSettings, Facility,
+    run_facility, simulate_docking,
 };
 use stewart_model::params::Parameters;
 
@@ -19,6 +19,8 @@ pub struct DockingData {
     /// Every facility's metrics, from ideal to real (the same settings otherwise, without the
     /// compensator: a compensated run is `run.emulated`, shown beside them).
     pub facilities: [(Facility, ContactMetrics); 3],
+    /// With a compensator: the chosen facility's time series without it, drawn beside.
+    pub uncompensated_series: Option<DockingSeries>,
     /// Wall time of this computation [ms].
     pub compute_ms: f64,
 }
@@ -37,15 +39,21 @@ impl DockingData {
             ..*settings
         };
         let mut facilities = Vec::with_capacity(3);
+        let mut uncompensated_series = None;
         for f in Facility::ALL {
             let metrics = if f == settings.facility && !compensated {
                 run.emulated.clone()
             } else if f == Facility::Ideal {
                 run.ideal.clone()
             } else {
-                run_facility(params, &plain, f, None)
-                    .map_err(|e| e.to_string())?
-                    .metrics
+                // The compensated facility without its compensator: with its series, to draw.
+                let output = (f == settings.facility).then_some(dt);
+                let plain_run =
+                    run_facility(params, &plain, f, output).map_err(|e| e.to_string())?;
+                if f == settings.facility {
+                    uncompensated_series = plain_run.series;
+                }
+                plain_run.metrics
             };
             facilities.push((f, metrics));
         }
@@ -56,6 +64,7 @@ impl DockingData {
             settings: *settings,
             run,
             facilities,
+            uncompensated_series,
             compute_ms: start.elapsed().as_secs_f64() * 1e3,
         })
     }

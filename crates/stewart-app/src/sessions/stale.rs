@@ -29,7 +29,15 @@ pub fn docking_changes(then: &DockingSettings, now: &DockingSettings) -> Vec<Str
         .iter()
         .filter_map(|(name, _)| {
             let (a, b) = (then.get(name)?, now.get(name)?);
-            (a != b).then(|| format!("{name} {} -> {}", format_eng(a), format_eng(b)))
+            // A filter or a limit that is off reads as infinity.
+            let shown = |v: f64| {
+                if v.is_infinite() {
+                    "none".to_owned()
+                } else {
+                    format_eng(v)
+                }
+            };
+            (a != b).then(|| format!("{name} {} -> {}", shown(a), shown(b)))
         })
         .chain((then.facility != now.facility).then(|| {
             format!(

@@ -353,33 +353,6 @@ fn a_compensator_chosen_on_screen_runs_beside_the_plain_facilities() {
     let err = |e: Option<f64>| (e.unwrap() - ideal).abs();
     assert!(err(d.run.emulated.restitution) < 0.2 * err(plain.run.emulated.restitution));
 
-    let type_into = |h: &mut Harness<'static, StewartApp>, label: &str, text: &str| {
-        // The field is named by its label (as a screen reader reads it).
-        let field = h
-            .query_all(
-                egui_kittest::kittest::By::new()
-                    .label(label)
-                    .role(egui::accesskit::Role::TextInput),
-            )
-            .map(|n| n.rect())
-            .next()
-            .unwrap_or_else(|| panic!("no field named {label}"))
-            .center();
-        h.event(egui::Event::PointerMoved(field));
-        for pressed in [true, false] {
-            h.event(egui::Event::PointerButton {
-                pos: field,
-                button: egui::PointerButton::Primary,
-                pressed,
-                modifiers: egui::Modifiers::NONE,
-            });
-        }
-        h.run_steps(2);
-        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-        h.event(egui::Event::Text(text.to_owned()));
-        h.key_press(egui::Key::Enter);
-        h.run_steps(3);
-    };
     type_into(&mut h, "k_hat [N/m]", "120k");
     assert_eq!(
         h.state().persisted().scenario.docking.k_hat_n_per_m,
@@ -400,4 +373,106 @@ fn a_compensator_chosen_on_screen_runs_beside_the_plain_facilities() {
     h.get_by_label("use the truth").click();
     h.run_steps(3);
     assert_eq!(h.state().persisted().scenario.docking.k_hat_n_per_m, None);
+}
+
+/// Types `text` into the field named `label` (as a screen reader reads it) with a click, select
+/// all, the text and Enter.
+fn type_into(h: &mut Harness<'static, StewartApp>, label: &str, text: &str) {
+    use egui_kittest::kittest::Queryable as _;
+    let field = h
+        .query_all(
+            egui_kittest::kittest::By::new()
+                .label(label)
+                .role(egui::accesskit::Role::TextInput),
+        )
+        .map(|n| n.rect())
+        .next()
+        .unwrap_or_else(|| panic!("no field named {label}"))
+        .center();
+    h.event(egui::Event::PointerMoved(field));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: field,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.event(egui::Event::Text(text.to_owned()));
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+}
+
+/// The loop's details on screen: the filter switched on with its check box starts at 50 Hz, a
+/// cut-off above Nyquist is refused in the field's words (the last good one kept), the command
+/// delay typed with its prefix is taken, and the run shown is the engine's for those settings.
+/// The virtual compliance shows its spring, and the plots draw the facility without the
+/// compensator beside the compensated run.
+#[test]
+fn the_loop_details_and_the_virtual_compliance_work_on_screen() {
+    use egui_kittest::kittest::Queryable as _;
+    use stewart_model::docking::Compensator;
+    let mut h = harness();
+    h.get_by_label_contains("loop details").click();
+    h.run_steps(3);
+    h.get_by_label("sensor filter").click();
+    h.run_steps(3);
+    assert_eq!(
+        h.state().persisted().scenario.docking.sensor_filter_hz,
+        Some(50.0)
+    );
+    type_into(&mut h, "cut-off [Hz]", "600");
+    assert_eq!(
+        h.state().persisted().scenario.docking.sensor_filter_hz,
+        Some(50.0)
+    );
+    assert!(
+        h.query_by_label_contains("Sensor filter cut-off").is_some(),
+        "no message under the field"
+    );
+    type_into(&mut h, "cut-off [Hz]", "20");
+    type_into(&mut h, "command delay [s]", "2m");
+    let s = h.state().persisted().scenario.docking;
+    assert_eq!(s.sensor_filter_hz, Some(20.0));
+    assert!((s.command_delay_s - 0.002).abs() < 1e-15);
+    h.run_steps(3);
+    let d = shown(&h);
+    let alone = run_facility(&Parameters::paper(), &s, Facility::Platform, None)
+        .unwrap()
+        .metrics;
+    assert_eq!(d.run.emulated.restitution, alone.restitution);
+    h.get_by_label("virtual compliance").click();
+    h.run_steps(4);
+    assert_eq!(
+        h.state().persisted().scenario.docking.compensator,
+        Compensator::VirtualCompliance
+    );
+    assert!(
+        h.query_all(
+            egui_kittest::kittest::By::new()
+                .label("virtual spring k_v [N/m]")
+                .role(egui::accesskit::Role::TextInput)
+        )
+        .next()
+        .is_some()
+    );
+    let d = shown(&h);
+    let plain = d
+        .uncompensated_series
+        .as_ref()
+        .expect("the plain run's series");
+    assert_eq!(plain.len(), d.run.series.as_ref().unwrap().len());
+    // The legends of the force and the velocity plots name both runs.
+    for name in [
+        "platform + virtual compliance",
+        "platform without compensator",
+    ] {
+        let legends = h
+            .query_all(egui_kittest::kittest::By::new().label(name))
+            .count();
+        assert!(legends >= 2, "{name}: {legends}");
+    }
+    h.snapshot("docking_loop_details");
 }

@@ -35,9 +35,9 @@ const ESTIMATES: [Estimate; 3] = [
         label: "delay_hat [s]",
         words: "Delay estimate",
         unit: "s",
-        what: "the loop delay the compensator assumes",
+        what: "the loop delay (force measurement plus command) the compensator assumes",
         field: |s| &mut s.delay_hat_s,
-        truth: |s| s.delay_s,
+        truth: DockingSettings::loop_delay_s,
     },
 ];
 
@@ -69,6 +69,12 @@ fn about(c: Compensator) -> &'static str {
              of the energy the contact has taken from the vehicle, and when the loop would give \
              back more than it took it adds exactly the damping that brings the count back to \
              zero, never more. The vehicle never leaves faster than it came, at any delay."
+        }
+        Compensator::VirtualCompliance => {
+            "A virtual spring k_v in series with the real contact (the hybrid approach of the DLR \
+             docking simulator): the platform is commanded to the vehicle's position less the \
+             measured force over k_v. The docking emulated is the contact in series with the \
+             spring, k k_v / (k + k_v): a lower contact frequency for the delay to act on."
         }
     }
 }
@@ -118,8 +124,15 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
                     &["k_hat [N/m]", "delay_hat [s]"]
                 }
                 Compensator::Prediction => &["k_hat [N/m]", "c_hat [N s/m]", "delay_hat [s]"],
-                Compensator::None | Compensator::Passivity => &[],
+                Compensator::VirtualCompliance if s.virtual_stiffness_n_per_m.is_none() => {
+                    &["k_hat [N/m]"]
+                }
+                Compensator::None | Compensator::Passivity | Compensator::VirtualCompliance => &[],
             };
+            if s.compensator == Compensator::VirtualCompliance {
+                errors.extend(virtual_spring_row(ui, s));
+                ui.end_row();
+            }
             if s.compensator == Compensator::PhaseLead {
                 let (a, tau) = s.lead_filter();
                 ui.label("lead filter");
@@ -147,6 +160,52 @@ pub(super) fn compensation_ui(ui: &mut egui::Ui, s: &mut DockingSettings) {
         "The loop verdicts below are the uncompensated loop's: the compensated loop is not \
          analysed yet."
     });
+}
+
+/// The virtual compliance's spring: its field (three times k_hat unless set), the series
+/// stiffness the docking emulated has, and a button back to the default.
+fn virtual_spring_row(ui: &mut egui::Ui, s: &mut DockingSettings) -> Option<String> {
+    let l = ui.label("virtual spring k_v [N/m]");
+    let base = *s;
+    let out = NumberField::new("docking virtual spring", "Virtual spring", "N/m")
+        .width(72.0)
+        .labelled_by(l.id)
+        .hover(
+            "The virtual spring in series with the real contact; three times k_hat unless you \
+             type another value (the loop through it is stable at any delay while k < k_v).",
+        )
+        .show_remembered(ui, s.virtual_stiffness(), move |v| {
+            let next = DockingSettings {
+                virtual_stiffness_n_per_m: Some(v),
+                ..base
+            };
+            next.validate().map_err(|e| in_words("Virtual spring", &e))
+        });
+    if let Some(v) = out.committed {
+        s.virtual_stiffness_n_per_m = Some(v);
+    }
+    let (k, kv) = (s.k_hat(), s.virtual_stiffness());
+    ui.horizontal(|ui| {
+        ui.weak(format!(
+            "emulates the series contact {:.4e} N/m",
+            k * kv / (k + kv)
+        ));
+        if s.virtual_stiffness_n_per_m.is_some() {
+            if ui
+                .add(crate::theme::small_button(
+                    ui,
+                    egui::Button::new("3 k_hat").small(),
+                ))
+                .on_hover_text("The virtual spring back to three times k_hat")
+                .clicked()
+            {
+                s.virtual_stiffness_n_per_m = None;
+            }
+        } else {
+            ui.weak("(3 k_hat)");
+        }
+    });
+    out.error
 }
 
 /// An estimate's field (its value in use) and whether it is the truth, with a button back to it.

@@ -4,6 +4,7 @@
 //! `map.rs` the map.
 
 mod compensation;
+mod loop_details;
 mod map;
 mod results;
 mod settings;
@@ -55,6 +56,7 @@ impl DockingView {
         let mut next = current;
         settings::settings_ui(&mut self.preset, ui, &mut next);
         compensation::compensation_ui(ui, &mut next);
+        loop_details::loop_details_ui(ui, &mut next);
         if next != current {
             ctx.send(AppCommand::SetDocking(next));
         }

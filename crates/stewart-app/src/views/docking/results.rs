@@ -257,10 +257,25 @@ pub fn figures(d: &DockingData, cursor_t: f64) -> Option<[Figure; 3]> {
         t.clone(),
         Axis::new("contact force", "N"),
     );
+    // With a compensator the run shown is the compensated one, the plain facility beside it.
+    let shown = d.run.compensation.as_ref().map_or_else(
+        || format!("{f}"),
+        |c| format!("{f} + {}", c.compensator.words()),
+    );
+    let plain = d.uncompensated_series.as_ref();
+    let without = format!("{f} without compensator");
     force.line(
-        format!("{f}"),
+        shown.clone(),
         series_points(&s.t_s, &s.contact_force_n, 1.0),
     );
+    if let Some(u) = plain {
+        force
+            .line(
+                without.clone(),
+                series_points(&u.t_s, &u.contact_force_n, 1.0),
+            )
+            .dashed = true;
+    }
     force
         .line(
             "ideal",
@@ -277,10 +292,12 @@ pub fn figures(d: &DockingData, cursor_t: f64) -> Option<[Figure; 3]> {
         t.clone(),
         Axis::new("vehicle velocity", "m/s"),
     );
-    velocity.line(
-        format!("{f}"),
-        series_points(&s.t_s, &s.vehicle_velocity_m_s, 1.0),
-    );
+    velocity.line(shown, series_points(&s.t_s, &s.vehicle_velocity_m_s, 1.0));
+    if let Some(u) = plain {
+        velocity
+            .line(without, series_points(&u.t_s, &u.vehicle_velocity_m_s, 1.0))
+            .dashed = true;
+    }
     if let Some(i) = &d.run.ideal_series {
         velocity
             .line("ideal", series_points(&i.t_s, &i.vehicle_velocity_m_s, 1.0))
