@@ -15,6 +15,7 @@
 
 pub mod compensation;
 pub mod contact;
+pub mod energy;
 pub mod engine;
 pub mod map;
 pub mod roots;
@@ -27,10 +28,12 @@ use serde::{Deserialize, Serialize};
 
 pub use compensation::Compensator;
 pub use contact::{ContactMode, IdealImpact};
+pub use energy::EnergyBalance;
 pub use engine::{ContactEvent, EventKind};
 pub use map::{DockingMap, MapAxis, MapJob, MapVariable, docking_map};
 pub use run::{
-    ContactMetrics, DOCKING_CSV_COLUMNS, DockingSeries, FacilityRun, ServoModel, run_facility,
+    ContactMetrics, DOCKING_CSV_COLUMNS, DockingSeries, FacilityRun, ServoModel,
+    platform_energy_balance, run_facility,
 };
 pub use settings::{
     DOCKING_NAMES, DOCKING_SETTING_HELP, DockingSettings, Facility, docking_settings_help,

@@ -217,6 +217,9 @@ pub(crate) struct Core<const N: usize> {
     pub sensor_tare: f64,
     /// The vehicle's velocity at the last release [m/s].
     pub release_v: f64,
+    /// The dissipation integrated exactly, when an energy balance is asked for, with the
+    /// contact stiffness (a release with the spring compressed loses its energy).
+    pub audit: Option<(super::energy::Audit<N>, f64)>,
 }
 
 impl<const N: usize> Core<N> {
@@ -272,7 +275,13 @@ impl<const N: usize> Core<N> {
             released_in_step: false,
             sensor_tare: 0.0,
             release_v: 0.0,
+            audit: None,
         }
+    }
+
+    /// The engine's balancing scales (`z = D y`).
+    pub fn scales(&self) -> Vect<N> {
+        self.scales
     }
 
     /// Moves the contact's active half by `per_newton` times the held vehicle force (the
@@ -573,6 +582,10 @@ impl<const N: usize> Core<N> {
                 self.touched_in_step = true;
             }
             EventFn::Open => {
+                if let Some((audit, k)) = self.audit.as_mut() {
+                    let d = self.d_row.dot(&self.z);
+                    audit.dissipated_j += 0.5 * *k * d * d;
+                }
                 self.mode = ContactMode::Open;
                 if let Some(t0) = self.tally.closed_since.take() {
                     self.tally.duration += t - t0;
@@ -813,6 +826,14 @@ impl<const N: usize> Core<N> {
                 }
             }
             let is_last = last && best.is_none();
+            if let Some((audit, _)) = self.audit.as_mut() {
+                let m = self.mode.index();
+                let (len, whole) = match &best {
+                    None => (rem, standard.then_some(piece)),
+                    Some((tau, _, _)) => (*tau, None),
+                };
+                audit.step(m, &self.a[m], &z0, len, whole);
+            }
             match best {
                 None => {
                     self.check_extremum(&z0, &z1, rem)?;

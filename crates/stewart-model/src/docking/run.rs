@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::compensation::{Compensator, ForceLaw, LawInputs, VehicleHistory};
 use super::contact::ContactMode;
+use super::energy::EnergyBalance;
 use super::engine::{
     ContactEvent, Core, DIVERGENCE_LIMIT, Layout, Mat, PlatformLayout, Recorder, Vect,
 };
@@ -420,7 +421,7 @@ pub fn run_facility(
         // A perfect platform: the command delay adds to the loop delay (see
         // `DockingSettings::command_delay_folded`).
         Facility::Delay => run_delay(&settings.command_delay_folded(), rec.as_mut())?,
-        Facility::Platform => run_platform(params, settings, rec.as_mut())?,
+        Facility::Platform => run_platform(params, settings, rec.as_mut(), false)?.0,
     };
     Ok(FacilityRun {
         facility,
@@ -695,6 +696,7 @@ fn run_sampled<const N: usize>(
         let whole = rec.is_none()
             && law.is_none()
             && !jumps
+            && core.audit.is_none()
             && plan.frac > 0.0
             && plan.counts == [1, 1]
             && out.pending.is_none()
@@ -804,11 +806,47 @@ fn run_delay(
     Ok(finish(&mut core, s, &out))
 }
 
+/// The platform facility's run and its energy balance: the actuator's work on m1 against the
+/// structure's and the contact spring's energy and what the dampings dissipated, each
+/// integrated exactly (see [`super::energy`]); `work = change + dissipated` up to rounding,
+/// with the servo's limits acting or not.
+pub fn platform_energy_balance(
+    params: &Parameters,
+    settings: &DockingSettings,
+) -> Result<(ContactMetrics, EnergyBalance), ModelError> {
+    params.validate()?;
+    settings.validate()?;
+    let (metrics, balance) = run_platform(params, settings, None, true)?;
+    balance
+        .map(|b| (metrics, b))
+        .ok_or_else(|| ModelError::Numerical("internal: no energy balance".to_owned()))
+}
+
+/// The structure's and the contact spring's energy in the platform state `z` [J].
+fn platform_energy(p: &Parameters, s: &DockingSettings, core: &Core<11>) -> f64 {
+    let z = &core.z;
+    let (x, v) = ([z[2], z[3], z[4]], [z[5], z[6], z[7]]);
+    let kinetic = 0.5 * (p.m1_kg * v[0] * v[0] + p.m2_kg * v[1] * v[1] + p.m3_kg * v[2] * v[2]);
+    let springs = 0.5
+        * (p.k1_n_per_m * x[0] * x[0]
+            + p.k2_n_per_m * (x[0] - x[1]).powi(2)
+            + p.k3_n_per_m * (x[1] - x[2]).powi(2)
+            + p.k4_n_per_m * x[2] * x[2]);
+    let contact = if core.mode == ContactMode::Open {
+        0.0
+    } else {
+        let d = core.penetration(z);
+        0.5 * s.contact_stiffness_n_per_m * d * d
+    };
+    kinetic + springs + contact
+}
+
 fn run_platform(
     p: &Parameters,
     s: &DockingSettings,
     rec: Option<&mut Recorder>,
-) -> Result<ContactMetrics, ModelError> {
+    audit: bool,
+) -> Result<(ContactMetrics, Option<EnergyBalance>), ModelError> {
     let servo = ServoModel::new(p, s)?;
     let layout = platform_layout(p, s.contact_mass);
     let masses = [p.m1_kg, p.m2_kg, p.m3_kg];
@@ -839,6 +877,22 @@ fn run_platform(
         s.capture_stroke_m,
         z0,
     );
+    if audit {
+        // The power dissipated: c1 v1^2, and c_c v_c^2 while the contact is on.
+        let mut open = Mat::<11>::zeros();
+        open[(5, 5)] = p.c1_n_s_per_m;
+        let mut on = open;
+        on[(layout.vc, layout.vc)] += s.contact_damping_n_s_per_m;
+        core.audit = Some((
+            super::energy::Audit::new([open, on, on], core.scales()),
+            s.contact_stiffness_n_per_m,
+        ));
+    }
+    let energy_start = platform_energy(p, s, &core);
+    // The actuator's work: the force held over each period times m1's travel in it.
+    let mut work = 0.0;
+    let mut peak_fa: f64 = 0.0;
+    let mut period_start_x1: Option<(f64, f64)> = None;
     let gains = PlatformGains::new(p, s, &servo, layout.xc - 2);
     let mut v_prev = v0;
     let mut tare = 0.0;
@@ -865,13 +919,28 @@ fn run_platform(
                 core.sensor_tare = tare;
             }
             let fa = limits.apply(gains.actuator(&z, reference, a), fa_prev);
+            if let Some((x1, held)) = period_start_x1 {
+                work += held * (z[2] - x1);
+            }
+            period_start_x1 = Some((z[2], fa));
+            peak_fa = peak_fa.max(fa.abs());
             fa_prev = Some(fa);
             core.z[10] = fa;
             raw - estimate - tare
         },
         lp,
     )?;
-    Ok(finish(&mut core, s, &out))
+    if let Some((x1, held)) = period_start_x1 {
+        work += held * (core.z[2] - x1);
+    }
+    let balance = core.audit.as_ref().map(|(a, _)| EnergyBalance {
+        actuator_work_j: work,
+        energy_start_j: energy_start,
+        energy_end_j: platform_energy(p, s, &core),
+        dissipated_j: a.dissipated_j,
+        peak_actuator_force_n: peak_fa,
+    });
+    Ok((finish(&mut core, s, &out), balance))
 }
 
 /// The platform loop's linear laws as coefficients (shared with the stability analysis).

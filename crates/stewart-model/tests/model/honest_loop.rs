@@ -483,3 +483,68 @@ fn a_map_over_an_estimate_error_is_the_runs_it_names() {
         .to_string();
     assert!(refused.contains("k_hat_error"), "{refused}");
 }
+
+/// The energy balance of the platform run closes with the limits acting: the actuator's work
+/// equals the change of the structure's and the contact spring's energy plus what c1 and the
+/// contact damping dissipated, to 1e-9 of the largest term, with no limit, a force limit below
+/// the peak (never exceeded), a rate limit, a latch and the virtual compliance. The terms come
+/// three different ways (the work from the held force and m1's travel per period, the energies
+/// from the state, the dissipation from Van Loan's integral of each step), so a wrong one opens
+/// the balance: with the contact damping 0.1 % low in the integral it is 6e-5 of the scale, and
+/// without the spring energy a release loses, 4e-3.
+#[test]
+fn the_platform_energy_balance_closes_with_the_limits_acting() {
+    use stewart_model::docking::{Compensator, platform_energy_balance};
+    let p = Parameters::paper();
+    let base = DockingSettings {
+        t_end_s: 0.45,
+        ..DockingSettings::default()
+    };
+    let (_, free) = platform_energy_balance(&p, &base).unwrap();
+    let limit = 0.6 * free.peak_actuator_force_n;
+    for (what, s) in [
+        ("no limit", base),
+        (
+            "force limit",
+            DockingSettings {
+                actuator_force_limit_n: Some(limit),
+                ..base
+            },
+        ),
+        (
+            "rate limit",
+            DockingSettings {
+                actuator_rate_limit_n_per_s: Some(2e5),
+                ..base
+            },
+        ),
+        (
+            "latched",
+            DockingSettings {
+                capture_stroke_m: 0.001,
+                ..base
+            },
+        ),
+        (
+            "compliance",
+            DockingSettings {
+                compensator: Compensator::VirtualCompliance,
+                ..base
+            },
+        ),
+    ] {
+        let (m, b) = platform_energy_balance(&p, &s).unwrap();
+        assert!(m.touches > 0, "{what}");
+        assert!(
+            b.residual_j().abs() < 1e-9 * b.scale_j(),
+            "{what}: residual {} of {} ({b:?})",
+            b.residual_j(),
+            b.scale_j()
+        );
+        assert!(b.dissipated_j > 0.0, "{what}");
+        if what == "force limit" {
+            assert!(b.peak_actuator_force_n <= limit, "{what}");
+            assert!(b.peak_actuator_force_n == limit, "the limit never acts");
+        }
+    }
+}
