@@ -293,6 +293,32 @@ try {
   }
   check("docking: the browser's 41 x 31 map equals the CLI's", cells === 41 * 31 && mapDiffs === 0 && map.error == null,
     `${mapDiffs} of ${cells} cells differ; ${map.compute_ms.toFixed(0)} ms computing, ${metrics.docking_map_wall_ms} ms on the clock`);
+  {
+    // The same map with the prediction compensating, against the CLI's, and its time.
+    const refused = await app(page, () => window.stewartApp.set_compensator("smith"));
+    await app(page, () => window.stewartApp.set_compensator("prediction"));
+    await page.waitForTimeout(300);
+    await app(page, () => window.stewartApp.docking_map_run());
+    await page.waitForFunction(() => {
+      const m = window.stewartApp.docking_map_summary();
+      return m != null && JSON.parse(m).compensator === "prediction";
+    }, null, { timeout: 300000, polling: 50 });
+    const pm = JSON.parse(await app(page, () => window.stewartApp.docking_map_summary()));
+    metrics.docking_map_prediction_compute_ms = pm.compute_ms;
+    const cliP = JSON.parse(process.env.CLI_DOCK_MAP_PREDICTION || "{}");
+    let pDiffs = 0, pCells = 0;
+    for (let r = 0; r < (cliP.y || []).length; r++) {
+      for (let c = 0; c < cliP.x.length; c++) {
+        pCells++;
+        if (!near(pm.restitution[r][c], cliP.restitution[r][c]) || pm.stable[r][c] !== cliP.stable[r][c]) pDiffs++;
+      }
+    }
+    check("docking: the browser's compensated map (prediction) equals the CLI's; an unknown compensator is refused by name",
+      pCells === 41 * 31 && pDiffs === 0 && refused != null && refused.includes("virtual_compliance"),
+      `${pDiffs} of ${pCells} cells differ; ${pm.compute_ms.toFixed(0)} ms computing (plain ${map.compute_ms.toFixed(0)} ms); ${refused}`);
+    await app(page, () => window.stewartApp.set_compensator("none"));
+    await page.waitForTimeout(300);
+  }
   await page.waitForTimeout(500);
   await page.screenshot({ path: join(OUT_DIR, "docking-map.png"), fullPage: true });
   {

@@ -149,6 +149,25 @@ impl WebHandle {
         result.err()
     }
 
+    /// Chooses the docking compensator by its `stewart dock --compensation` name, like the
+    /// view's radio row; null, or the error message naming the ones there are.
+    pub fn set_compensator(&self, name: &str) -> Option<String> {
+        use stewart_model::names::Named as _;
+        let c = match stewart_model::docking::Compensator::parse(name) {
+            Ok(c) => c,
+            Err(e) => return Some(e.to_string()),
+        };
+        let Some(mut app) = self.runner.app_mut::<StewartApp>() else {
+            return Some("the app is not running".to_owned());
+        };
+        let mut d = app.scenario().docking;
+        d.compensator = c;
+        app.run_commands([AppCommand::SetDocking(d)]);
+        drop(app);
+        self.request_repaint();
+        None
+    }
+
     /// The docking view's run as `stewart dock --json` prints it; null until the view has run.
     pub fn docking_summary(&self) -> Option<String> {
         let app = self.runner.app_mut::<StewartApp>()?;

@@ -438,6 +438,22 @@ pub fn browser_tests() -> Result<(), String> {
             .args(dock_sets),
     )
     .ok_or("stewart dock --map failed")?;
+    // The same map with the prediction compensating (the browser's compensated map against it).
+    let dock_map_predicted = output(
+        Command::new(stewart_cli())
+            .args([
+                "dock",
+                "--json",
+                "--compensation",
+                "prediction",
+                "--map",
+                "delay_s=0:0.03:41",
+                "--map",
+                "contact_stiffness_n_per_m=1e4:1e6:31:log",
+            ])
+            .args(dock_sets),
+    )
+    .ok_or("stewart dock --compensation prediction --map failed")?;
     let out_dir = root().join("target/e2e");
     let _ = std::fs::create_dir_all(&out_dir);
     // A synthetic test the browser loads through its file input, and the CLI's calibration of it.
@@ -481,6 +497,7 @@ pub fn browser_tests() -> Result<(), String> {
             .env("CLI_MODAL", modal.trim())
             .env("CLI_DOCK", dock.trim())
             .env("CLI_DOCK_MAP", dock_map.trim())
+            .env("CLI_DOCK_MAP_PREDICTION", dock_map_predicted.trim())
             .env("CLI_CAL", cal.trim())
             .env("CAL_CSV", &cal_csv)
             .env("OUT_DIR", &out_dir)

@@ -409,23 +409,20 @@ fn the_command_delay_lowers_the_critical_force_delay_by_itself() {
     let (m, k, c) = (1000.0_f64, 1e5_f64, 2000.0_f64);
     let wc = ((c * c + (c.powi(4) + 4.0 * m * m * k * k).sqrt()) / (2.0 * m * m)).sqrt();
     let tcrit = (c * wc / k).atan() / wc - 0.5e-3;
-    for facility in [Facility::Delay] {
-        let s = DockingSettings {
-            facility,
-            command_delay_s: 0.005,
-            ..latched_example(0.002)
-        };
-        let crit = loop_stability(&p, &s)
-            .unwrap()
-            .configuration(Configuration::Contact)
-            .and_then(|v| v.critical_delay_s)
-            .unwrap();
-        assert!(
-            (crit - (tcrit - 0.005)).abs() < 2e-5,
-            "{crit} vs {}",
-            tcrit - 0.005
-        );
-    }
+    let s = DockingSettings {
+        command_delay_s: 0.005,
+        ..latched_example(0.002)
+    };
+    let crit = loop_stability(&p, &s)
+        .unwrap()
+        .configuration(Configuration::Contact)
+        .and_then(|v| v.critical_delay_s)
+        .unwrap();
+    assert!(
+        (crit - (tcrit - 0.005)).abs() < 2e-5,
+        "{crit} vs {}",
+        tcrit - 0.005
+    );
 }
 
 /// A map over an estimate's error against the truth it is relative to: each cell is the run of
