@@ -12,9 +12,10 @@
 //! dissipated. The actuator force is held over each control period, so its work there is
 //! `Fa (x1(end) - x1(start))`, exactly.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, SMatrix, SVector};
 
-use super::engine::{Mat, Vect, balance};
+type Mat<const N: usize> = SMatrix<f64, N, N>;
+type Vect<const N: usize> = SVector<f64, N>;
 
 /// The dissipation bookkeeping of one run.
 #[derive(Debug, Clone)]
@@ -62,7 +63,7 @@ impl<const N: usize> Audit<N> {
     /// `z = D y`, so `W_z = D^-1 W_y D^-1` with `W_y` of `(D^-1 A D, D Q D)`.
     fn gram(&self, mode: usize, a: &Mat<N>, h: f64) -> Mat<N> {
         let d = &self.scales;
-        let ab = balance(a, d);
+        let ab = Mat::<N>::from_fn(|i, j| a[(i, j)] * d[j] / d[i]);
         let qb = Mat::<N>::from_fn(|i, j| self.q[mode][(i, j)] * d[i] * d[j]);
         let mut m = DMatrix::<f64>::zeros(2 * N, 2 * N);
         for i in 0..N {
