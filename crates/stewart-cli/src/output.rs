@@ -411,8 +411,18 @@ pub fn docking_map_text(m: &DockingMap) {
 pub fn calibration_text(r: &CalibrationReport) {
     println!("method: {}", r.method.as_str());
     println!(
-        "{:<6} {:>14} {:>12} {:>9} {:>14}",
-        "param", "estimate", "std error", "rel [%]", "start"
+        "{:<6} {:>14} {:>12} {:>9} {:>14}  (std error: the {} ones{})",
+        "param",
+        "estimate",
+        "std error",
+        "rel [%]",
+        "start",
+        r.standard_errors_shown,
+        if r.model_check.is_some() {
+            "; white and robust below"
+        } else {
+            ""
+        }
     );
     for name in &r.free {
         let Some(e) = r.parameters.get(name.as_str()) else {
@@ -445,6 +455,35 @@ pub fn calibration_text(r: &CalibrationReport) {
                 );
             }
             println!();
+        }
+    }
+    if r.model_check.is_some() {
+        for name in &r.free {
+            if let Some(e) = r.parameters.get(name.as_str())
+                && let (Some(w), Some(rb)) = (e.std_error_white, e.std_error_robust)
+            {
+                println!(
+                    "{:<6} std error white {w:.3e}, robust {rb:.3e} {}",
+                    name.as_str(),
+                    name.unit()
+                );
+            }
+        }
+    }
+    if let Some(check) = &r.model_check {
+        println!("model check: {}", check.verdict);
+        for c in &check.channels {
+            println!(
+                "  {}: Ljung-Box Q {:.1} (p {:.2e}), input cross-correlation p {:.2e}{}",
+                c.channel,
+                c.ljung_box_q,
+                c.ljung_box_p,
+                c.input_cross_correlation_p,
+                c.peaks.first().map_or_else(String::new, |p| format!(
+                    ", strongest residual peak {:.1} Hz",
+                    p.frequency_hz
+                ))
+            );
         }
     }
     for (c, rms) in &r.rms_residual {

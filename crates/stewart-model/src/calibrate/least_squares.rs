@@ -9,13 +9,14 @@ use std::collections::BTreeMap;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng as _, SeedableRng as _};
 
+use super::adequacy::ModelCheck;
 use super::data::{Channel, Measurement};
 use super::lm;
 use super::model;
 use super::quick::{quick_estimate, quick_methods_for};
 use super::report::{CalibrationReport, ParameterEstimate};
 use super::settings::{
-    CORRELATION_LIMIT, CalibrationSettings, Method, UNDETERMINED_RELATIVE_ERROR, WHITENESS_LIMIT,
+    CORRELATION_LIMIT, CalibrationSettings, Method, UNDETERMINED_RELATIVE_ERROR,
 };
 use crate::error::ModelError;
 use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, ParamName, Parameters};
@@ -31,13 +32,22 @@ fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
 
 /// The weighted residuals' normal equations at `theta` for the given per-channel sigmas, and the
 /// raw residual sum of squares per channel.
+/// The normal equations, the raw residual sums of squares and counts per channel, and (for a
+/// time record) the prediction with its sensitivities they were made from.
+type Evaluated = (
+    lm::Evaluation,
+    Vec<f64>,
+    Vec<usize>,
+    Option<model::Prediction>,
+);
+
 fn evaluate(
     p: &Parameters,
     data: &Measurement,
     free: &[ParamName],
     theta: &[f64],
     sigma: &[f64],
-) -> Result<(lm::Evaluation, Vec<f64>, Vec<usize>), ModelError> {
+) -> Result<Evaluated, ModelError> {
     let out = evaluate_unchecked(p, data, free, theta, sigma)?;
     let e = &out.0;
     if e.cost.is_finite()
@@ -58,7 +68,7 @@ fn evaluate_unchecked(
     free: &[ParamName],
     theta: &[f64],
     sigma: &[f64],
-) -> Result<(lm::Evaluation, Vec<f64>, Vec<usize>), ModelError> {
+) -> Result<Evaluated, ModelError> {
     let q = with_theta(p, free, theta);
     q.validate()?;
     let n = free.len();
@@ -92,6 +102,7 @@ fn evaluate_unchecked(
                 },
                 ssr,
                 counts,
+                Some(pred),
             ))
         }
         Measurement::Frequency(r) => {
@@ -130,6 +141,7 @@ fn evaluate_unchecked(
                 },
                 vec![ssr],
                 vec![2 * r.frequency_hz.len()],
+                None,
             ))
         }
     }
@@ -349,7 +361,7 @@ fn multi_start(
         })
         .count();
     // Second pass: weight each channel by its residual's noise level (estimated, dof-corrected).
-    let (_, ssr, counts) = evaluate(p, data, free, &best.theta, &sigma)?;
+    let (_, ssr, counts, _) = evaluate(p, data, free, &best.theta, &sigma)?;
     let total: usize = counts.iter().sum();
     if total <= n {
         return Err(ModelError::parse(
@@ -536,7 +548,7 @@ fn report(
         starts_failed,
         total,
     } = fitted;
-    let (eval, ssr, counts) = evaluate(p, data, free, &best.theta, &sigma)?;
+    let (eval, ssr, counts, prediction) = evaluate(p, data, free, &best.theta, &sigma)?;
     let s2 = 2.0 * eval.cost / (total - n) as f64;
     // The standard errors are scaled by the residual variance s^2 (chi^2 per degree of freedom).
     // With every noise level given, s^2 also checks them: near 1 when they are right.
@@ -547,12 +559,35 @@ fn report(
         mut undetermined,
         mut warnings,
     } = covariance(&eval, s2, free)?;
+    // The model check and the robust covariance of a time record's residuals.
+    let adequacy = match data {
+        Measurement::Time(r) => match prediction {
+            Some(pred) => model_check(p, r, free, &best.theta, &sigma, &eval.hessian, &pred),
+            None => None,
+        },
+        Measurement::Frequency(_) => None,
+    };
+    let robust = adequacy
+        .as_ref()
+        .and_then(|(_, rc)| rc.as_ref().map(|(c, _)| c.clone()));
+    let show_robust = adequacy
+        .as_ref()
+        .is_some_and(|(c, rc)| c.rejects && rc.is_some());
     let mut parameters = BTreeMap::new();
     let mut calibrated = *p;
     for (j, name) in free.iter().enumerate() {
         let value = best.theta[j].exp();
         let se_theta = cov.as_ref().map(|c| c[(j, j)].max(0.0).sqrt());
-        let std_error = se_theta.map(|s| s * value).filter(|s| s.is_finite());
+        let white_error = se_theta.map(|s| s * value).filter(|s| s.is_finite());
+        let robust_error = robust
+            .as_ref()
+            .map(|c| c[(j, j)].max(0.0).sqrt() * value)
+            .filter(|s| s.is_finite());
+        let std_error = if show_robust {
+            robust_error
+        } else {
+            white_error
+        };
         if !undetermined[j]
             && let Some(rel) = se_theta
         {
@@ -578,6 +613,8 @@ fn report(
             ParameterEstimate {
                 estimate: report.then_some(value),
                 std_error: if report { std_error } else { None },
+                std_error_white: if report { white_error } else { None },
+                std_error_robust: if report { robust_error } else { None },
                 initial: p.get(*name),
                 best_fit: value,
                 at_bound: best.at_bound[j],
@@ -609,19 +646,16 @@ fn report(
             settings.starts - starts_at_best - starts_failed
         ));
     }
-    // Residuals that are not noise: a systematic misfit makes neighbouring residuals alike.
-    if let Measurement::Time(_) = data {
-        let q = with_theta(p, free, &best.theta);
-        if let Ok(res) = residuals(&q, data) {
-            for (c, r) in channels.iter().zip(&res) {
-                let rho = lag1_autocorrelation(r);
-                if rho > WHITENESS_LIMIT {
-                    warnings.push(format!(
-                        "The residuals of {c} are not noise (neighbouring residuals correlate {rho:.2}): the model does not explain these data (a fixed parameter is wrong, or a mechanism is missing), and the standard errors are then too small."
-                    ));
-                }
-            }
-        }
+    // Residuals that are not noise: the model check's verdict and which errors are shown.
+    if let Some((check, _)) = &adequacy
+        && check.rejects
+    {
+        warnings.push(check.verdict.clone());
+        warnings.push(if show_robust {
+            "The standard errors shown are the robust ones (a Newey-West sandwich, honest when the residuals are correlated); the white-noise ones beside them would be too small.".to_owned()
+        } else {
+            "The robust standard errors could not be computed: the white-noise ones shown are too small.".to_owned()
+        });
     }
     let mut rms_residual = BTreeMap::new();
     let mut noise = BTreeMap::new();
@@ -655,5 +689,64 @@ fn report(
         damping: None,
         quick,
         calibrated,
+        standard_errors_shown: if show_robust { "robust" } else { "white" }.to_owned(),
+        robust_bandwidth_lags: adequacy
+            .as_ref()
+            .and_then(|(_, rc)| rc.as_ref().map(|(_, b)| *b)),
+        model_check: adequacy.map(|(c, _)| c),
     })
+}
+
+/// The model check of a time record's residuals at `theta` and the robust covariance of
+/// `theta` from the same residuals and sensitivities (one model run with sensitivities).
+/// What the model check gives the report: the check and the robust covariance with its
+/// bandwidth.
+type Adequacy = (ModelCheck, Option<(DMatrix<f64>, f64)>);
+
+fn model_check(
+    p: &Parameters,
+    r: &super::data::TimeRecord,
+    free: &[ParamName],
+    theta: &[f64],
+    sigma: &[f64],
+    hessian: &DMatrix<f64>,
+    pred: &model::Prediction,
+) -> Option<Adequacy> {
+    let q = with_theta(p, free, theta);
+    let names: Vec<String> = r
+        .channels
+        .iter()
+        .map(|(c, _)| c.as_str().to_owned())
+        .collect();
+    let residuals: Vec<Vec<f64>> = r
+        .channels
+        .iter()
+        .zip(&pred.outputs)
+        .map(|((_, y), m)| m.iter().zip(y).map(|(a, b)| a - b).collect())
+        .collect();
+    let modes_hz: Vec<f64> = crate::modal::undamped_modes(&q)
+        .map(|(w, _)| w.iter().map(|w| w / std::f64::consts::TAU).collect())
+        .unwrap_or_default();
+    let check = super::adequacy::check_model(&names, &residuals, &r.fa_n, r.dt_s(), &modes_hz);
+    let n = r.t_s.len();
+    let k = free.len();
+    let scores: Vec<DVector<f64>> = (0..n)
+        .map(|t| {
+            DVector::from_fn(k, |j, _| {
+                residuals
+                    .iter()
+                    .enumerate()
+                    .map(|(c, res)| {
+                        let w2 = 1.0 / (sigma[c] * sigma[c]);
+                        pred.sensitivities
+                            .get(c)
+                            .and_then(|s| s.get(j))
+                            .map_or(0.0, |s| s[t] * res[t] * w2)
+                    })
+                    .sum()
+            })
+        })
+        .collect();
+    let robust = super::adequacy::robust_covariance(hessian, &scores);
+    Some((check, robust))
 }

@@ -9,6 +9,7 @@
 //! - [`quick`]: the quick damping estimates of c1.
 //! - `report`: what a calibration reports; [`synth`]: synthetic measurements.
 
+pub mod adequacy;
 pub mod data;
 mod least_squares;
 pub mod lm;
@@ -67,6 +68,8 @@ pub fn calibrate(
                         ParameterEstimate {
                             estimate: Some(c1),
                             std_error: None,
+                            std_error_white: None,
+                            std_error_robust: None,
                             initial,
                             best_fit: c1,
                             at_bound: false,
@@ -90,6 +93,9 @@ pub fn calibrate(
                         damping: Some(d.clone()),
                         quick: Vec::new(),
                         calibrated,
+                        model_check: None,
+                        standard_errors_shown: "white".to_owned(),
+                        robust_bandwidth_lags: None,
                     })
                 }
                 _ => Err(ModelError::parse(

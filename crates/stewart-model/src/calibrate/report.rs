@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::adequacy::ModelCheck;
 use super::quick::{DampingEstimate, QuickResult};
 use super::settings::Method;
 use crate::params::{ParamName, Parameters};
@@ -13,8 +14,16 @@ use crate::params::{ParamName, Parameters};
 pub struct ParameterEstimate {
     /// The estimate [SI]; None when the data do not determine it (see the warnings).
     pub estimate: Option<f64>,
-    /// One standard error [SI]; None when not determined (or for a quick method).
+    /// One standard error [SI], the one the report shows (see
+    /// [`CalibrationReport::standard_errors_shown`]); None when not determined (or for a quick
+    /// method).
     pub std_error: Option<f64>,
+    /// The white-noise standard error `s sqrt((J'WJ)^-1)` [SI].
+    #[serde(default)]
+    pub std_error_white: Option<f64>,
+    /// The robust (Newey-West sandwich) standard error [SI], for a time record.
+    #[serde(default)]
+    pub std_error_robust: Option<f64>,
     /// The starting value [SI].
     pub initial: f64,
     /// The least-squares optimum even when it is not reported as an estimate [SI].
@@ -60,6 +69,20 @@ pub struct CalibrationReport {
     pub quick: Vec<QuickResult>,
     /// The model with every reported estimate put in (the others at their starting values).
     pub calibrated: Parameters,
+    /// The model check of a time record's residuals (see [`super::adequacy`]).
+    #[serde(default)]
+    pub model_check: Option<ModelCheck>,
+    /// Which standard errors `std_error` is: `white` (the residuals pass the model check, or
+    /// there is no check) or `robust` (the check rejects: the residuals are correlated).
+    #[serde(default = "white")]
+    pub standard_errors_shown: String,
+    /// The robust covariance's Newey-West bandwidth [lags].
+    #[serde(default)]
+    pub robust_bandwidth_lags: Option<f64>,
+}
+
+fn white() -> String {
+    "white".to_owned()
 }
 
 impl CalibrationReport {

@@ -181,7 +181,8 @@ fn settings_frf() -> CalibrationSettings {
 }
 
 /// Over 200 noise seeds the true values lie within one reported standard error in 60-76 % of the
-/// fits and within two in 92-98 % (Gaussian: 68 % and 95 %).
+/// fits and within two in 92-98 % (Gaussian: 68 % and 95 %); the only warnings are the model
+/// check's false alarms, at most 16 (8 %; its rate is at most 5 %).
 #[test]
 fn standard_errors_are_honest() {
     let p = truth();
@@ -194,14 +195,15 @@ fn standard_errors_are_honest() {
     };
     let seeds = 200;
     let (mut within1, mut within2) = ([0usize; 2], [0usize; 2]);
+    let mut alarms = 0;
     for seed in 0..seeds {
         let (rec, _) = synthesize_time(&p, &chirp_experiment(0.05, 1000 + seed, 400)).unwrap();
         let r = calibrate(&start, &Measurement::Time(rec), &settings).unwrap();
-        assert!(
-            r.converged && r.warnings.is_empty(),
-            "seed {seed}: {:?}",
-            r.warnings
-        );
+        let rejects = r.model_check.as_ref().is_some_and(|c| c.rejects);
+        alarms += usize::from(rejects);
+        // A false alarm says so in two sentences; nothing else may be said.
+        let others = r.warnings.len() - if rejects { 2 } else { 0 };
+        assert!(r.converged && others == 0, "seed {seed}: {:?}", r.warnings);
         for (i, (name, value)) in [("c1", p.c1_n_s_per_m), ("k4", p.k4_n_per_m)]
             .into_iter()
             .enumerate()
@@ -212,6 +214,7 @@ fn standard_errors_are_honest() {
             within2[i] += usize::from(z <= 2.0);
         }
     }
+    assert!(alarms <= 16, "{alarms} false alarms in {seeds}");
     for i in 0..2 {
         let (f1, f2) = (
             within1[i] as f64 / seeds as f64,

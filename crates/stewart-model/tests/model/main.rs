@@ -2,6 +2,7 @@
 //! paper, properties, the docking test and its loop stability, calibration, identification, the
 //! file pipeline and energy totals.
 
+mod adequacy;
 mod calibrate;
 mod compensation;
 mod docking;
