@@ -474,5 +474,11 @@ fn the_loop_details_and_the_virtual_compliance_work_on_screen() {
             .count();
         assert!(legends >= 2, "{name}: {legends}");
     }
-    h.snapshot("docking_loop_details");
+    // Two renderings have been seen from a fresh build to an incremental one, 32 pixels apart
+    // (one above a colour threshold of 0.6, along the dense curves): up to 200 such pixels of the
+    // 2.4 million are let through; anything a person would see still fails.
+    h.snapshot_options(
+        "docking_loop_details",
+        &egui_kittest::SnapshotOptions::new().max_failed_pixels(200),
+    );
 }
