@@ -69,6 +69,10 @@ impl CalibrateView {
                 match &session.run {
                     Some(Ok(run)) => {
                         results_ui(ctx, ui, session, run);
+                        if let Some(check) = &run.report.model_check {
+                            ui.separator();
+                            model_check_ui(ui, check);
+                        }
                         ui.separator();
                         quick_ui(ui, session);
                         ui.separator();
@@ -301,8 +305,16 @@ fn results_ui(
         .show(ui, |ui| {
             ui.strong("parameter");
             ui.strong("start");
-            ui.strong("estimate ± 1 std error");
+            ui.strong(format!(
+                "estimate ± 1 std error ({})",
+                if r.standard_errors_shown == "robust" {
+                    "robust"
+                } else {
+                    "white noise"
+                }
+            ));
             ui.strong("rel. error");
+            ui.strong("white / robust std error");
             if s.revealed {
                 ui.strong("true value");
             }
@@ -327,6 +339,13 @@ fn results_ui(
                         ui.label("-");
                     }
                 }
+                let both =
+                    |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |v| format!("{v:.2e}"));
+                ui.label(format!(
+                    "{} / {}",
+                    both(e.std_error_white),
+                    both(e.std_error_robust)
+                ));
                 if s.revealed
                     && let Some(t) = &s.truth
                 {
@@ -378,6 +397,102 @@ fn results_ui(
     for w in &r.warnings {
         ui.colored_label(NOTICE_COLOR, format!("Warning: {w}"));
     }
+}
+
+/// The model check: its verdict in words, each channel's residual autocorrelation against its
+/// bounds and the residual spectrum with its named peaks.
+fn model_check_ui(ui: &mut egui::Ui, check: &stewart_model::calibrate::adequacy::ModelCheck) {
+    use crate::figure::model::{Anchor, Axis, Figure, Mark};
+    ui.strong("Model check (are the residuals the noise?)");
+    if check.rejects {
+        ui.colored_label(NOTICE_COLOR, &check.verdict);
+    } else {
+        ui.label(&check.verdict);
+    }
+    for c in &check.channels {
+        ui.label(format!(
+            "{}: Ljung-Box Q = {:.1} over 20 lags (p = {:.2e}); cross-correlation with Fa p = {:.2e}{}.",
+            c.channel,
+            c.ljung_box_q,
+            c.ljung_box_p,
+            c.input_cross_correlation_p,
+            if c.rejects { ": rejected" } else { "" }
+        ));
+    }
+    let mut auto = Figure::new(
+        "calibrate_residual_autocorrelation",
+        "Residual autocorrelation (dashed: the 95 % bounds of white noise)",
+        Axis::new("lag", "samples"),
+        Axis::new("autocorrelation", ""),
+    );
+    #[allow(clippy::cast_precision_loss)]
+    for c in &check.channels {
+        let points = c
+            .autocorrelation
+            .iter()
+            .enumerate()
+            .map(|(k, v)| [(k + 1) as f64, *v])
+            .collect();
+        auto.line(c.channel.clone(), points);
+    }
+    if let Some(c) = check.channels.first() {
+        #[allow(clippy::cast_precision_loss)]
+        let last = c.autocorrelation.len() as f64;
+        for sign in [1.0, -1.0] {
+            let b = sign * c.autocorrelation_bound;
+            auto.line(
+                if sign > 0.0 { "bound" } else { "-bound" },
+                vec![[1.0, b], [last, b]],
+            )
+            .dashed = true;
+        }
+    }
+    crate::figure::ui::show(ui, &auto, 150.0, |p| p, |_| ());
+    let mut spectrum = Figure::new(
+        "calibrate_residual_spectrum",
+        "Residual spectrum (named: the peaks the check found)",
+        Axis::new("frequency", "Hz"),
+        Axis::new("power density (relative to its median)", "").log10(),
+    );
+    for c in &check.channels {
+        let mut sorted: Vec<f64> = c.spectrum.iter().skip(2).copied().collect();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+        if median <= 0.0 {
+            continue;
+        }
+        let points = c
+            .spectrum_hz
+            .iter()
+            .zip(&c.spectrum)
+            .skip(1)
+            .filter(|(_, p)| **p > 0.0)
+            .map(|(f, p)| [*f, (p / median).log10()])
+            .collect();
+        spectrum.line(format!("{} residual", c.channel), points);
+        for peak in &c.peaks {
+            let what = match peak.model_mode_hz {
+                Some(m) => format!(
+                    "{:.1} Hz ({}: on the model's {m:.1} Hz mode)",
+                    peak.frequency_hz, c.channel
+                ),
+                None => format!(
+                    "{:.1} Hz ({}: not in the model)",
+                    peak.frequency_hz, c.channel
+                ),
+            };
+            // Beside the peak, with room above it for the words.
+            let top = peak.ratio_to_median.log10();
+            spectrum.include.push([peak.frequency_hz, top + 0.6]);
+            spectrum.mark(Mark::Text {
+                x: peak.frequency_hz + 5.0,
+                y: top + 0.2,
+                text: what,
+                anchor: Anchor::Start,
+            });
+        }
+    }
+    crate::figure::ui::show(ui, &spectrum, 170.0, |p| p, |_| ());
 }
 
 fn quick_ui(ui: &mut egui::Ui, s: &CalibrationSession) {

@@ -227,3 +227,69 @@ fn a_calibration_from_an_older_model_says_what_changed() {
     h.run_steps(2);
     assert!(h.query_by_label_contains(STALE).is_none(), "{report:?}");
 }
+
+/// The model check on screen: a test with a 50 Hz hum added to a1 (a signal the model does not
+/// have) is rejected in words, the estimates carry the robust errors (the header says so, both
+/// errors beside), and the residual autocorrelation and spectrum are drawn with the hum named.
+#[test]
+fn the_model_check_is_shown_with_the_hum_it_finds() {
+    let exp = Experiment {
+        outputs: vec![Channel::X1, Channel::A1],
+        noise_fraction: 0.01,
+        seed: 3,
+        ..Experiment::default()
+    };
+    let (mut rec, _) = synthesize_time(&truth(), &exp).unwrap();
+    let dt = rec.dt_s();
+    let a1 = &mut rec.channels[1].1;
+    #[allow(clippy::cast_precision_loss)]
+    let n = a1.len() as f64;
+    let mean = a1.iter().sum::<f64>() / n;
+    let spread = (a1.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+    for (i, v) in a1.iter_mut().enumerate() {
+        #[allow(clippy::cast_precision_loss)]
+        let t = i as f64 * dt;
+        *v += 0.05 * spread * (std::f64::consts::TAU * 50.0 * t).sin();
+    }
+    let mut h = common::view_harness(View::Time, 1400.0, 2200.0);
+    h.state_mut().run_commands([AppCommand::LoadText {
+        name: "hum.csv".to_owned(),
+        text: rec.to_csv(),
+    }]);
+    h.run_steps(2);
+    let report = run(&mut h);
+    h.run_steps(3);
+    let check = report.model_check.as_ref().expect("a model check");
+    assert!(check.rejects, "{}", check.verdict);
+    assert_eq!(report.standard_errors_shown, "robust");
+    // In the model check's section and among the warnings.
+    assert!(
+        h.query_all(egui_kittest::kittest::By::new().label_contains("The model check rejects"))
+            .count()
+            >= 2
+    );
+    assert!(
+        h.query_by_label_contains("estimate ± 1 std error (robust)")
+            .is_some()
+    );
+    assert!(h.query_by_label("white / robust std error").is_some());
+    let drawn = h.state().figures_drawn();
+    for id in [
+        "calibrate_residual_autocorrelation",
+        "calibrate_residual_spectrum",
+    ] {
+        assert!(drawn.iter().any(|d| d == id), "{id} not drawn: {drawn:?}");
+    }
+    assert!(
+        check.channels[1]
+            .peaks
+            .iter()
+            .any(|p| p.model_mode_hz.is_none() && (p.frequency_hz - 50.0).abs() < 1.5),
+        "{:?}",
+        check.channels[1].peaks
+    );
+    h.snapshot_options(
+        "calibrate_model_check",
+        &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
+    );
+}
