@@ -147,22 +147,6 @@ fn evaluate_unchecked(
     }
 }
 
-/// `sum r_k r_(k+1) / sum r_k^2` about the mean: near 0 for white noise, near 1 for a misfit.
-pub fn lag1_autocorrelation(r: &[f64]) -> f64 {
-    if r.len() < 3 {
-        return 0.0;
-    }
-    let mean = r.iter().sum::<f64>() / r.len() as f64;
-    let den: f64 = r.iter().map(|v| (v - mean).powi(2)).sum();
-    if den == 0.0 {
-        return 0.0;
-    }
-    r.windows(2)
-        .map(|w| (w[0] - mean) * (w[1] - mean))
-        .sum::<f64>()
-        / den
-}
-
 fn accumulate(g: &mut DVector<f64>, h: &mut DMatrix<f64>, row: &[f64], r: f64) {
     let n = row.len();
     for i in 0..n {

@@ -22,12 +22,12 @@ pub mod synth;
 use std::collections::BTreeMap;
 
 pub use data::{Channel, FrequencyRecord, Measurement, TimeRecord};
-pub use least_squares::{lag1_autocorrelation, residuals};
+pub use least_squares::residuals;
 pub use quick::{DampingEstimate, QuickResult, quick_estimate, quick_methods_for};
 pub use report::{CalibrationReport, ParameterEstimate};
 pub use settings::{
     CORRELATION_LIMIT, CalibrationSettings, MAX_FREE, MAX_STARTS, Method,
-    UNDETERMINED_RELATIVE_ERROR, WHITENESS_LIMIT,
+    UNDETERMINED_RELATIVE_ERROR,
 };
 
 use crate::error::ModelError;

@@ -14,8 +14,6 @@ pub const MAX_FREE: usize = 8;
 pub const MAX_STARTS: usize = 50;
 /// Above this |correlation| two estimates cannot be told apart.
 pub const CORRELATION_LIMIT: f64 = 0.995;
-/// Above this lag-1 autocorrelation the residuals of a channel are not noise.
-pub const WHITENESS_LIMIT: f64 = 0.5;
 /// Above this relative standard error an estimate is not reported.
 pub const UNDETERMINED_RELATIVE_ERROR: f64 = 1.0;
 

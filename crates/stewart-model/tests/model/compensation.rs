@@ -28,25 +28,7 @@ fn ten_rad_s(c: f64, rate_hz: f64, delay_s: f64) -> DockingSettings {
     }
 }
 
-/// The spectral radius of one control period of a loop written as `step` on its state (the
-/// matrix built column by column from the unit states), balanced by the diagonal similarity
-/// `scale` (positions over T, forces over k T), which leaves the eigenvalues as they are and
-/// the rounding small; the eigenvalues by nalgebra.
-fn period_radius(
-    size: usize,
-    scale: &[f64],
-    step: impl Fn(&nalgebra::DVector<f64>) -> nalgebra::DVector<f64>,
-) -> f64 {
-    let mm = nalgebra::DMatrix::from_fn(size, size, |i, j| {
-        let mut e = nalgebra::DVector::zeros(size);
-        e[j] = 1.0;
-        step(&e)[i] * scale[j] / scale[i]
-    });
-    mm.complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max)
-}
+use crate::loops::period_radius;
 
 /// With exact estimates the prediction hands the vehicle the contact force of the instant the
 /// sample arrives, so the delay is gone and only the sampling is left: the run equals the same

@@ -6,6 +6,8 @@
 
 use nalgebra::DVector;
 use stewart_model::Parameters;
+
+use crate::loops::period_radius;
 use stewart_model::docking::{
     Configuration, DockingSettings, Facility, MapAxis, MapVariable, SampledLoop, docking_map,
     loop_stability, run_facility,
@@ -23,20 +25,6 @@ fn latched_example(delay_s: f64) -> DockingSettings {
         delay_s,
         ..DockingSettings::default()
     }
-}
-
-/// The spectral radius of the matrix whose columns are `step` of the unit states, balanced by
-/// the diagonal similarity `scale` (leaves the eigenvalues as they are).
-fn period_radius(size: usize, scale: &[f64], step: impl Fn(&DVector<f64>) -> DVector<f64>) -> f64 {
-    let mm = nalgebra::DMatrix::from_fn(size, size, |i, j| {
-        let mut e = DVector::zeros(size);
-        e[j] = 1.0;
-        step(&e)[i] * scale[j] / scale[i]
-    });
-    mm.complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max)
 }
 
 /// The sensor filter is in the loop the verdicts analyse: against a discrete loop written here

@@ -9,6 +9,7 @@ mod docking;
 mod energy_totals;
 mod honest_loop;
 mod loop_stability;
+mod loops;
 mod pipeline;
 mod properties;
 mod reference;
