@@ -486,6 +486,26 @@ pub fn calibration_text(r: &CalibrationReport) {
             );
         }
     }
+    if let Some(mm) = &r.missing_mode {
+        println!(
+            "refit with a mode at the {:.1} Hz peak: hung from {}, {:.4} kg on {:.4e} N/m ({:.2} Hz); {}",
+            mm.peak_hz,
+            mm.attached_to,
+            mm.mass_kg,
+            mm.stiffness_n_per_m,
+            mm.frequency_hz,
+            if mm.explains {
+                "it explains the peak"
+            } else {
+                "it does not explain the peak"
+            }
+        );
+        for (name, v) in &mm.refitted {
+            let se = mm.refitted_std_error.get(name).copied().unwrap_or(f64::NAN);
+            let bias = mm.bias.get(name).copied().unwrap_or(f64::NAN);
+            println!("  {name:<6} refitted {v:.6e} ± {se:.2e}, three-mass bias {bias:+.3e}");
+        }
+    }
     for (c, rms) in &r.rms_residual {
         let noise = r.noise.get(c).copied().unwrap_or(f64::NAN);
         let how = if r.noise_estimated.contains(c) {

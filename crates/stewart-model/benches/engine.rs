@@ -258,6 +258,23 @@ fn calibration(c: &mut Criterion) {
     g.bench_function("least_squares_c1_k4_2000x2", |b| {
         b.iter(|| black_box(calibrate(&start, &data, &settings).unwrap()))
     });
+    // The same with a 50 Hz hum in a1 (ten times the noise): the model check rejects and names
+    // the peak, and the fit is redone with a mode there (`calibrate/missing_mode.rs`).
+    let mut hummed = record.clone();
+    let a1 = &mut hummed.channels[1].1;
+    let spread = a1.iter().map(|v| v * v).sum::<f64>().sqrt() / (a1.len() as f64).sqrt();
+    for (t, v) in hummed.t_s.iter().zip(a1.iter_mut()) {
+        *v += 0.2 * spread * (std::f64::consts::TAU * 50.0 * t).sin();
+    }
+    let hummed = Measurement::Time(hummed);
+    let report = calibrate(&start, &hummed, &settings).unwrap();
+    assert!(
+        report.missing_mode.is_some(),
+        "the hum must start the refit"
+    );
+    g.bench_function("least_squares_c1_k4_2000x2_hum_refit", |b| {
+        b.iter(|| black_box(calibrate(&start, &hummed, &settings).unwrap()))
+    });
     g.finish();
 }
 

@@ -72,6 +72,9 @@ impl CalibrateView {
                         if let Some(check) = &run.report.model_check {
                             ui.separator();
                             model_check_ui(ui, check);
+                            if let Some(mm) = &run.report.missing_mode {
+                                missing_mode_ui(ui, &run.report, mm);
+                            }
                         }
                         ui.separator();
                         quick_ui(ui, session);
@@ -397,6 +400,54 @@ fn results_ui(
     for w in &r.warnings {
         ui.colored_label(NOTICE_COLOR, format!("Warning: {w}"));
     }
+}
+
+/// The refit with a mode at the residual peak: the sentence, and each estimate beside its
+/// refitted value and the bias between them.
+fn missing_mode_ui(
+    ui: &mut egui::Ui,
+    report: &stewart_model::calibrate::CalibrationReport,
+    mm: &stewart_model::calibrate::missing_mode::MissingModeRefit,
+) {
+    ui.strong("Refit with the missing mode (how far off the estimates are)");
+    let three_mass = report
+        .parameters
+        .iter()
+        .filter_map(|(k, e)| e.estimate.map(|v| (k.clone(), (v, e.std_error))))
+        .collect();
+    let sentence = mm.sentence(&three_mass);
+    if mm.explains {
+        ui.colored_label(NOTICE_COLOR, sentence);
+    } else {
+        ui.label(sentence);
+    }
+    if !mm.explains {
+        return;
+    }
+    egui::Grid::new("calibrate_missing_mode")
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("parameter");
+            ui.strong("three-mass estimate");
+            ui.strong("refitted with the mode");
+            ui.strong("bias");
+            ui.end_row();
+            for (name, v) in &mm.refitted {
+                let est = report.parameters.get(name).and_then(|e| e.estimate);
+                ui.label(name);
+                ui.label(est.map_or_else(|| "-".to_owned(), |e| format!("{e:.5e}")));
+                ui.label(match mm.refitted_std_error.get(name) {
+                    Some(se) => format!("{v:.5e} ± {se:.1e}"),
+                    None => format!("{v:.5e}"),
+                });
+                ui.label(
+                    mm.bias
+                        .get(name)
+                        .map_or_else(|| "-".to_owned(), |b| format!("{:+.1} %", 100.0 * b / v)),
+                );
+                ui.end_row();
+            }
+        });
 }
 
 /// The model check: its verdict in words, each channel's residual autocorrelation against its

@@ -293,3 +293,52 @@ fn the_model_check_is_shown_with_the_hum_it_finds() {
         &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
     );
 }
+
+/// Data from a richer structure (a 5 kg on 5e5 N/m hanging from m1, a 50 Hz mode the model
+/// lacks) on screen: the check rejects, and the refit with a mode at the residual peak is shown
+/// in words (hung from m1, it explains the peak) with each estimate beside its refitted value
+/// and the bias between them; snapshot looked at.
+#[test]
+fn the_refit_with_the_missing_mode_is_shown() {
+    use stewart_model::calibrate::missing_mode::simulate_with_mode;
+    let exp = |noise_fraction| Experiment {
+        outputs: vec![Channel::X1, Channel::A1],
+        noise_fraction,
+        seed: 5,
+        ..Experiment::default()
+    };
+    let (mut rec, _) = synthesize_time(&truth(), &exp(0.01)).unwrap();
+    let (clean, _) = synthesize_time(&truth(), &exp(0.0)).unwrap();
+    let richer = simulate_with_mode(&truth(), 0, 5.0, 5e5, &rec).unwrap();
+    for ((c, (_, noisy)), (_, plain)) in richer.iter().zip(&mut rec.channels).zip(&clean.channels) {
+        for ((y, m), p) in noisy.iter_mut().zip(c).zip(plain) {
+            *y = m + (*y - p);
+        }
+    }
+    let mut h = common::view_harness(View::Time, 1400.0, 2600.0);
+    h.state_mut().run_commands([AppCommand::LoadText {
+        name: "richer.csv".to_owned(),
+        text: rec.to_csv(),
+    }]);
+    h.run_steps(2);
+    let report = run(&mut h);
+    h.run_steps(3);
+    let mm = report.missing_mode.as_ref().expect("a refit with the mode");
+    assert!(mm.explains, "{mm:?}");
+    assert_eq!(mm.attached_to, "m1");
+    assert!(
+        h.query_by_label("Refit with the missing mode (how far off the estimates are)")
+            .is_some()
+    );
+    assert!(
+        h.query_all(egui_kittest::kittest::By::new().label_contains("Refitted with a"))
+            .count()
+            >= 2,
+        "the sentence in the section and among the warnings"
+    );
+    assert!(h.query_by_label("refitted with the mode").is_some());
+    h.snapshot_options(
+        "calibrate_missing_mode",
+        &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
+    );
+}

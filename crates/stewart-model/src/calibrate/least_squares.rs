@@ -21,7 +21,7 @@ use super::settings::{
 use crate::error::ModelError;
 use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, ParamName, Parameters};
 
-fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
+pub(super) fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
     let mut q = *p;
     for (name, t) in free.iter().zip(theta) {
         // exp(ln 1e13) can round just above the allowed range.
@@ -641,6 +641,35 @@ fn report(
             "The robust standard errors could not be computed: the white-noise ones shown are too small.".to_owned()
         });
     }
+    // A peak none of the model's modes explains: the fit redone with a mode there, its bias.
+    let missing_mode = match (data, &adequacy) {
+        (Measurement::Time(r), Some((check, _))) if check.rejects => check
+            .channels
+            .iter()
+            .flat_map(|c| &c.peaks)
+            .filter(|pk| pk.model_mode_hz.is_none())
+            .max_by(|a, b| a.ratio_to_median.total_cmp(&b.ratio_to_median))
+            .and_then(|pk| {
+                super::missing_mode::refit(
+                    p,
+                    r,
+                    free,
+                    &best.theta,
+                    &sigma,
+                    eval.cost,
+                    s2,
+                    pk.frequency_hz,
+                )
+            }),
+        _ => None,
+    };
+    if let Some(mm) = &missing_mode {
+        let three_mass: BTreeMap<String, (f64, Option<f64>)> = parameters
+            .iter()
+            .filter_map(|(k, e)| e.estimate.map(|v| (k.clone(), (v, e.std_error))))
+            .collect();
+        warnings.push(mm.sentence(&three_mass));
+    }
     let mut rms_residual = BTreeMap::new();
     let mut noise = BTreeMap::new();
     for (ci, c) in channels.iter().enumerate() {
@@ -678,6 +707,7 @@ fn report(
             .as_ref()
             .and_then(|(_, rc)| rc.as_ref().map(|(_, b)| *b)),
         model_check: adequacy.map(|(c, _)| c),
+        missing_mode,
     })
 }
 

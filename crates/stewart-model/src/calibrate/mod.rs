@@ -6,6 +6,7 @@
 //! - `settings`: the method, free parameters, noise levels, starts, and the limits that judge a fit.
 //! - `least_squares`: the grey-box least squares in phases; [`lm`] its Levenberg-Marquardt,
 //!   [`model`] the predictions and sensitivities it fits.
+//! - [`missing_mode`]: the refit with a mode the model lacks, and the bias it shows.
 //! - [`quick`]: the quick damping estimates of c1.
 //! - `report`: what a calibration reports; [`synth`]: synthetic measurements.
 
@@ -13,6 +14,7 @@ pub mod adequacy;
 pub mod data;
 mod least_squares;
 pub mod lm;
+pub mod missing_mode;
 pub mod model;
 pub mod quick;
 mod report;
@@ -96,6 +98,7 @@ pub fn calibrate(
                         model_check: None,
                         standard_errors_shown: "white".to_owned(),
                         robust_bandwidth_lags: None,
+                        missing_mode: None,
                     })
                 }
                 _ => Err(ModelError::parse(

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::adequacy::ModelCheck;
+use super::missing_mode::MissingModeRefit;
 use super::quick::{DampingEstimate, QuickResult};
 use super::settings::Method;
 use crate::params::{ParamName, Parameters};
@@ -79,6 +80,10 @@ pub struct CalibrationReport {
     /// The robust covariance's Newey-West bandwidth [lags].
     #[serde(default)]
     pub robust_bandwidth_lags: Option<f64>,
+    /// When the model check names a peak none of the model's modes explains: the fit redone
+    /// with a mode there, and how far it moves each estimate (see [`super::missing_mode`]).
+    #[serde(default)]
+    pub missing_mode: Option<MissingModeRefit>,
 }
 
 fn white() -> String {

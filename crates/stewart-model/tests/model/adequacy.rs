@@ -131,16 +131,19 @@ fn hidden_mode_hz(p: &Parameters) -> f64 {
 
 /// Correct-model data: over 100 seeds the check raises a false alarm at most 8 times (at 5 %),
 /// and the standard errors it shows (the white ones when it passes) cover the true k4 within
-/// 1.96 of them in at least 88 (nominal 95).
+/// 1.96 of them in at least 88 (nominal 95); a missing mode is claimed at most once.
 #[test]
 fn the_model_check_keeps_its_false_alarm_rate_on_correct_data() {
     let p = Parameters::paper();
-    let (mut alarms, mut covered) = (0, 0);
+    let (mut alarms, mut covered, mut claims) = (0, 0, 0);
     for seed in 0..100 {
         let r = fit(record(&p, 0.0, seed));
         let check = r.model_check.as_ref().unwrap();
         if check.rejects {
             alarms += 1;
+        }
+        if r.missing_mode.as_ref().is_some_and(|m| m.explains) {
+            claims += 1;
         }
         let k4 = &r.parameters["k4"];
         if (k4.estimate.unwrap() - p.k4_n_per_m).abs() <= 1.96 * k4.std_error.unwrap() {
@@ -148,21 +151,25 @@ fn the_model_check_keeps_its_false_alarm_rate_on_correct_data() {
         }
     }
     assert!(alarms <= 8, "{alarms} false alarms in 100");
+    assert!(claims <= 1, "a missing mode claimed in {claims} of 100");
     assert!(covered >= 88, "k4 covered in {covered} of 100");
 }
 
 /// Data with the unmodelled 50 Hz mode: over 20 seeds the check rejects in at least 19 and
 /// names a residual peak within 2 Hz of the hidden mode (from the four-mass eigenvalues) as a
 /// mode the model does not have; the standard errors shown are the robust ones, above the white
-/// ones. (They do not cover the truth: the hidden mass biases k4 by about 6 %, some 35 robust
-/// errors, through the model's own low modes, which no error bar can know; the report says the
-/// estimates may be biased.)
+/// ones. They do not cover the truth: the hidden mass biases k4 by about 6 %, some 35 robust
+/// errors, through the model's own low modes, which no error bar can know. So the report says by
+/// how much: refitted with a mode at the peak, it finds the hidden mass (within 10 % of 5 kg),
+/// on m1, at its own frequency (1 %); the bias it reports is within 10 % of the estimate's
+/// actual error, and the refitted k4 is within 3 of its standard errors of the truth in at least
+/// 19 of 20.
 #[test]
 fn the_model_check_finds_the_unmodelled_mode() {
     let p = Parameters::paper();
     let mode = hidden_mode_hz(&p);
     assert!((mode - 50.0).abs() < 5.0, "{mode}");
-    let (mut rejected, mut named) = (0, 0);
+    let (mut rejected, mut named, mut refit_covers) = (0, 0, 0);
     for seed in 0..20 {
         let r = fit(record(&p, HIDDEN_SPRING_N_PER_M, seed));
         let check = r.model_check.as_ref().unwrap();
@@ -182,14 +189,46 @@ fn the_model_check_finds_the_unmodelled_mode() {
         assert_eq!(k4.std_error, k4.std_error_robust);
         assert!(k4.std_error_robust.unwrap() > k4.std_error_white.unwrap());
         assert!(r.warnings.iter().any(|w| w.contains("may be biased")));
+        // The refit with a mode at the peak: hung from m1, the hidden mass and its frequency
+        // found, the bias it reports close to the three-mass estimate's actual error.
+        let mm = r
+            .missing_mode
+            .as_ref()
+            .expect("a refit with the missing mode");
+        assert!(mm.explains, "seed {seed}: {mm:?}");
+        assert_eq!(mm.attached_to, "m1");
+        assert!(
+            (mm.mass_kg / HIDDEN_MASS_KG - 1.0).abs() < 0.1,
+            "seed {seed}: {mm:?}"
+        );
+        let own_hz = (HIDDEN_SPRING_N_PER_M / HIDDEN_MASS_KG).sqrt() / std::f64::consts::TAU;
+        assert!(
+            (mm.frequency_hz / own_hz - 1.0).abs() < 0.01,
+            "seed {seed}: {mm:?}"
+        );
+        let error = k4.estimate.unwrap() - p.k4_n_per_m;
+        assert!(
+            (mm.bias["k4"] / error - 1.0).abs() < 0.1,
+            "seed {seed}: bias {} against an actual error of {error}",
+            mm.bias["k4"]
+        );
+        if (mm.refitted["k4"] - p.k4_n_per_m).abs() <= 3.0 * mm.refitted_std_error["k4"] {
+            refit_covers += 1;
+        }
+        assert!(r.warnings.iter().any(|w| w.starts_with("Refitted with a")));
     }
     assert!(rejected >= 19, "rejected in {rejected} of 20");
     assert!(named >= 19, "the peak named in {named} of 20");
+    assert!(
+        refit_covers >= 19,
+        "the refit covers k4 in {refit_covers} of 20"
+    );
 }
 
 /// An unmodelled signal in its own band (a 50 Hz hum in a1, five times the noise, on
 /// correct-model data): the check rejects and names its band as a signal the model does not
-/// have; the hum, far from the model's modes, hardly biases the fit, and the robust errors shown
+/// have (and a refit with a mode there does not explain it); the hum, far from the model's modes,
+/// hardly biases the fit, and the robust errors shown
 /// (above the white ones) cover the truth: k4 within 3 of them in at least 9 of 10 seeds.
 #[test]
 fn an_unmodelled_hum_is_named_and_the_robust_errors_cover_the_truth() {
@@ -218,6 +257,11 @@ fn an_unmodelled_hum_is_named_and_the_robust_errors_cover_the_truth() {
             "seed {seed}: {:?}",
             check.peak_bands_hz()
         );
+        // A hum is no mode: the refit with one at 50 Hz leaves the peak, and says so.
+        if let Some(mm) = &r.missing_mode {
+            assert!(!mm.explains, "seed {seed}: {mm:?}");
+            assert!(r.warnings.iter().any(|w| w.contains("does not explain")));
+        }
         let k4 = &r.parameters["k4"];
         let se = k4.std_error.unwrap();
         assert_eq!(k4.std_error, k4.std_error_robust);
