@@ -85,6 +85,8 @@ enum EventFn {
     ForceMax,
     /// A minimum of F: `F'`.
     ForceMin,
+    /// A maximum of the penetration: `-d'`.
+    PenetrationMax,
 }
 
 /// One recorded output sample.
@@ -444,6 +446,7 @@ impl<const N: usize> Core<N> {
             EventFn::Latch => self.latch_row.dot(z),
             EventFn::ForceMax => -self.f_rate_row[mode.index()].dot(z),
             EventFn::ForceMin => self.f_rate_row[mode.index()].dot(z),
+            EventFn::PenetrationMax => -self.d_row.dot(&(self.a[mode.index()] * z)),
         }
     }
 
@@ -466,6 +469,10 @@ impl<const N: usize> Core<N> {
                 let aaz = a * az;
                 let sign = if f == EventFn::ForceMax { -1.0 } else { 1.0 };
                 (sign * self.f_row.dot(&az), sign * self.f_row.dot(&aaz))
+            }
+            EventFn::PenetrationMax => {
+                let aaz = a * az;
+                (-self.d_row.dot(&az), -self.d_row.dot(&aaz))
             }
         }
     }
@@ -600,8 +607,50 @@ impl<const N: usize> Core<N> {
                 self.tally.latched = true;
                 self.tally.push(t, EventKind::Latch);
             }
-            EventFn::ForceMax | EventFn::ForceMin => {}
+            EventFn::ForceMax | EventFn::ForceMin | EventFn::PenetrationMax => {}
         }
+    }
+
+    /// Whether a closed contact's penetration may peak above the stroke inside the segment
+    /// z0 .. z1 (length h) with both ends below it: its rate turns from rising to falling and a
+    /// generous bound (the larger end plus the end rates times the length) reaches the stroke.
+    fn latch_peak_candidate(&self, z0: &Vect<N>, z1: &Vect<N>, h: f64) -> bool {
+        if self.mode != ContactMode::Closed || !self.latch_enabled || h <= 0.0 {
+            return false;
+        }
+        let a = &self.a[self.mode.index()];
+        let (r0, r1) = (self.d_row.dot(&(a * z0)), self.d_row.dot(&(a * z1)));
+        let (g0, g1) = (self.latch_row.dot(z0), self.latch_row.dot(z1));
+        r0 > 0.0 && r1 <= 0.0 && g0 <= 0.0 && g1 <= 0.0 && g0.max(g1) + (r0 - r1) * h > 0.0
+    }
+
+    /// The latch inside a segment whose ends are both below the stroke: the penetration's
+    /// interior maximum located exactly, and if it passes the stroke, the crossing before it.
+    fn latch_at_peak(
+        &self,
+        z0: &Vect<N>,
+        z1: &Vect<N>,
+        h: f64,
+    ) -> Result<Option<(f64, Vect<N>)>, ModelError> {
+        if !self.latch_peak_candidate(z0, z1, h) {
+            return Ok(None);
+        }
+        let mode = self.mode;
+        let (p0, p1) = (
+            self.event_value(EventFn::PenetrationMax, mode, z0),
+            self.event_value(EventFn::PenetrationMax, mode, z1),
+        );
+        let (t_max, z_max) = if p1 > 0.0 {
+            self.locate(EventFn::PenetrationMax, mode, z0, h, p0, z1, p1)?
+        } else {
+            (h, *z1)
+        };
+        let (g0, gm) = (self.latch_row.dot(z0), self.latch_row.dot(&z_max));
+        if gm <= 0.0 {
+            return Ok(None);
+        }
+        self.locate(EventFn::Latch, mode, z0, t_max, g0, &z_max, gm)
+            .map(Some)
     }
 
     fn note_force(&mut self, z: &Vect<N>) {
@@ -740,7 +789,9 @@ impl<const N: usize> Core<N> {
                 if mode == ContactMode::Closed && self.f_row.dot(&z0) < 0.0 {
                     return Ok(false);
                 }
-                if self.extremum_candidate(&z0, &z1, t_stop - self.t) {
+                if self.extremum_candidate(&z0, &z1, t_stop - self.t)
+                    || self.latch_peak_candidate(&z0, &z1, t_stop - self.t)
+                {
                     return Ok(false);
                 }
             }
@@ -824,6 +875,12 @@ impl<const N: usize> Core<N> {
                         best = Some((tau, f, z));
                     }
                 }
+            }
+            // A penetration that passes the stroke and falls back inside the step.
+            if let Some((tau, z)) = self.latch_at_peak(&z0, &z1, rem)?
+                && best.as_ref().is_none_or(|b| tau < b.0)
+            {
+                best = Some((tau, EventFn::Latch, z));
             }
             let is_last = last && best.is_none();
             if let Some((audit, _)) = self.audit.as_mut() {
