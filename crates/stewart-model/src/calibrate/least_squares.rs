@@ -273,7 +273,7 @@ struct Problem<'a> {
 impl Problem<'_> {
     fn run(&self, start: &[f64], sigma: &[f64]) -> Result<lm::LmOutcome, ModelError> {
         lm::minimize(
-            |th| evaluate(self.p, self.data, self.free, th, sigma).map(|e| e.0),
+            &mut |th| evaluate(self.p, self.data, self.free, th, sigma).map(|e| e.0),
             start,
             self.lo,
             self.hi,

@@ -71,9 +71,10 @@ fn clamp(theta: &[f64], lo: &[f64], hi: &[f64]) -> Vec<f64> {
 }
 
 /// Minimises `1/2 |r(theta)|^2` over `lo <= theta <= hi` from `theta0`. `eval(theta, true)` must
-/// return the cost with `J' r` and `J' J`.
+/// return the cost with `J' r` and `J' J`. (A `dyn` closure: one copy of the code serves every
+/// caller, which keeps the browser build small.)
 pub fn minimize(
-    mut eval: impl FnMut(&[f64]) -> Result<Evaluation, ModelError>,
+    eval: &mut dyn FnMut(&[f64]) -> Result<Evaluation, ModelError>,
     theta0: &[f64],
     lo: &[f64],
     hi: &[f64],
@@ -237,7 +238,7 @@ mod tests {
     fn recovers_an_exponential_exactly() {
         let t: Vec<f64> = (0..40).map(|k| f64::from(k) * 0.1).collect();
         let y: Vec<f64> = t.iter().map(|t| 2.5 * (-1.3 * t).exp()).collect();
-        let eval = |th: &[f64]| {
+        let mut eval = |th: &[f64]| {
             let (a, b) = (th[0], th[1]);
             let r: Vec<f64> = t
                 .iter()
@@ -251,7 +252,7 @@ mod tests {
             Ok(normal_equations(&r, &j))
         };
         let out = minimize(
-            eval,
+            &mut eval,
             &[1.0, 0.2],
             &[-10.0, -10.0],
             &[10.0, 10.0],
@@ -267,13 +268,13 @@ mod tests {
     /// projection for a separable problem (x1 at its bound, x2 free).
     #[test]
     fn stops_on_a_bound() {
-        let eval = |th: &[f64]| {
+        let mut eval = |th: &[f64]| {
             let r = vec![th[0] - 5.0, 2.0 * (th[1] + 1.0)];
             let j = vec![vec![1.0, 0.0], vec![0.0, 2.0]];
             Ok(normal_equations(&r, &j))
         };
         let out = minimize(
-            eval,
+            &mut eval,
             &[0.0, 0.0],
             &[-1.0, -3.0],
             &[2.0, 3.0],
@@ -289,14 +290,14 @@ mod tests {
     /// Rosenbrock as least squares (r = (10 (y - x^2), 1 - x)): the minimum (1, 1) from (-1.2, 1).
     #[test]
     fn solves_rosenbrock() {
-        let eval = |th: &[f64]| {
+        let mut eval = |th: &[f64]| {
             let (x, y) = (th[0], th[1]);
             let r = vec![10.0 * (y - x * x), 1.0 - x];
             let j = vec![vec![-20.0 * x, 10.0], vec![-1.0, 0.0]];
             Ok(normal_equations(&r, &j))
         };
         let out = minimize(
-            eval,
+            &mut eval,
             &[-1.2, 1.0],
             &[-5.0, -5.0],
             &[5.0, 5.0],

@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, DVector, Matrix4, SMatrix, SVector, Vector4};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::data::{ChannelKind, TimeRecord};
 use super::lm;
@@ -19,7 +19,9 @@ use crate::params::{ParamName, Parameters};
 use crate::system::{damping_matrix, stiffness_matrix};
 
 type Mat8 = SMatrix<f64, 8, 8>;
-type Mat10 = SMatrix<f64, 10, 10>;
+/// The first-order hold's block exponential, padded with a zero row and column to the size the
+/// docking engine already exponentiates (one copy of the code in the browser build).
+type Mat11 = SMatrix<f64, 11, 11>;
 type Vec8 = SVector<f64, 8>;
 
 /// The significance at which the added mode must explain the data to be reported as explaining
@@ -33,7 +35,8 @@ const START_MASS_FRACTION: f64 = 1e-3;
 const LOG_STEP: f64 = 1e-5;
 
 /// The fit redone with a mode the three-mass model lacks.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// (Serialised only: a report read back leaves it out, which keeps the browser build small.)
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MissingModeRefit {
     /// The residual peak the added mode was tuned to at the start [Hz].
     pub peak_hz: f64,
@@ -123,6 +126,7 @@ struct Stepper {
     s0: Vec8,
 }
 
+#[inline(never)]
 fn stepper(q: &Parameters, at: usize, m_e: f64, k_e: f64, h: f64, f0: f64) -> Option<Stepper> {
     let k3 = stiffness_matrix(q);
     let c3 = damping_matrix(q);
@@ -146,12 +150,15 @@ fn stepper(q: &Parameters, at: usize, m_e: f64, k_e: f64, h: f64, f0: f64) -> Op
     let mut b = Vec8::zeros();
     b[4] = 1.0 / m[0];
     crate::simulation::check_exponent_norm(a.norm() * h, h).ok()?;
-    let mut aug = Mat10::zeros();
+    let mut aug = Mat11::zeros();
     aug.fixed_view_mut::<8, 8>(0, 0).copy_from(&a);
     aug.fixed_view_mut::<8, 1>(0, 8).copy_from(&b);
     aug[(8, 9)] = 1.0;
     let e = (aug * h).exp();
-    let x0 = k.lu().solve(&Vector4::new(f0, 0.0, 0.0, 0.0))?;
+    // The static start: the three masses as without the mode (it carries no force at rest),
+    // the added mass where its host is.
+    let x3 = k3.try_inverse()? * nalgebra::Vector3::new(f0, 0.0, 0.0);
+    let x0 = Vector4::new(x3[0], x3[1], x3[2], x3[at]);
     let mut s0 = Vec8::zeros();
     s0.fixed_rows_mut::<4>(0).copy_from(&x0);
     let st = Stepper {
@@ -167,13 +174,14 @@ fn stepper(q: &Parameters, at: usize, m_e: f64, k_e: f64, h: f64, f0: f64) -> Op
 
 /// Runs the four-mass model over `r`'s force from the static start, handing each output to
 /// `sink(channel, sample, value)`; None if it cannot be simulated.
+#[inline(never)]
 fn simulate_into(
     q: &Parameters,
     at: usize,
     m_e: f64,
     k_e: f64,
     r: &TimeRecord,
-    mut sink: impl FnMut(usize, usize, f64),
+    sink: &mut dyn FnMut(usize, usize, f64),
 ) -> Option<()> {
     let n = r.t_s.len();
     let h = r.dt_s();
@@ -199,6 +207,7 @@ fn simulate_into(
 }
 
 /// The weighted residuals `(model - y) / sigma` of the four-mass model, channel after channel.
+#[inline(never)]
 fn weighted_residuals(
     q: &Parameters,
     at: usize,
@@ -209,7 +218,7 @@ fn weighted_residuals(
 ) -> Option<Vec<f64>> {
     let n = r.t_s.len();
     let mut out = vec![0.0; n * r.channels.len()];
-    simulate_into(q, at, m_e, k_e, r, |ci, k, v| {
+    simulate_into(q, at, m_e, k_e, r, &mut |ci, k, v| {
         out[ci * n + k] = (v - r.channels[ci].1[k]) / sigma[ci];
     })?;
     out.iter().all(|v| v.is_finite()).then_some(out)
@@ -234,9 +243,16 @@ pub fn simulate_with_mode(
     }
     let n = record.t_s.len();
     let mut out = vec![vec![0.0; n]; record.channels.len()];
-    simulate_into(q, at, mass_kg, stiffness_n_per_m, record, |ci, k, v| {
-        out[ci][k] = v;
-    })
+    simulate_into(
+        q,
+        at,
+        mass_kg,
+        stiffness_n_per_m,
+        record,
+        &mut |ci, k, v| {
+            out[ci][k] = v;
+        },
+    )
     .ok_or_else(|| {
         ModelError::Numerical("the model with the added mode cannot be simulated".to_owned())
     })?;
@@ -275,6 +291,7 @@ fn start_at(p: &Parameters, theta3: &[f64], peak_hz: f64, at: usize) -> Vec<f64>
 
 /// The four-mass fit hung from `at`, from `theta0`, for at most `max_iterations`.
 #[allow(clippy::too_many_arguments)]
+#[inline(never)]
 fn fit_at(
     p: &Parameters,
     r: &TimeRecord,
@@ -348,7 +365,8 @@ fn fit_at(
         max_iterations,
         ..REFIT_STOP
     };
-    let out = lm::minimize(eval, theta0, &lo, &hi, &settings).ok()?;
+    let mut eval = eval;
+    let out = lm::minimize(&mut eval, theta0, &lo, &hi, &settings).ok()?;
     Some(Candidate {
         at,
         cost: out.at_end.cost,

@@ -82,7 +82,7 @@ pub struct CalibrationReport {
     pub robust_bandwidth_lags: Option<f64>,
     /// When the model check names a peak none of the model's modes explains: the fit redone
     /// with a mode there, and how far it moves each estimate (see [`super::missing_mode`]).
-    #[serde(default)]
+    #[serde(default, skip_deserializing)]
     pub missing_mode: Option<MissingModeRefit>,
 }
 
