@@ -370,6 +370,85 @@ fn compensation_text(c: &CompensationReport, e: &EmulatedSummary) {
     }
 }
 
+/// `stewart dock --vary ...` without `--json`: the inputs, each metric's statistics, the
+/// probabilities, the worst case and the sensitivities.
+pub fn dispersion_text(r: &stewart_model::docking::dispersion::DispersionReport) {
+    println!(
+        "dispersion: {} samples ({}, seed {}), {} runs of the {} facility",
+        r.samples,
+        r.sampling.as_str(),
+        r.seed,
+        r.runs,
+        r.facility
+    );
+    for (name, i) in &r.inputs {
+        println!(
+            "input {name}: {} (samples: mean {:.6e}, sd {:.3e})",
+            i.distribution, i.sample_mean, i.sample_sd
+        );
+    }
+    for (name, m) in &r.metrics {
+        println!(
+            "{name}: mean {:.6e}, sd {:.3e}, p5 {:.6e} [{:.6e}, {:.6e}], p50 {:.6e}, p95 {:.6e} [{:.6e}, {:.6e}] ({} defined)",
+            m.mean,
+            m.sd,
+            m.p5,
+            m.p5_ci[0],
+            m.p5_ci[1],
+            m.p50,
+            m.p95,
+            m.p95_ci[0],
+            m.p95_ci[1],
+            m.count
+        );
+    }
+    let p = &r.capture_probability;
+    println!(
+        "capture probability: {:.4} [{:.4}, {:.4}] ({} of {})",
+        p.estimate, p.lo, p.hi, p.successes, p.trials
+    );
+    if let Some(p) = &r.stable_probability {
+        println!(
+            "stable probability: {:.4} [{:.4}, {:.4}] ({} of {})",
+            p.estimate, p.lo, p.hi, p.successes, p.trials
+        );
+    }
+    if let Some(w) = &r.worst {
+        println!(
+            "worst {}: {:.6e} at sample {}: --set {}",
+            w.metric,
+            w.value,
+            w.index,
+            w.set.join(" --set ")
+        );
+    }
+    println!("sensitivity ({}):", r.sensitivity_method);
+    for (metric, per) in &r.sensitivity {
+        let parts: Vec<String> = per
+            .iter()
+            .map(|(k, v)| match v {
+                Some(v) => format!("{k} {v:+.3}"),
+                None => format!("{k} -"),
+            })
+            .collect();
+        println!("  {metric}: {}", parts.join(", "));
+    }
+    if let Some(e) = &r.envelope {
+        println!(
+            "capture envelope over {} (x) and {} (y): {} boundary points",
+            e.x_name,
+            e.y_name,
+            e.boundary.len()
+        );
+        for [x, y] in &e.boundary {
+            println!(
+                "  {} = {y:.6e}: capture changes at {} = {x:.6e}",
+                e.y_name, e.x_name
+            );
+        }
+    }
+}
+
 /// `stewart dock --map` without `--json`: restitution per cell, rows over y ("u" marks an
 /// unstable loop, "-" no restitution), under a legend.
 pub fn docking_map_text(m: &DockingMap) {

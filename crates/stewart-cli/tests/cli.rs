@@ -1192,3 +1192,165 @@ fn dock_takes_the_honest_loop_and_maps_over_an_estimate_error() {
     assert_eq!(map["x"].as_array().unwrap().len(), 3);
     assert_eq!(map["compensator"], "virtual_damping");
 }
+
+/// `stewart dock --vary ... --json`: the JSON shape; the same seed gives the same JSON;
+/// the worst case, loaded back as one run with its `--set`, gives its value (1e-12); a
+/// `stewart calibrate --json` report's parameters are drawn around its estimates; bad input is
+/// refused by name; a progress line goes to stderr.
+#[test]
+fn dock_dispersion_json_contract() {
+    let args = [
+        "dock",
+        "--facility",
+        "ideal",
+        "--vary",
+        "closing_velocity_m_s=uniform:0.05:0.1",
+        "--vary",
+        "contact_damping_n_s_per_m=truncnormal:2000:300:1500:2500",
+        "--samples",
+        "64",
+        "--sobol",
+        "--seed",
+        "2",
+        "--json",
+    ];
+    let (code, out, err) = stewart(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("dispersion: 64 / 64 runs"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["samples"], 64);
+    assert_eq!(v["sampling"], "sobol");
+    assert_eq!(v["seed"], 2);
+    assert_eq!(
+        v["inputs"]["closing_velocity_m_s"]["distribution"],
+        "uniform:0.05:0.1"
+    );
+    for metric in [
+        "restitution",
+        "restitution_error",
+        "peak_contact_force_n",
+        "peak_force_ratio",
+        "contact_duration_s",
+        "energy_ratio",
+    ] {
+        let m = &v["metrics"][metric];
+        for key in ["mean", "sd", "p5", "p50", "p95"] {
+            assert!(m[key].is_number(), "{metric}.{key}: {m}");
+        }
+        assert_eq!(m["p5_ci"].as_array().unwrap().len(), 2);
+        assert_eq!(m["p95_ci"].as_array().unwrap().len(), 2);
+        let h = &m["histogram"];
+        assert_eq!(
+            h["edges"].as_array().unwrap().len(),
+            h["counts"].as_array().unwrap().len() + 1
+        );
+        assert!(v["sensitivity"][metric].is_object(), "{metric}");
+    }
+    for key in ["estimate", "lo", "hi"] {
+        assert!(v["capture_probability"][key].is_number());
+    }
+    assert!(
+        v["sensitivity_method"]
+            .as_str()
+            .unwrap()
+            .contains("spearman")
+    );
+    assert_eq!(v["worst"]["metric"], "peak_contact_force_n");
+    // Repeatable, and the worst case loads as one run.
+    let (_, again, _) = stewart(&args);
+    assert_eq!(out, again);
+    let mut one = vec!["dock", "--facility", "ideal", "--json"];
+    let sets: Vec<String> = v["worst"]["set"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_owned())
+        .collect();
+    for s in &sets {
+        one.push("--set");
+        one.push(s);
+    }
+    let run = json(&one);
+    let peak = run["emulated"]["peak_contact_force_n"].as_f64().unwrap();
+    let worst = v["worst"]["value"].as_f64().unwrap();
+    assert!((peak / worst - 1.0).abs() < 1e-12, "{peak} against {worst}");
+
+    // A calibration report's set.
+    let dir = std::env::temp_dir().join(format!("stewart-cli-disp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = dir.join("test.csv");
+    let data = data.to_str().unwrap();
+    let (code, _, err) = stewart(&["calibrate", "--synthesize", data, "--seed", "4"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, report, err) = stewart(&["calibrate", "--input", data, "--free", "c1,k4", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&report).unwrap();
+    let path = temp_file("report.json", &report);
+    let d = json(&[
+        "dock",
+        "--facility",
+        "ideal",
+        "--calibration",
+        &path,
+        "--samples",
+        "400",
+        "--json",
+    ]);
+    for name in ["c1", "k4"] {
+        let est = r["parameters"][name]["estimate"].as_f64().unwrap();
+        let se = r["parameters"][name]["std_error"].as_f64().unwrap();
+        let got = &d["inputs"][name];
+        assert_eq!(got["distribution"], "calibrated");
+        // 400 draws: the mean within 4 standard errors of the mean, the sd within 20 %.
+        let mean = got["sample_mean"].as_f64().unwrap();
+        assert!(
+            (mean - est).abs() < 4.0 * se / 20.0,
+            "{name}: {mean} against {est}"
+        );
+        let sd = got["sample_sd"].as_f64().unwrap();
+        assert!((sd / se - 1.0).abs() < 0.2, "{name}: {sd} against {se}");
+    }
+
+    // Bad input, by name.
+    let garbage = temp_file("garbage.json", "{\"free\": 3}");
+    for (bad, name) in [
+        (
+            vec!["--vary", "closing_velocity_m_s=gamma:1:2"],
+            "closing_velocity_m_s",
+        ),
+        (
+            vec!["--vary", "closing_velocity_m_s=normal:0.07:-1"],
+            "closing_velocity_m_s",
+        ),
+        (
+            vec!["--vary", "closing_velocity_m_s=uniform:0.1:0.05"],
+            "closing_velocity_m_s",
+        ),
+        (vec!["--vary", "warp=uniform:1:2"], "warp"),
+        (vec!["--calibration", garbage.as_str()], "--calibration"),
+        (
+            vec![
+                "--vary",
+                "closing_velocity_m_s=uniform:0.05:0.1",
+                "--sensitivity",
+                "magic",
+            ],
+            "--sensitivity",
+        ),
+        (
+            vec![
+                "--vary",
+                "closing_velocity_m_s=uniform:0.05:0.1",
+                "--envelope",
+                "closing_velocity_m_s,gap_m",
+            ],
+            "gap_m",
+        ),
+    ] {
+        let mut a = vec!["dock"];
+        a.extend(bad.iter().copied());
+        let (code, _, err) = stewart(&a);
+        assert_ne!(code, 0, "{a:?}");
+        assert!(err.contains(name), "{a:?}: {err}");
+    }
+}

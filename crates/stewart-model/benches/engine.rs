@@ -278,8 +278,37 @@ fn calibration(c: &mut Criterion) {
     g.finish();
 }
 
+/// A dispersion of the platform facility: 10,000 samples of the IDSS closing rate and the
+/// contact's stiffness and damping +-30 % (each a platform run and the ideal docking), against
+/// one such run in the same session (the ratio's baseline).
+fn dispersion(c: &mut Criterion) {
+    use stewart_model::docking::DockingSettings;
+    use stewart_model::docking::dispersion::{
+        DispersionSettings, Sampling, evaluate, presets, run_dispersion,
+    };
+    let p = Parameters::paper();
+    let s = DockingSettings::default();
+    let disp = DispersionSettings {
+        inputs: presets(&s),
+        samples: 10_000,
+        sampling: Sampling::Sobol,
+        ..DispersionSettings::default()
+    };
+    let one = disp.sample(0);
+    let mut g = c.benchmark_group("dispersion");
+    g.sample_size(10);
+    g.bench_function("one_platform_sample", |b| {
+        b.iter(|| black_box(evaluate(&p, &s, &one, false).unwrap()))
+    });
+    g.bench_function("platform_10000_samples", |b| {
+        b.iter(|| black_box(run_dispersion(&p, &s, &disp, &|_, _| {}).unwrap()))
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    dispersion,
     simulation,
     modal,
     frf,

@@ -11,10 +11,12 @@
 //! - [`stability`]: the loop's verdict in every configuration (free, contact, latched): spectral
 //!   radius, limiting mode, growth, stable delay intervals; [`roots`] counts and locates the
 //!   loop's eigenvalues.
+//! - [`dispersion`]: Monte Carlo and quasi-Monte Carlo dispersions, capture envelopes.
 //! - [`map`]: restitution, its error, peak force ratio and stability over two variables.
 
 pub mod compensation;
 pub mod contact;
+pub mod dispersion;
 pub mod energy;
 pub mod engine;
 pub mod map;

@@ -45,6 +45,40 @@ pub struct DockArgs {
     /// delay + e).
     #[arg(long, value_name = "NAME=LO:HI:N[:log]")]
     map: Vec<String>,
+    /// A dispersion: vary a docking setting or a model parameter, DIST one of uniform:LO:HI,
+    /// normal:MEAN:SD, lognormal:MEDIAN:GSD, truncnormal:MEAN:SD:LO:HI; give it once per input.
+    #[arg(long, value_name = "NAME=DIST")]
+    vary: Vec<String>,
+    /// Add the presets to the varied inputs: the IDSS closing rate 0.05-0.10 m/s, and the
+    /// contact stiffness and damping +-30 % (assumed).
+    #[arg(long)]
+    presets: bool,
+    /// The dispersion's samples.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    samples: usize,
+    /// Sample by a scrambled Sobol sequence (quasi-Monte Carlo) instead of pseudo-random.
+    #[arg(long)]
+    sobol: bool,
+    /// The dispersion's seed: every sample is reproducible from (seed, index).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+    /// Draw the calibrated parameters of a `stewart calibrate --json` report together, from its
+    /// estimates and covariance (the standard errors it shows).
+    #[arg(long, value_name = "REPORT.json")]
+    calibration: Option<PathBuf>,
+    /// The sensitivities: rank (Spearman correlations, from the samples) or sobol (first-order
+    /// indices by pick-freeze: samples x (inputs + 2) runs).
+    #[arg(long, value_name = "rank|sobol", default_value = "rank")]
+    sensitivity: String,
+    /// The metric whose largest value is the worst case.
+    #[arg(long, value_name = "METRIC", default_value = "peak_contact_force_n")]
+    worst: String,
+    /// Also the loop's stability verdict per sample.
+    #[arg(long)]
+    stability: bool,
+    /// A capture envelope over two varied inputs, `X,Y[,N]` (N points per axis, default 21).
+    #[arg(long, value_name = "X,Y[,N]")]
+    envelope: Option<String>,
 }
 
 /// `--facility`.
@@ -78,6 +112,14 @@ pub fn run(a: &DockArgs) -> Result<(), CliError> {
         scenario.docking.compensator = Compensator::parse(name)?;
     }
     let (params, settings) = (&scenario.parameters, &scenario.docking);
+    if !a.vary.is_empty() || a.presets || a.calibration.is_some() {
+        if !a.map.is_empty() || a.csv.is_some() {
+            return Err(CliError::Usage(
+                "a dispersion (--vary, --presets, --calibration) cannot be combined with --map or --csv".to_owned(),
+            ));
+        }
+        return dispersion(a, params, settings);
+    }
     if !a.map.is_empty() {
         let [x, y] = a.map.as_slice() else {
             return Err(CliError::Usage(format!(
@@ -106,6 +148,103 @@ pub fn run(a: &DockArgs) -> Result<(), CliError> {
         output::print_json(&run.report())
     } else {
         output::docking_text(&run.report());
+        Ok(())
+    }
+}
+
+/// `--vary ...`: the dispersion, with a progress line on stderr.
+fn dispersion(
+    a: &DockArgs,
+    params: &stewart_model::Parameters,
+    settings: &stewart_model::docking::DockingSettings,
+) -> Result<(), CliError> {
+    use stewart_model::docking::dispersion::{
+        CalibratedSet, DispersionSettings, EnvelopeSpec, Sampling, Sensitivity, VariedInput,
+        presets, run_dispersion,
+    };
+    let mut inputs = if a.presets {
+        presets(settings)
+    } else {
+        Vec::new()
+    };
+    for v in &a.vary {
+        let input = VariedInput::parse(v)?;
+        inputs.retain(|i| i.name != input.name);
+        inputs.push(input);
+    }
+    let calibrated = match &a.calibration {
+        Some(path) => {
+            let text = crate::args::read_file(path)?;
+            let report: stewart_model::calibrate::CalibrationReport = serde_json::from_str(&text)
+                .map_err(|e| {
+                CliError::Usage(format!(
+                    "--calibration {}: not a `stewart calibrate --json` report ({e})",
+                    path.display()
+                ))
+            })?;
+            Some(CalibratedSet::from_report(&report)?)
+        }
+        None => None,
+    };
+    let sensitivity = match a.sensitivity.trim().to_ascii_lowercase().as_str() {
+        "rank" => Sensitivity::RankCorrelation,
+        "sobol" => Sensitivity::Sobol,
+        other => {
+            return Err(CliError::Usage(format!(
+                "--sensitivity {other}: use rank or sobol"
+            )));
+        }
+    };
+    let envelope = match &a.envelope {
+        Some(text) => {
+            let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+            let points = match parts.get(2) {
+                Some(n) => n.parse().map_err(|_| {
+                    CliError::Usage(format!("--envelope {text}: N must be a whole number"))
+                })?,
+                None => 21,
+            };
+            match parts.as_slice() {
+                [x, y] | [x, y, _] => Some(EnvelopeSpec {
+                    x: (*x).to_owned(),
+                    y: (*y).to_owned(),
+                    points,
+                }),
+                _ => {
+                    return Err(CliError::Usage(format!(
+                        "--envelope {text}: give X,Y or X,Y,N"
+                    )));
+                }
+            }
+        }
+        None => None,
+    };
+    let disp = DispersionSettings {
+        inputs,
+        calibrated,
+        samples: a.samples,
+        sampling: if a.sobol {
+            Sampling::Sobol
+        } else {
+            Sampling::Random
+        },
+        seed: a.seed,
+        sensitivity,
+        worst_metric: a.worst.trim().to_owned(),
+        stability: a.stability,
+        envelope,
+    };
+    let progress = |done: usize, all: usize| {
+        eprint!("\rdispersion: {done} / {all} runs");
+        if done == all {
+            eprintln!();
+        }
+    };
+    let report = run_dispersion(params, settings, &disp, &progress)?;
+    if a.json {
+        output::print_json(&report)
+    } else {
+        output::dispersion_text(&report);
         Ok(())
     }
 }

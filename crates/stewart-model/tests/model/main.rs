@@ -5,6 +5,7 @@
 mod adequacy;
 mod calibrate;
 mod compensation;
+mod dispersion;
 mod docking;
 mod energy_totals;
 mod honest_loop;
