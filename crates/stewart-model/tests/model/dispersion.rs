@@ -520,3 +520,46 @@ fn bad_dispersions_are_refused_by_name() {
     };
     assert!(run_dispersion(&other, &ideal(), &disp, &quiet).is_err());
 }
+
+/// The job the app advances a few runs per frame gives the report the all-cores run gives,
+/// exactly (every sample from (seed, index); the envelope row by row).
+#[test]
+fn the_job_a_frame_at_a_time_gives_the_same_report() {
+    use stewart_model::docking::dispersion::DispersionJob;
+    let mut s = ideal();
+    s.capture_stroke_m = 0.0035;
+    let disp = DispersionSettings {
+        inputs: vec![
+            vary(
+                "closing_velocity_m_s",
+                Distribution::Uniform { lo: 0.05, hi: 0.10 },
+            ),
+            vary(
+                "vehicle_mass_kg",
+                Distribution::LogNormal {
+                    median: 1000.0,
+                    gsd: 1.2,
+                },
+            ),
+        ],
+        samples: 50,
+        sensitivity: Sensitivity::Sobol,
+        envelope: Some(EnvelopeSpec {
+            x: "closing_velocity_m_s".to_owned(),
+            y: "vehicle_mass_kg".to_owned(),
+            points: 4,
+        }),
+        ..DispersionSettings::default()
+    };
+    let p = Parameters::paper();
+    let all = run_dispersion(&p, &s, &disp, &quiet).unwrap();
+    let mut job = DispersionJob::new(&p, &s, &disp).unwrap();
+    assert!(job.report().is_none());
+    let mut steps = 0;
+    while !job.advance(7).unwrap() {
+        steps += 1;
+    }
+    assert_eq!(job.progress(), (50 * 4 + 4, 50 * 4 + 4));
+    assert!(steps > 10);
+    assert_eq!(job.report().unwrap(), all);
+}

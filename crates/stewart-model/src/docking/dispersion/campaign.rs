@@ -1,0 +1,379 @@
+//! The dispersion's runs and its report: every sample's unit point (and, for Sobol indices, the
+//! second set and the swapped ones), one facility run and ideal docking each, on all cores
+//! ([`run_dispersion`]) or a few per frame ([`DispersionJob`]), then the statistics.
+
+use std::collections::BTreeMap;
+
+use super::envelope::{EnvelopeJob, envelope_axes};
+use super::{
+    DispersionReport, DispersionSettings, Envelope, Group, InputReport, METRICS, Outcome,
+    Sensitivity, Worst, evaluate, sampling, statistics,
+};
+use crate::docking::settings::DockingSettings;
+use crate::error::ModelError;
+use crate::params::Parameters;
+
+/// Which set of unit coordinates a run takes.
+#[derive(Debug, Clone, Copy)]
+enum Run {
+    /// Base sample i.
+    A(usize),
+    /// Sobol: the second set.
+    B(usize),
+    /// Sobol: A with group g's coordinates from B.
+    Ab(usize, usize),
+}
+
+/// The runs a dispersion makes, in order: A, then (Sobol indices) B and each group's AB.
+#[derive(Debug, Clone)]
+struct Plan {
+    groups: Vec<Group>,
+    dims: usize,
+    runs: Vec<Run>,
+}
+
+impl Plan {
+    fn new(disp: &DispersionSettings) -> Self {
+        let groups = disp.groups();
+        let dims = disp.dimensions();
+        let n = disp.samples;
+        let mut runs: Vec<Run> = (0..n).map(Run::A).collect();
+        if disp.sensitivity == Sensitivity::Sobol {
+            runs.extend((0..n).map(Run::B));
+            for g in 0..groups.len() {
+                runs.extend((0..n).map(|i| Run::Ab(g, i)));
+            }
+        }
+        Self { groups, dims, runs }
+    }
+
+    /// The inputs of run `k`.
+    fn values(&self, disp: &DispersionSettings, k: usize) -> Vec<(String, f64)> {
+        let unit = |i: usize, d: usize| sampling::unit(disp.sampling, disp.seed, i, d);
+        let dims = self.dims;
+        match self.runs[k] {
+            Run::A(i) => disp.values(|d| unit(i, d)),
+            Run::B(i) => disp.values(|d| unit(i, dims + d)),
+            Run::Ab(g, i) => disp.values(|d| {
+                if self.groups[g].dims.contains(&d) {
+                    unit(i, dims + d)
+                } else {
+                    unit(i, d)
+                }
+            }),
+        }
+    }
+}
+
+/// One run, its error naming the inputs it was given.
+fn run_one(
+    params: &Parameters,
+    settings: &DockingSettings,
+    disp: &DispersionSettings,
+    values: &[(String, f64)],
+) -> Result<Outcome, ModelError> {
+    evaluate(params, settings, values, disp.stability).map_err(|e| {
+        let at: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v:.6e}")).collect();
+        ModelError::Numerical(format!("the run at {}: {e}", at.join(", ")))
+    })
+}
+
+fn check(
+    params: &Parameters,
+    settings: &DockingSettings,
+    disp: &DispersionSettings,
+) -> Result<(), ModelError> {
+    params.validate()?;
+    settings.validate()?;
+    disp.validate()?;
+    if let Some(c) = &disp.calibrated {
+        c.check_model(params)?;
+    }
+    Ok(())
+}
+
+/// Runs `f` over `0..n` (all cores natively), in order, calling `progress(done, n)` now and then.
+fn parallel_map<T: Send>(
+    n: usize,
+    f: impl Fn(usize) -> Result<T, ModelError> + Sync,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<T>, ModelError> {
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let step = (n / 100).max(1);
+    let tick = |r: Result<T, ModelError>| {
+        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if k % step == 0 || k == n {
+            progress(k, n);
+        }
+        r
+    };
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        (0..n).into_par_iter().map(|i| tick(f(i))).collect()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        (0..n).map(|i| tick(f(i))).collect()
+    }
+}
+
+/// Runs the dispersion of `settings.facility` against the ideal docking on all cores,
+/// `progress(done, all)` called as runs finish (from any thread).
+pub fn run_dispersion(
+    params: &Parameters,
+    settings: &DockingSettings,
+    disp: &DispersionSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<DispersionReport, ModelError> {
+    check(params, settings, disp)?;
+    let plan = Plan::new(disp);
+    let outcomes = parallel_map(
+        plan.runs.len(),
+        |k| run_one(params, settings, disp, &plan.values(disp, k)),
+        progress,
+    )?;
+    let envelope = match &disp.envelope {
+        Some(spec) => {
+            let (xs, ys) = envelope_axes(disp, spec);
+            let job = EnvelopeJob::new(spec, xs, ys);
+            let rows = parallel_map(
+                job.y.len(),
+                |r| job.row(params, settings, disp, r),
+                progress,
+            )?;
+            Some(job.into_envelope(rows))
+        }
+        None => None,
+    };
+    Ok(assemble(settings, disp, &plan, &outcomes, envelope))
+}
+
+/// A dispersion computed a few runs at a time (the app spreads it over frames), on one thread.
+#[derive(Debug, Clone)]
+pub struct DispersionJob {
+    params: Parameters,
+    settings: DockingSettings,
+    disp: DispersionSettings,
+    plan: Plan,
+    outcomes: Vec<Outcome>,
+    envelope: Option<EnvelopeJob>,
+    rows: Vec<(Vec<bool>, Vec<[f64; 2]>)>,
+}
+
+impl DispersionJob {
+    /// Validates everything and prepares the runs.
+    pub fn new(
+        params: &Parameters,
+        settings: &DockingSettings,
+        disp: &DispersionSettings,
+    ) -> Result<Self, ModelError> {
+        check(params, settings, disp)?;
+        let plan = Plan::new(disp);
+        let envelope = disp.envelope.as_ref().map(|spec| {
+            let (xs, ys) = envelope_axes(disp, spec);
+            EnvelopeJob::new(spec, xs, ys)
+        });
+        Ok(Self {
+            params: *params,
+            settings: *settings,
+            disp: disp.clone(),
+            outcomes: Vec::with_capacity(plan.runs.len()),
+            plan,
+            envelope,
+            rows: Vec::new(),
+        })
+    }
+
+    /// Work done and in all (runs, then one unit per envelope row).
+    pub fn progress(&self) -> (usize, usize) {
+        let rows = self.envelope.as_ref().map_or(0, |e| e.y.len());
+        (
+            self.outcomes.len() + self.rows.len(),
+            self.plan.runs.len() + rows,
+        )
+    }
+
+    /// Makes up to `units` more runs (or envelope rows); `Ok(true)` when all are done.
+    pub fn advance(&mut self, units: usize) -> Result<bool, ModelError> {
+        for _ in 0..units {
+            let k = self.outcomes.len();
+            if k < self.plan.runs.len() {
+                let values = self.plan.values(&self.disp, k);
+                let o = run_one(&self.params, &self.settings, &self.disp, &values)?;
+                self.outcomes.push(o);
+            } else if let Some(env) = &self.envelope
+                && self.rows.len() < env.y.len()
+            {
+                let r = self.rows.len();
+                let row = env.row(&self.params, &self.settings, &self.disp, r)?;
+                self.rows.push(row);
+            } else {
+                return Ok(true);
+            }
+        }
+        let (done, all) = self.progress();
+        Ok(done >= all)
+    }
+
+    /// The report, once every run is done.
+    pub fn report(&self) -> Option<DispersionReport> {
+        let (done, all) = self.progress();
+        if done < all {
+            return None;
+        }
+        let envelope = self
+            .envelope
+            .clone()
+            .map(|e| e.into_envelope(self.rows.clone()));
+        Some(assemble(
+            &self.settings,
+            &self.disp,
+            &self.plan,
+            &self.outcomes,
+            envelope,
+        ))
+    }
+}
+
+/// The report from every run's outcome.
+fn assemble(
+    settings: &DockingSettings,
+    disp: &DispersionSettings,
+    plan: &Plan,
+    outcomes: &[Outcome],
+    envelope: Option<Envelope>,
+) -> DispersionReport {
+    let n = disp.samples;
+    let groups = &plan.groups;
+    let base = &outcomes[..n];
+    let base_values: Vec<Vec<(String, f64)>> = (0..n).map(|i| plan.values(disp, i)).collect();
+    // Inputs.
+    let mut inputs = BTreeMap::new();
+    if let Some(first) = base_values.first() {
+        for (k, (name, _)) in first.iter().enumerate() {
+            let xs: Vec<f64> = base_values.iter().map(|v| v[k].1).collect();
+            let s = statistics::summarize(&xs);
+            let distribution = disp
+                .inputs
+                .iter()
+                .find(|i| i.name == *name)
+                .map_or_else(|| "calibrated".to_owned(), |i| i.distribution.spec());
+            inputs.insert(
+                name.clone(),
+                InputReport {
+                    distribution,
+                    sample_mean: s.as_ref().map_or(f64::NAN, |s| s.mean),
+                    sample_sd: s.as_ref().map_or(f64::NAN, |s| s.sd),
+                },
+            );
+        }
+    }
+    // Metrics.
+    let mut metrics = BTreeMap::new();
+    for m in METRICS {
+        let vals: Vec<f64> = base.iter().filter_map(|o| o.metric(m)).collect();
+        if let Some(s) = statistics::summarize(&vals) {
+            metrics.insert(m.to_owned(), s);
+        }
+    }
+    let firsts: Vec<f64> = base.iter().filter_map(|o| o.first_contact_s).collect();
+    let captured = base.iter().filter(|o| o.captured).count();
+    let stable_probability = disp
+        .stability
+        .then(|| statistics::wilson(base.iter().filter(|o| o.stable == Some(true)).count(), n));
+    // Sensitivities.
+    let mut sensitivity = BTreeMap::new();
+    let sensitivity_method = match disp.sensitivity {
+        Sensitivity::RankCorrelation => {
+            let names: Vec<&String> = base_values
+                .first()
+                .map(|v| v.iter().map(|(k, _)| k).collect())
+                .unwrap_or_default();
+            for m in METRICS {
+                let mut per = BTreeMap::new();
+                for (k, name) in names.iter().enumerate() {
+                    let (xs, ys): (Vec<f64>, Vec<f64>) = base
+                        .iter()
+                        .zip(&base_values)
+                        .filter_map(|(o, v)| o.metric(m).map(|y| (v[k].1, y)))
+                        .unzip();
+                    per.insert((*name).clone(), statistics::spearman(&xs, &ys));
+                }
+                sensitivity.insert(m.to_owned(), per);
+            }
+            "spearman rank correlation of each input with each metric, from the samples".to_owned()
+        }
+        Sensitivity::Sobol => {
+            for m in METRICS {
+                let mut per = BTreeMap::new();
+                for (g, group) in groups.iter().enumerate() {
+                    let ab = &outcomes[(2 + g) * n..(3 + g) * n];
+                    let (mut fa, mut fb, mut fab) = (Vec::new(), Vec::new(), Vec::new());
+                    for i in 0..n {
+                        if let (Some(a), Some(b), Some(c)) = (
+                            outcomes[i].metric(m),
+                            outcomes[n + i].metric(m),
+                            ab[i].metric(m),
+                        ) {
+                            fa.push(a);
+                            fb.push(b);
+                            fab.push(c);
+                        }
+                    }
+                    per.insert(
+                        group.name.clone(),
+                        statistics::first_order_index(&fa, &fb, &fab),
+                    );
+                }
+                sensitivity.insert(m.to_owned(), per);
+            }
+            format!(
+                "first-order Sobol indices by pick-freeze (Saltelli et al. 2010), {} runs: {} samples times {} groups + 2",
+                plan.runs.len(),
+                n,
+                groups.len()
+            )
+        }
+    };
+    // The worst case.
+    let key = |v: f64| {
+        if disp.worst_metric == "restitution_error" {
+            v.abs()
+        } else {
+            v
+        }
+    };
+    let worst = base
+        .iter()
+        .enumerate()
+        .filter_map(|(i, o)| o.metric(&disp.worst_metric).map(|v| (i, v)))
+        .max_by(|a, b| key(a.1).total_cmp(&key(b.1)))
+        .map(|(i, value)| {
+            let inputs: BTreeMap<String, f64> = base_values[i].iter().cloned().collect();
+            Worst {
+                metric: disp.worst_metric.clone(),
+                value,
+                index: i,
+                set: inputs.iter().map(|(k, v)| format!("{k}={v:e}")).collect(),
+                inputs,
+            }
+        });
+    DispersionReport {
+        samples: n,
+        sampling: disp.sampling,
+        seed: disp.seed,
+        facility: settings.facility,
+        runs: plan.runs.len() + envelope.as_ref().map_or(0, |e| e.x.len() * e.y.len()),
+        inputs,
+        metrics,
+        first_contact_s: statistics::summarize(&firsts),
+        capture_probability: statistics::wilson(captured, n),
+        stable_probability,
+        sensitivity,
+        sensitivity_method,
+        worst,
+        envelope,
+        settings: disp.clone(),
+    }
+}
