@@ -112,6 +112,12 @@ pub enum AppCommand {
     SetDockingMap(DockingMapSettings),
     /// Start computing the docking map (spread over frames), or stop it.
     RunDockingMap(bool),
+    /// The dispersion's choices.
+    SetDispersion(crate::state::DispersionChoices),
+    /// Start the dispersion (spread over frames), or stop it.
+    RunDispersion(bool),
+    /// Load the dispersion's worst case into the scenario as one run.
+    LoadDispersionWorst,
     /// The calibrate view's choices.
     SetCalibrationChoices(crate::state::CalibrationChoices),
     /// A calibrate view action.

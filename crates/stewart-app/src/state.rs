@@ -189,6 +189,43 @@ impl Default for DockingMapSettings {
     }
 }
 
+/// The docking view's dispersion choices: which inputs vary, how many samples, how drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DispersionChoices {
+    /// The IDSS closing rate, 0.05 to 0.10 m/s.
+    pub closing_rate: bool,
+    /// The contact's stiffness and damping +-30 % (assumed).
+    pub contact: bool,
+    /// The last calibration's estimates with their covariance.
+    pub calibrated: bool,
+    /// Samples.
+    pub samples: usize,
+    /// A scrambled Sobol sequence instead of pseudo-random points.
+    pub sobol: bool,
+    /// The seed.
+    pub seed: u64,
+    /// Which metric's histogram is shown (an index into the model's `METRICS`).
+    pub metric: usize,
+}
+
+impl Default for DispersionChoices {
+    fn default() -> Self {
+        Self {
+            closing_rate: true,
+            contact: true,
+            calibrated: false,
+            samples: 500,
+            sobol: true,
+            seed: 1,
+            metric: 2,
+        }
+    }
+}
+
+/// The most samples the app runs in one dispersion.
+pub const MAX_APP_DISPERSION_SAMPLES: usize = 20_000;
+
 /// The calibrate view's choices.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -252,6 +289,8 @@ pub struct Persisted {
     pub docking_map: DockingMapSettings,
     /// The calibrate view's choices.
     pub calibration: CalibrationChoices,
+    /// The docking view's dispersion choices.
+    pub dispersion: DispersionChoices,
 }
 
 impl Default for Persisted {
@@ -266,6 +305,7 @@ impl Default for Persisted {
             sysid: stewart_model::sysid::SysidSettings::default(),
             docking_map: DockingMapSettings::default(),
             calibration: CalibrationChoices::default(),
+            dispersion: DispersionChoices::default(),
         }
     }
 }

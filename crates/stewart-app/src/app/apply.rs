@@ -85,6 +85,36 @@ impl StewartApp {
                     self.sessions.docking_map = None;
                 }
             }
+            AppCommand::SetDispersion(c) => {
+                self.persisted.dispersion = c;
+            }
+            AppCommand::RunDispersion(true) => {
+                let p = &self.persisted;
+                let report = self
+                    .sessions
+                    .calibration
+                    .as_ref()
+                    .and_then(|c| c.run.as_ref())
+                    .and_then(|r| r.as_ref().ok())
+                    .map(|r| &r.report);
+                match crate::sessions::dispersion::DispersionState::start(
+                    &p.scenario.parameters,
+                    &p.scenario.docking,
+                    &p.dispersion,
+                    report,
+                ) {
+                    Ok(d) => self.sessions.dispersion = Some(d),
+                    Err(e) => self.notice(format!("The dispersion was not started: {e}")),
+                }
+            }
+            AppCommand::RunDispersion(false) => {
+                if let Some(d) = &mut self.sessions.dispersion
+                    && !d.done
+                {
+                    self.sessions.dispersion = None;
+                }
+            }
+            AppCommand::LoadDispersionWorst => self.load_dispersion_worst(),
             AppCommand::SetUnits(units) => {
                 self.persisted.units = units;
             }
@@ -187,6 +217,26 @@ impl StewartApp {
             .sources
             .retain(|name, _| old.get(*name) == p.get(*name));
         self.persisted.scenario.parameters = p;
+    }
+
+    /// The dispersion's worst case into the scenario: its inputs put in as one run, with the
+    /// settings and model the dispersion started from.
+    fn load_dispersion_worst(&mut self) {
+        let Some(d) = &self.sessions.dispersion else {
+            return;
+        };
+        let Some(w) = d.report.as_ref().and_then(|r| r.worst.as_ref()) else {
+            return;
+        };
+        let values: Vec<(String, f64)> = w.inputs.iter().map(|(k, v)| (k.clone(), *v)).collect();
+        match stewart_model::docking::dispersion::apply(&d.parameters, &d.settings, &values) {
+            Ok((p, s)) => {
+                self.set_parameters(p);
+                self.persisted.scenario.docking = s;
+                self.playback.t_s = self.playback.t_s.min(self.timeline_end_s());
+            }
+            Err(e) => self.notice(format!("The worst case was not loaded: {e}")),
+        }
     }
 
     /// A new scenario (validated by the caller); the time cursor stays on the timeline.

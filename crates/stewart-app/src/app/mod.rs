@@ -297,6 +297,7 @@ impl StewartApp {
         self.recompute_if_needed();
         self.expire_notices(ui.ctx());
         self.advance_map(ui.ctx());
+        self.advance_dispersion(ui.ctx());
         self.advance_playback(ui.ctx());
         let mut commands: Vec<AppCommand> = crate::platform::dropped_texts(ui.ctx())
             .into_iter()
@@ -368,6 +369,17 @@ impl StewartApp {
             // on a slow renderer the map still gets about half the wall time.
             let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
             m.advance(frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0));
+            ctx.request_repaint();
+        }
+    }
+
+    /// Makes dispersion runs for part of this frame while one is running (as the map).
+    fn advance_dispersion(&mut self, ctx: &egui::Context) {
+        if let Some(d) = &mut self.sessions.dispersion
+            && !d.done
+        {
+            let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
+            d.advance(frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0));
             ctx.request_repaint();
         }
     }

@@ -1,10 +1,11 @@
 //! What the user starts and the app keeps until they drop it: the frozen baseline, the
-//! identification run, the calibration and the docking map. Written only by the app's `apply`;
+//! identification run, the calibration, the docking map and the dispersion. Written only by the app's `apply`;
 //! each records what it was computed from, so a view can say when it no longer matches the model
 //! on screen (and offer to compute it again).
 
 pub mod baseline;
 pub mod calibration;
+pub mod dispersion;
 pub mod map;
 pub mod stale;
 pub mod sysid;
@@ -26,4 +27,6 @@ pub struct Sessions {
     pub calibration: Option<CalibrationSession>,
     /// The docking map, computed a few cells per frame.
     pub docking_map: Option<MapState>,
+    /// The docking dispersion, computed a few runs per frame.
+    pub dispersion: Option<dispersion::DispersionState>,
 }

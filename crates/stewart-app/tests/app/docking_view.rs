@@ -482,3 +482,70 @@ fn the_loop_details_and_the_virtual_compliance_work_on_screen() {
         &egui_kittest::SnapshotOptions::new().max_failed_pixels(200),
     );
 }
+
+/// The dispersion section: run from its button over frames, the report equal to the engine's
+/// for the same inputs (the presets, Sobol, 40 samples), the capture probability and the
+/// histogram on screen, and "Load the worst case" puts its inputs into the docking settings;
+/// snapshot looked at.
+#[test]
+fn the_dispersion_runs_over_frames_and_loads_its_worst_case() {
+    use egui_kittest::kittest::Queryable as _;
+    use stewart_app::state::DispersionChoices;
+    use stewart_model::docking::dispersion::{
+        DispersionSettings, Sampling, presets, run_dispersion,
+    };
+    let mut h = common::view_harness(View::Docking, 1400.0, 3400.0);
+    let choices = DispersionChoices {
+        samples: 40,
+        ..DispersionChoices::default()
+    };
+    h.state_mut()
+        .run_commands([AppCommand::SetDispersion(choices)]);
+    h.run_steps(2);
+    h.get_by_label("Run dispersion").click();
+    h.run_steps(3);
+    let running = h.state().sessions.dispersion.as_ref().unwrap();
+    assert!(running.progress().0 > 0, "it advances over frames");
+    h.state_mut().sessions.dispersion.as_mut().unwrap().finish();
+    h.run_steps(3);
+    let state = h.state().sessions.dispersion.as_ref().unwrap();
+    assert!(state.error.is_none(), "{:?}", state.error);
+    let report = state.report.clone().unwrap();
+    let s = DockingSettings::default();
+    let alone = run_dispersion(
+        &Parameters::paper(),
+        &s,
+        &DispersionSettings {
+            inputs: presets(&s),
+            samples: 40,
+            sampling: Sampling::Sobol,
+            seed: 1,
+            ..DispersionSettings::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(report, alone);
+    assert!(
+        h.query_by_label_contains("Capture (the latch closing) in 0 of 40 samples")
+            .is_some()
+    );
+    let drawn = h.state().figures_drawn();
+    assert!(
+        drawn.iter().any(|d| d == "docking_dispersion_histogram"),
+        "{drawn:?}"
+    );
+    h.snapshot_options(
+        "docking_dispersion",
+        &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
+    );
+    h.get_by_label("Load the worst case").click();
+    h.run_steps(2);
+    let worst = report.worst.unwrap();
+    let d = h.state().persisted().scenario.docking;
+    assert_eq!(d.closing_velocity_m_s, worst.inputs["closing_velocity_m_s"]);
+    assert_eq!(
+        d.contact_stiffness_n_per_m,
+        worst.inputs["contact_stiffness_n_per_m"]
+    );
+}

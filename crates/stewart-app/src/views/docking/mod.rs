@@ -1,9 +1,10 @@
 //! The docking view: the settings with presets, ideal against emulated for every facility, the
 //! loop's stability, the contact force, vehicle velocity and platform motion over time, and the map.
 //! `settings.rs` draws the settings, `compensation.rs` the compensator's, `results.rs` the runs,
-//! `map.rs` the map.
+//! `map.rs` the map, `dispersion.rs` the dispersion.
 
 mod compensation;
+mod dispersion;
 mod loop_details;
 mod map;
 mod results;
@@ -87,5 +88,7 @@ impl DockingView {
         }
         ui.separator();
         map::map_ui(ctx, ui, std::mem::take(&mut self.scroll_to_map));
+        ui.separator();
+        dispersion::dispersion_ui(ctx, ui);
     }
 }

@@ -102,7 +102,7 @@ fn parallel_map<T: Send>(
     let step = (n / 100).max(1);
     let tick = |r: Result<T, ModelError>| {
         let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        if k % step == 0 || k == n {
+        if k.is_multiple_of(step) || k == n {
             progress(k, n);
         }
         r

@@ -1,0 +1,230 @@
+//! The docking view's dispersion: which inputs vary (the IDSS closing rate, the contact +-30 %,
+//! the last calibration's estimates with their covariance), the samples, the session's progress,
+//! and the results: the probability of capture, each metric's statistics, a histogram, the
+//! sensitivities and the worst case, which loads as one run.
+
+use stewart_model::docking::dispersion::{DispersionReport, METRICS};
+
+use crate::command::AppCommand;
+use crate::context::ViewCtx;
+use crate::figure::{Axis, Figure};
+use crate::state::MAX_APP_DISPERSION_SAMPLES;
+use crate::units::format_eng;
+
+/// A metric in words, with its unit.
+fn metric_words(name: &str) -> (&'static str, &'static str) {
+    match name {
+        "restitution" => ("emulated restitution", ""),
+        "restitution_error" => ("restitution error (emulated - ideal)", ""),
+        "peak_contact_force_n" => ("peak contact force", "N"),
+        "peak_force_ratio" => ("peak force ratio (emulated / ideal)", ""),
+        "contact_duration_s" => ("contact duration", "s"),
+        "energy_ratio" => ("energy ratio (after / before)", ""),
+        _ => ("?", ""),
+    }
+}
+
+fn value_text(v: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        format!("{v:.4}")
+    } else {
+        format!("{} {unit}", format_eng(v))
+    }
+}
+
+/// Draws the dispersion section.
+pub(super) fn dispersion_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
+    ui.strong("Dispersion: the docking over the inputs it is not sure of");
+    ui.label(
+        "Each sample draws the chosen inputs, runs the facility and the ideal docking, and the \
+         samples together say how the results spread, how often the latch captures, which input \
+         drives what, and which sample is the worst.",
+    );
+    let current = ctx.persisted.dispersion;
+    let mut next = current;
+    let has_calibration = ctx
+        .sessions
+        .calibration
+        .as_ref()
+        .and_then(|c| c.run.as_ref())
+        .is_some_and(Result::is_ok);
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(
+            &mut next.closing_rate,
+            "closing rate 0.05 to 0.10 m/s (IDSS)",
+        );
+        ui.checkbox(
+            &mut next.contact,
+            "contact stiffness and damping +-30 % (assumed)",
+        );
+        ui.add_enabled_ui(has_calibration || next.calibrated, |ui| {
+            ui.checkbox(
+                &mut next.calibrated,
+                "the last calibration's estimates, with their covariance",
+            )
+        })
+        .response
+        .on_disabled_hover_text("run a calibration in the Calibrate view first");
+    });
+    ui.horizontal_wrapped(|ui| {
+        let l = ui.label("samples");
+        ui.add(egui::DragValue::new(&mut next.samples).range(2..=MAX_APP_DISPERSION_SAMPLES))
+            .labelled_by(l.id);
+        ui.checkbox(&mut next.sobol, "Sobol points (quasi-Monte Carlo)");
+        let l = ui.label("seed");
+        ui.add(egui::DragValue::new(&mut next.seed).range(0..=u64::from(u32::MAX)))
+            .labelled_by(l.id);
+        let running = ctx.sessions.dispersion.as_ref().is_some_and(|d| !d.done);
+        if running {
+            if ui.button("Stop").clicked() {
+                ctx.send(AppCommand::RunDispersion(false));
+            }
+        } else if ui
+            .button("Run dispersion")
+            .on_hover_text("every sample runs the facility and the ideal docking")
+            .clicked()
+        {
+            ctx.send(AppCommand::RunDispersion(true));
+        }
+        if let Some(d) = &ctx.sessions.dispersion {
+            let (done, total) = d.progress();
+            #[allow(clippy::cast_precision_loss)]
+            let share = done as f32 / total.max(1) as f32;
+            let timing = if ctx.hide_timing {
+                String::new()
+            } else {
+                format!(", {:.0} ms", d.compute_ms)
+            };
+            ui.add(
+                egui::ProgressBar::new(share)
+                    .desired_width(160.0)
+                    .text(format!("{done} / {total} runs{timing}")),
+            );
+        }
+    });
+    if next != current {
+        ctx.send(AppCommand::SetDispersion(next));
+    }
+    let Some(state) = &ctx.sessions.dispersion else {
+        ui.weak("Press \"Run dispersion\" (it runs a few samples per frame).");
+        return;
+    };
+    if let Some(e) = &state.error {
+        ui.colored_label(
+            crate::theme::ERROR_COLOR,
+            format!("The dispersion stopped: {e}"),
+        );
+    }
+    if let Some(stale) =
+        crate::sessions::stale_sentence("This dispersion", &state.stale_against(ctx.persisted))
+    {
+        ui.colored_label(crate::theme::NOTICE_COLOR, stale);
+    }
+    let Some(r) = &state.report else {
+        return;
+    };
+    results_ui(ctx, ui, r, next.metric);
+}
+
+fn results_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, r: &DispersionReport, chosen: usize) {
+    let p = &r.capture_probability;
+    ui.label(format!(
+        "Capture (the latch closing) in {} of {} samples: probability {:.3}, 95 % interval {:.3} to {:.3} (Wilson).",
+        p.successes, p.trials, p.estimate, p.lo, p.hi
+    ));
+    egui::Grid::new("dispersion_metrics")
+        .striped(true)
+        .show(ui, |ui| {
+            for h in ["metric", "mean", "sd", "5 %", "median", "95 %", "samples"] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for m in METRICS {
+                let Some(s) = r.metrics.get(m) else {
+                    continue;
+                };
+                let (words, unit) = metric_words(m);
+                ui.label(words);
+                for v in [s.mean, s.sd, s.p5, s.p50, s.p95] {
+                    ui.label(value_text(v, unit));
+                }
+                ui.label(format!("{}", s.count));
+                ui.end_row();
+            }
+        });
+    let name = METRICS.get(chosen).copied().unwrap_or(METRICS[0]);
+    let mut pick = chosen.min(METRICS.len() - 1);
+    ui.horizontal(|ui| {
+        let l = ui.label("histogram of");
+        egui::ComboBox::from_id_salt("dispersion_metric")
+            .selected_text(metric_words(name).0)
+            .show_ui(ui, |ui| {
+                for (i, m) in METRICS.iter().enumerate() {
+                    ui.selectable_value(&mut pick, i, metric_words(m).0);
+                }
+            })
+            .response
+            .labelled_by(l.id);
+    });
+    if pick != chosen {
+        let mut c = ctx.persisted.dispersion;
+        c.metric = pick;
+        ctx.send(AppCommand::SetDispersion(c));
+    }
+    if let Some(s) = r.metrics.get(name) {
+        let (words, unit) = metric_words(name);
+        let mut fig = Figure::new(
+            "docking_dispersion_histogram",
+            format!("{words} over {} samples", s.count),
+            Axis::new(words, unit),
+            Axis::new("samples", ""),
+        );
+        // A frequency polygon: each bin's count at its centre (x rises, as every line's does).
+        let h = &s.histogram;
+        #[allow(clippy::cast_precision_loss)]
+        let points: Vec<[f64; 2]> = h
+            .counts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| [0.5 * (h.edges[i] + h.edges[i + 1]), *c as f64])
+            .collect();
+        fig.line("samples per bin (at its centre)", points).marker =
+            Some((crate::figure::Marker::Dot, 2.5));
+        crate::figure::ui::show(ui, &fig, 180.0, |p| p, |_| ());
+        if let Some(per) = r.sensitivity.get(name) {
+            let parts: Vec<String> = per
+                .iter()
+                .map(|(k, v)| match v {
+                    Some(v) => format!("{k} {v:+.2}"),
+                    None => format!("{k} (no spread)"),
+                })
+                .collect();
+            ui.label(format!(
+                "What drives it (rank correlation with each input): {}.",
+                parts.join(", ")
+            ));
+        }
+    }
+    if let Some(w) = &r.worst {
+        let (words, unit) = metric_words(&w.metric);
+        let at: Vec<String> = w
+            .inputs
+            .iter()
+            .map(|(k, v)| format!("{k} = {v:.4e}"))
+            .collect();
+        ui.horizontal_wrapped(|ui| {
+            ui.label(format!(
+                "Worst case, the largest {words}: {} at {}.",
+                value_text(w.value, unit),
+                at.join(", ")
+            ));
+            if ui
+                .button("Load the worst case")
+                .on_hover_text("puts its inputs into the docking settings and the model")
+                .clicked()
+            {
+                ctx.send(AppCommand::LoadDispersionWorst);
+            }
+        });
+    }
+}
