@@ -12,7 +12,7 @@ use rand::{Rng as _, SeedableRng as _};
 use super::adequacy::ModelCheck;
 use super::data::{Channel, Measurement};
 use super::lm;
-use super::model;
+use super::model::{self, with_theta};
 use super::quick::{quick_estimate, quick_methods_for};
 use super::report::{CalibrationReport, ParameterEstimate};
 use super::settings::{
@@ -20,15 +20,6 @@ use super::settings::{
 };
 use crate::error::ModelError;
 use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, ParamName, Parameters};
-
-pub(super) fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
-    let mut q = *p;
-    for (name, t) in free.iter().zip(theta) {
-        // exp(ln 1e13) can round just above the allowed range.
-        *q.get_mut(*name) = t.exp().clamp(MIN_MAGNITUDE, MAX_MAGNITUDE);
-    }
-    q
-}
 
 /// The weighted residuals' normal equations at `theta` for the given per-channel sigmas, and the
 /// raw residual sum of squares per channel.

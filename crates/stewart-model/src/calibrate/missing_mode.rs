@@ -320,7 +320,7 @@ fn fit_at(
         if !(0.5 * peak_hz..=2.0 * peak_hz).contains(&f) {
             return None;
         }
-        let q = super::least_squares::with_theta(p, free, &th[..nf]);
+        let q = super::model::with_theta(p, free, &th[..nf]);
         q.validate().ok()?;
         weighted_residuals(&q, at, m_e, k_e, r, sigma)
     };
@@ -429,7 +429,7 @@ pub(super) fn refit(
     let s2_refit = 2.0 * best.cost / residual_count.saturating_sub(nf + 2).max(1) as f64;
     let cov = best.hessian.clone().try_inverse();
     // Is the peak gone from the refit's residuals?
-    let q = super::least_squares::with_theta(p, free, &best.theta[..nf]);
+    let q = super::model::with_theta(p, free, &best.theta[..nf]);
     let weighted = weighted_residuals(&q, best.at, m_e, k_e, r, sigma)?;
     let n = r.t_s.len();
     let peak_left_ratio = (0..r.channels.len())

@@ -7,12 +7,22 @@ use num_complex::Complex64;
 
 use super::data::{Channel, ChannelKind, FrequencyRecord, TimeRecord};
 use crate::error::ModelError;
-use crate::params::{ParamName, Parameters};
+use crate::params::{MAX_MAGNITUDE, MIN_MAGNITUDE, ParamName, Parameters};
 use crate::system::{Mat6, State6, damping_matrix, mass_matrix, state_matrices, stiffness_matrix};
 
 type Mat14 = SMatrix<f64, 14, 14>;
 type Mat8 = SMatrix<f64, 8, 8>;
 type Vec6 = SVector<f64, 6>;
+
+/// `p` with each free parameter set to `exp(theta_j)` (clamped to the allowed magnitudes).
+pub(super) fn with_theta(p: &Parameters, free: &[ParamName], theta: &[f64]) -> Parameters {
+    let mut q = *p;
+    for (name, t) in free.iter().zip(theta) {
+        // exp(ln 1e13) can round just above the allowed range.
+        *q.get_mut(*name) = t.exp().clamp(MIN_MAGNITUDE, MAX_MAGNITUDE);
+    }
+    q
+}
 
 /// `p dK/dp`, `p dC/dp`, `p dM/dp` of one parameter: the part of each matrix it scales.
 fn scaled_derivatives(

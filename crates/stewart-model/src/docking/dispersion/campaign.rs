@@ -5,10 +5,10 @@
 use std::collections::BTreeMap;
 
 use super::envelope::{EnvelopeJob, envelope_axes};
-use super::{
-    DispersionReport, DispersionSettings, Envelope, Group, InputReport, METRICS, Outcome,
-    Sensitivity, Worst, evaluate, sampling, statistics,
-};
+use super::inputs::{DispersionSettings, Group, METRICS, Sensitivity};
+use super::report::{DispersionReport, Envelope, InputReport, Worst};
+use super::sample::{Outcome, evaluate};
+use super::{sampling, statistics};
 use crate::docking::settings::DockingSettings;
 use crate::error::ModelError;
 use crate::params::Parameters;

@@ -1,7 +1,9 @@
 //! The capture envelope: capture over a grid of two varied inputs' spans, the others at their
 //! medians, with the boundary in each row found by bisection along x.
 
-use super::{DispersionSettings, Envelope, EnvelopeSpec, evaluate};
+use super::inputs::{DispersionSettings, EnvelopeSpec};
+use super::report::Envelope;
+use super::sample::evaluate;
 use crate::docking::settings::DockingSettings;
 use crate::error::ModelError;
 use crate::params::Parameters;
