@@ -943,9 +943,24 @@ fn calibrate_json_contract_recovers_the_synthesized_truth() {
     let corr = &v["correlation"];
     assert_eq!(corr[0][0], 1.0);
     assert_eq!(corr[0][1], corr[1][0].clone());
-    // The noise added was 2 % of each channel's RMS: the residual RMS is that level.
-    let x1 = v["rms_residual"]["x1"].as_f64().unwrap();
-    assert!(x1 > 0.0 && v["rms_residual"]["a1"].as_f64().unwrap() > 0.0);
+    // The noise added was 2 % of each channel's spread (its RMS about the mean): the residual RMS
+    // of the fit is that level, to 10 % (the spread read here from the noisy CSV itself).
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    for (col, name) in [(2, "x1"), (3, "a1")] {
+        #[allow(clippy::cast_precision_loss)]
+        let n = rows.len() as f64;
+        let mean = rows.iter().map(|r| r[col]).sum::<f64>() / n;
+        let spread = (rows.iter().map(|r| (r[col] - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let rms = v["rms_residual"][name].as_f64().unwrap();
+        assert!(
+            (rms / (0.02 * spread) - 1.0).abs() < 0.1,
+            "{name}: residual RMS {rms} against 2 % of {spread}"
+        );
+    }
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&scenario_out).unwrap()).unwrap();
     assert_eq!(s["parameters"]["c1"], v["parameters"]["c1"]["estimate"]);

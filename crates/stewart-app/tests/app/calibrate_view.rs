@@ -185,10 +185,23 @@ fn a_made_experiment_hides_its_truth_until_revealed() {
             truth.get(name)
         );
     }
-    h.state_mut()
-        .run_commands([AppCommand::Calibration(CalibrationCommand::Reveal)]);
+    // On screen: the true values are nowhere before Reveal, and beside the estimates after.
+    let shown = |h: &Harness<'static, StewartApp>, name: ParamName| {
+        use stewart_app::units::{Style, format_number};
+        let text = format_number(truth.get(name), Style::Scientific);
+        h.query_all(egui_kittest::kittest::By::new().label_contains(&text))
+            .count()
+    };
+    for name in [ParamName::C1, ParamName::K4] {
+        assert_eq!(shown(&h, name), 0, "{name}'s truth shown before Reveal");
+    }
+    assert!(h.query_by_label("true value").is_none());
+    h.get_by_label("Reveal the true values").click();
     h.run_steps(2);
     h.get_by_label("true value");
+    for name in [ParamName::C1, ParamName::K4] {
+        assert_eq!(shown(&h, name), 1, "{name}'s truth after Reveal");
+    }
     // Two renderings of this view have been seen from run to run, 242 pixels apart (all under
     // a colour threshold of 0.6, along the dense noisy curves): up to 400 such pixels of the
     // 2.1 million are let through; anything a person would see still fails.

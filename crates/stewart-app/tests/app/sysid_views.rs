@@ -80,13 +80,20 @@ fn motor_view_points_out_the_right_half_plane_zeros() {
     assert_eq!(rhp.len(), 2);
     let data = h.state().derived.motor.clone().unwrap().unwrap();
     assert_eq!(data.report.right_half_plane_zeros.len(), 2);
+    // One to one: each reported zero takes its own root (a zero reported twice would find the
+    // second root already taken).
+    let mut taken = [false; 2];
     for z in &data.report.right_half_plane_zeros {
         let z = Complex64::new(z.re, z.im);
-        let d = rhp
+        let (k, d) = rhp
             .iter()
-            .map(|r| (r - z).norm())
-            .fold(f64::INFINITY, f64::min);
-        assert!(d < 1e-8 * z.norm(), "{z} not among {rhp:?}");
+            .enumerate()
+            .filter(|(k, _)| !taken[*k])
+            .map(|(k, r)| (k, (r - z).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("a root left for it");
+        assert!(d < 1e-8 * z.norm(), "{z} not among the roots left of {rhp:?}");
+        taken[k] = true;
     }
     // The step response ramps at the integrator's gain a0 / b0 per N m per s.
     let (t1, y1) = (

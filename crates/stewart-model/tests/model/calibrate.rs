@@ -95,12 +95,11 @@ fn sensitivities_equal_finite_differences() {
         };
         let (up, down, up2, down2) = (shifted(1.0), shifted(-1.0), shifted(0.5), shifted(-0.5));
         for (ci, (c, _)) in rec.channels.iter().enumerate() {
+            // A sensitivity the code computes as all zero is not skipped: there the differences
+            // must sit at their floor.
             let scale = pred.sensitivities[ci][j]
                 .iter()
                 .fold(0.0_f64, |m, v| m.max(v.abs()));
-            if scale == 0.0 {
-                continue;
-            }
             // The differences' floor: the propagators' rounding (about 1e-12 of the output) over h.
             let out_scale = pred.outputs[ci].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
             let floor = 1e-12 * out_scale / h;
