@@ -92,7 +92,10 @@ fn motor_view_points_out_the_right_half_plane_zeros() {
             .map(|(k, r)| (k, (r - z).norm()))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .expect("a root left for it");
-        assert!(d < 1e-8 * z.norm(), "{z} not among the roots left of {rhp:?}");
+        assert!(
+            d < 1e-8 * z.norm(),
+            "{z} not among the roots left of {rhp:?}"
+        );
         taken[k] = true;
     }
     // The step response ramps at the integrator's gain a0 / b0 per N m per s.

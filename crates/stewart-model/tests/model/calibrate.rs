@@ -491,3 +491,92 @@ mod hostile_input {
         }
     }
 }
+
+/// The receptance `Z(w)^-1 e1` of the three masses, `Z = K - w^2 M + j w C`, by Cramer's rule
+/// from matrices written here from the equations (not the engine's).
+fn cramer_receptance(p: &Parameters, w: f64) -> [num_complex::Complex64; 3] {
+    use num_complex::Complex64 as C;
+    let (k1, k2, k3, k4) = (p.k1_n_per_m, p.k2_n_per_m, p.k3_n_per_m, p.k4_n_per_m);
+    let z = [
+        [
+            C::new(k1 + k2 - w * w * p.m1_kg, w * p.c1_n_s_per_m),
+            C::new(-k2, 0.0),
+            C::new(0.0, 0.0),
+        ],
+        [
+            C::new(-k2, 0.0),
+            C::new(k2 + k3 - w * w * p.m2_kg, 0.0),
+            C::new(-k3, 0.0),
+        ],
+        [
+            C::new(0.0, 0.0),
+            C::new(-k3, 0.0),
+            C::new(k3 + k4 - w * w * p.m3_kg, 0.0),
+        ],
+    ];
+    let c11 = z[1][1] * z[2][2] - z[1][2] * z[2][1];
+    let c12 = -(z[1][0] * z[2][2] - z[1][2] * z[2][0]);
+    let c13 = z[1][0] * z[2][1] - z[1][1] * z[2][0];
+    let det = z[0][0] * c11 + z[0][1] * c12 + z[0][2] * c13;
+    // x = adj(Z) e1 / det: the first column of the adjugate is the first row's cofactors.
+    [c11 / det, c12 / det, c13 / det]
+}
+
+/// The frequency response of every one of the ten outputs (x, v, a of each mass, the sensor
+/// force) against Cramer's receptance times 1, j w, -w^2 or k2 (x1 - x2), to 1e-12 of its
+/// magnitude, over 1 to 1000 Hz; and c1 and k4 recovered from a receptance made that other way
+/// (to 1e-6, no noise).
+#[test]
+fn every_frequency_response_equals_the_cramer_receptance() {
+    use num_complex::Complex64;
+    use stewart_model::calibrate::FrequencyRecord;
+    use stewart_model::calibrate::data::ChannelKind;
+    let p = truth();
+    for f in [1.0, 4.3, 17.0, 60.0, 208.0, 470.0, 1000.0] {
+        let w = std::f64::consts::TAU * f;
+        let x = cramer_receptance(&p, w);
+        for c in Channel::ALL {
+            let want = match c.kind() {
+                ChannelKind::Displacement(i) => x[i],
+                ChannelKind::Velocity(i) => x[i] * Complex64::new(0.0, w),
+                ChannelKind::Acceleration(i) => x[i] * (-w * w),
+                ChannelKind::SensorForce => (x[0] - x[1]) * p.k2_n_per_m,
+            };
+            let (got, _) = model::response_with_sensitivities(&p, c, w, &[]).unwrap();
+            assert!(
+                (got - want).norm() <= 1e-12 * want.norm(),
+                "{c} at {f} Hz: {got} against {want}"
+            );
+        }
+    }
+    #[allow(clippy::cast_precision_loss)]
+    let frequency_hz: Vec<f64> = (0..120)
+        .map(|i| 10f64.powf(i as f64 / 119.0 * 2.7))
+        .collect();
+    let record = FrequencyRecord {
+        output: Channel::X1,
+        response: frequency_hz
+            .iter()
+            .map(|f| cramer_receptance(&p, std::f64::consts::TAU * f)[0])
+            .collect(),
+        frequency_hz,
+    };
+    let settings = CalibrationSettings {
+        free: vec![ParamName::C1, ParamName::K4],
+        ..Default::default()
+    };
+    let report = calibrate(
+        &Parameters::paper(),
+        &Measurement::Frequency(record),
+        &settings,
+    )
+    .unwrap();
+    for name in [ParamName::C1, ParamName::K4] {
+        let e = report.parameters[name.as_str()].best_fit;
+        assert!(
+            (e / p.get(name) - 1.0).abs() < 1e-6,
+            "{name}: {e} against {}",
+            p.get(name)
+        );
+    }
+}
