@@ -64,6 +64,12 @@ pub fn placed(ctx: &egui::Context, id: &str) -> Option<(Bounds, [f32; 4])> {
     ctx.data(|d| Some((d.get_temp(bounds_id_of(id))?, d.get_temp(place_id(id))?)))
 }
 
+/// Where plot or heat map `id` was last drawn on screen: its data area (the heat map's cells)
+/// as left, top, width, height in points. The tests click at places in it.
+pub fn placed_rect(ctx: &egui::Context, id: &str) -> Option<[f32; 4]> {
+    ctx.data(|d| d.get_temp(place_id(id)))
+}
+
 /// The saves the user asked for since the last call.
 pub fn take_exports(ctx: &egui::Context) -> Vec<Export> {
     ctx.data_mut(|d| std::mem::take(&mut d.get_temp_mut_or_default::<Queue>(queue_id()).0))
@@ -598,6 +604,12 @@ pub fn show_heat_map(ui: &mut Ui, fig: &Figure, size: egui::Vec2) -> Option<Heat
             );
         }
     }
+    ui.data_mut(|d| {
+        d.insert_temp(
+            place_id(&fig.id),
+            [plot.left(), plot.top(), plot.width(), plot.height()],
+        );
+    });
     #[allow(clippy::cast_precision_loss)]
     let (cw, ch) = (plot.width() / cols as f32, plot.height() / rows as f32);
     let cell_at = |p: Pos2| {

@@ -549,3 +549,49 @@ fn the_dispersion_runs_over_frames_and_loads_its_worst_case() {
         worst.inputs["contact_stiffness_n_per_m"]
     );
 }
+
+/// "Click a cell to load it": a real click (pointer events at screen coordinates) at the centre
+/// of one cell of a computed 4 x 3 map puts that cell's delay and contact stiffness into the
+/// docking settings.
+#[test]
+fn a_click_on_a_map_cell_loads_its_two_values() {
+    let mut h = common::view_harness(View::Docking, 1400.0, 3400.0);
+    common::compute_map(&mut h, 4, 3);
+    h.run_steps(3);
+    let map = h
+        .state()
+        .sessions
+        .docking_map
+        .as_ref()
+        .unwrap()
+        .map()
+        .clone();
+    let rect = stewart_app::figure::ui::placed_rect(&h.ctx, "docking_map").expect("drawn");
+    let (c, r) = (2, 1);
+    let (cw, ch) = (rect[2] / 4.0, rect[3] / 3.0);
+    #[allow(clippy::cast_precision_loss)]
+    let at = egui::pos2(
+        rect[0] + (c as f32 + 0.5) * cw,
+        rect[1] + rect[3] - (r as f32 + 0.5) * ch,
+    );
+    assert_ne!(
+        h.state().persisted().scenario.docking.delay_s,
+        map.x[c],
+        "the cell differs from the settings before the click"
+    );
+    h.event(egui::Event::PointerMoved(at));
+    h.run_steps(1);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    let d = h.state().persisted().scenario.docking;
+    assert_eq!(d.delay_s, map.x[c]);
+    assert_eq!(d.contact_stiffness_n_per_m, map.y[r]);
+}
