@@ -137,6 +137,10 @@ impl std::fmt::Display for Channel {
     }
 }
 
+/// The largest magnitude a measured value may have: the least squares sum squares of thousands
+/// of them, which must stay finite.
+pub const MAX_DATA_MAGNITUDE: f64 = 1e100;
+
 /// A measured time record: uniformly sampled times, the actuator force (linear between samples)
 /// and one or more measured outputs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -192,6 +196,24 @@ impl TimeRecord {
                 "calibration data",
                 "no measured output: add a column x1, x2, x3, v1, v2, v3, a1, a2, a3 or f_sensor",
             ));
+        }
+        let columns = std::iter::once(("Fa".to_owned(), &self.fa_n)).chain(
+            self.channels
+                .iter()
+                .map(|(c, v)| (c.as_str().to_owned(), v)),
+        );
+        for (name, values) in columns {
+            if let Some((k, v)) = values
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.is_finite() && v.abs() <= MAX_DATA_MAGNITUDE))
+            {
+                return Err(ModelError::out_of_range(
+                    format!("{name} sample {}", k + 1),
+                    *v,
+                    "a finite number of magnitude at most 1e100 (its squares must stay finite)",
+                ));
+            }
         }
         Ok(())
     }

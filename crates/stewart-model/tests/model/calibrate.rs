@@ -437,6 +437,17 @@ mod hostile_input {
         ]
     }
 
+    /// Finite values up to `scale`, and hostile ones: huge, tiny, zero.
+    fn hostile(scale: f64) -> impl Strategy<Value = f64> {
+        prop_oneof![
+            8 => -scale..scale,
+            1 => Just(1e300),
+            1 => Just(-1e300),
+            1 => Just(1e-300),
+            1 => Just(0.0),
+        ]
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(300))]
         /// Any text, and any mix of good and bad fields under a valid header, is read or refused
@@ -464,11 +475,13 @@ mod hostile_input {
             }
         }
 
-        /// Uniformly sampled records of arbitrary finite values, any free set and method: a report
-        /// with finite numbers or an error, never a panic.
+        /// Uniformly sampled records of arbitrary finite values (hostile magnitudes among them:
+        /// 1e300, 1e-300, zeros), any free set and method: a report whose every number is finite
+        /// (estimates, standard errors, correlations within +-1, residuals, noise levels, the model
+        /// check's statistics and p-values in [0, 1]) or an error, never a panic.
         #[test]
         fn no_calibration_panics(
-            values in proptest::collection::vec((-1e4f64..1e4, -1e-2f64..1e-2, -1e3f64..1e3), 8..60),
+            values in proptest::collection::vec((hostile(1e4), hostile(1e-2), hostile(1e3)), 8..60),
             free_mask in 1u8..=255,
             method in 0usize..4,
             dt in prop_oneof![Just(1e-3), Just(1e-5), Just(0.5)],
@@ -477,7 +490,19 @@ mod hostile_input {
             for (k, (f, x, a)) in values.iter().enumerate() {
                 text.push_str(&format!("{},{f},{x},{a}\n", k as f64 * dt));
             }
-            let data = Measurement::from_csv(&text, None).unwrap();
+            // A value whose square overflows is refused by name when read; the rest calibrate.
+            let huge = values.iter().any(|(f, x, a)| [f, x, a].iter().any(|v| v.abs() > 1e100));
+            let data = match Measurement::from_csv(&text, None) {
+                Ok(d) => {
+                    prop_assert!(!huge, "a value beyond 1e100 was read");
+                    d
+                }
+                Err(e) => {
+                    let e = e.to_string();
+                    prop_assert!(huge && e.contains("sample") && e.contains("1e100"), "{e}");
+                    return Ok(());
+                }
+            };
             let free: Vec<ParamName> = ParamName::ALL.into_iter().enumerate().filter(|(i, _)| free_mask & (1 << i) != 0).map(|(_, p)| p).collect();
             let settings = CalibrationSettings { method: Method::ALL[method], free, max_iterations: 30, ..Default::default() };
             let result = calibrate(&Parameters::paper(), &data, &settings);
@@ -485,6 +510,23 @@ mod hostile_input {
                 // Every optimum inside the bounds: 1000 times either side of the start.
                 for e in r.parameters.values() {
                     prop_assert!(e.best_fit >= e.initial * 0.999e-3 && e.best_fit <= e.initial * 1.001e3, "{e:?}");
+                    for v in [e.estimate, e.std_error, e.std_error_white, e.std_error_robust].into_iter().flatten() {
+                        prop_assert!(v.is_finite(), "{e:?}");
+                    }
+                }
+                for c in r.correlation.iter().flatten().flatten() {
+                    prop_assert!(c.is_finite() && c.abs() <= 1.0 + 1e-9, "correlation {c}");
+                }
+                for v in r.rms_residual.values().chain(r.noise.values()) {
+                    prop_assert!(v.is_finite(), "{:?} {:?}", r.rms_residual, r.noise);
+                }
+                if let Some(check) = &r.model_check {
+                    for c in &check.channels {
+                        prop_assert!(c.ljung_box_q.is_finite() || c.ljung_box_q == f64::INFINITY, "{c:?}");
+                        for p in [c.ljung_box_p, c.input_cross_correlation_p] {
+                            prop_assert!((0.0..=1.0).contains(&p), "p-value {p}");
+                        }
+                    }
                 }
                 prop_assert!(r.calibrated.validate().is_ok());
             }
