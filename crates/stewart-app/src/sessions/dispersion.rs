@@ -106,29 +106,17 @@ impl DispersionState {
 
     /// Makes runs for about `budget_ms` of wall time (at least one).
     pub fn advance(&mut self, budget_ms: f64) {
-        if self.done {
-            return;
+        let job = &mut self.job;
+        super::frames::advance_for(
+            budget_ms,
+            &mut self.done,
+            &mut self.error,
+            &mut self.compute_ms,
+            || job.advance(1).map_err(|e| e.to_string()),
+        );
+        if self.done && self.error.is_none() && self.report.is_none() {
+            self.report = self.job.report();
         }
-        let start = web_time::Instant::now();
-        loop {
-            match self.job.advance(1) {
-                Ok(true) => {
-                    self.report = self.job.report();
-                    self.done = true;
-                    break;
-                }
-                Ok(false) => {}
-                Err(e) => {
-                    self.error = Some(e.to_string());
-                    self.done = true;
-                    break;
-                }
-            }
-            if start.elapsed().as_secs_f64() * 1e3 >= budget_ms {
-                break;
-            }
-        }
-        self.compute_ms += start.elapsed().as_secs_f64() * 1e3;
     }
 
     /// Makes the remaining runs at once (tests and the web handle).

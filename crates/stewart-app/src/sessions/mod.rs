@@ -6,6 +6,7 @@
 pub mod baseline;
 pub mod calibration;
 pub mod dispersion;
+mod frames;
 pub mod map;
 pub mod stale;
 pub mod sysid;

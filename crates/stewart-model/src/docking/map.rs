@@ -3,7 +3,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::compensation::Compensator;
-use super::run::run_facility;
 use super::settings::DockingSettings;
 use super::settings::Facility;
 use super::stability::{Configuration, configuration_stable, free_loop_key};
@@ -502,20 +501,10 @@ impl MapJob {
                 self.map.y[row]
             );
             let cell = |e: ModelError| ModelError::Numerical(format!("{label}: {e}"));
-            let emulated = run_facility(&self.params, &s, s.facility, None).map_err(cell)?;
-            let ideal = if s.facility == Facility::Ideal {
-                emulated.clone()
-            } else {
-                run_facility(&self.params, &s, Facility::Ideal, None).map_err(cell)?
-            };
-            let (e, i) = (&emulated.metrics, &ideal.metrics);
-            self.map.restitution[row][col] = e.restitution;
-            self.map.restitution_error[row][col] = match (e.restitution, i.restitution) {
-                (Some(a), Some(b)) => Some(a - b),
-                _ => None,
-            };
-            self.map.peak_force_ratio[row][col] = (i.peak_contact_force_n > 0.0)
-                .then(|| e.peak_contact_force_n / i.peak_contact_force_n);
+            let o = super::dispersion::against_ideal(&self.params, &s).map_err(cell)?;
+            self.map.restitution[row][col] = o.restitution;
+            self.map.restitution_error[row][col] = o.restitution_error;
+            self.map.peak_force_ratio[row][col] = o.peak_force_ratio;
             self.map.stable[row][col] = self.stable(&s).map_err(cell)?;
             self.next += 1;
         }

@@ -87,19 +87,7 @@ pub(super) fn dispersion_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             ctx.send(AppCommand::RunDispersion(true));
         }
         if let Some(d) = &ctx.sessions.dispersion {
-            let (done, total) = d.progress();
-            #[allow(clippy::cast_precision_loss)]
-            let share = done as f32 / total.max(1) as f32;
-            let timing = if ctx.hide_timing {
-                String::new()
-            } else {
-                format!(", {:.0} ms", d.compute_ms)
-            };
-            ui.add(
-                egui::ProgressBar::new(share)
-                    .desired_width(160.0)
-                    .text(format!("{done} / {total} runs{timing}")),
-            );
+            super::progress::progress_bar(ui, d.progress(), "runs", d.compute_ms, ctx.hide_timing);
         }
     });
     if next != current {

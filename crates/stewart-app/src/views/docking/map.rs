@@ -115,19 +115,7 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
             ctx.send(AppCommand::RunDockingMap(true));
         }
         if let Some(m) = &ctx.sessions.docking_map {
-            let (done, total) = m.progress();
-            #[allow(clippy::cast_precision_loss)]
-            let share = done as f32 / total.max(1) as f32;
-            let timing = if ctx.hide_timing {
-                String::new()
-            } else {
-                format!(", {:.0} ms", m.compute_ms)
-            };
-            ui.add(
-                egui::ProgressBar::new(share)
-                    .desired_width(160.0)
-                    .text(format!("{done} / {total} cells{timing}")),
-            );
+            super::progress::progress_bar(ui, m.progress(), "cells", m.compute_ms, ctx.hide_timing);
         }
     });
     if next != current {

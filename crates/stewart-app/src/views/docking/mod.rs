@@ -7,6 +7,7 @@ mod compensation;
 mod dispersion;
 mod loop_details;
 mod map;
+mod progress;
 mod results;
 mod settings;
 

@@ -185,11 +185,6 @@ impl Distribution {
         }
     }
 
-    /// The median.
-    pub fn median(&self) -> f64 {
-        self.quantile(0.5)
-    }
-
     /// The range a map of this input spans: the ends of a bounded one, the 0.5 % and 99.5 %
     /// points of an unbounded one.
     pub fn span(&self) -> (f64, f64) {

@@ -31,5 +31,5 @@ pub use inputs::{
     MAX_INPUTS, METRICS, Sensitivity, VariedInput, presets,
 };
 pub use report::{DispersionReport, Envelope, InputReport, Worst};
-pub use sample::{Outcome, apply, evaluate};
+pub use sample::{Outcome, against_ideal, apply, evaluate};
 pub use sampling::Sampling;

@@ -65,7 +65,8 @@ pub fn apply(
     Ok((p, s))
 }
 
-/// One run of the facility and the ideal docking at `values`.
+/// One run of the facility and the ideal docking at `values`, and with `stability` the loop's
+/// verdict.
 pub fn evaluate(
     params: &Parameters,
     settings: &DockingSettings,
@@ -73,11 +74,21 @@ pub fn evaluate(
     stability: bool,
 ) -> Result<Outcome, ModelError> {
     let (p, s) = apply(params, settings, values)?;
-    let e = run_facility(&p, &s, s.facility, None)?.metrics;
+    let mut o = against_ideal(&p, &s)?;
+    if stability {
+        o.stable = Some(crate::docking::stability::loop_stable(&p, &s)?);
+    }
+    Ok(o)
+}
+
+/// The facility's run (metrics only) against the ideal docking's, at exactly `p` and `s` (what a
+/// map cell and a dispersion sample both make); `stable` is left unknown.
+pub fn against_ideal(p: &Parameters, s: &DockingSettings) -> Result<Outcome, ModelError> {
+    let e = run_facility(p, s, s.facility, None)?.metrics;
     let i = if s.facility == Facility::Ideal {
         e.clone()
     } else {
-        run_facility(&p, &s, Facility::Ideal, None)?.metrics
+        run_facility(p, s, Facility::Ideal, None)?.metrics
     };
     Ok(Outcome {
         restitution: e.restitution,
@@ -92,10 +103,6 @@ pub fn evaluate(
         energy_ratio: e.energy_ratio,
         captured: e.latched,
         first_contact_s: e.first_contact_s,
-        stable: if stability {
-            Some(crate::docking::stability::loop_stable(&p, &s)?)
-        } else {
-            None
-        },
+        stable: None,
     })
 }
