@@ -13,13 +13,17 @@
 //!   loop's eigenvalues.
 //! - [`dispersion`]: Monte Carlo and quasi-Monte Carlo dispersions, capture envelopes.
 //! - [`map`]: restitution, its error, peak force ratio and stability over two variables.
+//! - [`ledger`]: which units of a job in pieces are out and back.
+//! - [`pieces`]: a map or a dispersion cut into pieces that run elsewhere (browser workers).
 
 pub mod compensation;
 pub mod contact;
 pub mod dispersion;
 pub mod energy;
 pub mod engine;
+pub mod ledger;
 pub mod map;
+pub mod pieces;
 pub mod roots;
 pub mod run;
 pub mod sensor;
@@ -32,7 +36,9 @@ pub use compensation::Compensator;
 pub use contact::{ContactMode, IdealImpact};
 pub use energy::EnergyBalance;
 pub use engine::{ContactEvent, EventKind};
-pub use map::{DockingMap, MapAxis, MapJob, MapVariable, docking_map};
+pub use map::{DockingMap, MapAxis, MapCell, MapJob, MapVariable, docking_map};
+pub use ledger::Ledger;
+pub use pieces::{PieceReply, PieceRequest, PieceResult, PieceWorker, PiecedJob, WorkSpec};
 pub use run::{
     ContactMetrics, DOCKING_CSV_COLUMNS, DockingSeries, FacilityRun, ServoModel,
     platform_energy_balance, run_facility,

@@ -6,6 +6,7 @@ use super::compensation::Compensator;
 use super::settings::DockingSettings;
 use super::settings::Facility;
 use super::stability::{Configuration, configuration_stable, free_loop_key};
+use super::ledger::Ledger;
 use crate::error::ModelError;
 use crate::input::parse_number;
 use crate::names::Named;
@@ -382,7 +383,21 @@ fn no_compensator(c: &Compensator) -> bool {
     *c == Compensator::None
 }
 
-/// A map computed a few cells at a time (the app spreads it over frames).
+/// One map cell's results.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MapCell {
+    /// The emulated restitution.
+    pub restitution: Option<f64>,
+    /// Emulated minus ideal restitution.
+    pub restitution_error: Option<f64>,
+    /// Emulated over ideal peak contact force.
+    pub peak_force_ratio: Option<f64>,
+    /// The loop's verdict in the cell.
+    pub stable: bool,
+}
+
+/// A map computed a few cells at a time (the app spreads it over frames), or in pieces that
+/// run elsewhere and come back in any order.
 #[derive(Debug, Clone)]
 pub struct MapJob {
     params: Parameters,
@@ -390,7 +405,8 @@ pub struct MapJob {
     x_axis: MapAxis,
     y_axis: MapAxis,
     map: DockingMap,
-    next: usize,
+    /// Which cells are handed out and back (row-major index).
+    ledger: Ledger,
     /// The free loop's verdict per setting it depends on (most axes leave it alone).
     free: std::collections::HashMap<[u64; 13], bool>,
 }
@@ -469,23 +485,54 @@ impl MapJob {
                 },
                 loop_analysed: settings.facility == Facility::Ideal || settings.loop_analysed(),
             },
-            next: 0,
+            ledger: Ledger::new(rows * cols),
             free: std::collections::HashMap::new(),
         })
     }
 
     /// Cells done and in all.
     pub fn progress(&self) -> (usize, usize) {
-        (self.next, self.map.x.len() * self.map.y.len())
+        self.ledger.progress()
     }
 
-    /// Computes up to `cells` more cells; `Ok(true)` when the map is complete.
+    /// Computes up to `cells` more cells here; `Ok(true)` when the map is complete.
     pub fn advance(&mut self, cells: usize) -> Result<bool, ModelError> {
+        let mut left = cells;
+        while left > 0
+            && let Some(r) = self.ledger.take(left)
+        {
+            left -= r.len();
+            let start = r.start;
+            let done = self.compute(r)?;
+            self.accept(start, &done)?;
+        }
+        Ok(self.ledger.complete())
+    }
+
+    /// Hands out up to `cells` cells to compute elsewhere ([`MapJob::compute`] on a copy of
+    /// this job, then [`MapJob::accept`] here); None when every cell is out or back.
+    pub fn take(&mut self, cells: usize) -> Option<std::ops::Range<usize>> {
+        self.ledger.take(cells)
+    }
+
+    /// Gives cells handed out back to be handed out again (their worker failed).
+    pub fn requeue(&mut self, range: std::ops::Range<usize>) {
+        self.ledger.requeue(range);
+    }
+
+    /// Computes the cells in `range` (row-major indices) without putting them in the map.
+    pub fn compute(&mut self, range: std::ops::Range<usize>) -> Result<Vec<MapCell>, ModelError> {
         let cols = self.map.x.len();
         let total = cols * self.map.y.len();
-        let end = (self.next + cells).min(total);
-        while self.next < end {
-            let (row, col) = (self.next / cols, self.next % cols);
+        if range.start > range.end || range.end > total {
+            return Err(ModelError::parse(
+                "piece",
+                format!("cells {}..{} are not in this map of {total}", range.start, range.end),
+            ));
+        }
+        let mut out = Vec::with_capacity(range.len());
+        for k in range {
+            let (row, col) = (k / cols, k % cols);
             let s = corner(
                 &self.settings,
                 self.x_axis.variable,
@@ -502,13 +549,28 @@ impl MapJob {
             );
             let cell = |e: ModelError| ModelError::Numerical(format!("{label}: {e}"));
             let o = super::dispersion::against_ideal(&self.params, &s).map_err(cell)?;
-            self.map.restitution[row][col] = o.restitution;
-            self.map.restitution_error[row][col] = o.restitution_error;
-            self.map.peak_force_ratio[row][col] = o.peak_force_ratio;
-            self.map.stable[row][col] = self.stable(&s).map_err(cell)?;
-            self.next += 1;
+            out.push(MapCell {
+                restitution: o.restitution,
+                restitution_error: o.restitution_error,
+                peak_force_ratio: o.peak_force_ratio,
+                stable: self.stable(&s).map_err(cell)?,
+            });
         }
-        Ok(self.next >= total)
+        Ok(out)
+    }
+
+    /// Puts computed cells in from index `start` (cells already in are left as they are).
+    pub fn accept(&mut self, start: usize, cells: &[MapCell]) -> Result<(), ModelError> {
+        let cols = self.map.x.len();
+        for k in self.ledger.mark(start..start + cells.len())? {
+            let c = &cells[k - start];
+            let (row, col) = (k / cols, k % cols);
+            self.map.restitution[row][col] = c.restitution;
+            self.map.restitution_error[row][col] = c.restitution_error;
+            self.map.peak_force_ratio[row][col] = c.peak_force_ratio;
+            self.map.stable[row][col] = c.stable;
+        }
+        Ok(())
     }
 
     /// The cell's loop verdict: free (cached) and in contact.
@@ -576,40 +638,36 @@ pub fn docking_map(
     }
     let rows = job.map.y.len();
     let cols = job.map.x.len();
-    // Each worker computes whole rows r = w, w + threads, ... into its own job copy.
-    let results: Vec<Result<MapJob, ModelError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|w| {
-                let mut mine = job.clone();
-                scope.spawn(move || {
-                    for r in (w..rows).step_by(threads) {
-                        mine.next = r * cols;
-                        mine.advance(cols)?;
-                    }
-                    Ok(mine)
+    // Each thread computes whole rows r = w, w + threads, ... on its own copy of the job.
+    let results: Vec<Result<Vec<(usize, Vec<MapCell>)>, ModelError>> =
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|w| {
+                    let mut mine = job.clone();
+                    scope.spawn(move || {
+                        (w..rows)
+                            .step_by(threads)
+                            .map(|r| Ok((r * cols, mine.compute(r * cols..(r + 1) * cols)?)))
+                            .collect()
+                    })
                 })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(ModelError::Numerical("a map worker stopped".to_owned()))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(ModelError::Numerical("a map worker stopped".to_owned()))
+                    })
                 })
-            })
-            .collect()
-    });
-    let mut map = job.map;
-    for (w, result) in results.into_iter().enumerate() {
-        let part = result?;
-        for r in (w..rows).step_by(threads) {
-            map.restitution[r].clone_from(&part.map.restitution[r]);
-            map.restitution_error[r].clone_from(&part.map.restitution_error[r]);
-            map.peak_force_ratio[r].clone_from(&part.map.peak_force_ratio[r]);
-            map.stable[r].clone_from(&part.map.stable[r]);
+                .collect()
+        });
+    let mut job = job;
+    for result in results {
+        for (start, cells) in result? {
+            job.accept(start, &cells)?;
         }
     }
-    Ok(map)
+    Ok(job.into_map())
 }
 
 #[cfg(not(target_arch = "wasm32"))]

@@ -11,6 +11,7 @@ mod energy_totals;
 mod honest_loop;
 mod loop_stability;
 mod loops;
+mod pieces;
 mod pipeline;
 mod properties;
 mod reference;

@@ -4,11 +4,14 @@
 
 use std::collections::BTreeMap;
 
+use serde::{Deserialize, Serialize};
+
 use super::envelope::{EnvelopeJob, envelope_axes};
 use super::inputs::{DispersionSettings, Group, METRICS, Sensitivity};
 use super::report::{DispersionReport, Envelope, InputReport, Worst};
 use super::sample::{Outcome, evaluate};
 use super::{sampling, statistics};
+use crate::docking::ledger::Ledger;
 use crate::docking::settings::DockingSettings;
 use crate::error::ModelError;
 use crate::params::Parameters;
@@ -149,16 +152,28 @@ pub fn run_dispersion(
     Ok(assemble(settings, disp, &plan, &outcomes, envelope))
 }
 
-/// A dispersion computed a few runs at a time (the app spreads it over frames), on one thread.
+/// One unit of a dispersion's work: a run, or (after every run) a capture envelope's row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DispersionUnit {
+    /// A run's outcome.
+    Run(Outcome),
+    /// An envelope row: capture per cell and the boundary points.
+    Row(Vec<bool>, Vec<[f64; 2]>),
+}
+
+/// A dispersion computed a few units at a time (the app spreads it over frames), or in pieces
+/// that run elsewhere and come back in any order; the same report either way.
 #[derive(Debug, Clone)]
 pub struct DispersionJob {
     params: Parameters,
     settings: DockingSettings,
     disp: DispersionSettings,
     plan: Plan,
-    outcomes: Vec<Outcome>,
     envelope: Option<EnvelopeJob>,
-    rows: Vec<(Vec<bool>, Vec<[f64; 2]>)>,
+    /// Units: the runs, then the envelope's rows.
+    ledger: Ledger,
+    units: Vec<Option<DispersionUnit>>,
 }
 
 impl DispersionJob {
@@ -174,63 +189,122 @@ impl DispersionJob {
             let (xs, ys) = envelope_axes(disp, spec);
             EnvelopeJob::new(spec, xs, ys)
         });
+        let total = plan.runs.len() + envelope.as_ref().map_or(0, |e| e.y.len());
         Ok(Self {
             params: *params,
             settings: *settings,
             disp: disp.clone(),
-            outcomes: Vec::with_capacity(plan.runs.len()),
             plan,
             envelope,
-            rows: Vec::new(),
+            ledger: Ledger::new(total),
+            units: vec![None; total],
         })
     }
 
     /// Work done and in all (runs, then one unit per envelope row).
     pub fn progress(&self) -> (usize, usize) {
-        let rows = self.envelope.as_ref().map_or(0, |e| e.y.len());
-        (
-            self.outcomes.len() + self.rows.len(),
-            self.plan.runs.len() + rows,
-        )
+        self.ledger.progress()
     }
 
-    /// Makes up to `units` more runs (or envelope rows); `Ok(true)` when all are done.
+    /// Makes up to `units` more runs (or envelope rows) here; `Ok(true)` when all are done.
     pub fn advance(&mut self, units: usize) -> Result<bool, ModelError> {
-        for _ in 0..units {
-            let k = self.outcomes.len();
-            if k < self.plan.runs.len() {
-                let values = self.plan.values(&self.disp, k);
-                let o = run_one(&self.params, &self.settings, &self.disp, &values)?;
-                self.outcomes.push(o);
-            } else if let Some(env) = &self.envelope
-                && self.rows.len() < env.y.len()
-            {
-                let r = self.rows.len();
-                let row = env.row(&self.params, &self.settings, &self.disp, r)?;
-                self.rows.push(row);
-            } else {
-                return Ok(true);
-            }
+        let mut left = units;
+        while left > 0
+            && let Some(r) = self.ledger.take(left)
+        {
+            left -= r.len();
+            let start = r.start;
+            let done = self.compute(r)?;
+            self.accept(start, &done)?;
         }
-        let (done, all) = self.progress();
-        Ok(done >= all)
+        Ok(self.ledger.complete())
     }
 
-    /// The report, once every run is done.
+    /// Hands out up to `units` units to compute elsewhere; None when all are out or back.
+    pub fn take(&mut self, units: usize) -> Option<std::ops::Range<usize>> {
+        self.ledger.take(units)
+    }
+
+    /// Gives units handed out back to be handed out again (their worker failed).
+    pub fn requeue(&mut self, range: std::ops::Range<usize>) {
+        self.ledger.requeue(range);
+    }
+
+    /// Computes the units in `range` without putting them in.
+    pub fn compute(&self, range: std::ops::Range<usize>) -> Result<Vec<DispersionUnit>, ModelError> {
+        let runs = self.plan.runs.len();
+        if range.start > range.end || range.end > self.units.len() {
+            return Err(ModelError::parse(
+                "piece",
+                format!(
+                    "units {}..{} are not in this dispersion of {}",
+                    range.start,
+                    range.end,
+                    self.units.len()
+                ),
+            ));
+        }
+        range
+            .map(|k| {
+                if k < runs {
+                    let values = self.plan.values(&self.disp, k);
+                    run_one(&self.params, &self.settings, &self.disp, &values)
+                        .map(DispersionUnit::Run)
+                } else {
+                    let env = self.envelope.as_ref().ok_or_else(|| {
+                        ModelError::Numerical("an envelope row without an envelope".to_owned())
+                    })?;
+                    let (cells, boundary) =
+                        env.row(&self.params, &self.settings, &self.disp, k - runs)?;
+                    Ok(DispersionUnit::Row(cells, boundary))
+                }
+            })
+            .collect()
+    }
+
+    /// Puts computed units in from index `start` (units already in are left as they are);
+    /// refuses a unit of the wrong kind for its place.
+    pub fn accept(&mut self, start: usize, units: &[DispersionUnit]) -> Result<(), ModelError> {
+        let runs = self.plan.runs.len();
+        let end = start + units.len();
+        if end > self.units.len()
+            || units
+                .iter()
+                .enumerate()
+                .any(|(i, u)| matches!(u, DispersionUnit::Run(_)) != (start + i < runs))
+        {
+            return Err(ModelError::parse(
+                "piece",
+                format!("units {start}..{end} do not fit this dispersion"),
+            ));
+        }
+        for k in self.ledger.mark(start..end)? {
+            self.units[k] = Some(units[k - start].clone());
+        }
+        Ok(())
+    }
+
+    /// The report, once every unit is done.
     pub fn report(&self) -> Option<DispersionReport> {
-        let (done, all) = self.progress();
-        if done < all {
+        if !self.ledger.complete() {
             return None;
         }
-        let envelope = self
-            .envelope
-            .clone()
-            .map(|e| e.into_envelope(self.rows.clone()));
+        let runs = self.plan.runs.len();
+        let mut outcomes = Vec::with_capacity(runs);
+        let mut rows = Vec::new();
+        for u in &self.units {
+            match u {
+                Some(DispersionUnit::Run(o)) => outcomes.push(*o),
+                Some(DispersionUnit::Row(c, b)) => rows.push((c.clone(), b.clone())),
+                None => return None,
+            }
+        }
+        let envelope = self.envelope.clone().map(|e| e.into_envelope(rows));
         Some(assemble(
             &self.settings,
             &self.disp,
             &self.plan,
-            &self.outcomes,
+            &outcomes,
             envelope,
         ))
     }

@@ -24,7 +24,7 @@ pub mod sampling;
 pub mod statistics;
 
 pub use calibrated::CalibratedSet;
-pub use campaign::{DispersionJob, run_dispersion};
+pub use campaign::{DispersionJob, DispersionUnit, run_dispersion};
 pub use distribution::Distribution;
 pub use inputs::{
     CONTACT_SPREAD, DispersionSettings, EnvelopeSpec, IDSS_CLOSING_RATE_M_S, MAX_DISPERSION_RUNS,
