@@ -292,7 +292,7 @@ try {
     }
   }
   check("docking: the browser's 41 x 31 map equals the CLI's", cells === 41 * 31 && mapDiffs === 0 && map.error == null,
-    `${mapDiffs} of ${cells} cells differ; ${map.compute_ms.toFixed(0)} ms computing, ${metrics.docking_map_wall_ms} ms on the clock`);
+    `${mapDiffs} of ${cells} cells differ; ${map.compute_ms.toFixed(0)} ms computing on the page, ${map.wall_ms.toFixed(0)} ms start to done`);
   {
     // The same map with the prediction compensating, against the CLI's, and its time.
     const refused = await app(page, () => window.stewartApp.set_compensator("smith"));
@@ -318,6 +318,78 @@ try {
       `${pDiffs} of ${pCells} cells differ; ${pm.compute_ms.toFixed(0)} ms computing (plain ${map.compute_ms.toFixed(0)} ms); ${refused}`);
     await app(page, () => window.stewartApp.set_compensator("none"));
     await page.waitForTimeout(300);
+  }
+  {
+    // The map and a 2,000-sample dispersion on the page's own thread, on one Web Worker and on
+    // two (one per core here), the animation paused: the same numbers every way, and the wall
+    // times (start to done, as the session measures them) with the page's longest task.
+    await app(page, () => window.stewartApp.set_playing(false));
+    await app(page, () => window.stewartApp.set_dispersion_samples(2000));
+    await page.waitForTimeout(300);
+    const runs = {};
+    for (const n of [0, 1, 2]) {
+      await page.evaluate((k) => window.stewartApp.set_workers(k), n);
+      if (n > 0) {
+        await page.waitForFunction((k) => JSON.parse(window.stewartApp.workers()).ready === k, n, { timeout: 60000, polling: 50 });
+      }
+      await page.waitForTimeout(500);
+      const one = {};
+      for (const job of ["map", "dispersion"]) {
+        await page.evaluate(() => {
+          window.__longest = 0;
+          window.__longObserver ||= new PerformanceObserver((l) => {
+            for (const e of l.getEntries()) window.__longest = Math.max(window.__longest, e.duration);
+          });
+          window.__longObserver.observe({ type: "longtask" });
+        });
+        const f0 = await app(page, () => window.stewartApp.frames());
+        if (job === "map") {
+          await app(page, () => window.stewartApp.docking_map_run());
+          await page.waitForFunction(() => window.stewartApp.docking_map_summary() != null, null, { timeout: 300000, polling: 100 });
+        } else {
+          await app(page, () => window.stewartApp.dispersion_run());
+          await page.waitForFunction(() => window.stewartApp.dispersion_summary() != null, null, { timeout: 300000, polling: 100 });
+        }
+        const summary = JSON.parse(await page.evaluate((j) => j === "map" ? window.stewartApp.docking_map_summary() : window.stewartApp.dispersion_summary(), job));
+        one[job] = {
+          summary,
+          wall_ms: summary.wall_ms,
+          page_compute_ms: summary.compute_ms,
+          frames: (await app(page, () => window.stewartApp.frames())) - f0,
+          longest_task_ms: await page.evaluate(() => window.__longest),
+        };
+        await page.waitForTimeout(500);
+      }
+      one.workers = JSON.parse(await app(page, () => window.stewartApp.workers()));
+      runs[n] = one;
+    }
+    const strip = (o) => { const c = { ...o }; delete c.compute_ms; delete c.wall_ms; return JSON.stringify(c); };
+    const cliMapAgain = JSON.parse(process.env.CLI_DOCK_MAP || "{}");
+    const mapsSame = [0, 1, 2].every((n) => runs[n].map.summary.error == null && JSON.stringify(runs[n].map.summary.restitution) === JSON.stringify(runs[0].map.summary.restitution)
+      && JSON.stringify(runs[n].map.summary.stable) === JSON.stringify(cliMapAgain.stable));
+    const dispSame = [1, 2].every((n) => strip(runs[n].dispersion.summary) === strip(runs[0].dispersion.summary)) && runs[0].dispersion.summary.samples === 2000;
+    check("workers: the map is the same on the page, on one worker and on two (and its verdicts the CLI's)", mapsSame,
+      [0, 1, 2].map((n) => `${n}: ${runs[n].map.wall_ms.toFixed(0)} ms`).join(", "));
+    check("workers: the 2,000-sample dispersion's report is the same on the page, on one worker and on two", dispSame,
+      [0, 1, 2].map((n) => `${n}: ${runs[n].dispersion.wall_ms.toFixed(0)} ms`).join(", "));
+    check("workers: two workers ran, the page computed nothing, no piece is left out and none failed",
+      runs[2].workers.count === 2 && runs[2].workers.pieces_out === 0 && runs[2].workers.failures.length === 0
+        && runs[2].map.page_compute_ms === 0 && runs[2].dispersion.page_compute_ms === 0 && runs[0].map.page_compute_ms > 0,
+      JSON.stringify(runs[2].workers));
+    metrics.workers = {};
+    for (const n of [0, 1, 2]) {
+      metrics.workers[n] = Object.fromEntries(["map", "dispersion"].map((j) => [j, {
+        wall_ms: Math.round(runs[n][j].wall_ms), frames: runs[n][j].frames, longest_task_ms: Math.round(runs[n][j].longest_task_ms),
+      }]));
+      metrics.workers[n].busy_ms = (runs[n].workers.busy_ms || []).map(Math.round);
+    }
+    metrics.workers.speedup_two_over_one = {
+      map: Number((runs[1].map.wall_ms / runs[2].map.wall_ms).toFixed(2)),
+      dispersion: Number((runs[1].dispersion.wall_ms / runs[2].dispersion.wall_ms).toFixed(2)),
+    };
+    console.log(`workers (measured): ${JSON.stringify(metrics.workers)}`);
+    await app(page, () => window.stewartApp.set_workers(-1));
+    await app(page, () => window.stewartApp.set_playing(true));
   }
   await page.waitForTimeout(500);
   await page.screenshot({ path: join(OUT_DIR, "docking-map.png"), fullPage: true });

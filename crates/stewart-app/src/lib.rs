@@ -21,5 +21,7 @@ pub mod units;
 pub mod views;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
+#[cfg(target_arch = "wasm32")]
+pub mod web_workers;
 
 pub use app::StewartApp;

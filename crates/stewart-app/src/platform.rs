@@ -1,5 +1,5 @@
 //! What differs between the browser and the desktop: downloads, the address bar's fragment,
-//! dropped files and the browser's file picker.
+//! dropped files, the browser's file picker and its Web Workers.
 
 /// Saves a text file for the user: a browser download, or a file in the working directory.
 #[cfg(not(target_arch = "wasm32"))]
@@ -343,4 +343,24 @@ pub fn dropped_texts(ctx: &egui::Context) -> Vec<(String, Result<String, String>
         });
     }
     DROPPED.with(|d| std::mem::take(&mut *d.borrow_mut()))
+}
+
+/// Starts `wanted` workers (None: one per core; 0: none) for maps and dispersions; None where
+/// there are none (the desktop computes them over frames, natively fast enough).
+#[cfg(target_arch = "wasm32")]
+pub fn spawn_workers(
+    wanted: Option<usize>,
+    ctx: &egui::Context,
+) -> Option<Box<dyn crate::sessions::pieces::Workers>> {
+    crate::web_workers::WebWorkers::spawn(wanted, ctx)
+        .map(|w| Box::new(w) as Box<dyn crate::sessions::pieces::Workers>)
+}
+
+/// Starts workers for maps and dispersions: none on the desktop.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn spawn_workers(
+    _wanted: Option<usize>,
+    _ctx: &egui::Context,
+) -> Option<Box<dyn crate::sessions::pieces::Workers>> {
+    None
 }

@@ -207,7 +207,18 @@ pub struct DispersionChoices {
     pub seed: u64,
     /// Which metric's histogram is shown (an index into the model's `METRICS`).
     pub metric: usize,
+    /// First-order Sobol indices (pick-freeze: samples x (groups + 2) runs) instead of rank
+    /// correlations.
+    pub sobol_indices: bool,
+    /// Each sample's loop stability verdict too.
+    pub stability: bool,
+    /// A capture envelope over the closing rate and the contact stiffness, this many points a
+    /// side (0: none).
+    pub envelope_points: usize,
 }
+
+/// The most points a side of the app's capture envelope.
+pub const MAX_APP_ENVELOPE_POINTS: usize = 41;
 
 impl Default for DispersionChoices {
     fn default() -> Self {
@@ -219,6 +230,9 @@ impl Default for DispersionChoices {
             sobol: true,
             seed: 1,
             metric: 2,
+            sobol_indices: false,
+            stability: false,
+            envelope_points: 0,
         }
     }
 }

@@ -194,7 +194,88 @@ impl WebHandle {
         let m = app.sessions.docking_map.as_ref().filter(|m| m.done)?;
         let mut value = serde_json::to_value(m.map()).ok()?;
         value["compute_ms"] = serde_json::json!(m.compute_ms);
+        value["wall_ms"] = serde_json::json!(m.wall_ms);
         value["error"] = serde_json::json!(m.error);
+        Some(value.to_string())
+    }
+
+    /// Starts the dispersion with the view's choices (as its button does).
+    pub fn dispersion_run(&self) {
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
+            app.run_commands([AppCommand::RunDispersion(true)]);
+        }
+        self.request_repaint();
+    }
+
+    /// Sets the dispersion's sample count (as the view's field does); null, or the error.
+    pub fn set_dispersion_samples(&self, samples: usize) -> Option<String> {
+        let mut app = self.runner.app_mut::<StewartApp>()?;
+        let mut c = app.persisted().dispersion;
+        c.samples = samples;
+        app.run_commands([AppCommand::SetDispersion(c)]);
+        drop(app);
+        self.request_repaint();
+        None
+    }
+
+    /// The dispersion once complete, as `stewart dock --vary ... --json` prints it, with the
+    /// page's compute time `compute_ms` and the wall time `wall_ms`; null while it runs.
+    pub fn dispersion_summary(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let d = app.sessions.dispersion.as_ref().filter(|d| d.done)?;
+        let mut value = d
+            .report
+            .as_ref()
+            .and_then(|r| serde_json::to_value(r).ok())
+            .unwrap_or_else(|| serde_json::json!({}));
+        value["compute_ms"] = serde_json::json!(d.compute_ms);
+        value["wall_ms"] = serde_json::json!(d.wall_ms);
+        value["error"] = serde_json::json!(d.error);
+        Some(value.to_string())
+    }
+
+    /// Plays or pauses the animation (as the stack's play button does).
+    pub fn set_playing(&self, playing: bool) {
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>() {
+            let mut p = *app.playback();
+            p.playing = playing;
+            app.run_commands([AppCommand::SetPlayback(p)]);
+        }
+        self.request_repaint();
+    }
+
+    /// Replaces the Web Workers by `count` new ones (negative: one per core; 0: none, the page
+    /// computes maps and dispersions itself).
+    pub fn set_workers(&self, count: i32) {
+        if let Some(mut app) = self.runner.app_mut::<StewartApp>()
+            && let Some(ctx) = app.egui_context()
+        {
+            app.set_workers(usize::try_from(count).ok(), &ctx);
+        }
+        self.request_repaint();
+    }
+
+    /// Frames (egui passes) the app has drawn.
+    pub fn frames(&self) -> f64 {
+        #[allow(clippy::cast_precision_loss)]
+        self.runner
+            .app_mut::<StewartApp>()
+            .map_or(f64::NAN, |a| a.frames as f64)
+    }
+
+    /// The workers as JSON: how many, how many are ready, the pieces out, why any failed.
+    pub fn workers(&self) -> Option<String> {
+        let app = self.runner.app_mut::<StewartApp>()?;
+        let value = match &app.pool {
+            Some(p) => serde_json::json!({
+                "count": p.count(),
+                "ready": p.ready(),
+                "pieces_out": p.pieces_out(),
+                "busy_ms": p.busy_ms(),
+                "failures": p.failures,
+            }),
+            None => serde_json::json!({"count": 0, "ready": 0, "pieces_out": 0, "failures": []}),
+        };
         Some(value.to_string())
     }
 
@@ -364,6 +445,10 @@ fn show_error_on_page(message: &str) {
 
 /// Starts the app in `#the_canvas_id` and exports `window.stewartApp`.
 pub fn start() {
+    // In a Web Worker (no window) this wasm only answers pieces: see `worker_answer`.
+    if web_sys::window().is_none() {
+        return;
+    }
     eframe::WebLogger::init(log::LevelFilter::Warn).ok();
     let runner = eframe::WebRunner::new();
     let handle = WebHandle {
@@ -376,6 +461,13 @@ pub fn start() {
             &JsValue::from(handle),
         );
     }
+    // A worker's message puts its reply in and hands out the next piece at once.
+    let pumper = runner.clone();
+    crate::web_workers::set_message_hook(Box::new(move || {
+        if let Some(mut app) = pumper.app_mut::<StewartApp>() {
+            app.pump_workers();
+        }
+    }));
     let fragment = crate::platform::location_fragment();
     wasm_bindgen_futures::spawn_local(async move {
         let Some(document) = web_sys::window().and_then(|w| w.document()) else {
@@ -420,4 +512,16 @@ pub fn start() {
         }
         closure.forget();
     });
+}
+
+thread_local! {
+    /// This instance's piece worker (in a Web Worker: the job it last built).
+    static PIECE_WORKER: std::cell::RefCell<stewart_model::docking::PieceWorker> =
+        std::cell::RefCell::default();
+}
+
+/// What `worker.js` calls in a Web Worker: answers one piece's request (JSON) with its reply.
+#[wasm_bindgen]
+pub fn worker_answer(request: &str) -> String {
+    PIECE_WORKER.with_borrow_mut(|w| w.answer(request))
 }

@@ -74,7 +74,10 @@ impl StewartApp {
             AppCommand::RunDockingMap(true) => {
                 let p = &self.persisted;
                 match MapState::start(&p.scenario.parameters, &p.scenario.docking, &p.docking_map) {
-                    Ok(m) => self.sessions.docking_map = Some(m),
+                    Ok(m) => {
+                        self.sessions.docking_map = Some(m);
+                        self.start_on_workers();
+                    }
                     Err(e) => self.notice(format!("The map was not started: {e}")),
                 }
             }
@@ -103,7 +106,10 @@ impl StewartApp {
                     &p.dispersion,
                     report,
                 ) {
-                    Ok(d) => self.sessions.dispersion = Some(d),
+                    Ok(d) => {
+                        self.sessions.dispersion = Some(d);
+                        self.start_on_workers();
+                    }
                     Err(e) => self.notice(format!("The dispersion was not started: {e}")),
                 }
             }

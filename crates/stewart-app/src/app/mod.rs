@@ -22,6 +22,9 @@ use crate::sessions::map::MAP_FRAME_BUDGET_MS;
 use crate::state::{Persisted, STORAGE_KEY, View, WELCOME_KEY};
 use crate::views::Views;
 
+/// How often the page draws a frame while workers compute (to move the progress bar).
+pub const WORKER_FRAME_INTERVAL: std::time::Duration = std::time::Duration::from_millis(1000);
+
 /// How long a notice stays on screen [s] (unless dismissed sooner).
 pub const NOTICE_SECONDS: f64 = 10.0;
 
@@ -68,6 +71,15 @@ pub struct StewartApp {
     pub last_export: Option<crate::figure::Export>,
     /// Keep saved figures in `last_export` only, without writing files (for tests).
     pub dry_run_saves: bool,
+    /// The workers maps and dispersions are handed to in pieces (the browser's Web Workers,
+    /// started with the first map or dispersion); None: the page computes them over frames.
+    pub pool: Option<crate::sessions::pieces::Pool>,
+    /// How many workers to start (None: one per core; 0: none, the page computes).
+    pub workers_wanted: Option<usize>,
+    /// Frames drawn so far (the browser test counts those a job's run costs the page).
+    pub frames: u64,
+    /// Workers were started once (they are not started again after failing).
+    workers_started: bool,
 }
 
 impl Default for StewartApp {
@@ -98,6 +110,10 @@ impl StewartApp {
             egui_ctx: None,
             last_export: None,
             dry_run_saves: false,
+            pool: None,
+            workers_wanted: None,
+            workers_started: false,
+            frames: 0,
         };
         app.recompute_if_needed();
         app
@@ -290,14 +306,14 @@ impl StewartApp {
     /// Draws the whole app: views draw and queue commands, the app applies them and recomputes,
     /// and a frame whose commands changed anything is drawn again at once with the new derived.
     pub fn ui_all(&mut self, ui: &mut egui::Ui) {
+        self.frames += 1;
         // A link pasted into the address bar of the open page (`#lesson=3`) opens like a new visit.
         if let Some(fragment) = crate::platform::fragment_changed() {
             self.open_fragment(&fragment);
         }
         self.recompute_if_needed();
         self.expire_notices(ui.ctx());
-        self.advance_map(ui.ctx());
-        self.advance_dispersion(ui.ctx());
+        self.advance_jobs(ui.ctx());
         self.advance_playback(ui.ctx());
         let mut commands: Vec<AppCommand> = crate::platform::dropped_texts(ui.ctx())
             .into_iter()
@@ -360,28 +376,107 @@ impl StewartApp {
         }
     }
 
-    /// Computes map cells for part of this frame while a map is running.
-    fn advance_map(&mut self, ctx: &egui::Context) {
-        if let Some(m) = &mut self.sessions.docking_map
-            && !m.done
+    /// egui's context, once the app runs in eframe.
+    pub fn egui_context(&self) -> Option<egui::Context> {
+        self.egui_ctx.clone()
+    }
+
+    /// Starts the workers with the first map or dispersion (they are not started again once
+    /// started, nor after they failed).
+    fn ensure_workers(&mut self) {
+        if !self.workers_started
+            && self.pool.is_none()
+            && let Some(ctx) = self.egui_ctx.clone()
         {
-            // At least 12 ms a frame, and as long as the last frame took (up to 100 ms), so that
-            // on a slow renderer the map still gets about half the wall time.
-            let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
-            m.advance(frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0));
-            ctx.request_repaint();
+            self.workers_started = true;
+            self.pool = crate::platform::spawn_workers(self.workers_wanted, &ctx)
+                .map(crate::sessions::pieces::Pool::new);
         }
     }
 
-    /// Makes dispersion runs for part of this frame while one is running (as the map).
-    fn advance_dispersion(&mut self, ctx: &egui::Context) {
-        if let Some(d) = &mut self.sessions.dispersion
-            && !d.done
+    /// A map or dispersion was started: the workers (started now if need be) get their first
+    /// pieces at once, not at the next frame.
+    pub(crate) fn start_on_workers(&mut self) {
+        self.ensure_workers();
+        self.pump_workers();
+    }
+
+    /// Puts the workers' replies in and hands out more pieces (each frame, and at once when a
+    /// worker's message arrives); asks for a frame when a job completes. False when no worker
+    /// is ready (the page computes the job itself).
+    pub fn pump_workers(&mut self) -> bool {
+        use crate::sessions::pieces::Pieced;
+        let Some(pool) = self.pool.as_mut() else {
+            return false;
+        };
+        let was_running = [
+            self.sessions.docking_map.as_ref().is_some_and(|m| !m.done),
+            self.sessions.dispersion.as_ref().is_some_and(|d| !d.done),
+        ];
+        let mut jobs: Vec<&mut dyn Pieced> = Vec::new();
+        if let Some(m) = &mut self.sessions.docking_map {
+            jobs.push(m);
+        }
+        if let Some(d) = &mut self.sessions.dispersion {
+            jobs.push(d);
+        }
+        let by_workers = pool.pump(&mut jobs);
+        let running = [
+            self.sessions.docking_map.as_ref().is_some_and(|m| !m.done),
+            self.sessions.dispersion.as_ref().is_some_and(|d| !d.done),
+        ];
+        if was_running != running
+            && let Some(ctx) = &self.egui_ctx
         {
-            let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
-            d.advance(frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0));
             ctx.request_repaint();
         }
+        by_workers
+    }
+
+    /// Replaces the workers by `wanted` new ones (None: one per core; 0: none, the page
+    /// computes maps and dispersions itself); pieces the old ones had are handed out again.
+    pub fn set_workers(&mut self, wanted: Option<usize>, ctx: &egui::Context) {
+        if let Some(m) = &mut self.sessions.docking_map {
+            m.requeue_all();
+        }
+        if let Some(d) = &mut self.sessions.dispersion {
+            d.requeue_all();
+        }
+        self.workers_wanted = wanted;
+        self.workers_started = true;
+        self.pool = crate::platform::spawn_workers(wanted, ctx).map(crate::sessions::pieces::Pool::new);
+    }
+
+    /// Moves a running map or dispersion on: handed to the workers in pieces when any is
+    /// ready (the page then only puts the replies in), else computed here for part of the frame.
+    fn advance_jobs(&mut self, ctx: &egui::Context) {
+        let running = self.sessions.docking_map.as_ref().is_some_and(|m| !m.done)
+            || self.sessions.dispersion.as_ref().is_some_and(|d| !d.done);
+        if !running {
+            return;
+        }
+        self.ensure_workers();
+        let by_workers = self.pump_workers();
+        if by_workers {
+            // The workers' messages move the job on between frames; a frame now and then
+            // moves the progress bar (a frame costs the page a core the workers could use).
+            ctx.request_repaint_after(WORKER_FRAME_INTERVAL);
+            return;
+        }
+        // At least 12 ms a frame, and as long as the last frame took (up to 100 ms), so that
+        // on a slow renderer the job still gets about half the wall time.
+        let frame_ms = f64::from(ctx.input(|i| i.unstable_dt)) * 1e3;
+        let budget_ms = frame_ms.clamp(MAP_FRAME_BUDGET_MS, 100.0);
+        if let Some(m) = &mut self.sessions.docking_map
+            && !m.done
+        {
+            m.advance(budget_ms);
+        } else if let Some(d) = &mut self.sessions.dispersion
+            && !d.done
+        {
+            d.advance(budget_ms);
+        }
+        ctx.request_repaint();
     }
 
     /// Moves the time cursor or the animation phase on by the frame's time.

@@ -2,13 +2,14 @@
 //! the ideal docking, a few runs per frame, with the model and settings it was started from.
 
 use stewart_model::calibrate::CalibrationReport;
-use stewart_model::docking::DockingSettings;
+use stewart_model::docking::{DockingSettings, PieceResult, WorkSpec};
 use stewart_model::docking::dispersion::{
-    CalibratedSet, DispersionJob, DispersionReport, DispersionSettings, Sampling, presets,
+    CalibratedSet, DispersionJob, DispersionReport, DispersionSettings, EnvelopeSpec, Sampling,
+    Sensitivity, presets,
 };
 use stewart_model::params::Parameters;
 
-use crate::state::{DispersionChoices, MAX_APP_DISPERSION_SAMPLES};
+use crate::state::{DispersionChoices, MAX_APP_DISPERSION_SAMPLES, MAX_APP_ENVELOPE_POINTS};
 
 /// The dispersion the choices ask for: the presets chosen and, when asked and given, the
 /// calibration's set.
@@ -48,6 +49,25 @@ pub fn dispersion_settings(
             choices.samples
         ));
     }
+    let envelope = match choices.envelope_points {
+        0 => None,
+        n if !(3..=MAX_APP_ENVELOPE_POINTS).contains(&n) => {
+            return Err(format!(
+                "envelope points must be 3 to {MAX_APP_ENVELOPE_POINTS} a side, or 0 for none, not {n}"
+            ));
+        }
+        _ if !(choices.closing_rate && choices.contact) => {
+            return Err(
+                "the capture envelope is over the closing rate and the contact stiffness: vary both"
+                    .to_owned(),
+            );
+        }
+        n => Some(EnvelopeSpec {
+            x: "closing_velocity_m_s".to_owned(),
+            y: "contact_stiffness_n_per_m".to_owned(),
+            points: n,
+        }),
+    };
     Ok(DispersionSettings {
         inputs,
         calibrated,
@@ -58,6 +78,13 @@ pub fn dispersion_settings(
             Sampling::Random
         },
         seed: choices.seed,
+        sensitivity: if choices.sobol_indices {
+            Sensitivity::Sobol
+        } else {
+            Sensitivity::RankCorrelation
+        },
+        stability: choices.stability,
+        envelope,
         ..DispersionSettings::default()
     })
 }
@@ -78,8 +105,15 @@ pub struct DispersionState {
     pub done: bool,
     /// Why it stopped, if it failed.
     pub error: Option<String>,
-    /// Wall time spent on it so far [ms].
+    /// Wall time the page spent computing it so far [ms] (none when workers compute it).
     pub compute_ms: f64,
+    /// Wall time from start to done [ms] (NaN while it runs).
+    pub wall_ms: f64,
+    /// Its id among the jobs handed to workers.
+    pub job_id: u64,
+    /// What it draws (for the workers).
+    disp: DispersionSettings,
+    started: web_time::Instant,
 }
 
 impl DispersionState {
@@ -101,6 +135,10 @@ impl DispersionState {
             done: false,
             error: None,
             compute_ms: 0.0,
+            wall_ms: f64::NAN,
+            job_id: super::pieces::next_job_id(),
+            disp,
+            started: web_time::Instant::now(),
         })
     }
 
@@ -114,9 +152,22 @@ impl DispersionState {
             &mut self.compute_ms,
             || job.advance(1).map_err(|e| e.to_string()),
         );
+        self.finish_up();
+    }
+
+    /// Once done: the report and the wall time.
+    fn finish_up(&mut self) {
         if self.done && self.error.is_none() && self.report.is_none() {
             self.report = self.job.report();
         }
+        if self.done && self.wall_ms.is_nan() {
+            self.wall_ms = self.started.elapsed().as_secs_f64() * 1e3;
+        }
+    }
+
+    /// Takes back the pieces out with workers (they are being replaced).
+    pub fn requeue_all(&mut self) {
+        self.job.reclaim();
     }
 
     /// Makes the remaining runs at once (tests and the web handle).
@@ -139,24 +190,69 @@ impl DispersionState {
             &self.settings,
             &persisted.scenario.docking,
         ));
-        let now = persisted.dispersion;
-        if (
-            now.closing_rate,
-            now.contact,
-            now.calibrated,
-            now.samples,
-            now.sobol,
-            now.seed,
-        ) != (
-            self.choices.closing_rate,
-            self.choices.contact,
-            self.choices.calibrated,
-            self.choices.samples,
-            self.choices.sobol,
-            self.choices.seed,
-        ) {
+        // The histogram's metric is a view of the same runs, not an input.
+        let now = DispersionChoices {
+            metric: self.choices.metric,
+            ..persisted.dispersion
+        };
+        if now != self.choices {
             changes.push("the dispersion's inputs or samples".to_owned());
         }
         changes
+    }
+}
+
+impl super::pieces::Pieced for DispersionState {
+    fn job_id(&self) -> u64 {
+        self.job_id
+    }
+
+    fn spec(&self) -> WorkSpec {
+        WorkSpec::Dispersion {
+            parameters: self.parameters,
+            settings: self.settings,
+            dispersion: Box::new(self.disp.clone()),
+        }
+    }
+
+    fn running(&self) -> bool {
+        !self.done
+    }
+
+    fn untaken(&self) -> usize {
+        self.job.untaken()
+    }
+
+    fn take(&mut self, units: usize) -> Option<std::ops::Range<usize>> {
+        self.job.take(units)
+    }
+
+    fn requeue(&mut self, range: std::ops::Range<usize>) {
+        self.job.requeue(range);
+    }
+
+    fn accept(&mut self, start: usize, result: &PieceResult) {
+        let put = match result {
+            PieceResult::Dispersion(units) => {
+                self.job.accept(start, units).map_err(|e| e.to_string())
+            }
+            PieceResult::Map(_) => Err("a worker answered a dispersion with a map".to_owned()),
+        };
+        match put {
+            Ok(()) => {
+                let (done, all) = self.job.progress();
+                self.done = done >= all;
+            }
+            Err(e) => self.fail(e),
+        }
+        self.finish_up();
+    }
+
+    fn fail(&mut self, error: String) {
+        if !self.done {
+            self.error = Some(error);
+            self.done = true;
+        }
+        self.finish_up();
     }
 }

@@ -1,7 +1,7 @@
 //! The docking map session: the map of one facility over two settings, computed a few cells per
 //! frame, with the model and settings it was started from (to say when it no longer matches).
 
-use stewart_model::docking::{DockingMap, DockingSettings, MapJob};
+use stewart_model::docking::{DockingMap, DockingSettings, MapJob, PieceResult, WorkSpec};
 use stewart_model::params::Parameters;
 
 use crate::state::DockingMapSettings;
@@ -24,8 +24,13 @@ pub struct MapState {
     pub done: bool,
     /// Why it stopped, if it failed.
     pub error: Option<String>,
-    /// Wall time spent on it so far [ms].
+    /// Wall time the page spent computing it so far [ms] (none when workers compute it).
     pub compute_ms: f64,
+    /// Wall time from start to done [ms] (NaN while it runs).
+    pub wall_ms: f64,
+    /// Its id among the jobs handed to workers.
+    pub job_id: u64,
+    started: web_time::Instant,
 }
 
 impl MapState {
@@ -44,6 +49,9 @@ impl MapState {
             done: false,
             error: None,
             compute_ms: 0.0,
+            wall_ms: f64::NAN,
+            job_id: super::pieces::next_job_id(),
+            started: web_time::Instant::now(),
         })
     }
 
@@ -57,6 +65,18 @@ impl MapState {
             &mut self.compute_ms,
             || job.advance(1).map_err(|e| e.to_string()),
         );
+        self.stop_clock();
+    }
+
+    fn stop_clock(&mut self) {
+        if self.done && self.wall_ms.is_nan() {
+            self.wall_ms = self.started.elapsed().as_secs_f64() * 1e3;
+        }
+    }
+
+    /// Takes back the pieces out with workers (they are being replaced).
+    pub fn requeue_all(&mut self) {
+        self.job.reclaim();
     }
 
     /// Computes the remaining cells at once (tests and the web handle).
@@ -90,5 +110,59 @@ impl MapState {
             changes.push("the map's axes".to_owned());
         }
         changes
+    }
+}
+
+impl super::pieces::Pieced for MapState {
+    fn job_id(&self) -> u64 {
+        self.job_id
+    }
+
+    fn spec(&self) -> WorkSpec {
+        WorkSpec::Map {
+            parameters: self.parameters,
+            settings: self.settings,
+            x: self.axes.x,
+            y: self.axes.y,
+        }
+    }
+
+    fn running(&self) -> bool {
+        !self.done
+    }
+
+    fn untaken(&self) -> usize {
+        self.job.untaken()
+    }
+
+    fn take(&mut self, units: usize) -> Option<std::ops::Range<usize>> {
+        self.job.take(units)
+    }
+
+    fn requeue(&mut self, range: std::ops::Range<usize>) {
+        self.job.requeue(range);
+    }
+
+    fn accept(&mut self, start: usize, result: &PieceResult) {
+        let put = match result {
+            PieceResult::Map(cells) => self.job.accept(start, cells).map_err(|e| e.to_string()),
+            PieceResult::Dispersion(_) => Err("a worker answered a map with a dispersion".to_owned()),
+        };
+        match put {
+            Ok(()) => {
+                let (done, all) = self.job.progress();
+                self.done = done >= all;
+            }
+            Err(e) => self.fail(e),
+        }
+        self.stop_clock();
+    }
+
+    fn fail(&mut self, error: String) {
+        if !self.done {
+            self.error = Some(error);
+            self.done = true;
+        }
+        self.stop_clock();
     }
 }

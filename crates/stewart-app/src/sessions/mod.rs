@@ -1,5 +1,6 @@
 //! What the user starts and the app keeps until they drop it: the frozen baseline, the
-//! identification run, the calibration, the docking map and the dispersion. Written only by the app's `apply`;
+//! identification run, the calibration, the docking map and the dispersion (the last two also in
+//! pieces on workers: [`pieces`]). Written only by the app's `apply`;
 //! each records what it was computed from, so a view can say when it no longer matches the model
 //! on screen (and offer to compute it again).
 
@@ -8,6 +9,7 @@ pub mod calibration;
 pub mod dispersion;
 mod frames;
 pub mod map;
+pub mod pieces;
 pub mod stale;
 pub mod sysid;
 

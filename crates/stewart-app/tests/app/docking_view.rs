@@ -595,3 +595,101 @@ fn a_click_on_a_map_cell_loads_its_two_values() {
     assert_eq!(d.delay_s, map.x[c]);
     assert_eq!(d.contact_stiffness_n_per_m, map.y[r]);
 }
+
+/// The Sobol indices, the loop's stability per sample and the capture envelope, chosen on
+/// screen: the report is the engine's for the same settings, and the view says each in words
+/// and draws the envelope; an envelope without both of its inputs varied is refused by name.
+#[test]
+fn the_envelope_sobol_indices_and_stability_run_from_the_view() {
+    use egui_kittest::kittest::Queryable as _;
+    use stewart_app::state::DispersionChoices;
+    use stewart_model::docking::dispersion::{
+        DispersionSettings, EnvelopeSpec, Sampling, Sensitivity, presets, run_dispersion,
+    };
+    let mut h = common::view_harness(View::Docking, 1400.0, 3800.0);
+    let s = DockingSettings {
+        capture_stroke_m: 0.0045,
+        ..DockingSettings::default()
+    };
+    h.state_mut().run_commands([AppCommand::SetDocking(s)]);
+    let refused = DispersionChoices {
+        contact: false,
+        envelope_points: 5,
+        ..DispersionChoices::default()
+    };
+    h.state_mut().run_commands([
+        AppCommand::SetDispersion(refused),
+        AppCommand::RunDispersion(true),
+    ]);
+    let said = h.state().notices().join(" ");
+    assert!(said.contains("closing rate and the contact stiffness"), "{said}");
+    assert!(h.state().sessions.dispersion.is_none());
+    let choices = DispersionChoices {
+        samples: 16,
+        sobol_indices: true,
+        stability: true,
+        envelope_points: 5,
+        ..DispersionChoices::default()
+    };
+    h.state_mut()
+        .run_commands([AppCommand::SetDispersion(choices)]);
+    h.run_steps(2);
+    h.get_by_label("Run dispersion").click();
+    h.run_steps(2);
+    h.state_mut().sessions.dispersion.as_mut().unwrap().finish();
+    h.run_steps(3);
+    let state = h.state().sessions.dispersion.as_ref().unwrap();
+    assert!(state.error.is_none(), "{:?}", state.error);
+    let report = state.report.clone().unwrap();
+    let alone = run_dispersion(
+        &Parameters::paper(),
+        &s,
+        &DispersionSettings {
+            inputs: presets(&s),
+            samples: 16,
+            sampling: Sampling::Sobol,
+            seed: 1,
+            sensitivity: Sensitivity::Sobol,
+            stability: true,
+            envelope: Some(EnvelopeSpec {
+                x: "closing_velocity_m_s".to_owned(),
+                y: "contact_stiffness_n_per_m".to_owned(),
+                points: 5,
+            }),
+            ..DispersionSettings::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(report, alone);
+    let envelope = alone.envelope.as_ref().unwrap();
+    let captured = envelope.captured.iter().flatten().filter(|c| **c).count();
+    assert!(
+        captured > 0 && captured < 25 && !envelope.boundary.is_empty(),
+        "the envelope should cross its boundary: {envelope:?}"
+    );
+    assert!(
+        h.query_by_label_contains(&format!(
+            "Capture envelope over 5 x 5 settings (the other inputs at their medians): captured in {captured} of 25"
+        ))
+        .is_some()
+    );
+    let stable = alone.stable_probability.as_ref().unwrap();
+    assert!(
+        h.query_by_label_contains(&format!("A stable loop in {} of 16 samples", stable.successes))
+            .is_some()
+    );
+    assert!(
+        h.query_by_label_contains("first-order Sobol index of each input")
+            .is_some()
+    );
+    let drawn = h.state().figures_drawn();
+    assert!(
+        drawn.iter().any(|d| d == "docking_dispersion_envelope"),
+        "{drawn:?}"
+    );
+    h.snapshot_options(
+        "docking_dispersion_envelope",
+        &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
+    );
+}

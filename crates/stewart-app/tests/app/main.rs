@@ -11,3 +11,4 @@ mod lessons;
 mod sysid_views;
 mod ui;
 mod views;
+mod workers;

@@ -29,6 +29,12 @@ impl Ledger {
         (self.done, self.back.len())
     }
 
+    /// Units not handed out yet (or given back to be handed out again).
+    pub fn untaken(&self) -> usize {
+        let fresh = self.back.len() - self.next.min(self.back.len());
+        fresh + self.requeued.iter().map(ExactSizeIterator::len).sum::<usize>()
+    }
+
     /// Every unit is back.
     pub fn complete(&self) -> bool {
         self.done == self.back.len()
@@ -44,13 +50,27 @@ impl Ledger {
             }
             return Some(r);
         }
-        if self.next >= self.back.len() {
+        let len = self.back.len();
+        while self.next < len && self.back[self.next] {
+            self.next += 1;
+        }
+        if self.next >= len {
             return None;
         }
-        let end = (self.next + max).min(self.back.len());
-        let r = self.next..end;
+        let start = self.next;
+        let mut end = start;
+        while end < len && end - start < max && !self.back[end] {
+            end += 1;
+        }
         self.next = end;
-        Some(r)
+        Some(start..end)
+    }
+
+    /// Takes back every unit handed out and not back (their workers were replaced): they are
+    /// handed out again.
+    pub fn reclaim(&mut self) {
+        self.requeued.clear();
+        self.next = 0;
     }
 
     /// Gives a piece back (its worker failed) so that it is handed out again.

@@ -520,6 +520,16 @@ impl MapJob {
         self.ledger.requeue(range);
     }
 
+    /// Units not handed out yet.
+    pub fn untaken(&self) -> usize {
+        self.ledger.untaken()
+    }
+
+    /// Takes back everything handed out and not back, to hand it out again.
+    pub fn reclaim(&mut self) {
+        self.ledger.reclaim();
+    }
+
     /// Computes the cells in `range` (row-major indices) without putting them in the map.
     pub fn compute(&mut self, range: std::ops::Range<usize>) -> Result<Vec<MapCell>, ModelError> {
         let cols = self.map.x.len();

@@ -34,7 +34,7 @@ pub enum WorkSpec {
         /// The docking settings.
         settings: DockingSettings,
         /// What varies and how.
-        dispersion: DispersionSettings,
+        dispersion: Box<DispersionSettings>,
     },
 }
 

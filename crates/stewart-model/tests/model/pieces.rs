@@ -1,6 +1,7 @@
 //! A map and a dispersion cut into pieces, sent as JSON to separate workers, answered out of
 //! order, one piece lost and handed out again, one answered twice: the same map and report as
 //! the all-at-once runs, exactly (every unit depends only on its index).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use stewart_model::Parameters;
 use stewart_model::docking::dispersion::{
@@ -127,7 +128,7 @@ fn a_dispersion_in_pieces_is_the_report_at_once() {
     let spec = WorkSpec::Dispersion {
         parameters: p,
         settings: s,
-        dispersion: disp,
+        dispersion: Box::new(disp),
     };
     let PiecedJob::Dispersion(job) = through_workers(&spec, 5) else {
         panic!("not a dispersion");

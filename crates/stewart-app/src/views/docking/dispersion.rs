@@ -8,7 +8,7 @@ use stewart_model::docking::dispersion::{DispersionReport, METRICS};
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::figure::{Axis, Figure};
-use crate::state::MAX_APP_DISPERSION_SAMPLES;
+use crate::state::{MAX_APP_DISPERSION_SAMPLES, MAX_APP_ENVELOPE_POINTS};
 use crate::units::format_eng;
 
 /// A metric in words, with its unit.
@@ -74,6 +74,32 @@ pub(super) fn dispersion_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         let l = ui.label("seed");
         ui.add(egui::DragValue::new(&mut next.seed).range(0..=u64::from(u32::MAX)))
             .labelled_by(l.id);
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(
+            &mut next.sobol_indices,
+            "Sobol indices (samples x (inputs + 2) runs) instead of rank correlations",
+        );
+        ui.checkbox(&mut next.stability, "each sample's loop stability");
+        let mut envelope = next.envelope_points > 0;
+        if ui
+            .checkbox(
+                &mut envelope,
+                "capture envelope: closing rate x contact stiffness",
+            )
+            .changed()
+        {
+            next.envelope_points = if envelope { 11 } else { 0 };
+        }
+        if envelope {
+            let l = ui.label("points a side");
+            ui.add(
+                egui::DragValue::new(&mut next.envelope_points).range(3..=MAX_APP_ENVELOPE_POINTS),
+            )
+            .labelled_by(l.id);
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
         let running = ctx.sessions.dispersion.as_ref().is_some_and(|d| !d.done);
         if running {
             if ui.button("Stop").clicked() {
@@ -94,7 +120,7 @@ pub(super) fn dispersion_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         ctx.send(AppCommand::SetDispersion(next));
     }
     let Some(state) = &ctx.sessions.dispersion else {
-        ui.weak("Press \"Run dispersion\" (it runs a few samples per frame).");
+        ui.weak("Press \"Run dispersion\".");
         return;
     };
     if let Some(e) = &state.error {
@@ -120,6 +146,12 @@ fn results_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, r: &DispersionReport, ch
         "Capture (the latch closing) in {} of {} samples: probability {:.3}, 95 % interval {:.3} to {:.3} (Wilson).",
         p.successes, p.trials, p.estimate, p.lo, p.hi
     ));
+    if let Some(p) = &r.stable_probability {
+        ui.label(format!(
+            "A stable loop in {} of {} samples: probability {:.3}, 95 % interval {:.3} to {:.3} (Wilson).",
+            p.successes, p.trials, p.estimate, p.lo, p.hi
+        ));
+    }
     egui::Grid::new("dispersion_metrics")
         .striped(true)
         .show(ui, |ui| {
@@ -187,11 +219,16 @@ fn results_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, r: &DispersionReport, ch
                     None => format!("{k} (no spread)"),
                 })
                 .collect();
-            ui.label(format!(
-                "What drives it (rank correlation with each input): {}.",
-                parts.join(", ")
-            ));
+            let how = if r.sensitivity_method.starts_with("first-order Sobol") {
+                "first-order Sobol index of each input"
+            } else {
+                "rank correlation with each input"
+            };
+            ui.label(format!("What drives it ({how}): {}.", parts.join(", ")));
         }
+    }
+    if let Some(e) = &r.envelope {
+        envelope_ui(ui, e);
     }
     if let Some(w) = &r.worst {
         let (words, unit) = metric_words(&w.metric);
@@ -215,4 +252,56 @@ fn results_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, r: &DispersionReport, ch
             }
         });
     }
+}
+
+/// The capture envelope: captured or not per cell, and where it changes along each row.
+fn envelope_ui(ui: &mut egui::Ui, e: &stewart_model::docking::dispersion::Envelope) {
+    use crate::figure::{HeatMap, Marker};
+    let captured = e.captured.iter().flatten().filter(|c| **c).count();
+    let cells = e.x.len() * e.y.len();
+    ui.label(format!(
+        "Capture envelope over {} x {} settings (the other inputs at their medians): captured in \
+         {captured} of {cells}; {} boundary points.",
+        e.x.len(),
+        e.y.len(),
+        e.boundary.len()
+    ));
+    let mut fig = Figure::new(
+        "docking_dispersion_envelope",
+        "capture envelope",
+        Axis::new("closing velocity", "m/s"),
+        Axis::new("contact stiffness", "N/m"),
+    );
+    let values: Vec<Option<f64>> = e
+        .captured
+        .iter()
+        .flatten()
+        .map(|c| Some(if *c { 1.0 } else { 0.0 }))
+        .collect();
+    let (no, yes) = (
+        egui::Color32::from_gray(90),
+        egui::Color32::from_rgb(60, 140, 80),
+    );
+    let colors = values
+        .iter()
+        .map(|v| if v == &Some(1.0) { yes } else { no })
+        .collect();
+    fig.heat_map = Some(HeatMap {
+        quantity: "captured (1) or not (0) [-]".to_owned(),
+        x: e.x.clone(),
+        y: e.y.clone(),
+        values,
+        colors,
+        scale: Some(crate::figure::ColourScale {
+            lo: 0.0,
+            hi: 1.0,
+            ramp: vec![no, yes],
+        }),
+    });
+    if !e.boundary.is_empty() {
+        fig.points("boundary (bisection)", e.boundary.clone(), Marker::Dot, 3.0)
+            .color = egui::Color32::BLACK;
+    }
+    let width = ui.available_width().min(640.0);
+    crate::figure::ui::show_heat_map(ui, &fig, egui::vec2(width, 300.0));
 }

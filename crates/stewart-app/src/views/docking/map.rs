@@ -122,7 +122,7 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
         ctx.send(AppCommand::SetDockingMap(next));
     }
     let Some(state) = &ctx.sessions.docking_map else {
-        ui.weak("Press \"Compute map\" to fill it (it runs a few cells per frame).");
+        ui.weak("Press \"Compute map\" to fill it.");
         return;
     };
     if let Some(e) = &state.error {

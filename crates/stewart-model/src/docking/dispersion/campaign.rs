@@ -230,6 +230,16 @@ impl DispersionJob {
         self.ledger.requeue(range);
     }
 
+    /// Units not handed out yet.
+    pub fn untaken(&self) -> usize {
+        self.ledger.untaken()
+    }
+
+    /// Takes back everything handed out and not back, to hand it out again.
+    pub fn reclaim(&mut self) {
+        self.ledger.reclaim();
+    }
+
     /// Computes the units in `range` without putting them in.
     pub fn compute(&self, range: std::ops::Range<usize>) -> Result<Vec<DispersionUnit>, ModelError> {
         let runs = self.plan.runs.len();
