@@ -29,8 +29,9 @@ pub enum ChirpSweep {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum InputSignal {
-    /// Fa = 0 (free response from the initial conditions).
-    None,
+    /// Fa = 0 (free response from the initial conditions). A struct variant without fields,
+    /// not a unit one: serde refuses unknown keys beside the tag only for struct variants.
+    None {},
     /// Fa = amplitude for t >= 0.
     Step {
         /// [N]
@@ -117,7 +118,7 @@ impl InputSignal {
     /// The short kind name (`step`, `sine` ...).
     pub fn kind_name(&self) -> &'static str {
         match self {
-            Self::None => "none",
+            Self::None {} => "none",
             Self::Step { .. } => "step",
             Self::Impulse { .. } => "impulse",
             Self::Ramp { .. } => "ramp",
@@ -146,7 +147,7 @@ impl InputSignal {
             }
         };
         match self {
-            Self::None => Ok(()),
+            Self::None {} => Ok(()),
             Self::Step { amplitude_n } => force("input.amplitude_n", *amplitude_n),
             Self::Impulse { impulse_n_s } => check_range(
                 "input.impulse_n_s",
@@ -209,7 +210,7 @@ impl InputSignal {
             return 0.0;
         }
         match self {
-            Self::None | Self::Impulse { .. } => 0.0,
+            Self::None {} | Self::Impulse { .. } => 0.0,
             Self::Step { amplitude_n } => *amplitude_n,
             Self::Ramp { rate_n_per_s } => rate_n_per_s * t,
             Self::Sine {
@@ -252,7 +253,7 @@ impl InputSignal {
     pub(crate) fn plan(&self) -> Plan {
         let zero = Generator::Poly { a: 0.0, b: 0.0 };
         match self {
-            Self::None | Self::Impulse { .. } => Plan::Exact(vec![(0.0, zero)]),
+            Self::None {} | Self::Impulse { .. } => Plan::Exact(vec![(0.0, zero)]),
             Self::Step { amplitude_n } => Plan::Exact(vec![(
                 0.0,
                 Generator::Poly {
@@ -331,7 +332,7 @@ impl InputSignal {
         let signal = match kind.to_ascii_lowercase().as_str() {
             "none" => {
                 expect_args(0, 0)?;
-                Self::None
+                Self::None {}
             }
             "step" => {
                 expect_args(1, 1)?;

@@ -126,9 +126,16 @@ impl Scenario {
                 }
             }
         }
+        let raw_input = value.get("input").cloned();
         let scenario: Self = serde_path_to_error::deserialize(value).map_err(|e| {
-            let path = e.path().to_string();
+            let mut path = e.path().to_string();
             let inner = e.into_inner().to_string();
+            // serde reads an internally tagged enum (the input) as a whole: find the field.
+            if path == "input"
+                && let Some(field) = input_field_at_fault(&raw_input)
+            {
+                path = format!("input.{field}");
+            }
             if path == "." || path.is_empty() {
                 ModelError::parse("scenario JSON", inner)
             } else {
@@ -153,6 +160,55 @@ impl Scenario {
             None => format!("#scenario={encoded}"),
         }
     }
+}
+
+/// The field of an input object whose value has the wrong shape for its kind (a null, a string
+/// or a list where a number belongs, ...): what serde cannot say of an internally tagged enum.
+fn input_field_at_fault(input: &Option<serde_json::Value>) -> Option<String> {
+    use crate::input::{ChirpSweep, InputSignal};
+    let object = input.as_ref()?.as_object()?;
+    let template = match object.get("kind")?.as_str()? {
+        "step" => InputSignal::Step { amplitude_n: 1.0 },
+        "impulse" => InputSignal::Impulse { impulse_n_s: 1.0 },
+        "ramp" => InputSignal::Ramp { rate_n_per_s: 1.0 },
+        "sine" => InputSignal::Sine {
+            amplitude_n: 1.0,
+            frequency_hz: 1.0,
+        },
+        "chirp" => InputSignal::Chirp {
+            amplitude_n: 1.0,
+            f0_hz: 1.0,
+            f1_hz: 2.0,
+            duration_s: 1.0,
+            sweep: ChirpSweep::Linear,
+        },
+        "pulse" => InputSignal::Pulse {
+            peak_n: 1.0,
+            duration_s: 1.0,
+        },
+        "table" => InputSignal::Table {
+            t_s: vec![0.0],
+            fa_n: vec![0.0],
+        },
+        _ => return None,
+    };
+    let template = serde_json::to_value(template).ok()?;
+    let shape = |v: &serde_json::Value| match v {
+        serde_json::Value::Null => 0,
+        serde_json::Value::Bool(_) => 1,
+        serde_json::Value::Number(_) => 2,
+        serde_json::Value::String(_) => 3,
+        serde_json::Value::Array(_) => 4,
+        serde_json::Value::Object(_) => 5,
+    };
+    template.as_object()?.iter().find_map(|(k, expected)| {
+        let given = object.get(k)?;
+        let wrong = shape(given) != shape(expected)
+            || given
+                .as_array()
+                .is_some_and(|items| items.iter().any(|x| !x.is_number()));
+        wrong.then(|| k.clone())
+    })
 }
 
 /// What a URL fragment asks for.

@@ -239,7 +239,7 @@ fn input_editor_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         let force = fq.unit(units);
         let impulse = Quantity::Impulse;
         match input.as_mut() {
-            None | Some(InputSignal::None) => {}
+            None | Some(InputSignal::None {}) => {}
             Some(InputSignal::Table { .. }) => {}
             Some(InputSignal::Step { amplitude_n }) => {
                 number(
@@ -512,7 +512,7 @@ fn number(
 
 fn default_input(kind: &str, current: &InputSignal) -> InputSignal {
     match kind {
-        "none" => InputSignal::None,
+        "none" => InputSignal::None {},
         "impulse" => InputSignal::Impulse { impulse_n_s: 10.0 },
         "ramp" => InputSignal::Ramp {
             rate_n_per_s: 1000.0,

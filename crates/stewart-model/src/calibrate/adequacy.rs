@@ -209,8 +209,13 @@ pub fn normal_two_sided(z: f64) -> f64 {
     libm::erfc(z.abs() / std::f64::consts::SQRT_2)
 }
 
-/// The Ljung-Box statistic of `r` over lags 1..=h and its p-value.
+/// The Ljung-Box statistic of `r` over lags 1..=h (at most its length less one) and its p-value.
 pub fn ljung_box(r: &[f64], h: usize) -> (f64, f64) {
+    // A lag needs two samples apart: fewer samples than lags test the lags there are.
+    let h = h.min(r.len().saturating_sub(1));
+    if h == 0 {
+        return (0.0, 1.0);
+    }
     #[allow(clippy::cast_precision_loss)]
     let n = r.len() as f64;
     let rho = correlations(r, r, 1..=h);

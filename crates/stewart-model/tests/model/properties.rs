@@ -260,7 +260,7 @@ fn presets_load_and_differ_as_named() {
 fn valid_documents() -> Vec<serde_json::Value> {
     use stewart_model::input::ChirpSweep;
     let inputs = [
-        InputSignal::None,
+        InputSignal::None {},
         InputSignal::Step { amplitude_n: 1e3 },
         InputSignal::Impulse { impulse_n_s: 2.0 },
         InputSignal::Ramp { rate_n_per_s: 5e3 },
@@ -339,12 +339,14 @@ fn at<'a>(v: &'a mut serde_json::Value, path: &[Seg]) -> Option<&'a mut serde_js
     })
 }
 
-/// The object keys named on a path (an error about this path must name one of them), each also
-/// without its unit suffix (`dt_s` is reported as `dt`); compared without regard to case.
+/// The key an error about this path must name: the leaf's own key (for an array element, the
+/// array's), also without its unit suffix (`dt_s` is reported as `dt`), or the words an error
+/// uses for it; compared without regard to case. Not the keys above it: an error naming the
+/// wrong leaf of the right object must fail.
 fn keys_on(path: &[Seg]) -> Vec<String> {
     let mut out = Vec::new();
-    for s in path {
-        if let Seg::Key(k) = s {
+    if let Some(Seg::Key(k)) = path.iter().rev().find(|s| matches!(s, Seg::Key(_))) {
+        {
             out.push(k.clone());
             if let Some((stem, _)) = k.rsplit_once('_').filter(|(stem, _)| stem.len() >= 2) {
                 out.push(stem.to_owned());
@@ -354,6 +356,10 @@ fn keys_on(path: &[Seg]) -> Vec<String> {
             }
             if ["k1", "k2", "k3", "k4"].contains(&k.as_str()) {
                 out.push("k1..k4".to_owned()); // a mass tied to nothing: "check k1..k4"
+            }
+            // An initial condition's element is named by its mass: `initial.v1`, `initial.x3`.
+            if let (Some(Seg::Index(i)), "x_m" | "v_m_per_s") = (path.last(), k.as_str()) {
+                out.push(format!("{}{}", &k[..1], i + 1));
             }
         }
     }
@@ -495,8 +501,6 @@ proptest! {
         let (mut leaves, mut objects) = (Vec::new(), Vec::new());
         paths(&v, &mut Vec::new(), &mut leaves, &mut objects);
         let path = level.get(&objects).clone();
-        // Beside `"kind": "none"` the key is dropped: a known bug, see the ignored test below.
-        prop_assume!(!(doc == 0 && keys_on(&path) == ["input"]));
         let target = at(&mut v, &path).unwrap();
         prop_assume!(target.get(key.as_str()).is_none());
         let value = if value.as_str().is_some_and(|s| s.starts_with('@')) { serde_json::json!(1.0) } else { value };
@@ -535,11 +539,10 @@ proptest! {
     }
 }
 
-/// Serde drops unknown keys beside the tag of a unit variant (`InputSignal::None`) of an
-/// internally tagged enum, `deny_unknown_fields` notwithstanding: `{"kind": "none", "x": 1}` is
-/// accepted. Every other level and input kind refuses the key (the property above).
+/// Serde drops unknown keys beside the tag of a unit variant of an internally tagged enum,
+/// `deny_unknown_fields` notwithstanding; `InputSignal::None {}` is a struct variant so that
+/// `{"kind": "none", "x": 1}` is refused like every other level and kind (the property above).
 #[test]
-#[ignore = "known bug: an unknown key beside \"kind\": \"none\" is accepted (unit variant of a tagged enum)"]
 fn an_unknown_key_beside_kind_none_is_refused() {
     let text = r#"{"version": 1, "input": {"kind": "none", "amplitude_n": 5}}"#;
     let err = Scenario::from_json(text).err().map(|e| e.to_string());
@@ -547,4 +550,20 @@ fn an_unknown_key_beside_kind_none_is_refused() {
         err.as_deref().is_some_and(|m| m.contains("amplitude_n")),
         "{err:?}"
     );
+}
+
+/// serde reads the input (an internally tagged enum) as a whole, so its type errors named only
+/// `input`: the field with the wrong shape is named now, whichever kind and field.
+#[test]
+fn a_wrong_shape_inside_the_input_is_named_by_its_field() {
+    for (input, field) in [
+        (r#"{"kind": "ramp", "rate_n_per_s": null}"#, "input.rate_n_per_s"),
+        (r#"{"kind": "sine", "amplitude_n": 1, "frequency_hz": "3"}"#, "input.frequency_hz"),
+        (r#"{"kind": "table", "t_s": [0, "x"], "fa_n": [0, 1]}"#, "input.t_s"),
+        (r#"{"kind": "chirp", "amplitude_n": 1, "f0_hz": 1, "f1_hz": 2, "duration_s": [1], "sweep": "linear"}"#, "input.duration_s"),
+    ] {
+        let text = format!(r#"{{"version": 1, "input": {input}}}"#);
+        let err = Scenario::from_json(&text).err().map(|e| e.to_string());
+        assert!(err.as_deref().is_some_and(|m| m.contains(field)), "{input}: {err:?}");
+    }
 }
