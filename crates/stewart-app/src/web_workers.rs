@@ -27,8 +27,10 @@ impl Inbox {
     fn fail(&mut self, w: usize, why: String) {
         if !self.failed[w] {
             self.failed[w] = true;
-            self.messages
-                .push((w, Err(format!("worker {} of {}: {why}", w + 1, self.ready.len()))));
+            self.messages.push((
+                w,
+                Err(format!("worker {} of {}: {why}", w + 1, self.ready.len())),
+            ));
         }
     }
 }
@@ -105,7 +107,9 @@ impl WebWorkers {
             let worker = match web_sys::Worker::new_with_options("worker.js", &options) {
                 Ok(worker) => worker,
                 Err(e) => {
-                    log::warn!("no Web Worker could be started ({e:?}): the page computes maps itself");
+                    log::warn!(
+                        "no Web Worker could be started ({e:?}): the page computes maps itself"
+                    );
                     break;
                 }
             };
@@ -139,7 +143,8 @@ impl WebWorkers {
             let on_error =
                 Closure::<dyn FnMut(web_sys::ErrorEvent)>::new(move |e: web_sys::ErrorEvent| {
                     e.prevent_default();
-                    to.borrow_mut().fail(w, format!("it stopped: {}", e.message()));
+                    to.borrow_mut()
+                        .fail(w, format!("it stopped: {}", e.message()));
                     run_message_hook();
                     repaint.request_repaint();
                 });

@@ -36,8 +36,8 @@ pub use compensation::Compensator;
 pub use contact::{ContactMode, IdealImpact};
 pub use energy::EnergyBalance;
 pub use engine::{ContactEvent, EventKind};
-pub use map::{DockingMap, MapAxis, MapCell, MapJob, MapVariable, docking_map};
 pub use ledger::Ledger;
+pub use map::{DockingMap, MapAxis, MapCell, MapJob, MapVariable, docking_map};
 pub use pieces::{PieceReply, PieceRequest, PieceResult, PieceWorker, PiecedJob, WorkSpec};
 pub use run::{
     ContactMetrics, DOCKING_CSV_COLUMNS, DockingSeries, FacilityRun, ServoModel,

@@ -444,7 +444,8 @@ impl StewartApp {
         }
         self.workers_wanted = wanted;
         self.workers_started = true;
-        self.pool = crate::platform::spawn_workers(wanted, ctx).map(crate::sessions::pieces::Pool::new);
+        self.pool =
+            crate::platform::spawn_workers(wanted, ctx).map(crate::sessions::pieces::Pool::new);
     }
 
     /// Moves a running map or dispersion on: handed to the workers in pieces when any is

@@ -2,11 +2,11 @@
 //! the ideal docking, a few runs per frame, with the model and settings it was started from.
 
 use stewart_model::calibrate::CalibrationReport;
-use stewart_model::docking::{DockingSettings, PieceResult, WorkSpec};
 use stewart_model::docking::dispersion::{
     CalibratedSet, DispersionJob, DispersionReport, DispersionSettings, EnvelopeSpec, Sampling,
     Sensitivity, presets,
 };
+use stewart_model::docking::{DockingSettings, PieceResult, WorkSpec};
 use stewart_model::params::Parameters;
 
 use crate::state::{DispersionChoices, MAX_APP_DISPERSION_SAMPLES, MAX_APP_ENVELOPE_POINTS};

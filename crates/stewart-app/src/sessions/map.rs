@@ -146,7 +146,9 @@ impl super::pieces::Pieced for MapState {
     fn accept(&mut self, start: usize, result: &PieceResult) {
         let put = match result {
             PieceResult::Map(cells) => self.job.accept(start, cells).map_err(|e| e.to_string()),
-            PieceResult::Dispersion(_) => Err("a worker answered a map with a dispersion".to_owned()),
+            PieceResult::Dispersion(_) => {
+                Err("a worker answered a map with a dispersion".to_owned())
+            }
         };
         match put {
             Ok(()) => {

@@ -127,7 +127,9 @@ impl Pool {
             match reply {
                 Ok(reply) => {
                     self.out.retain(|o| {
-                        !(o.worker == w && o.job == reply.job && o.range == (reply.start..reply.end))
+                        !(o.worker == w
+                            && o.job == reply.job
+                            && o.range == (reply.start..reply.end))
                     });
                     if let Some(job) = jobs.iter_mut().find(|j| j.job_id() == reply.job) {
                         match &reply.result {

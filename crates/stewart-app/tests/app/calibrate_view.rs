@@ -355,3 +355,70 @@ fn the_refit_with_the_missing_mode_is_shown() {
         &egui_kittest::SnapshotOptions::new().max_failed_pixels(400),
     );
 }
+
+/// docs/app.md: the app fits at most 800,000 measured values x starts x free parameters at
+/// once. A record of 4,001 samples of two channels with c1 and k4 free: 50 starts (800,400) is
+/// refused in words naming the limit and keeps what was there; 49 starts (784,098) runs.
+#[test]
+fn the_fit_size_limit_is_where_the_docs_put_it() {
+    use stewart_app::sessions::calibration::BROWSER_MAX_WORK;
+    assert_eq!(BROWSER_MAX_WORK, 800_000, "docs/app.md states 800,000");
+    let exp = Experiment {
+        force: TestForce::Signal {
+            signal: InputSignal::Chirp {
+                amplitude_n: 1000.0,
+                f0_hz: 1.0,
+                f1_hz: 30.0,
+                duration_s: 3.5,
+                sweep: Default::default(),
+            },
+        },
+        dt_s: 1e-3,
+        t_end_s: 4.0,
+        outputs: vec![Channel::X1, Channel::A1],
+        noise_fraction: 0.02,
+        seed: 3,
+        ..Experiment::default()
+    };
+    let data = synthesize_time(&truth(), &exp).unwrap().0;
+    assert_eq!((data.t_s.len(), data.channels.len()), (4001, 2));
+    let mut h = common::view_harness(View::Time, 1400.0, 1500.0);
+    h.state_mut().run_commands([AppCommand::LoadText {
+        name: "long.csv".to_owned(),
+        text: data.to_csv(),
+    }]);
+    h.run_steps(2);
+    let with_starts = |h: &mut Harness<'static, StewartApp>, starts: usize| {
+        let mut c = h.state().persisted().calibration.clone();
+        c.free = vec![ParamName::C1, ParamName::K4];
+        c.starts = starts;
+        h.state_mut().run_commands([
+            AppCommand::SetCalibrationChoices(c),
+            AppCommand::Calibration(CalibrationCommand::Run),
+        ]);
+        h.run_steps(2);
+    };
+    with_starts(&mut h, 50);
+    let said = h.state().notices().join(" ");
+    assert!(
+        said.contains("8002 measured values x 50 starts x 2 free parameters is more than the app fits at once (800000"),
+        "{said}"
+    );
+    assert!(
+        h.state()
+            .sessions
+            .calibration
+            .as_ref()
+            .unwrap()
+            .run
+            .is_none()
+    );
+    with_starts(&mut h, 49);
+    assert!(
+        matches!(
+            h.state().sessions.calibration.as_ref().unwrap().run,
+            Some(Ok(_))
+        ),
+        "49 starts should run"
+    );
+}

@@ -622,7 +622,10 @@ fn the_envelope_sobol_indices_and_stability_run_from_the_view() {
         AppCommand::RunDispersion(true),
     ]);
     let said = h.state().notices().join(" ");
-    assert!(said.contains("closing rate and the contact stiffness"), "{said}");
+    assert!(
+        said.contains("closing rate and the contact stiffness"),
+        "{said}"
+    );
     assert!(h.state().sessions.dispersion.is_none());
     let choices = DispersionChoices {
         samples: 16,
@@ -676,8 +679,11 @@ fn the_envelope_sobol_indices_and_stability_run_from_the_view() {
     );
     let stable = alone.stable_probability.as_ref().unwrap();
     assert!(
-        h.query_by_label_contains(&format!("A stable loop in {} of 16 samples", stable.successes))
-            .is_some()
+        h.query_by_label_contains(&format!(
+            "A stable loop in {} of 16 samples",
+            stable.successes
+        ))
+        .is_some()
     );
     assert!(
         h.query_by_label_contains("first-order Sobol index of each input")

@@ -45,7 +45,10 @@ impl Workers for StandIns {
     }
 
     fn send(&mut self, w: usize, request: String) {
-        assert!(self.ready(w), "a request went to worker {w}, which is not ready");
+        assert!(
+            self.ready(w),
+            "a request went to worker {w}, which is not ready"
+        );
         self.log.borrow_mut().sent.push(w);
         self.waiting.push((w, request));
     }
@@ -124,7 +127,12 @@ fn a_dispersion_on_two_workers_is_the_report_at_once() {
     ]);
     for _ in 0..200 {
         h.run_steps(1);
-        if h.state().sessions.dispersion.as_ref().is_some_and(|d| d.done) {
+        if h.state()
+            .sessions
+            .dispersion
+            .as_ref()
+            .is_some_and(|d| d.done)
+        {
             break;
         }
     }

@@ -648,6 +648,26 @@ mod tests {
         }
     }
 
+    /// What docs/calibration.md says of the half-power formula: its own error on one exact
+    /// mode grows as zeta^2, 6 % at zeta = 0.17 (6.3 % in closed form), a quarter of that at half
+    /// the damping.
+    #[test]
+    fn half_power_reads_six_percent_high_at_zeta_0_17() {
+        let (m, k) = (2400.0_f64, 1.7e6_f64);
+        let fnat = (k / m).sqrt() / TAU;
+        let error = |zeta: f64| {
+            let c = 2.0 * zeta * (k * m).sqrt();
+            let f: Vec<f64> = (0..30001)
+                .map(|i| fnat * (0.3 + f64::from(i) * 1e-4))
+                .collect();
+            let h: Vec<Complex64> = f.iter().map(|f| one_dof(*f, m, k, c)).collect();
+            half_power(&f, &h, None).unwrap().damping_ratio / zeta - 1.0
+        };
+        let (high, low) = (error(0.17), error(0.085));
+        assert!((0.055..0.07).contains(&high), "{high}");
+        assert!((3.5..4.6).contains(&(high / low)), "{high} / {low}");
+    }
+
     /// The mobility circle of one viscous mode gives its zeta and omega_n exactly.
     #[test]
     fn circle_fit_is_exact_for_one_mode() {

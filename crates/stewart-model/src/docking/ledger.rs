@@ -32,7 +32,12 @@ impl Ledger {
     /// Units not handed out yet (or given back to be handed out again).
     pub fn untaken(&self) -> usize {
         let fresh = self.back.len() - self.next.min(self.back.len());
-        fresh + self.requeued.iter().map(ExactSizeIterator::len).sum::<usize>()
+        fresh
+            + self
+                .requeued
+                .iter()
+                .map(ExactSizeIterator::len)
+                .sum::<usize>()
     }
 
     /// Every unit is back.

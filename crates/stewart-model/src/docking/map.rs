@@ -3,10 +3,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::compensation::Compensator;
+use super::ledger::Ledger;
 use super::settings::DockingSettings;
 use super::settings::Facility;
 use super::stability::{Configuration, configuration_stable, free_loop_key};
-use super::ledger::Ledger;
 use crate::error::ModelError;
 use crate::input::parse_number;
 use crate::names::Named;
@@ -537,7 +537,10 @@ impl MapJob {
         if range.start > range.end || range.end > total {
             return Err(ModelError::parse(
                 "piece",
-                format!("cells {}..{} are not in this map of {total}", range.start, range.end),
+                format!(
+                    "cells {}..{} are not in this map of {total}",
+                    range.start, range.end
+                ),
             ));
         }
         let mut out = Vec::with_capacity(range.len());

@@ -8,8 +8,8 @@ use stewart_model::docking::dispersion::{
     DispersionSettings, Distribution, EnvelopeSpec, Sensitivity, VariedInput, run_dispersion,
 };
 use stewart_model::docking::{
-    DockingSettings, Facility, MapAxis, PieceReply, PieceRequest, PieceWorker, PiecedJob,
-    WorkSpec, docking_map,
+    DockingSettings, Facility, MapAxis, PieceReply, PieceRequest, PieceWorker, PiecedJob, WorkSpec,
+    docking_map,
 };
 
 /// Cuts `spec`'s job into pieces of `size` units, answers them with two workers (every third
@@ -109,10 +109,7 @@ fn a_dispersion_in_pieces_is_the_report_at_once() {
             ),
             vary(
                 "contact_stiffness_n_per_m",
-                Distribution::Normal {
-                    mean: 2e5,
-                    sd: 3e4,
-                },
+                Distribution::Normal { mean: 2e5, sd: 3e4 },
             ),
         ],
         samples: 24,

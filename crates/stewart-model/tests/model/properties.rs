@@ -557,13 +557,28 @@ fn an_unknown_key_beside_kind_none_is_refused() {
 #[test]
 fn a_wrong_shape_inside_the_input_is_named_by_its_field() {
     for (input, field) in [
-        (r#"{"kind": "ramp", "rate_n_per_s": null}"#, "input.rate_n_per_s"),
-        (r#"{"kind": "sine", "amplitude_n": 1, "frequency_hz": "3"}"#, "input.frequency_hz"),
-        (r#"{"kind": "table", "t_s": [0, "x"], "fa_n": [0, 1]}"#, "input.t_s"),
-        (r#"{"kind": "chirp", "amplitude_n": 1, "f0_hz": 1, "f1_hz": 2, "duration_s": [1], "sweep": "linear"}"#, "input.duration_s"),
+        (
+            r#"{"kind": "ramp", "rate_n_per_s": null}"#,
+            "input.rate_n_per_s",
+        ),
+        (
+            r#"{"kind": "sine", "amplitude_n": 1, "frequency_hz": "3"}"#,
+            "input.frequency_hz",
+        ),
+        (
+            r#"{"kind": "table", "t_s": [0, "x"], "fa_n": [0, 1]}"#,
+            "input.t_s",
+        ),
+        (
+            r#"{"kind": "chirp", "amplitude_n": 1, "f0_hz": 1, "f1_hz": 2, "duration_s": [1], "sweep": "linear"}"#,
+            "input.duration_s",
+        ),
     ] {
         let text = format!(r#"{{"version": 1, "input": {input}}}"#);
         let err = Scenario::from_json(&text).err().map(|e| e.to_string());
-        assert!(err.as_deref().is_some_and(|m| m.contains(field)), "{input}: {err:?}");
+        assert!(
+            err.as_deref().is_some_and(|m| m.contains(field)),
+            "{input}: {err:?}"
+        );
     }
 }

@@ -324,7 +324,14 @@ fn energy_is_conserved_without_damping_over_a_million_steps() {
         t_end_s: 10.0,
         dt_s: 1e-5,
     };
-    let sim = Simulator::new(&p, &InputSignal::None {}, &ic, &settings, EnergyTracking::Off).unwrap();
+    let sim = Simulator::new(
+        &p,
+        &InputSignal::None {},
+        &ic,
+        &settings,
+        EnergyTracking::Off,
+    )
+    .unwrap();
     assert_eq!(sim.sample_count(), 1_000_001);
     let e0 = mechanical_energy_j(&p, &ic.x_m, &ic.v_m_per_s);
     let mut worst = 0.0_f64;

@@ -241,7 +241,10 @@ impl DispersionJob {
     }
 
     /// Computes the units in `range` without putting them in.
-    pub fn compute(&self, range: std::ops::Range<usize>) -> Result<Vec<DispersionUnit>, ModelError> {
+    pub fn compute(
+        &self,
+        range: std::ops::Range<usize>,
+    ) -> Result<Vec<DispersionUnit>, ModelError> {
         let runs = self.plan.runs.len();
         if range.start > range.end || range.end > self.units.len() {
             return Err(ModelError::parse(
