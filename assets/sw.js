@@ -1,7 +1,7 @@
 // Offline support: cache the app's files on first visit, serve from the cache when offline.
-const CACHE = "stewart-dock-v2";
+const CACHE = "stewart-dock-v3";
 self.addEventListener("install", (event) => {
-  event.waitUntil(caches.open(CACHE).then((c) => c.addAll(["./", "./index.html", "./manifest.json", "./favicon.svg"])));
+  event.waitUntil(caches.open(CACHE).then((c) => c.addAll(["./", "./index.html", "./manifest.json", "./favicon.svg", "./worker.js"])));
   self.skipWaiting();
 });
 self.addEventListener("activate", (event) => {

@@ -195,6 +195,10 @@ fn a_time_plot_saves_one_path_per_channel_with_every_plotted_point() {
     let dt = s.simulation.dt_s;
     assert_eq!(rows.len(), channels[0].points.len());
     for i in 0..3 {
+        // Every channel's column holds every point the plot drew (none skipped for being empty).
+        let filled = rows.iter().filter(|r| r[2 * i].is_finite()).count();
+        assert_eq!(filled, channels[i].points.len(), "x{}'s CSV column", i + 1);
+        assert!(filled > 100, "x{} has {filled} rows", i + 1);
         let scale = sim.x_m[i].iter().fold(0.0f64, |m, v| m.max(v.abs())) * 1e6;
         for row in rows.iter().filter(|r| r[2 * i].is_finite()) {
             let t = row[2 * i];
@@ -615,12 +619,23 @@ proptest::proptest! {
         let text = f.to_svg(b);
         let svg = parse_svg(&text);
         proptest::prop_assert_eq!(svg.paths.len(), series.len());
-        // Every coordinate written is a finite number near the figure.
-        for attr in text.split(['"', ' ']).filter_map(|t| t.strip_prefix('M').or(Some(t))) {
-            if let Ok(v) = attr.parse::<f64>() {
-                proptest::prop_assert!(v.is_finite() && v.abs() <= 1e4 + 100.0, "{} in the SVG", v);
+        // Every coordinate written is a finite number near the figure: each number of every
+        // path's `d` (after M and L alike) and of every position or size attribute.
+        let mut coordinates = 0;
+        for attr in ["d", "x", "y", "x1", "x2", "y1", "y2", "cx", "cy", "r", "width", "height"] {
+            for value in text.split(&format!(" {attr}=\"")).skip(1) {
+                let value = value.split('"').next().unwrap_or_default();
+                for token in value.split(['M', 'L', ' ', ',']).filter(|t| !t.is_empty()) {
+                    let v: f64 = token.parse().map_err(|_| {
+                        proptest::test_runner::TestCaseError::fail(format!("{attr}=\"{value}\": {token} is not a number"))
+                    })?;
+                    proptest::prop_assert!(v.is_finite() && v.abs() <= 1e4 + 100.0, "{} in {}", v, attr);
+                    coordinates += 1;
+                }
             }
         }
+        let points: usize = series.iter().flatten().filter(|p| p.0.is_finite() && p.1.is_finite()).count();
+        proptest::prop_assert!(coordinates >= 2 * points, "{} numbers for {} points", coordinates, points);
         proptest::prop_assert!(!text.contains("NaN") && !text.contains("inf"));
         for ((_, n), pts) in svg.paths.iter().zip(&series) {
             let finite = pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).count();
