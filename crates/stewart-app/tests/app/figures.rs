@@ -411,18 +411,59 @@ fn the_heat_map_saves_every_cell() {
     assert_eq!(svg.y_label, "contact force [N]");
 }
 
+/// Every view's plots, as the views are meant to draw them (the docking map and the
+/// dispersion's figures only once they have run; the calibrate view with a made experiment of
+/// three channels, fitted): each saves an SVG with units on both axes and data, a CSV whose
+/// columns carry units and hold, per series, as many points as the SVG's path, and a PNG.
 #[test]
 fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
-    for view in [
-        View::Time,
-        View::Frf,
-        View::Modes,
-        View::Whatif,
-        View::Motor,
-        View::Sysid,
-        View::Docking,
-        View::Calibrate,
-    ] {
+    let expected: [(View, &[&str]); 8] = [
+        (View::Time, &["time_x", "time_fa"]),
+        (View::Frf, &["frf_mag", "frf_phase"]),
+        (View::Modes, &["mode_shapes"]),
+        (
+            View::Whatif,
+            &[
+                "whatif_f",
+                "whatif_zeta",
+                "whatif_static",
+                "whatif_peak",
+                "pole_map",
+            ],
+        ),
+        (
+            View::Motor,
+            &["motor_mag", "motor_phase", "motor_step", "motor_pz"],
+        ),
+        (
+            View::Sysid,
+            &[
+                "sysid_mag",
+                "sysid_phase",
+                "sysid_torque",
+                "sysid_position",
+                "sysid_coherence",
+            ],
+        ),
+        (
+            View::Docking,
+            &["docking_force", "docking_velocity", "docking_motion"],
+        ),
+        (
+            View::Calibrate,
+            &[
+                "calibrate_residual_autocorrelation",
+                "calibrate_residual_spectrum",
+                "calibrate_x1_main",
+                "calibrate_x1_residual",
+                "calibrate_a1_main",
+                "calibrate_a1_residual",
+                "calibrate_f_sensor_main",
+                "calibrate_f_sensor_residual",
+            ],
+        ),
+    ];
+    for (view, want) in expected {
         let mut h = harness(view);
         if view == View::Calibrate {
             // A made experiment, fitted: measured, start and calibrated curves, residuals.
@@ -433,7 +474,7 @@ fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
             h.run_steps(2);
         }
         let ids = stewart_app::figure::ui::drawn(&h.ctx);
-        assert!(!ids.is_empty(), "{view:?} draws figures");
+        assert_eq!(ids, want, "{view:?} draws these figures");
         for id in ids {
             let svg = parse_svg(&save(&mut h, &id, Format::Svg).text);
             assert!(
@@ -443,8 +484,25 @@ fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
             );
             assert!(svg.y_label.contains('['), "{id}: {}", svg.y_label);
             assert!(!svg.paths.is_empty() || svg.cells > 0, "{id} has data");
-            let (head, _) = csv_rows(&save(&mut h, &id, Format::Csv).text);
+            let (head, rows) = csv_rows(&save(&mut h, &id, Format::Csv).text);
             assert!(head.iter().all(|c| c.contains('[')), "{id}: {head:?}");
+            // One x column shared by every series, or one x column per series.
+            let n = svg.paths.len();
+            let column = |j: usize| {
+                if head.len() == n + 1 {
+                    j + 1
+                } else {
+                    assert_eq!(head.len(), 2 * n, "{id}: {head:?}");
+                    2 * j + 1
+                }
+            };
+            for (j, (name, points)) in svg.paths.iter().enumerate() {
+                let filled = rows.iter().filter(|r| r[column(j)].is_finite()).count();
+                assert_eq!(
+                    filled, *points,
+                    "{id}: {name}'s points in the CSV and the SVG"
+                );
+            }
             // PNG is drawn from the same SVG (by the browser).
             let png = save(&mut h, &id, Format::Png);
             assert!(png.size[0] > 0.0 && png.size[1] > 0.0);
