@@ -1,7 +1,11 @@
 """Same data, same run: `stewart calibrate` (our Levenberg-Marquardt on the exact model with analytic
 sensitivities) against scipy.optimize.least_squares around scipy.signal.lsim.
 
-Usage: calibrate_compare.py STEWART_BINARY [--repeats N] [--keep-csv DIR]
+Usage: calibrate_compare.py STEWART_BINARY [--repeats N] [--keep-csv DIR] [--write-reference FILE]
+
+--write-reference writes scipy's estimates (with the data sets' arguments and the noise levels used)
+as JSON: `crates/stewart-cli/tests/reference/scipy_calibration.json`, which the CLI's tests compare
+`stewart calibrate` against in every CI run, without Python.
 
 Data sets are written by `stewart calibrate --synthesize` (the exact simulator plus seeded noise); the scipy
 side builds its own state-space model of the paper's equations here in numpy:
@@ -111,7 +115,11 @@ def main():
     ap.add_argument("stewart")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--keep-csv")
+    ap.add_argument("--write-reference")
     a = ap.parse_args()
+    reference = {"scipy": scipy.__version__, "numpy": np.__version__,
+                 "method": "scipy.optimize.least_squares (trf, tolerances 1e-15) around scipy.signal.lsim (interp=True)",
+                 "sets": []}
     out_dir = a.keep_csv or tempfile.mkdtemp(prefix="stewart-cal-")
     os.makedirs(out_dir, exist_ok=True)
     print(f"scipy {scipy.__version__}, numpy {np.__version__}; data in {out_dir}")
@@ -147,6 +155,11 @@ def main():
             worst = max(worst, rel)
             se = e["std_error"]
             print(f"   {f:<6} {mine:>16.9e} {theirs:>16.9e} {rel:>10.2e} {se if se is not None else float('nan'):>12.3e}")
+        reference["sets"].append({
+            "name": s["name"], "synthesize": s["synth"], "free": s["free"],
+            "noise": {c: float(v) for c, v in zip(names, sigma)},
+            "estimates": {f: float(np.exp(th)) for f, th in zip(s["free"], best.x)},
+        })
         ms_scipy = min(times) * 1e3
         ratio = ms_scipy / ours["elapsed_ms"]
         ratios.append(ratio)
@@ -157,6 +170,11 @@ def main():
               f"warnings {ours['warnings']}")
     print(f"\nworst relative difference {worst:.2e} (limit 1e-6); speed ratios "
           f"{', '.join(f'{r:.0f}x' for r in ratios)} (aim 50x)")
+    if a.write_reference:
+        with open(a.write_reference, "w") as f:
+            json.dump(reference, f, indent=2)
+            f.write("\n")
+        print(f"wrote {a.write_reference}")
     if worst > 1e-6:
         print("FAIL: the estimates differ by more than 1e-6")
         sys.exit(1)

@@ -1369,3 +1369,55 @@ fn dock_dispersion_json_contract() {
         assert!(err.contains(name), "{a:?}: {err}");
     }
 }
+
+/// `stewart calibrate` against scipy, in every run without Python: the estimates scipy's
+/// least_squares around lsim found on the same synthesized data sets (written by
+/// `scripts/calibrate_compare.py --write-reference`, scipy and numpy versions in the file), to
+/// 1e-6 relative, the limit that script holds. The noise levels the fit weighs by must be the
+/// ones scipy was given, else the two minimised different functions.
+#[test]
+fn calibrate_agrees_with_scipys_least_squares_on_the_committed_reference() {
+    let reference: serde_json::Value =
+        serde_json::from_str(include_str!("reference/scipy_calibration.json")).unwrap();
+    let sets = reference["sets"].as_array().unwrap();
+    assert_eq!(sets.len(), 3);
+    for (n, set) in sets.iter().enumerate() {
+        let path = temp_file(&format!("scipy-set{n}.csv"), "");
+        let mut synth = vec!["calibrate", "--synthesize", path.as_str()];
+        let args: Vec<&str> = set["synthesize"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_str().unwrap())
+            .collect();
+        synth.extend(&args);
+        let (code, _, err) = stewart(&synth);
+        assert_eq!(code, 0, "{err}");
+        let free: Vec<&str> = set["free"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_str().unwrap())
+            .collect();
+        let free = free.join(",");
+        let ours = json(&["calibrate", "--input", &path, "--free", &free, "--json"]);
+        for (channel, sigma) in set["noise"].as_object().unwrap() {
+            let mine = ours["noise"][channel].as_f64().unwrap();
+            let theirs = sigma.as_f64().unwrap();
+            assert!(
+                (mine / theirs - 1.0).abs() < 1e-12,
+                "{}: noise {channel} {mine} vs {theirs}",
+                set["name"]
+            );
+        }
+        for (name, theirs) in set["estimates"].as_object().unwrap() {
+            let mine = ours["parameters"][name]["best_fit"].as_f64().unwrap();
+            let theirs = theirs.as_f64().unwrap();
+            assert!(
+                (mine / theirs - 1.0).abs() < 1e-6,
+                "{}: {name} stewart {mine} vs scipy {theirs}",
+                set["name"]
+            );
+        }
+    }
+}
