@@ -101,8 +101,8 @@ fn ideal_damped_contact_matches_the_closed_forms() {
 
 /// The delay facility's restitution for an undamped contact of w = 10 rad/s: against the
 /// first-order theory restitution^2 ~ 1 + pi w T, docking.md's fine-step numbers and an
-/// independent velocity-Verlet integration of the delay equation (converged in its step:
-/// 1.0158315169 at T = 1 ms, 1.0319108413 at 2 ms). The zero-order hold adds half a control
+/// independent velocity-Verlet integration of the delay equation written here (converged in its
+/// step: 1.0158315169 at T = 1 ms, 1.0319108413 at 2 ms). The zero-order hold adds half a control
 /// period, so the facility runs at 1 MHz with `delay_s = T - T_s / 2`.
 #[test]
 fn delay_facility_energy_gain_matches_delay_theory() {
@@ -119,9 +119,16 @@ fn delay_facility_energy_gain_matches_delay_theory() {
     };
     let e1 = run(1e-3);
     let e2 = run(2e-3);
-    // Independent integration (velocity Verlet, 1e-6 s, converged to 1e-10).
-    assert!((e1 - 1.015_831_516_9).abs() < 2e-7, "{e1}");
-    assert!((e2 - 1.031_910_841_3).abs() < 2e-7, "{e2}");
+    // Independent integration (velocity Verlet of m x'' = -k max(x(t - T), 0), below).
+    for (t, e) in [(1e-3, e1), (2e-3, e2)] {
+        let want = verlet_delay_restitution(1000.0, 1e5, 0.05, t, 1e-6);
+        let finer = verlet_delay_restitution(1000.0, 1e5, 0.05, t, 5e-7);
+        assert!(
+            (want - finer).abs() < 1e-9,
+            "the integration converged: {want} vs {finer}"
+        );
+        assert!((e - want).abs() < 2e-7, "T {t}: {e} vs {want}");
+    }
     // docking.md's numbers: 1.0319 at 2 ms to its digits; 1.01585 at 1 ms within 2e-5 (the
     // independent integration above gives 1.015832, 1.8e-5 below the printed value).
     assert!((e2 - 1.0319).abs() < 5e-5, "{e2}");
@@ -140,6 +147,39 @@ fn delay_facility_energy_gain_matches_delay_theory() {
         rel(small * small - 1.0, PI * 10.0 * 1e-4) < 0.005,
         "{small}"
     );
+}
+
+/// The restitution of a vehicle of mass `m` closing at `v0` on an undamped contact of
+/// stiffness `k` whose force reaches it `t_delay` late: m x'' = -k max(x(t - T), 0) from x = 0,
+/// x' = v0, by velocity Verlet in steps of `dt` (T a whole number of them), until the delayed
+/// penetration has been negative for good; the exit speed over v0.
+fn verlet_delay_restitution(m: f64, k: f64, v0: f64, t_delay: f64, dt: f64) -> f64 {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let lag = (t_delay / dt).round() as usize;
+    let mut xs: Vec<f64> = vec![0.0];
+    let (mut x, mut v) = (0.0_f64, v0);
+    let accel = |xs: &[f64]| {
+        let i = xs.len() - 1;
+        let delayed = if i >= lag {
+            xs[i - lag]
+        } else {
+            f64::NEG_INFINITY
+        };
+        -k * delayed.max(0.0) / m
+    };
+    let mut a = accel(&xs);
+    loop {
+        x += v * dt + 0.5 * a * dt * dt;
+        xs.push(x);
+        let a_next = accel(&xs);
+        v += 0.5 * (a + a_next) * dt;
+        a = a_next;
+        // Out of contact, moving away, and no delayed force left to come.
+        let i = xs.len() - 1;
+        if x < 0.0 && v < 0.0 && i > lag && xs[i - lag..].iter().all(|p| *p < 0.0) {
+            return -v / v0;
+        }
+    }
 }
 
 /// m s^2 + (c s + k) e^(-sT) = 0 crosses the imaginary axis at w_c^2 = (c^2 + sqrt(c^4 +
