@@ -92,16 +92,22 @@ fn lesson_links_open_their_step_and_bad_ones_keep_the_page() {
     assert_eq!(h.state().persisted().view, View::Frf);
     // The highlighted control: c1 in the parameter panel.
     assert_eq!(LESSONS[2].highlight, Some(ParamName::C1));
+    // Each bad link adds its own notice naming the lesson link (notices pile up, so the count
+    // is what tells one link's notice from the last one's) and keeps the step.
     for bad in ["#lesson=0", "#lesson=8", "#lesson=abc", "#lesson=100000"] {
+        let before = h.state().notices().len();
         h.state_mut().open_fragment(bad);
         h.run_steps(1);
-        assert!(!h.state().notices().is_empty(), "{bad}");
+        let notices = h.state().notices();
+        assert_eq!(notices.len(), before + 1, "{bad}: {notices:?}");
+        let said = notices.last().unwrap().to_lowercase();
+        assert!(said.contains("lesson"), "{bad}: {said}");
+        assert_eq!(
+            h.state().lesson().unwrap().0,
+            2,
+            "{bad}: a bad link keeps the step"
+        );
     }
-    assert_eq!(
-        h.state().lesson().unwrap().0,
-        2,
-        "a bad link keeps the step"
-    );
 }
 
 #[test]
