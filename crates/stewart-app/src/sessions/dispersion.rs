@@ -231,26 +231,22 @@ impl super::pieces::Pieced for DispersionState {
         self.job.requeue(range);
     }
 
-    fn accept(&mut self, start: usize, result: &PieceResult) {
-        let put = match result {
+    fn put(&mut self, start: usize, result: &PieceResult) -> Result<bool, String> {
+        match result {
             PieceResult::Dispersion(units) => {
-                self.job.accept(start, units).map_err(|e| e.to_string())
+                self.job.accept(start, units).map_err(|e| e.to_string())?
             }
-            PieceResult::Map(_) => Err("a worker answered a dispersion with a map".to_owned()),
-        };
-        match put {
-            Ok(()) => {
-                let (done, all) = self.job.progress();
-                self.done = done >= all;
+            PieceResult::Map(_) => {
+                return Err("a worker answered a dispersion with a map".to_owned());
             }
-            Err(e) => self.fail(e),
         }
-        self.finish_up();
+        let (done, all) = self.job.progress();
+        Ok(done >= all)
     }
 
-    fn fail(&mut self, error: String) {
+    fn settle(&mut self, error: Option<String>) {
         if !self.done {
-            self.error = Some(error);
+            self.error = error;
             self.done = true;
         }
         self.finish_up();

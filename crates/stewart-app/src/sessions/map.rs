@@ -143,26 +143,20 @@ impl super::pieces::Pieced for MapState {
         self.job.requeue(range);
     }
 
-    fn accept(&mut self, start: usize, result: &PieceResult) {
-        let put = match result {
-            PieceResult::Map(cells) => self.job.accept(start, cells).map_err(|e| e.to_string()),
+    fn put(&mut self, start: usize, result: &PieceResult) -> Result<bool, String> {
+        match result {
+            PieceResult::Map(cells) => self.job.accept(start, cells).map_err(|e| e.to_string())?,
             PieceResult::Dispersion(_) => {
-                Err("a worker answered a map with a dispersion".to_owned())
+                return Err("a worker answered a map with a dispersion".to_owned());
             }
-        };
-        match put {
-            Ok(()) => {
-                let (done, all) = self.job.progress();
-                self.done = done >= all;
-            }
-            Err(e) => self.fail(e),
         }
-        self.stop_clock();
+        let (done, all) = self.job.progress();
+        Ok(done >= all)
     }
 
-    fn fail(&mut self, error: String) {
+    fn settle(&mut self, error: Option<String>) {
         if !self.done {
-            self.error = Some(error);
+            self.error = error;
             self.done = true;
         }
         self.stop_clock();

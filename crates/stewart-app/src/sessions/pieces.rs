@@ -53,10 +53,24 @@ pub trait Pieced {
     fn take(&mut self, units: usize) -> Option<Range<usize>>;
     /// Gives a piece back to be handed out again.
     fn requeue(&mut self, range: Range<usize>);
-    /// Puts a piece's results in (the session is done once every unit is in).
-    fn accept(&mut self, start: usize, result: &PieceResult);
+    /// Puts a piece's results into the job: `Ok(true)` once every unit is in, or why they do
+    /// not fit (another kind of job, units outside it).
+    fn put(&mut self, start: usize, result: &PieceResult) -> Result<bool, String>;
+    /// Marks the session done, with `error` if it stopped on one (a session already done keeps
+    /// what it had), and does what completion does (the report, the wall time).
+    fn settle(&mut self, error: Option<String>);
+    /// Puts a piece's results in; the session is done once every unit is in.
+    fn accept(&mut self, start: usize, result: &PieceResult) {
+        match self.put(start, result) {
+            Ok(true) => self.settle(None),
+            Ok(false) => {}
+            Err(e) => self.settle(Some(e)),
+        }
+    }
     /// Stops the session with an error.
-    fn fail(&mut self, error: String);
+    fn fail(&mut self, error: String) {
+        self.settle(Some(error));
+    }
 }
 
 #[derive(Debug, Clone)]
