@@ -159,8 +159,8 @@ fn sysid(c: &mut Criterion) {
 /// defaults were before this release (gap 2 mm, uncompensated sensor), to compare with it.
 fn docking(c: &mut Criterion) {
     use stewart_model::docking::{
-        Compensator, DockingSettings, Facility, MapAxis, MapJob, docking_map, loop_stability,
-        loop_stable, run_facility,
+        Compensator, DockingSettings, Facility, MapAxis, MapJob, Pieces, docking_map,
+        loop_stability, loop_stable, run_facility,
     };
     let p = Parameters::paper();
     let s = DockingSettings::default();

@@ -36,7 +36,7 @@ pub use compensation::Compensator;
 pub use contact::{ContactMode, IdealImpact};
 pub use energy::EnergyBalance;
 pub use engine::{ContactEvent, EventKind};
-pub use ledger::Ledger;
+pub use ledger::{Ledger, Pieces};
 pub use map::{DockingMap, MapAxis, MapCell, MapJob, MapVariable, docking_map};
 pub use pieces::{PieceReply, PieceRequest, PieceResult, PieceWorker, PiecedJob, WorkSpec};
 pub use run::{

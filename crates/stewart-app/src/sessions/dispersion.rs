@@ -2,6 +2,7 @@
 //! the ideal docking, a few runs per frame, with the model and settings it was started from.
 
 use stewart_model::calibrate::CalibrationReport;
+use stewart_model::docking::Pieces as _;
 use stewart_model::docking::dispersion::{
     CalibratedSet, DispersionJob, DispersionReport, DispersionSettings, EnvelopeSpec, Sampling,
     Sensitivity, presets,

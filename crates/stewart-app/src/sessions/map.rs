@@ -1,6 +1,7 @@
 //! The docking map session: the map of one facility over two settings, computed a few cells per
 //! frame, with the model and settings it was started from (to say when it no longer matches).
 
+use stewart_model::docking::Pieces as _;
 use stewart_model::docking::{DockingMap, DockingSettings, MapJob, PieceResult, WorkSpec};
 use stewart_model::params::Parameters;
 

@@ -1,4 +1,5 @@
-//! Which units of a job cut into pieces have been handed out and which have come back.
+//! Which units of a job cut into pieces have been handed out and which have come back, and what
+//! every such job does with it ([`Pieces`]: advance here, hand out, take back).
 
 use std::ops::Range;
 
@@ -106,5 +107,60 @@ impl Ledger {
         }
         self.done += fresh.len();
         Ok(fresh)
+    }
+}
+
+/// A job kept by a [`Ledger`] (a map's cells, a dispersion's runs): it computes units and puts
+/// them in; advancing here, handing out and taking back follow from that.
+pub trait Pieces {
+    /// One unit's result.
+    type Unit;
+    /// Its ledger.
+    fn ledger(&self) -> &Ledger;
+    /// Its ledger, to hand out and mark.
+    fn ledger_mut(&mut self) -> &mut Ledger;
+    /// Computes the units in `range` without putting them in.
+    fn compute(&mut self, range: Range<usize>) -> Result<Vec<Self::Unit>, ModelError>;
+    /// Puts computed units in from index `start` (units already in are left as they are).
+    fn accept(&mut self, start: usize, units: &[Self::Unit]) -> Result<(), ModelError>;
+
+    /// Units done and in all.
+    fn progress(&self) -> (usize, usize) {
+        self.ledger().progress()
+    }
+
+    /// Computes up to `units` more units here; `Ok(true)` when all are in.
+    fn advance(&mut self, units: usize) -> Result<bool, ModelError> {
+        let mut left = units;
+        while left > 0
+            && let Some(r) = self.ledger_mut().take(left)
+        {
+            left -= r.len();
+            let start = r.start;
+            let done = self.compute(r)?;
+            self.accept(start, &done)?;
+        }
+        Ok(self.ledger().complete())
+    }
+
+    /// Hands out up to `units` units to compute elsewhere (`compute` on a copy of the job, then
+    /// `accept` here); None when every unit is out or back.
+    fn take(&mut self, units: usize) -> Option<Range<usize>> {
+        self.ledger_mut().take(units)
+    }
+
+    /// Gives units handed out back to be handed out again (their worker failed).
+    fn requeue(&mut self, range: Range<usize>) {
+        self.ledger_mut().requeue(range);
+    }
+
+    /// Units not handed out yet.
+    fn untaken(&self) -> usize {
+        self.ledger().untaken()
+    }
+
+    /// Takes back everything handed out and not back, to hand it out again.
+    fn reclaim(&mut self) {
+        self.ledger_mut().reclaim();
     }
 }

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::compensation::Compensator;
-use super::ledger::Ledger;
+use super::ledger::{Ledger, Pieces};
 use super::settings::DockingSettings;
 use super::settings::Facility;
 use super::stability::{Configuration, configuration_stable, free_loop_key};
@@ -490,48 +490,47 @@ impl MapJob {
         })
     }
 
-    /// Cells done and in all.
-    pub fn progress(&self) -> (usize, usize) {
-        self.ledger.progress()
-    }
-
-    /// Computes up to `cells` more cells here; `Ok(true)` when the map is complete.
-    pub fn advance(&mut self, cells: usize) -> Result<bool, ModelError> {
-        let mut left = cells;
-        while left > 0
-            && let Some(r) = self.ledger.take(left)
-        {
-            left -= r.len();
-            let start = r.start;
-            let done = self.compute(r)?;
-            self.accept(start, &done)?;
+    /// The cell's loop verdict: free (cached) and in contact.
+    fn stable(&mut self, s: &DockingSettings) -> Result<bool, ModelError> {
+        if s.facility == Facility::Ideal {
+            return super::stability::loop_stable(&self.params, s);
         }
-        Ok(self.ledger.complete())
+        let key = free_loop_key(s);
+        let free = match self.free.get(&key) {
+            Some(&v) => v,
+            None => {
+                let v = configuration_stable(&self.params, s, Configuration::Free)?;
+                self.free.insert(key, v);
+                v
+            }
+        };
+        Ok(free && configuration_stable(&self.params, s, Configuration::Contact)?)
     }
 
-    /// Hands out up to `cells` cells to compute elsewhere ([`MapJob::compute`] on a copy of
-    /// this job, then [`MapJob::accept`] here); None when every cell is out or back.
-    pub fn take(&mut self, cells: usize) -> Option<std::ops::Range<usize>> {
-        self.ledger.take(cells)
+    /// The map (complete once `advance` returned `Ok(true)`).
+    pub fn map(&self) -> &DockingMap {
+        &self.map
     }
 
-    /// Gives cells handed out back to be handed out again (their worker failed).
-    pub fn requeue(&mut self, range: std::ops::Range<usize>) {
-        self.ledger.requeue(range);
+    /// Takes the map.
+    pub fn into_map(self) -> DockingMap {
+        self.map
+    }
+}
+
+impl Pieces for MapJob {
+    type Unit = MapCell;
+
+    fn ledger(&self) -> &Ledger {
+        &self.ledger
     }
 
-    /// Units not handed out yet.
-    pub fn untaken(&self) -> usize {
-        self.ledger.untaken()
-    }
-
-    /// Takes back everything handed out and not back, to hand it out again.
-    pub fn reclaim(&mut self) {
-        self.ledger.reclaim();
+    fn ledger_mut(&mut self) -> &mut Ledger {
+        &mut self.ledger
     }
 
     /// Computes the cells in `range` (row-major indices) without putting them in the map.
-    pub fn compute(&mut self, range: std::ops::Range<usize>) -> Result<Vec<MapCell>, ModelError> {
+    fn compute(&mut self, range: std::ops::Range<usize>) -> Result<Vec<MapCell>, ModelError> {
         let cols = self.map.x.len();
         let total = cols * self.map.y.len();
         if range.start > range.end || range.end > total {
@@ -573,7 +572,7 @@ impl MapJob {
     }
 
     /// Puts computed cells in from index `start` (cells already in are left as they are).
-    pub fn accept(&mut self, start: usize, cells: &[MapCell]) -> Result<(), ModelError> {
+    fn accept(&mut self, start: usize, cells: &[MapCell]) -> Result<(), ModelError> {
         let cols = self.map.x.len();
         for k in self.ledger.mark(start..start + cells.len())? {
             let c = &cells[k - start];
@@ -584,33 +583,6 @@ impl MapJob {
             self.map.stable[row][col] = c.stable;
         }
         Ok(())
-    }
-
-    /// The cell's loop verdict: free (cached) and in contact.
-    fn stable(&mut self, s: &DockingSettings) -> Result<bool, ModelError> {
-        if s.facility == Facility::Ideal {
-            return super::stability::loop_stable(&self.params, s);
-        }
-        let key = free_loop_key(s);
-        let free = match self.free.get(&key) {
-            Some(&v) => v,
-            None => {
-                let v = configuration_stable(&self.params, s, Configuration::Free)?;
-                self.free.insert(key, v);
-                v
-            }
-        };
-        Ok(free && configuration_stable(&self.params, s, Configuration::Contact)?)
-    }
-
-    /// The map (complete once `advance` returned `Ok(true)`).
-    pub fn map(&self) -> &DockingMap {
-        &self.map
-    }
-
-    /// Takes the map.
-    pub fn into_map(self) -> DockingMap {
-        self.map
     }
 }
 

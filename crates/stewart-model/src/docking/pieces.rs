@@ -7,6 +7,7 @@ use std::ops::Range;
 use serde::{Deserialize, Serialize};
 
 use super::dispersion::{DispersionJob, DispersionSettings, DispersionUnit};
+use super::ledger::Pieces as _;
 use super::map::{MapAxis, MapCell, MapJob};
 use super::settings::DockingSettings;
 use crate::error::ModelError;

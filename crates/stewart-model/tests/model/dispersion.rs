@@ -525,6 +525,7 @@ fn bad_dispersions_are_refused_by_name() {
 /// exactly (every sample from (seed, index); the envelope row by row).
 #[test]
 fn the_job_a_frame_at_a_time_gives_the_same_report() {
+    use stewart_model::docking::Pieces as _;
     use stewart_model::docking::dispersion::DispersionJob;
     let mut s = ideal();
     s.capture_stroke_m = 0.0035;

@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use stewart_model::Parameters;
+use stewart_model::docking::Pieces as _;
 use stewart_model::docking::dispersion::{
     DispersionSettings, Distribution, EnvelopeSpec, Sensitivity, VariedInput, run_dispersion,
 };

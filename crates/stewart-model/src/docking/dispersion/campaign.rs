@@ -11,7 +11,7 @@ use super::inputs::{DispersionSettings, Group, METRICS, Sensitivity};
 use super::report::{DispersionReport, Envelope, InputReport, Worst};
 use super::sample::{Outcome, evaluate};
 use super::{sampling, statistics};
-use crate::docking::ledger::Ledger;
+use crate::docking::ledger::{Ledger, Pieces};
 use crate::docking::settings::DockingSettings;
 use crate::error::ModelError;
 use crate::params::Parameters;
@@ -201,48 +201,47 @@ impl DispersionJob {
         })
     }
 
-    /// Work done and in all (runs, then one unit per envelope row).
-    pub fn progress(&self) -> (usize, usize) {
-        self.ledger.progress()
-    }
-
-    /// Makes up to `units` more runs (or envelope rows) here; `Ok(true)` when all are done.
-    pub fn advance(&mut self, units: usize) -> Result<bool, ModelError> {
-        let mut left = units;
-        while left > 0
-            && let Some(r) = self.ledger.take(left)
-        {
-            left -= r.len();
-            let start = r.start;
-            let done = self.compute(r)?;
-            self.accept(start, &done)?;
+    /// The report, once every unit is done.
+    pub fn report(&self) -> Option<DispersionReport> {
+        if !self.ledger.complete() {
+            return None;
         }
-        Ok(self.ledger.complete())
+        let runs = self.plan.runs.len();
+        let mut outcomes = Vec::with_capacity(runs);
+        let mut rows = Vec::new();
+        for u in &self.units {
+            match u {
+                Some(DispersionUnit::Run(o)) => outcomes.push(*o),
+                Some(DispersionUnit::Row(c, b)) => rows.push((c.clone(), b.clone())),
+                None => return None,
+            }
+        }
+        let envelope = self.envelope.clone().map(|e| e.into_envelope(rows));
+        Some(assemble(
+            &self.settings,
+            &self.disp,
+            &self.plan,
+            &outcomes,
+            envelope,
+        ))
+    }
+}
+
+/// Units: the runs, then the envelope's rows.
+impl Pieces for DispersionJob {
+    type Unit = DispersionUnit;
+
+    fn ledger(&self) -> &Ledger {
+        &self.ledger
     }
 
-    /// Hands out up to `units` units to compute elsewhere; None when all are out or back.
-    pub fn take(&mut self, units: usize) -> Option<std::ops::Range<usize>> {
-        self.ledger.take(units)
-    }
-
-    /// Gives units handed out back to be handed out again (their worker failed).
-    pub fn requeue(&mut self, range: std::ops::Range<usize>) {
-        self.ledger.requeue(range);
-    }
-
-    /// Units not handed out yet.
-    pub fn untaken(&self) -> usize {
-        self.ledger.untaken()
-    }
-
-    /// Takes back everything handed out and not back, to hand it out again.
-    pub fn reclaim(&mut self) {
-        self.ledger.reclaim();
+    fn ledger_mut(&mut self) -> &mut Ledger {
+        &mut self.ledger
     }
 
     /// Computes the units in `range` without putting them in.
-    pub fn compute(
-        &self,
+    fn compute(
+        &mut self,
         range: std::ops::Range<usize>,
     ) -> Result<Vec<DispersionUnit>, ModelError> {
         let runs = self.plan.runs.len();
@@ -277,7 +276,7 @@ impl DispersionJob {
 
     /// Puts computed units in from index `start` (units already in are left as they are);
     /// refuses a unit of the wrong kind for its place.
-    pub fn accept(&mut self, start: usize, units: &[DispersionUnit]) -> Result<(), ModelError> {
+    fn accept(&mut self, start: usize, units: &[DispersionUnit]) -> Result<(), ModelError> {
         let runs = self.plan.runs.len();
         let end = start + units.len();
         if end > self.units.len()
@@ -295,31 +294,6 @@ impl DispersionJob {
             self.units[k] = Some(units[k - start].clone());
         }
         Ok(())
-    }
-
-    /// The report, once every unit is done.
-    pub fn report(&self) -> Option<DispersionReport> {
-        if !self.ledger.complete() {
-            return None;
-        }
-        let runs = self.plan.runs.len();
-        let mut outcomes = Vec::with_capacity(runs);
-        let mut rows = Vec::new();
-        for u in &self.units {
-            match u {
-                Some(DispersionUnit::Run(o)) => outcomes.push(*o),
-                Some(DispersionUnit::Row(c, b)) => rows.push((c.clone(), b.clone())),
-                None => return None,
-            }
-        }
-        let envelope = self.envelope.clone().map(|e| e.into_envelope(rows));
-        Some(assemble(
-            &self.settings,
-            &self.disp,
-            &self.plan,
-            &outcomes,
-            envelope,
-        ))
     }
 }
 
