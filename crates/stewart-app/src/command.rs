@@ -126,6 +126,8 @@ pub enum AppCommand {
     Lesson(Option<usize>),
     /// Open (true) or close the start screen; closed, it is not shown on the next visit.
     Welcome(bool),
+    /// The high-contrast theme on (true) or off.
+    HighContrast(bool),
     /// The animation and the time cursor.
     SetPlayback(Playback),
     /// Freeze the current scenario as baseline A.

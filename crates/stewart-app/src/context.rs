@@ -29,6 +29,8 @@ pub struct ViewCtx<'a> {
     pub lesson: Option<(usize, &'a str)>,
     /// Whether the start screen is open.
     pub welcome: bool,
+    /// Whether the high-contrast theme is on.
+    pub high_contrast: bool,
     commands: &'a mut Vec<AppCommand>,
 }
 
@@ -52,6 +54,7 @@ impl<'a> ViewCtx<'a> {
             hide_timing: false,
             lesson: None,
             welcome: false,
+            high_contrast: false,
             commands,
         }
     }

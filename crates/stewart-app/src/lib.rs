@@ -22,6 +22,8 @@ pub mod views;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 #[cfg(target_arch = "wasm32")]
+pub mod web_access;
+#[cfg(target_arch = "wasm32")]
 pub mod web_workers;
 
 pub use app::StewartApp;

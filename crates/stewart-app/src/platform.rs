@@ -139,6 +139,38 @@ pub fn late_notices() -> Vec<String> {
     Vec::new()
 }
 
+/// The browser's media query `query` matches (`(prefers-reduced-motion: reduce)`).
+#[cfg(target_arch = "wasm32")]
+fn media_matches(query: &str) -> bool {
+    web_sys::window()
+        .and_then(|w| w.match_media(query).ok().flatten())
+        .is_some_and(|m| m.matches())
+}
+
+/// The reader asked the system for less motion (the animation then starts paused).
+#[cfg(target_arch = "wasm32")]
+pub fn prefers_reduced_motion() -> bool {
+    media_matches("(prefers-reduced-motion: reduce)")
+}
+
+/// The reader asked the system for less motion (natively: `STEWART_REDUCED_MOTION=1`).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn prefers_reduced_motion() -> bool {
+    std::env::var("STEWART_REDUCED_MOTION").is_ok_and(|v| v == "1")
+}
+
+/// The reader asked the system for more contrast (the app then starts in high contrast).
+#[cfg(target_arch = "wasm32")]
+pub fn prefers_more_contrast() -> bool {
+    media_matches("(prefers-contrast: more)") || media_matches("(forced-colors: active)")
+}
+
+/// The reader asked for more contrast (natively: never; the top bar's choice still works).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn prefers_more_contrast() -> bool {
+    false
+}
+
 /// The page's URL fragment (`#...`), if any.
 #[cfg(target_arch = "wasm32")]
 pub fn location_fragment() -> Option<String> {

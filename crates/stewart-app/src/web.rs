@@ -372,6 +372,23 @@ impl WebHandle {
         )
     }
 
+    /// Whether the animation is playing.
+    pub fn playing(&self) -> Option<bool> {
+        self.runner
+            .app_mut::<StewartApp>()
+            .map(|a| a.playback().playing)
+    }
+
+    /// Whether the high-contrast theme is on.
+    pub fn high_contrast(&self) -> Option<bool> {
+        self.runner.app_mut::<StewartApp>().map(|a| a.high_contrast)
+    }
+
+    /// What the accessibility mirror has cost: `{syncs, total_ms, max_ms, elements}`.
+    pub fn access_stats(&self) -> String {
+        serde_json::to_string(&crate::web_access::stats()).unwrap_or_default()
+    }
+
     /// The ids of the plots on screen, as a JSON array.
     pub fn figures(&self) -> String {
         let ids = self

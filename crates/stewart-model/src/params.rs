@@ -239,6 +239,20 @@ impl ParamName {
         }
     }
 
+    /// What it is, in a few words (a screen reader says them after the name).
+    pub const fn noun(self) -> &'static str {
+        match self {
+            Self::M1 => "mass of actuators, platform and force sensors",
+            Self::M2 => "mass of load ring and I-beams",
+            Self::M3 => "mass of crossbeam and a third of the coil spring",
+            Self::K1 => "actuator stiffness, ground to m1",
+            Self::K2 => "force sensor stiffness, m1 to m2",
+            Self::K3 => "crossbeam stiffness, m2 to m3",
+            Self::K4 => "coil spring stiffness",
+            Self::C1 => "joint damping, an assumed value",
+        }
+    }
+
     /// The paper's value (c1: the assumed default).
     pub fn paper_value(self) -> f64 {
         Parameters::paper().get(self)

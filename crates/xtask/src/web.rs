@@ -392,9 +392,11 @@ pub fn browser_tests() -> Result<(), String> {
     let site_port = spawn_server(site, 0)?;
     let port = spawn_server(dist, 0)?;
     let e2e = root().join("tests/e2e");
-    if !e2e.join("node_modules/playwright-core").exists() {
+    if !e2e.join("node_modules/playwright-core").exists()
+        || !e2e.join("node_modules/@axe-core/playwright").exists()
+    {
         run(
-            "npm ci (playwright-core)",
+            "npm ci (playwright-core, @axe-core/playwright)",
             Command::new("npm")
                 .current_dir(&e2e)
                 .args(["ci", "--no-audit", "--no-fund"]),
@@ -513,9 +515,20 @@ pub fn browser_tests() -> Result<(), String> {
             .env("OUT_DIR", &out_dir)
             .env("CHROMIUM", "/usr/bin/chromium"),
     );
+    // Screen readers, the keyboard alone, axe-core, reduced motion and narrow screens.
+    let access = run(
+        "browser accessibility tests (axe-core, keyboard only, reduced motion)",
+        Command::new("node")
+            .current_dir(&e2e)
+            .arg("access.mjs")
+            .env("APP_URL", format!("http://127.0.0.1:{port}/"))
+            .env("OUT_DIR", &out_dir)
+            .env("STEWART_CLI", stewart_cli())
+            .env("CHROMIUM", "/usr/bin/chromium"),
+    );
     // The size budget is a gate like the browser checks; all are reported before failing.
     let size = check_wasm_size();
-    let errors: Vec<String> = [browser, person, size]
+    let errors: Vec<String> = [browser, person, access, size]
         .into_iter()
         .filter_map(Result::err)
         .collect();

@@ -162,6 +162,7 @@ impl StewartApp {
                 self.persisted.calibration = c;
             }
             AppCommand::Calibration(c) => self.calibration(c),
+            AppCommand::HighContrast(on) => self.high_contrast = on,
             AppCommand::Welcome(open) => {
                 if !open && self.welcome {
                     self.welcome_to_store = true;

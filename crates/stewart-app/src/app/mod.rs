@@ -43,6 +43,13 @@ pub struct StewartApp {
     playback: Playback,
     /// Each view's own UI state.
     pub views: Views,
+    /// Says the results that changed once an edit settles (the page's live region).
+    announcer: crate::access::Announcer,
+    /// The last thing the live region said.
+    pub announced: Option<String>,
+    /// The high-contrast theme is on (and whether the visuals were last set for it).
+    pub high_contrast: bool,
+    visuals_for: Option<bool>,
     /// One-line notices for the user (bad link, corrupt storage, rejected upload ...).
     notices: Vec<String>,
     /// When each notice was first shown [s of egui time] (it fades after [`NOTICE_SECONDS`]).
@@ -98,6 +105,10 @@ impl StewartApp {
             sessions: Sessions::default(),
             playback: Playback::default(),
             views: Views::default(),
+            announcer: crate::access::Announcer::default(),
+            announced: None,
+            high_contrast: false,
+            visuals_for: None,
             notices: Vec::new(),
             notice_since: Vec::new(),
             ready: false,
@@ -122,6 +133,16 @@ impl StewartApp {
     /// Builds the app from eframe's creation context: stored state, then the URL fragment.
     pub fn from_creation(cc: &eframe::CreationContext<'_>, fragment: Option<String>) -> Self {
         cc.egui_ctx.set_fonts(crate::fonts::definitions());
+        // In the browser the tree is always built: the page's mirror reads it to screen readers.
+        #[cfg(target_arch = "wasm32")]
+        {
+            cc.egui_ctx
+                .add_plugin(crate::access::AccessTree::mirrored_by(
+                    crate::web_access::sync,
+                ));
+            cc.egui_ctx.enable_accesskit();
+        }
+        #[cfg(not(target_arch = "wasm32"))]
         cc.egui_ctx.add_plugin(crate::access::AccessTree::default());
         let mut notices = Vec::new();
         let mut persisted = Persisted::default();
@@ -143,10 +164,25 @@ impl StewartApp {
         app.notices = notices;
         app.egui_ctx = Some(cc.egui_ctx.clone());
         app.welcome = first_visit;
+        app.apply_preferences(
+            crate::platform::prefers_reduced_motion(),
+            crate::platform::prefers_more_contrast(),
+        );
         if let Some(fragment) = fragment {
             app.open_fragment(&fragment);
         }
         app
+    }
+
+    /// The reader's system preferences: less motion starts the animation paused, more contrast
+    /// starts the high-contrast theme.
+    pub fn apply_preferences(&mut self, reduced_motion: bool, more_contrast: bool) {
+        if reduced_motion {
+            self.playback.playing = false;
+        }
+        if more_contrast {
+            self.high_contrast = true;
+        }
     }
 
     /// What is saved and shared.
@@ -312,6 +348,10 @@ impl StewartApp {
             self.open_fragment(&fragment);
         }
         self.recompute_if_needed();
+        if self.visuals_for != Some(self.high_contrast) {
+            crate::theme::apply(ui.ctx(), self.high_contrast);
+            self.visuals_for = Some(self.high_contrast);
+        }
         self.expire_notices(ui.ctx());
         self.advance_jobs(ui.ctx());
         self.advance_playback(ui.ctx());
@@ -341,8 +381,10 @@ impl StewartApp {
             ctx.hide_timing = self.hide_timing;
             ctx.lesson = self.lesson.map(|i| (i, self.derived.lesson_text.as_str()));
             ctx.welcome = self.welcome;
+            ctx.high_contrast = self.high_contrast;
             self.views.ui(&mut ctx, ui);
         }
+        self.announce(ui.ctx());
         commands.extend(
             crate::figure::ui::take_exports(ui.ctx())
                 .into_iter()
@@ -478,6 +520,21 @@ impl StewartApp {
             d.advance(budget_ms);
         }
         ctx.request_repaint();
+    }
+
+    /// Puts the results that changed, once settled, in the live region.
+    fn announce(&mut self, ctx: &egui::Context) {
+        let now = ctx.input(|i| i.time);
+        let facts = self.derived.headline_facts();
+        if let Some(sentence) = self.announcer.update(facts, now) {
+            #[cfg(target_arch = "wasm32")]
+            crate::web_access::announce(&sentence);
+            self.announced = Some(sentence);
+        } else if self.announcer.waiting() {
+            ctx.request_repaint_after(std::time::Duration::from_secs_f64(
+                crate::access::announce::SETTLE_S,
+            ));
+        }
     }
 
     /// Moves the time cursor or the animation phase on by the frame's time.

@@ -109,6 +109,41 @@ pub struct Derived {
 }
 
 impl Derived {
+    /// The results a listener follows, as shown: the first natural frequency, its damping
+    /// ratio and, while the docking view has run, the emulated restitution (the live region
+    /// announces those that change).
+    pub fn headline_facts(&self) -> Vec<crate::access::announce::Fact> {
+        use crate::access::announce::Fact;
+        use crate::units::{Style, format_number};
+        let mut facts = Vec::new();
+        if let Some(a) = &self.analysis {
+            facts.push(Fact {
+                name: "first natural frequency",
+                shown: format!(
+                    "{} Hz",
+                    format_number(a.modal.natural_frequencies_hz[0], Style::Short)
+                ),
+            });
+            facts.push(Fact {
+                name: "its damping ratio",
+                shown: format!(
+                    "{} %",
+                    format_number(a.modal.damping_ratios[0] * 100.0, Style::Short)
+                ),
+            });
+        }
+        if let Some(Ok(d)) = &self.docking {
+            facts.push(Fact {
+                name: "emulated restitution",
+                shown: d.run.emulated.restitution.map_or_else(
+                    || "none (the contact did not release)".to_owned(),
+                    |e| format_number(e, Style::Short),
+                ),
+            });
+        }
+        facts
+    }
+
     /// Brings every part up to date with `persisted` and the open lesson step: each part is
     /// computed again only if the inputs it reads changed (the motor data and the docking runs
     /// only while their view is open). Returns the notices for the user (a docking run that

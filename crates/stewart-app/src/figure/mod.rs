@@ -6,6 +6,7 @@ pub mod csv;
 pub mod export;
 pub mod model;
 pub mod svg;
+pub mod text;
 pub mod ticks;
 pub mod ui;
 

@@ -205,6 +205,8 @@ pub struct Figure {
     pub heat_map: Option<HeatMap>,
     /// Coordinates the default view must include (beyond the data).
     pub include: Vec<[f64; 2]>,
+    /// Sentences its view adds to its text alternative (resonances, a boundary, a verdict).
+    pub facts: Vec<String>,
     auto_colors: usize,
 }
 
@@ -227,6 +229,7 @@ impl Figure {
             marks: Vec::new(),
             heat_map: None,
             include: Vec::new(),
+            facts: Vec::new(),
             auto_colors: 0,
         }
     }

@@ -144,7 +144,7 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
         }
         for s in fig.series.iter().filter(|s| !s.name.is_empty()) {
             let off = hidden.contains(&s.name);
-            if legend_entry(ui, s, off).clicked() {
+            if legend_entry(ui, s, off, fig.heat_map.is_none()).clicked() {
                 if off {
                     hidden.retain(|n| n != &s.name);
                 } else {
@@ -193,17 +193,23 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
 }
 
 /// One legend entry as a single widget (swatch and name), so a wrapped row never parts them.
-fn legend_entry(ui: &mut Ui, s: &Series, hidden: bool) -> egui::Response {
+fn legend_entry(ui: &mut Ui, s: &Series, hidden: bool, on_plot_bg: bool) -> egui::Response {
     let font = egui::TextStyle::Small.resolve(ui.style());
     let text_color = if hidden {
         ui.visuals().weak_text_color()
     } else {
         ui.visuals().text_color()
     };
-    let color = if hidden {
-        s.color.gamma_multiply(0.3)
+    // The colour the line is drawn in (over a heat map, the series keeps its own).
+    let shown = if on_plot_bg {
+        screen_color(ui.visuals(), s.color)
     } else {
         s.color
+    };
+    let color = if hidden {
+        shown.gamma_multiply(0.3)
+    } else {
+        shown
     };
     let galley = ui
         .painter()
@@ -317,14 +323,19 @@ pub fn show<'a, R>(
             plot = plot.include_y(p[1]);
         }
     }
+    let visuals = ui.visuals().clone();
     let response = configure(plot).show(ui, move |plot_ui| {
         for s in fig.series.iter().filter(|s| !hidden.contains(&s.name)) {
-            draw_series(plot_ui, s);
+            draw_series(plot_ui, s, &visuals);
         }
         for m in &fig.marks {
             match m {
                 Mark::VLine { x, color, width } => {
-                    plot_ui.vline(VLine::new("", *x).color(*color).width(*width));
+                    plot_ui.vline(
+                        VLine::new("", *x)
+                            .color(screen_color(&visuals, *color))
+                            .width(*width),
+                    );
                 }
                 Mark::Text { x, y, text, anchor } => plot_ui.text(
                     Text::new("", egui_plot::PlotPoint::new(*x, *y), text.clone()).anchor(
@@ -347,6 +358,7 @@ pub fn show<'a, R>(
         y: [b.min()[1], b.max()[1]],
     };
     let r = response.response.rect;
+    text_alternative(ui.ctx(), response.response.id, fig);
     ui.data_mut(|d| {
         d.insert_temp(bounds_id(fig), bounds);
         d.insert_temp(
@@ -355,6 +367,19 @@ pub fn show<'a, R>(
         );
     });
     response
+}
+
+/// Gives the plot's node in the accessibility tree the figure's title, its description and its
+/// id (the page's mirror shows the data table by it); costs nothing while the tree is off.
+pub fn text_alternative(ctx: &egui::Context, id: Id, fig: &Figure) {
+    ctx.accesskit_node_builder(id, |b| {
+        b.set_role(egui::accesskit::Role::Image);
+        b.set_label(fig.title.clone());
+        b.set_description(super::text::describe(fig));
+        b.set_author_id(fig.id.clone());
+        #[cfg(target_arch = "wasm32")]
+        crate::web_access::offer_table(fig);
+    });
 }
 
 /// The hover read-out in the quantities themselves (a log axis shows the value, not its log10),
@@ -402,10 +427,17 @@ fn hover_label<'a>(
     }
 }
 
-fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series) {
+/// A series' or mark's colour as drawn on a plot of this theme: 3:1 against the plot's
+/// background at least (a saved figure keeps the colour itself, on white).
+pub fn screen_color(visuals: &egui::Visuals, c: Color32) -> Color32 {
+    crate::theme::legible(c, visuals.extreme_bg_color, 3.0)
+}
+
+fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series, visuals: &egui::Visuals) {
+    let color = screen_color(visuals, s.color);
     if s.width > 0.0 {
         let mut line = Line::new(s.name.clone(), PlotPoints::from(s.points.clone()))
-            .color(s.color)
+            .color(color)
             .width(s.width);
         if s.dashed {
             line = line.style(LineStyle::dashed_loose());
@@ -420,7 +452,7 @@ fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series) {
         };
         plot_ui.points(
             Points::new(s.name.clone(), PlotPoints::from(s.points.clone()))
-                .color(s.color)
+                .color(color)
                 .radius(r)
                 .shape(shape)
                 .filled(filled),
@@ -498,6 +530,7 @@ pub fn show_heat_map(ui: &mut Ui, fig: &Figure, size: egui::Vec2) -> Option<Heat
         return None;
     }
     let (response, painter) = ui.allocate_painter(size, Sense::click());
+    text_alternative(ui.ctx(), response.id, fig);
     let outer = response.rect;
     let plot = Rect::from_min_max(outer.min + vec2(70.0, 20.0), outer.max - vec2(90.0, 46.0));
     // Each cell is centred on its coordinate; the axes span the cells' outer edges.

@@ -11,7 +11,6 @@ use crate::command::{AppCommand, CalibrationCommand};
 use crate::context::ViewCtx;
 use crate::figure::{Axis, Figure};
 use crate::sessions::calibration::{CalibrationSession, ChannelCurves};
-use crate::theme::{ERROR_COLOR, NOTICE_COLOR};
 
 /// Measured data: grey dots' colour.
 const MEASURED: egui::Color32 = egui::Color32::from_rgb(150, 150, 150);
@@ -54,7 +53,7 @@ impl CalibrateView {
             &session.stale_against(ctx.persisted),
         ) {
             ui.horizontal_wrapped(|ui| {
-                ui.colored_label(NOTICE_COLOR, stale);
+                ui.colored_label(crate::theme::notice(ui.visuals()), stale);
                 if ui.button("Run it again").clicked() {
                     ctx.send(AppCommand::Calibration(CalibrationCommand::Run));
                 }
@@ -84,7 +83,10 @@ impl CalibrateView {
                         }
                     }
                     Some(Err(e)) => {
-                        ui.colored_label(ERROR_COLOR, format!("The calibration failed: {e}"));
+                        ui.colored_label(
+                            crate::theme::error(ui.visuals()),
+                            format!("The calibration failed: {e}"),
+                        );
                         quick_ui(ui, session);
                         for c in &session.preview {
                             curves_ui(ui, c, matches!(session.data, Measurement::Frequency(_)));
@@ -338,7 +340,7 @@ fn results_ui(
                         ui.label("-");
                     }
                     _ => {
-                        ui.colored_label(NOTICE_COLOR, "not determined");
+                        ui.colored_label(crate::theme::notice(ui.visuals()), "not determined");
                         ui.label("-");
                     }
                 }
@@ -398,7 +400,7 @@ fn results_ui(
         .collect();
     ui.label(format!("Residuals: {}.", residuals.join("; ")));
     for w in &r.warnings {
-        ui.colored_label(NOTICE_COLOR, format!("Warning: {w}"));
+        ui.colored_label(crate::theme::notice(ui.visuals()), format!("Warning: {w}"));
     }
 }
 
@@ -417,7 +419,7 @@ fn missing_mode_ui(
         .collect();
     let sentence = mm.sentence(&three_mass);
     if mm.explains {
-        ui.colored_label(NOTICE_COLOR, sentence);
+        ui.colored_label(crate::theme::notice(ui.visuals()), sentence);
     } else {
         ui.label(sentence);
     }
@@ -456,7 +458,7 @@ fn model_check_ui(ui: &mut egui::Ui, check: &stewart_model::calibrate::adequacy:
     use crate::figure::model::{Anchor, Axis, Figure, Mark};
     ui.strong("Model check (are the residuals the noise?)");
     if check.rejects {
-        ui.colored_label(NOTICE_COLOR, &check.verdict);
+        ui.colored_label(crate::theme::notice(ui.visuals()), &check.verdict);
     } else {
         ui.label(&check.verdict);
     }
@@ -573,7 +575,10 @@ fn quick_ui(ui: &mut egui::Ui, s: &CalibrationSession) {
                         ui.label(eng(c1));
                     }
                     _ => {
-                        ui.colored_label(NOTICE_COLOR, "does not apply (below)");
+                        ui.colored_label(
+                            crate::theme::notice(ui.visuals()),
+                            "does not apply (below)",
+                        );
                         ui.label("");
                         ui.label("");
                     }
@@ -583,7 +588,7 @@ fn quick_ui(ui: &mut egui::Ui, s: &CalibrationSession) {
         });
     for q in &s.quick {
         if let Some(e) = &q.error {
-            ui.colored_label(NOTICE_COLOR, e);
+            ui.colored_label(crate::theme::notice(ui.visuals()), e);
         }
     }
     ui.small("Why they differ: the decrement reads only the decay's peaks (noise biases the small late ones), the half-power formula is exact only for light damping (its error grows as zeta squared) and needs a fine frequency grid, the circle assumes one mode; the least squares uses every sample of every channel with the whole model, so it has the smallest error, and it says how large that error is.");

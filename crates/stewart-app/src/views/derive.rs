@@ -37,7 +37,7 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     let derivation = match &analysis.derivation {
         Ok(d) => d,
         Err(e) => {
-            ui.colored_label(crate::theme::ERROR_COLOR, e);
+            ui.colored_label(crate::theme::error(ui.visuals()), e);
             return;
         }
     };
@@ -94,7 +94,7 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         }
     });
     for d in &derivation.discrepancies {
-        ui.colored_label(crate::theme::NOTICE_COLOR, format!("! {d}"));
+        ui.colored_label(crate::theme::notice(ui.visuals()), format!("! {d}"));
     }
     crate::theme::page_scroll(ui, egui::ScrollArea::both()).show(ui, |ui| {
         egui::Grid::new("derivation")
@@ -149,23 +149,21 @@ fn derive_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     }
                     ui.label(&step.unit);
                     ui.label(step.printed.as_deref().unwrap_or_default());
+                    let v = ui.visuals();
                     let (text, color) = match step.agreement {
-                        Agreement::Agrees => {
-                            ("agrees".to_owned(), egui::Color32::from_rgb(90, 180, 100))
+                        Agreement::Agrees => ("agrees".to_owned(), crate::theme::good(v)),
+                        Agreement::LastDigit => {
+                            ("last digit off".to_owned(), crate::theme::notice(v))
                         }
-                        Agreement::LastDigit => (
-                            "last digit off".to_owned(),
-                            egui::Color32::from_rgb(230, 160, 40),
-                        ),
                         Agreement::Disagrees => (
                             format!(
                                 "DOES NOT FOLLOW ({:+.3} %)",
                                 100.0 * step.line_relative_error.unwrap_or(0.0)
                             ),
-                            egui::Color32::from_rgb(220, 60, 60),
+                            crate::theme::error(v),
                         ),
-                        Agreement::Input => ("input".to_owned(), egui::Color32::GRAY),
-                        Agreement::NotPrinted => (String::new(), egui::Color32::GRAY),
+                        Agreement::Input => ("input".to_owned(), v.weak_text_color()),
+                        Agreement::NotPrinted => (String::new(), v.weak_text_color()),
                     };
                     ui.colored_label(color, text);
                     ui.end_row();

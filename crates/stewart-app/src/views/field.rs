@@ -37,6 +37,7 @@ pub struct NumberField<'a> {
     width: f32,
     label: Option<egui::Id>,
     hover: Option<String>,
+    spoken: Option<&'a str>,
 }
 
 /// What the field did this frame.
@@ -59,7 +60,16 @@ impl<'a> NumberField<'a> {
             width: 80.0,
             label: None,
             hover: None,
+            spoken: None,
         }
+    }
+
+    /// What the quantity is, in words a screen reader says after the label ("coil spring
+    /// stiffness"); the value and unit follow it.
+    #[must_use]
+    pub fn spoken(mut self, noun: &'a str) -> Self {
+        self.spoken = Some(noun);
+        self
     }
 
     /// The box's width [points].
@@ -135,6 +145,18 @@ impl<'a> NumberField<'a> {
         if let Some(hover) = &self.hover {
             response = response.on_hover_text(hover);
         }
+        // Read after the name: "coil spring stiffness, 50787 N/m".
+        ui.ctx().accesskit_node_builder(id, |b| {
+            let shown = if self.unit.is_empty() {
+                format_eng(value)
+            } else {
+                format!("{} {}", format_eng(value), self.unit)
+            };
+            b.set_description(match self.spoken {
+                Some(noun) => format!("{noun}, {shown}"),
+                None => shown,
+            });
+        });
         if response.gained_focus() && state.text == format_eng(value) {
             state.text = format_full(value);
         }
@@ -201,7 +223,7 @@ impl<'a> NumberField<'a> {
 /// A field's message, in the error colour, if it has one.
 pub fn show_error(ui: &mut egui::Ui, error: Option<&str>) {
     if let Some(e) = error {
-        ui.colored_label(crate::theme::ERROR_COLOR, e);
+        ui.colored_label(crate::theme::error(ui.visuals()), e);
     }
 }
 

@@ -148,6 +148,20 @@ fn frf_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
             });
         }
     }
+    // Words for a screen reader: each resonance, its frequency and damping.
+    for mode in 0..3 {
+        let f = a.modal.natural_frequencies_hz[mode];
+        let z = a.modal.damping_ratios[mode];
+        let (fp, m3) = a.peaks[mode][2];
+        mag.facts.push(format!(
+            "Resonance: mode {} at {} Hz (undamped natural frequency), damping ratio {}; |X3/Fa| peaks at {} Hz with {} m/N.",
+            mode + 1,
+            crate::figure::text::num(f),
+            crate::units::format_number(z, crate::units::Style::Scientific),
+            crate::figure::text::num(fp),
+            crate::units::format_number(m3, crate::units::Style::Scientific),
+        ));
+    }
     if let Some(x) = marker {
         for fig in [&mut mag, &mut phase] {
             fig.mark(Mark::VLine {

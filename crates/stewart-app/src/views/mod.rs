@@ -21,7 +21,6 @@ pub mod whatif;
 use crate::command::AppCommand;
 use crate::context::ViewCtx;
 use crate::state::View;
-use crate::theme::{ERROR_COLOR, MARKER_COLOR, NOTICE_COLOR};
 pub use layout::{Layout, MEDIUM_MAX_WIDTH, NARROW_MAX_WIDTH, Pane};
 
 /// Every view's state, and the layout: top bar, parameters (left), stack (right), the open view.
@@ -194,7 +193,7 @@ fn lesson_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     };
     let n = crate::lessons::LESSONS.len();
     egui::Frame::group(ui.style())
-        .stroke(egui::Stroke::new(1.5, MARKER_COLOR))
+        .stroke(egui::Stroke::new(1.5, crate::theme::marker(ui.visuals())))
         .show(ui, |ui| {
             // The text folds away (on a phone it would cover a third of the screen).
             let folded_id = egui::Id::unique("lesson_text_folded");
@@ -258,7 +257,10 @@ fn notices_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
                     ui.set_max_width(width);
                     for (i, n) in ctx.notices.iter().enumerate() {
                         ui.horizontal_wrapped(|ui| {
-                            ui.colored_label(NOTICE_COLOR, format!("Notice: {n}"));
+                            ui.colored_label(
+                                crate::theme::notice(ui.visuals()),
+                                format!("Notice: {n}"),
+                            );
                             if ui
                                 .add(crate::theme::small_button(ui, egui::Button::new("dismiss")))
                                 .clicked()
@@ -274,6 +276,9 @@ fn notices_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         ctx.send(AppCommand::DismissNotice(i));
     }
     if let Some(e) = &ctx.derived.error {
-        ui.colored_label(ERROR_COLOR, format!("Cannot compute: {e}"));
+        ui.colored_label(
+            crate::theme::error(ui.visuals()),
+            format!("Cannot compute: {e}"),
+        );
     }
 }

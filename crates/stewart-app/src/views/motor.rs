@@ -29,7 +29,7 @@ fn motor_contents(ctx: &ViewCtx<'_>, ui: &mut egui::Ui) {
     let data = match &ctx.derived.motor {
         Some(Ok(d)) => d,
         Some(Err(e)) => {
-            ui.colored_label(crate::theme::ERROR_COLOR, e);
+            ui.colored_label(crate::theme::error(ui.visuals()), e);
             return;
         }
         None => {

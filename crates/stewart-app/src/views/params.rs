@@ -182,6 +182,7 @@ impl ParamsPanel {
             let out = NumberField::new(("field", index), name.as_str(), q.unit(units))
                 .width(96.0)
                 .labelled_by(label.id)
+                .spoken(name.noun())
                 .hover(format!("{} Accepts 5.08e4 or 50.8k.", name.description()))
                 .show(ui, &mut self.fields.state[index], display, |v| {
                     p.with(name, q.to_si(units, v))
@@ -215,7 +216,7 @@ impl ParamsPanel {
             ui.painter().rect_stroke(
                 row.response.rect.expand(3.0),
                 4.0,
-                egui::Stroke::new(2.0, crate::theme::MARKER_COLOR),
+                egui::Stroke::new(2.0, crate::theme::marker(ui.visuals())),
                 egui::StrokeKind::Outside,
             );
         }
@@ -286,7 +287,7 @@ fn paper_marker(ui: &egui::Ui, response: &egui::Response, name: ParamName, lo: f
     let inset = rect.height() / 2.0;
     #[allow(clippy::cast_possible_truncation)]
     let x = rect.left() + inset + (rect.width() - 2.0 * inset) * frac as f32;
-    let color = crate::theme::MARKER_COLOR;
+    let color = crate::theme::marker(ui.visuals());
     ui.painter().line_segment(
         [egui::pos2(x, rect.top()), egui::pos2(x, rect.top() + 5.0)],
         egui::Stroke::new(2.0, color),

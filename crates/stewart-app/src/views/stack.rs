@@ -19,6 +19,62 @@ fn state_at(ctx: &ViewCtx<'_>, t: f64) -> Option<([f64; 3], f64)> {
     Some(([s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]], s.fa_n[k]))
 }
 
+/// The stack in words at time t: each mass's place and motion, and the actuator force.
+pub fn describe_state(t_s: f64, x_m: [f64; 3], v_m_per_s: [f64; 3], fa_n: f64) -> String {
+    use crate::units::{Style, format_number};
+    let place = |x: f64| {
+        let (v, unit) = if x.abs() < 1e-3 {
+            (x.abs() * 1e6, "µm")
+        } else {
+            (x.abs() * 1e3, "mm")
+        };
+        if x == 0.0 {
+            "at rest position".to_owned()
+        } else {
+            let side = if x > 0.0 { "above" } else { "below" };
+            format!("{} {unit} {side} rest", format_number(v, Style::Short))
+        }
+    };
+    let motion = |v: f64, x: f64| {
+        // Still: slower than a thousandth of its displacement per second (or exactly 0).
+        if v == 0.0 || v.abs() < 1e-3 * x.abs().max(1e-12) {
+            "still"
+        } else if v > 0.0 {
+            "moving up"
+        } else {
+            "moving down"
+        }
+    };
+    let masses: Vec<String> = (0..3)
+        .map(|i| {
+            format!(
+                "m{} is {}, {}",
+                i + 1,
+                place(x_m[i]),
+                motion(v_m_per_s[i], x_m[i])
+            )
+        })
+        .collect();
+    format!(
+        "At t = {} s: {}; the actuator force is {} N.",
+        format_number(t_s, Style::Short),
+        masses.join("; "),
+        format_number(fa_n, Style::Short)
+    )
+}
+
+/// The velocities at time t from the stored series (nearest sample).
+fn velocity_at(ctx: &ViewCtx<'_>, t: f64) -> Option<[f64; 3]> {
+    let s = &ctx.derived.series;
+    if s.is_empty() {
+        return None;
+    }
+    let dt = ctx.scenario().simulation.dt_s;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let k = ((t / dt).round().max(0.0) as usize).min(s.len() - 1);
+    Some([s.v_m_per_s[0][k], s.v_m_per_s[1][k], s.v_m_per_s[2][k]])
+}
+
 /// What the stack shows of the docking run at time t (nearest output sample).
 struct DockingFrame {
     x: [f64; 3],
@@ -272,6 +328,22 @@ impl StackView {
                     exaggeration_px_per_m,
                     Some(ctx.units()),
                 );
+                // While it plays the words stay put (a reader cannot follow 60 a second):
+                // paused, they give the state drawn.
+                let words = if ctx.playback.playing {
+                    format!(
+                        "Playing at {} times real time; pause it to hear where each mass is.",
+                        crate::units::format_number(ctx.playback.speed, crate::units::Style::Short)
+                    )
+                } else {
+                    let v = velocity_at(ctx, ctx.playback.t_s).unwrap_or_default();
+                    describe_state(ctx.playback.t_s, x, v, fa)
+                };
+                ui.ctx().accesskit_node_builder(response.id, |b| {
+                    b.set_role(egui::accesskit::Role::Image);
+                    b.set_label("The stack".to_owned());
+                    b.set_description(words);
+                });
             } else {
                 painter.text(
                     rect.center(),
@@ -301,7 +373,7 @@ fn draw_stack(
     px_per_m: f64,
     units: Option<crate::units::Units>,
 ) -> [Rect; 3] {
-    let ink = Color32::from_gray(200);
+    let ink = painter.ctx().global_style().visuals.text_color();
     let stroke = Stroke::new(1.5, ink);
     let cx = rect.center().x;
     let w = rect.width().min(220.0) * 0.55;
@@ -366,9 +438,9 @@ fn draw_stack(
     );
     zigzag(painter, pos2(cx, top[2]), pos2(cx, frame), 8, stroke, "k4");
     let colors = [
-        Color32::from_rgb(70, 120, 200),
-        Color32::from_rgb(80, 170, 110),
-        Color32::from_rgb(200, 110, 70),
+        Color32::from_rgb(55, 105, 190),
+        Color32::from_rgb(40, 130, 75),
+        Color32::from_rgb(180, 85, 45),
     ];
     let widths = [w, w * 0.8, w * 0.55];
     let dq = Quantity::Displacement;
@@ -422,7 +494,7 @@ fn draw_stack(
         let len = (fa / max_fa) as f32 * span * 0.12;
         let base = pos2(cx - w * 0.5 - 18.0, (top[0] + bottom[0]) * 0.5);
         let tip = base - vec2(0.0, len);
-        let color = crate::theme::MARKER_COLOR;
+        let color = crate::theme::marker(&painter.ctx().global_style().visuals);
         painter.arrow(base, tip - base, Stroke::new(2.5, color));
         let fq = Quantity::Force;
         painter.text(
@@ -451,7 +523,7 @@ fn draw_docking(
     f: &DockingFrame,
     px_per_m: f64,
 ) {
-    let ink = Color32::from_gray(200);
+    let ink = painter.ctx().global_style().visuals.text_color();
     let block = blocks[f.contact_mass];
     #[allow(clippy::cast_possible_truncation)]
     let px = |m: f64| (m * px_per_m) as f32;
@@ -476,7 +548,7 @@ fn draw_docking(
     let target_y = tip_rest_y - px(f.gap_m);
     let touching = f.contact_n > 0.0 || f.latched;
     let plate = if touching {
-        crate::theme::ERROR_COLOR
+        crate::theme::error(&painter.ctx().global_style().visuals)
     } else {
         Color32::from_rgb(150, 150, 170)
     };
@@ -498,14 +570,14 @@ fn draw_docking(
         painter.rect_filled(
             Rect::from_center_size(pos2(rod_x, target_y + 2.0), vec2(30.0, 4.0)),
             1.0,
-            crate::theme::MARKER_COLOR,
+            crate::theme::marker(&painter.ctx().global_style().visuals),
         );
         painter.text(
             pos2(rod_x - 22.0, target_y + 4.0),
             egui::Align2::RIGHT_TOP,
             "latched",
             egui::FontId::proportional(11.0),
-            crate::theme::MARKER_COLOR,
+            crate::theme::marker(&painter.ctx().global_style().visuals),
         );
     } else if f.contact_n > 0.0 {
         painter.text(
@@ -513,7 +585,7 @@ fn draw_docking(
             egui::Align2::RIGHT_TOP,
             format!("contact {:.0} N", f.contact_n),
             egui::FontId::proportional(11.0),
-            crate::theme::ERROR_COLOR,
+            crate::theme::error(&painter.ctx().global_style().visuals),
         );
     }
     // The simulated vehicle, drawn at its own position on the same scale.
@@ -522,7 +594,10 @@ fn draw_docking(
     painter.rect_stroke(
         vr,
         1.0,
-        Stroke::new(1.0, crate::theme::MARKER_COLOR),
+        Stroke::new(
+            1.0,
+            crate::theme::marker(&painter.ctx().global_style().visuals),
+        ),
         egui::StrokeKind::Middle,
     );
     painter.text(
@@ -530,7 +605,7 @@ fn draw_docking(
         egui::Align2::CENTER_TOP,
         "vehicle",
         egui::FontId::proportional(10.0),
-        crate::theme::MARKER_COLOR,
+        crate::theme::marker(&painter.ctx().global_style().visuals),
     );
 }
 

@@ -224,7 +224,7 @@ impl SysidView {
             Some(Ok(r)) => r,
             Some(Err(e)) => {
                 ui.colored_label(
-                    crate::theme::ERROR_COLOR,
+                    crate::theme::error(ui.visuals()),
                     format!("The chirp test cannot run: {e}"),
                 );
                 return;
@@ -235,7 +235,7 @@ impl SysidView {
             "This identification",
             &run.stale_against(&ctx.persisted.sysid),
         ) {
-            ui.colored_label(crate::theme::NOTICE_COLOR, stale);
+            ui.colored_label(crate::theme::notice(ui.visuals()), stale);
         }
         summary_ui(ctx.hide_timing, run, ui);
         let avail = ui.available_height();
@@ -373,7 +373,10 @@ fn summary_ui(hide_timing: bool, run: &SysidRun, ui: &mut egui::Ui) {
             ui.label(text);
         }
         Some(Err(e)) => {
-            ui.colored_label(crate::theme::ERROR_COLOR, format!("The fit failed: {e}"));
+            ui.colored_label(
+                crate::theme::error(ui.visuals()),
+                format!("The fit failed: {e}"),
+            );
         }
         None => {}
     }

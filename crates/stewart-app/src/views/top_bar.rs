@@ -88,6 +88,13 @@ impl TopBar {
                 ui.ctx().copy_text(url);
                 ctx.notice("Link copied to the clipboard (and put in the address bar).");
             }
+            if ui
+                .selectable_label(ctx.high_contrast, "High contrast")
+                .on_hover_text("black and white, with stronger outlines and brighter curves")
+                .clicked()
+            {
+                ctx.send(AppCommand::HighContrast(!ctx.high_contrast));
+            }
             ui.menu_button("File", |ui| self.file_menu_ui(ctx, ui));
             ui.menu_button("Lessons", |ui| {
                 for (i, l) in crate::lessons::LESSONS.iter().enumerate() {

@@ -180,7 +180,7 @@ fn whatif_view_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
         .as_ref()
         .and_then(|a| a.sweep_error.as_ref())
     {
-        ui.colored_label(crate::theme::ERROR_COLOR, format!("Sweep: {e}"));
+        ui.colored_label(crate::theme::error(ui.visuals()), format!("Sweep: {e}"));
     }
     let rows = difference_rows(ctx.derived.analysis.as_ref(), ctx.baseline(), units);
     if !rows.is_empty() {

@@ -2,6 +2,7 @@
 //! and keys, figures and their files, layouts, lessons and rendered snapshots.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod access;
 mod calibrate_view;
 mod common;
 mod docking_view;

@@ -125,14 +125,14 @@ pub(super) fn dispersion_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
     };
     if let Some(e) = &state.error {
         ui.colored_label(
-            crate::theme::ERROR_COLOR,
+            crate::theme::error(ui.visuals()),
             format!("The dispersion stopped: {e}"),
         );
     }
     if let Some(stale) =
         crate::sessions::stale_sentence("This dispersion", &state.stale_against(ctx.persisted))
     {
-        ui.colored_label(crate::theme::NOTICE_COLOR, stale);
+        ui.colored_label(crate::theme::notice(ui.visuals()), stale);
     }
     let Some(r) = &state.report else {
         return;

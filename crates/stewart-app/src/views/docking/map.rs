@@ -126,13 +126,16 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
         return;
     };
     if let Some(e) = &state.error {
-        ui.colored_label(crate::theme::ERROR_COLOR, format!("The map stopped: {e}"));
+        ui.colored_label(
+            crate::theme::error(ui.visuals()),
+            format!("The map stopped: {e}"),
+        );
     }
     if let Some(stale) =
         crate::sessions::stale_sentence("This map", &state.stale_against(ctx.persisted))
     {
         ui.horizontal_wrapped(|ui| {
-            ui.colored_label(crate::theme::NOTICE_COLOR, stale);
+            ui.colored_label(crate::theme::notice(ui.visuals()), stale);
             let running = !state.done;
             if !running && ui.button("Recompute the map").clicked() {
                 ctx.send(AppCommand::RunDockingMap(true));
@@ -166,7 +169,7 @@ pub(super) fn map_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, scroll_here: bool
     );
     if !map.loop_analysed {
         ui.colored_label(
-            crate::theme::NOTICE_COLOR,
+            crate::theme::notice(ui.visuals()),
             format!(
                 "The restitutions are the facility's with {}; the stability boundary and the \
                  dots are the uncompensated loop's (the compensated loop is not analysed yet).",
@@ -339,6 +342,47 @@ fn map_figure(
             }
         }
     }
+    // Words for a screen reader: how much is stable, and where the boundary crosses the
+    // first and the last row.
+    let n_stable: usize = map.stable.iter().flatten().filter(|s| **s).count();
+    let total = map.x.len() * map.y.len();
+    let mut words = format!("The latched loop is stable in {n_stable} of {total} cells.");
+    for r in [0, map.y.len() - 1] {
+        let flips: Vec<String> = (1..map.x.len())
+            .filter(|c| map.stable[r][*c] != map.stable[r][c - 1])
+            .map(|c| {
+                format!(
+                    "{} at {} {}",
+                    if map.stable[r][c] {
+                        "stable"
+                    } else {
+                        "unstable"
+                    },
+                    crate::figure::text::num(0.5 * (map.x[c - 1] + map.x[c])),
+                    axes.0.variable.unit()
+                )
+            })
+            .collect();
+        words.push_str(&format!(
+            " At {} {} {}: {}.",
+            fig.y.name,
+            crate::figure::text::num(map.y[r]),
+            axes.1.variable.unit(),
+            if flips.is_empty() {
+                format!(
+                    "{} across the row",
+                    if map.stable[r][0] {
+                        "stable"
+                    } else {
+                        "unstable"
+                    }
+                )
+            } else {
+                format!("from {}, turning {}", fig.x.name, flips.join(", then "))
+            }
+        ));
+    }
+    fig.facts.push(words);
     let b = fig.line(BOUNDARY, boundary);
     b.color = Color32::BLACK;
     b.width = 2.5;

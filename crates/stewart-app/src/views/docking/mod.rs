@@ -79,7 +79,7 @@ impl DockingView {
             }
             Some(Err(e)) => {
                 ui.colored_label(
-                    crate::theme::ERROR_COLOR,
+                    crate::theme::error(ui.visuals()),
                     format!("The docking did not run: {e}"),
                 );
             }

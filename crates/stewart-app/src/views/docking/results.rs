@@ -84,7 +84,7 @@ fn table_row(
     ui.label(name);
     let grows = growth.is_some_and(|g| (g * d.settings.t_end_s).exp() >= 2.0);
     if let Some(verdict) = verdict(m, grows) {
-        ui.colored_label(crate::theme::ERROR_COLOR, verdict);
+        ui.colored_label(crate::theme::error(ui.visuals()), verdict);
         for _ in 0..4 {
             ui.label("-");
         }
@@ -97,9 +97,10 @@ fn table_row(
     }
     let text = restitution_text(m);
     match (m.restitution, ideal.restitution) {
-        (Some(e), Some(i)) if f != Facility::Ideal && e > i + 1e-6 => {
-            ui.colored_label(crate::theme::ERROR_COLOR, format!("{text} (+{:.4})", e - i))
-        }
+        (Some(e), Some(i)) if f != Facility::Ideal && e > i + 1e-6 => ui.colored_label(
+            crate::theme::error(ui.visuals()),
+            format!("{text} (+{:.4})", e - i),
+        ),
         (Some(e), Some(i)) if f != Facility::Ideal => ui.label(format!("{text} ({:+.4})", e - i)),
         _ => ui.label(text),
     };
@@ -179,7 +180,7 @@ pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
                 "This emulation grows slowly without bound ({g:.4} per second: a factor {factor:.3} over its {t} s run, more in a longer one)."
             )
         };
-        ui.colored_label(crate::theme::ERROR_COLOR, text);
+        ui.colored_label(crate::theme::error(ui.visuals()), text);
     }
     // Without a latch an unstable contact loop lasts one touch: shorter than its doubling time,
     // it adds energy (the restitution above) instead of running away, so it is said so, in the
@@ -188,9 +189,9 @@ pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
     if s.stable {
         ui.label(&s.verdict);
     } else if let Some(sentence) = &touch_only {
-        ui.colored_label(crate::theme::NOTICE_COLOR, sentence);
+        ui.colored_label(crate::theme::notice(ui.visuals()), sentence);
     } else {
-        ui.colored_label(crate::theme::ERROR_COLOR, &s.verdict);
+        ui.colored_label(crate::theme::error(ui.visuals()), &s.verdict);
     }
     if d.settings.facility == Facility::Ideal {
         return;
@@ -230,9 +231,9 @@ pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
         if c.stable {
             ui.label(text);
         } else if touch_only.is_some() {
-            ui.colored_label(crate::theme::NOTICE_COLOR, text);
+            ui.colored_label(crate::theme::notice(ui.visuals()), text);
         } else {
-            ui.colored_label(crate::theme::ERROR_COLOR, text);
+            ui.colored_label(crate::theme::error(ui.visuals()), text);
         }
     }
 }
@@ -318,6 +319,21 @@ pub fn figures(d: &DockingData, cursor_t: f64) -> Option<[Figure; 3]> {
     for fig in [&mut force, &mut velocity, &mut motion] {
         fig.mark(cursor.clone());
     }
+    // Words for a screen reader: the ideal docking against the emulated one.
+    let (ideal, emulated) = (&d.run.ideal, &d.run.emulated);
+    let restitution = |m: &stewart_model::docking::ContactMetrics| {
+        m.restitution.map_or_else(
+            || "none (the contact did not release)".to_owned(),
+            crate::figure::text::num,
+        )
+    };
+    force.facts.push(format!(
+        "Ideal against emulated: peak contact force {} N against {} N; restitution {} against {}.",
+        crate::figure::text::num(ideal.peak_contact_force_n),
+        crate::figure::text::num(emulated.peak_contact_force_n),
+        restitution(ideal),
+        restitution(emulated),
+    ));
     Some([force, velocity, motion])
 }
 
