@@ -598,7 +598,7 @@ fn on_event(
                         }
                         "text" => {
                             let v = i.value();
-                            remember_sent(id, &v);
+                            set_sent(id, Some(&v));
                             events.push(request(
                                 id,
                                 Action::SetValue,
@@ -609,7 +609,7 @@ fn on_event(
                     }
                 } else if let Some(t) = el.dyn_ref::<HtmlTextAreaElement>() {
                     let v = t.value();
-                    remember_sent(id, &v);
+                    set_sent(id, Some(&v));
                     events.push(request(
                         id,
                         Action::SetValue,
@@ -636,7 +636,7 @@ fn on_event(
                 if let Some(ek) = egui_key {
                     if let Some((_, id)) = &node {
                         // What egui shows after Enter is written back even while focused.
-                        forget_sent(*id);
+                        set_sent(*id, None);
                     }
                     events.push(key(ek, true));
                     events.push(key(ek, false));
@@ -652,24 +652,14 @@ fn on_event(
     ctx.request_repaint();
 }
 
-fn remember_sent(id: u64, text: &str) {
+/// Records (or, with none, forgets) the text last sent to egui from field `id`.
+fn set_sent(id: u64, text: Option<&str>) {
     MIRROR.with(|m| {
         if let Ok(mut m) = m.try_borrow_mut()
             && let Some(m) = m.as_mut()
             && let Some(e) = m.entries.get_mut(&id)
         {
-            e.sent = Some(text.to_owned());
-        }
-    });
-}
-
-fn forget_sent(id: u64) {
-    MIRROR.with(|m| {
-        if let Ok(mut m) = m.try_borrow_mut()
-            && let Some(m) = m.as_mut()
-            && let Some(e) = m.entries.get_mut(&id)
-        {
-            e.sent = None;
+            e.sent = text.map(str::to_owned);
         }
     });
 }

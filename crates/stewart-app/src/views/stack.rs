@@ -7,15 +7,21 @@ use crate::command::{AppCommand, StackMotion};
 use crate::context::ViewCtx;
 use crate::units::Quantity;
 
-/// The state at time t from the stored series (nearest sample).
-fn state_at(ctx: &ViewCtx<'_>, t: f64) -> Option<([f64; 3], f64)> {
-    let s = &ctx.derived.series;
-    if s.is_empty() {
+/// The index of the stored series' sample nearest time t, or none without samples.
+fn sample_at(ctx: &ViewCtx<'_>, t: f64) -> Option<usize> {
+    let n = ctx.derived.series.len();
+    if n == 0 {
         return None;
     }
     let dt = ctx.scenario().simulation.dt_s;
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let k = ((t / dt).round().max(0.0) as usize).min(s.len() - 1);
+    Some(((t / dt).round().max(0.0) as usize).min(n - 1))
+}
+
+/// The state at time t from the stored series (nearest sample).
+fn state_at(ctx: &ViewCtx<'_>, t: f64) -> Option<([f64; 3], f64)> {
+    let s = &ctx.derived.series;
+    let k = sample_at(ctx, t)?;
     Some(([s.x_m[0][k], s.x_m[1][k], s.x_m[2][k]], s.fa_n[k]))
 }
 
@@ -66,12 +72,7 @@ pub fn describe_state(t_s: f64, x_m: [f64; 3], v_m_per_s: [f64; 3], fa_n: f64) -
 /// The velocities at time t from the stored series (nearest sample).
 fn velocity_at(ctx: &ViewCtx<'_>, t: f64) -> Option<[f64; 3]> {
     let s = &ctx.derived.series;
-    if s.is_empty() {
-        return None;
-    }
-    let dt = ctx.scenario().simulation.dt_s;
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let k = ((t / dt).round().max(0.0) as usize).min(s.len() - 1);
+    let k = sample_at(ctx, t)?;
     Some([s.v_m_per_s[0][k], s.v_m_per_s[1][k], s.v_m_per_s[2][k]])
 }
 
