@@ -1,7 +1,11 @@
 """Same data, same run: `stewart fit` (relaxed vector fitting) vs scikit-rf's VectorFitting.
 
 Usage: vf_compare.py STEWART_BINARY [--skrf-only] [--repeats N] [--motor-origin MODE[,MODE...]]
-                     [--init-spacing log|lin] [--noise LEVEL] [--keep-csv DIR]
+                     [--init-spacing log|lin] [--noise LEVEL] [--keep-csv DIR] [--write-reference DIR]
+
+--write-reference DIR writes each data set's CSV and scikit-rf's fitted model (poles, residues, d, with the
+settings used) to DIR/skrf_vector_fit.json: `crates/stewart-cli/tests/reference/vf/`, which the CLI's tests
+compare `stewart fit --weight uniform` against in every CI run, without Python.
 
 Data sets (generated here in numpy, independently of the Rust code, each written to a CSV
 `frequency_hz,re,im`):
@@ -308,7 +312,15 @@ def main():
     ap.add_argument("--keep-csv", metavar="DIR", help="write the CSVs to DIR instead of a temp directory")
     ap.add_argument("--noise", type=float, default=0.01,
                     help="relative noise level of data sets 3 and 4 (0 skips them); default 0.01")
+    ap.add_argument("--write-reference", metavar="DIR",
+                    help="write the data sets' CSVs and scikit-rf's fits to DIR (the CLI tests' reference)")
     args = ap.parse_args()
+    if args.write_reference:
+        args.keep_csv = args.write_reference
+    reference = {"scikit-rf": skrf.__version__, "numpy": np.__version__,
+                 "method": f"skrf.VectorFitting.vector_fit(parameter_type='s', fit_constant=True, "
+                           f"fit_proportional=False, init_pole_spacing='{args.init_spacing}'), uniform weighting",
+                 "sets": []}
 
     if not args.skrf_only and not os.access(args.stewart, os.X_OK):
         sys.exit(f"{args.stewart}: not an executable (build it, or pass --skrf-only)")
@@ -341,8 +353,21 @@ def main():
                     for origin in origins:
                         label = f"ours, {weight}" + (f", origin {origin}" if ds["has_origin"] else "")
                         rows.append((label, ours_fit(args.stewart, csv, n_poles, weight, origin, args.repeats)))
-            rows.append(("skrf, uniform (only option)", skrf_fit(ds, args.repeats, args.init_spacing)))
+            theirs = skrf_fit(ds, args.repeats, args.init_spacing)
+            rows.append(("skrf, uniform (only option)", theirs))
             report(ds, rows)
+            reference["sets"].append({
+                "name": ds["name"], "csv": f"{ds['key']}.csv", "n_real": ds["n_real"], "n_cmplx": ds["n_cmplx"],
+                "has_origin": ds["has_origin"],
+                "poles": [{"re": float(p.real), "im": float(p.imag)} for p in theirs["poles"]],
+                "residues": [{"re": float(r.real), "im": float(r.imag)} for r in theirs["residues"]],
+                "d": theirs["d"], "iterations": theirs["iterations"]})
+        if args.write_reference:
+            path = os.path.join(args.write_reference, "skrf_vector_fit.json")
+            with open(path, "w") as fh:
+                json.dump(reference, fh, indent=1)
+                fh.write("\n")
+            print(f"\nwrote {path}")
     finally:
         if tmp:
             tmp.cleanup()

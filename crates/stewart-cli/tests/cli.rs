@@ -1421,3 +1421,100 @@ fn calibrate_agrees_with_scipys_least_squares_on_the_committed_reference() {
         }
     }
 }
+
+/// `stewart fit` against scikit-rf, in every run without Python: scikit-rf's `VectorFitting`
+/// (uniform weighting, its only one) on the four data sets `scripts/vf_compare.py
+/// --write-reference` generated in numpy and committed with its fits (the paper's motor, a lightly
+/// damped system, each also with 1 % relative noise; versions in the file). Ours is run with the
+/// same weighting and order. Each pole must match one of theirs, one to one, within 1e-6 of its
+/// size (a pole nearer the origin than the lowest measured angular frequency is held to 1e-6 of
+/// that frequency: the data cannot place it closer), and the two models' responses at every data
+/// frequency within 1e-6 of theirs. The worst seen were 4.5e-8 (poles) and 4.4e-7 (response), on
+/// the noisy motor data, whose low-frequency fit is poor in both tools alike.
+#[test]
+fn fit_agrees_with_scikit_rf_vector_fitting_on_the_committed_reference() {
+    use num_complex::Complex64;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/vf");
+    let reference: serde_json::Value =
+        serde_json::from_str(include_str!("reference/vf/skrf_vector_fit.json")).unwrap();
+    let complex_list = |v: &serde_json::Value| -> Vec<Complex64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|z| Complex64::new(z["re"].as_f64().unwrap(), z["im"].as_f64().unwrap()))
+            .collect()
+    };
+    let sets = reference["sets"].as_array().unwrap();
+    assert_eq!(sets.len(), 4);
+    for set in sets {
+        let name = set["name"].as_str().unwrap();
+        let path = format!("{dir}/{}", set["csv"].as_str().unwrap());
+        let text = std::fs::read_to_string(&path).unwrap();
+        let freq_hz: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert!(freq_hz.len() >= 400, "{name}: {} rows", freq_hz.len());
+        let their_poles = complex_list(&set["poles"]);
+        let their_residues = complex_list(&set["residues"]);
+        let their_d = set["d"].as_f64().unwrap();
+        let origin = if set["has_origin"].as_bool().unwrap() {
+            "fitted"
+        } else {
+            "none"
+        };
+        let order = their_poles.len().to_string();
+        let ours = json(&[
+            "fit",
+            "--input",
+            &path,
+            "--poles",
+            &order,
+            "--weight",
+            "uniform",
+            "--origin-pole",
+            origin,
+            "--json",
+        ]);
+        let our_poles = complex_list(&ours["poles"]);
+        let our_residues = complex_list(&ours["residues"]);
+        let our_d = ours["d"].as_f64().unwrap();
+        assert_eq!(our_poles.len(), their_poles.len(), "{name}: model order");
+        // One to one: each of their poles takes the nearest of ours not yet taken.
+        let w_min = 2.0 * std::f64::consts::PI * freq_hz[0];
+        let mut taken = vec![false; our_poles.len()];
+        for p in &their_poles {
+            let (k, dist) = our_poles
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !taken[*k])
+                .map(|(k, q)| (k, (q - p).norm()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            taken[k] = true;
+            let scale = p.norm().max(w_min);
+            assert!(
+                dist <= 1e-6 * scale,
+                "{name}: pole {p} is {dist:e} from ours (scale {scale})"
+            );
+        }
+        let model = |poles: &[Complex64], residues: &[Complex64], d: f64, f: f64| {
+            let s = Complex64::new(0.0, 2.0 * std::f64::consts::PI * f);
+            poles
+                .iter()
+                .zip(residues)
+                .map(|(p, r)| r / (s - p))
+                .sum::<Complex64>()
+                + d
+        };
+        for &f in &freq_hz {
+            let theirs = model(&their_poles, &their_residues, their_d, f);
+            let mine = model(&our_poles, &our_residues, our_d, f);
+            assert!(
+                (mine - theirs).norm() <= 1e-6 * theirs.norm(),
+                "{name}: at {f} Hz ours {mine} vs scikit-rf {theirs}"
+            );
+        }
+    }
+}
