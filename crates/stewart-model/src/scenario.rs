@@ -162,8 +162,9 @@ impl Scenario {
     }
 }
 
-/// The field of an input object whose value has the wrong shape for its kind (a null, a string
-/// or a list where a number belongs, ...): what serde cannot say of an internally tagged enum.
+/// The field of an input object whose value does not read for its kind (a null, a string or a
+/// list where a number belongs, an unknown sweep, ...): what serde cannot say of an internally
+/// tagged enum.
 fn input_field_at_fault(input: &Option<serde_json::Value>) -> Option<String> {
     use crate::input::{ChirpSweep, InputSignal};
     let object = input.as_ref()?.as_object()?;
@@ -193,21 +194,15 @@ fn input_field_at_fault(input: &Option<serde_json::Value>) -> Option<String> {
         _ => return None,
     };
     let template = serde_json::to_value(template).ok()?;
-    let shape = |v: &serde_json::Value| match v {
-        serde_json::Value::Null => 0,
-        serde_json::Value::Bool(_) => 1,
-        serde_json::Value::Number(_) => 2,
-        serde_json::Value::String(_) => 3,
-        serde_json::Value::Array(_) => 4,
-        serde_json::Value::Object(_) => 5,
-    };
-    template.as_object()?.iter().find_map(|(k, expected)| {
+    // The template with one of the given fields in it: the first that does not read is the
+    // field at fault (a wrong shape, or a name outside an enumeration such as the sweep's).
+    template.as_object()?.keys().find_map(|k| {
         let given = object.get(k)?;
-        let wrong = shape(given) != shape(expected)
-            || given
-                .as_array()
-                .is_some_and(|items| items.iter().any(|x| !x.is_number()));
-        wrong.then(|| k.clone())
+        let mut probe = template.clone();
+        probe[k.as_str()] = given.clone();
+        serde_json::from_value::<InputSignal>(probe)
+            .is_err()
+            .then(|| k.clone())
     })
 }
 

@@ -553,7 +553,7 @@ fn an_unknown_key_beside_kind_none_is_refused() {
 }
 
 /// serde reads the input (an internally tagged enum) as a whole, so its type errors named only
-/// `input`: the field with the wrong shape is named now, whichever kind and field.
+/// `input`: the field that does not read is named now, whichever kind and field.
 #[test]
 fn a_wrong_shape_inside_the_input_is_named_by_its_field() {
     for (input, field) in [
@@ -572,6 +572,11 @@ fn a_wrong_shape_inside_the_input_is_named_by_its_field() {
         (
             r#"{"kind": "chirp", "amplitude_n": 1, "f0_hz": 1, "f1_hz": 2, "duration_s": [1], "sweep": "linear"}"#,
             "input.duration_s",
+        ),
+        // A name outside the sweep's enumeration (found by the hostile-values property).
+        (
+            r#"{"kind": "chirp", "amplitude_n": 1, "f0_hz": 1, "f1_hz": 2, "duration_s": 1, "sweep": "NaN"}"#,
+            "input.sweep",
         ),
     ] {
         let text = format!(r#"{{"version": 1, "input": {input}}}"#);
