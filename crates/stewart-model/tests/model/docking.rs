@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 use stewart_model::Parameters;
 use stewart_model::docking::{
-    Compensator, Configuration, ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact,
-    MapAxis, MapVariable, SampledLoop, docking_map, loop_stability, run_facility, simulate_docking,
+    Compensator, ContactMetrics, DockingSettings, EventKind, Facility, IdealImpact, MapAxis,
+    MapVariable, docking_map, loop_stability, run_facility, simulate_docking,
 };
 use stewart_model::scenario::Scenario;
 
@@ -207,16 +207,8 @@ fn latched_critical_delay_matches_the_continuous_time_result() {
             "rate {rate}: {crit} + T/2 vs {tc}"
         );
         assert!(st.stable, "stable at zero delay");
-        // Either side of the critical delay.
-        let lp = |d: f64| {
-            SampledLoop::new(
-                &Parameters::paper(),
-                &DockingSettings { delay_s: d, ..s },
-                Configuration::Contact,
-            )
-            .unwrap()
-            .spectral_radius()
-        };
+        // Either side of the critical delay, by the loop written in loop_stability.rs.
+        let lp = |d: f64| independent_radius(&DockingSettings { delay_s: d, ..s }, true);
         assert!(lp(crit * 0.99) < 1.0 && lp(crit * 1.01) > 1.0);
     }
     // Undamped: any delay destabilises it (the hold alone does).
@@ -232,8 +224,19 @@ fn latched_critical_delay_matches_the_continuous_time_result() {
     assert!(st0.stable_delay_intervals_s.iter().all(|i| i[0] > 0.0));
 }
 
+/// The spectral radius of the sampled loop (in contact, or free) by the discrete-time loop
+/// `loop_stability.rs` writes from the equations (its own hold discretisation and shift
+/// register, not the engine's matrices).
+fn independent_radius(s: &DockingSettings, contact: bool) -> f64 {
+    use crate::loop_stability::{discretise, dominant, plant};
+    let period = s.control_period_s();
+    let d = discretise(&plant(&Parameters::paper(), s, contact), period, s.delay_s);
+    dominant(&d, period).0
+}
+
 /// A latched, delayed contact oscillates with the dominant closed-loop eigenvalue: the envelope
-/// of the simulated contact force grows (or decays) by the spectral radius per control period.
+/// of the simulated contact force grows (or decays) by the spectral radius per control period
+/// (the radius from the loop written in the tests, not the engine's).
 #[test]
 fn latched_growth_rate_equals_the_spectral_radius() {
     for delay in [0.010, 0.025] {
@@ -267,9 +270,7 @@ fn latched_growth_rate_equals_the_spectral_radius() {
         }
         assert!(n > 40.0, "{n} peaks");
         let measured = (n * sty - st * sy) / (n * stt - st * st);
-        let rho = SampledLoop::new(&p, &s, Configuration::Latched)
-            .unwrap()
-            .spectral_radius();
+        let rho = independent_radius(&s, true);
         let predicted = rho.ln() * s.control_rate_hz;
         assert!(
             (measured - predicted).abs() < 1e-3 * predicted.abs() + 1e-4,
@@ -533,35 +534,118 @@ fn uncompensated_sensor_is_worse_than_compensated() {
     );
 }
 
+/// The delay facility's run written here, for whole periods of delay: the vehicle moves under
+/// the held force in closed form over each period (`p += v T - u T^2 / 2m`, `v -= u T / m`), the
+/// contact force `k d + c v` while pressed (`d = p - gap > 0`; none when it would pull) is sampled
+/// at each instant and applied `n` periods later, held. Returns the exit speed over the closing
+/// speed and the contact force's peak over the run, between samples too (its maximum on each
+/// period's parabola).
+fn delay_loop_by_hand(s: &DockingSettings) -> (f64, f64) {
+    let (m, k, c, gap, v0) = (
+        s.vehicle_mass_kg,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+        s.closing_velocity_m_s,
+    );
+    let t = s.control_period_s();
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let n = (s.delay_s / t).round() as usize;
+    assert!(
+        (s.delay_s - n as f64 * t).abs() < 1e-12,
+        "whole periods only"
+    );
+    let force = |p: f64, v: f64| {
+        let d = p - gap;
+        if d > 0.0 {
+            (k * d + c * v).max(0.0)
+        } else {
+            0.0
+        }
+    };
+    let (mut p, mut v) = (0.0_f64, v0);
+    let mut measured: Vec<f64> = Vec::new();
+    let mut peak = 0.0_f64;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let steps = (s.t_end_s / t).round() as usize;
+    for step in 0..steps {
+        measured.push(force(p, v));
+        let u = if step >= n { measured[step - n] } else { 0.0 };
+        // Over the period p(tau) = p + v tau - a tau^2 / 2 with a = u / m: the pressed force
+        // k d + c v is a parabola in tau, largest at an end or at its vertex,
+        // d/dtau (k d + c v) = k (v - a tau) - c a = 0.
+        let a = u / m;
+        let mut candidates = vec![0.0, t];
+        if a > 0.0 {
+            let tau = (k * v - c * a) / (k * a);
+            if tau > 0.0 && tau < t {
+                candidates.push(tau);
+            }
+        }
+        for tau in candidates {
+            peak = peak.max(force(p + v * tau - 0.5 * a * tau * tau, v - a * tau));
+        }
+        p += v * t - 0.5 * a * t * t;
+        v -= a * t;
+    }
+    (-v / v0, peak)
+}
+
+/// A map's cells against runs written in the test (not one engine run through the same path):
+/// over whole-period delays and three contact stiffnesses on the delay facility, each cell's
+/// restitution and peak force ratio (against the ideal's closed-form peak, the undamped
+/// `v0 sqrt(k m)`) equal the loop written here to 1e-9, and its stability verdict is the
+/// radius of the sampled loop of `loop_stability.rs` in contact below 1.
 #[test]
 fn maps_have_rows_over_y_and_agree_with_single_runs() {
     let p = Parameters::paper();
-    let s = DockingSettings {
-        facility: Facility::Delay,
-        ..DockingSettings::default()
-    };
-    let x = MapAxis::parse("delay_s=0:0.03:4").unwrap();
-    let y = MapAxis::parse("contact_stiffness_n_per_m=1e4:1e6:3:log").unwrap();
-    let map = docking_map(&p, &s, &x, &y).unwrap();
-    assert_eq!(map.x.len(), 4);
-    assert_eq!(map.y.len(), 3);
-    assert_eq!(map.restitution.len(), 3);
-    assert_eq!(map.restitution[0].len(), 4);
-    assert!((map.y[1] - 1e5).abs() < 1e-6);
-    let cell = DockingSettings {
-        delay_s: map.x[2],
-        contact_stiffness_n_per_m: map.y[1],
-        ..s
-    };
-    let single = simulate_docking(&p, &cell, None).unwrap();
-    assert_eq!(map.restitution[1][2], single.emulated.restitution);
-    assert_eq!(map.stable[1][2], single.stability.stable);
-    let ratio = single.emulated.peak_contact_force_n / single.ideal.peak_contact_force_n;
-    assert_eq!(map.peak_force_ratio[1][2], Some(ratio));
-    // More delay, more energy.
-    let e: Vec<f64> = map.restitution[1].iter().map(|e| e.unwrap()).collect();
-    assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
-    assert_eq!(map.x_axis.variable, MapVariable::Delay);
+    for c in [0.0, 2000.0] {
+        let s = DockingSettings {
+            facility: Facility::Delay,
+            contact_damping_n_s_per_m: c,
+            ..DockingSettings::default()
+        };
+        let x = MapAxis::parse("delay_s=0:0.03:4").unwrap();
+        let y = MapAxis::parse("contact_stiffness_n_per_m=1e4:1e6:3:log").unwrap();
+        let map = docking_map(&p, &s, &x, &y).unwrap();
+        assert_eq!(map.x.len(), 4);
+        assert_eq!(map.y.len(), 3);
+        assert_eq!(map.restitution.len(), 3);
+        assert_eq!(map.restitution[0].len(), 4);
+        assert!((map.y[1] - 1e5).abs() < 1e-6);
+        assert_eq!(map.x_axis.variable, MapVariable::Delay);
+        for (row, &k) in map.y.iter().enumerate() {
+            for (col, &delay) in map.x.iter().enumerate() {
+                let cell = DockingSettings {
+                    delay_s: delay,
+                    contact_stiffness_n_per_m: k,
+                    ..s
+                };
+                let (restitution, peak) = delay_loop_by_hand(&cell);
+                let got = map.restitution[row][col].unwrap();
+                assert!(
+                    (got - restitution).abs() < 1e-9,
+                    "c {c}, k {k}, delay {delay}: map {got}, by hand {restitution}"
+                );
+                let ratio = map.peak_force_ratio[row][col].unwrap();
+                if c == 0.0 {
+                    let ideal_peak = cell.closing_velocity_m_s * (k * cell.vehicle_mass_kg).sqrt();
+                    assert!(
+                        (ratio - peak / ideal_peak).abs() < 1e-9 * ratio,
+                        "c 0, k {k}, delay {delay}: ratio {ratio} vs {}",
+                        peak / ideal_peak
+                    );
+                }
+                // Free, the delay facility's vehicle feels no force: only the contact's loop
+                // can be unstable.
+                let stable = independent_radius(&cell, true) < 1.0;
+                assert_eq!(map.stable[row][col], stable, "c {c}, k {k}, delay {delay}");
+            }
+            // More delay, more energy.
+            let e: Vec<f64> = map.restitution[row].iter().map(|e| e.unwrap()).collect();
+            assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
+        }
+    }
 }
 
 #[test]
@@ -734,9 +818,25 @@ proptest! {
             virtual_stiffness_n_per_m: None,
         };
         let p = Parameters::paper();
-        // The runs only: the latched loop's critical-delay search scans delays up to 1 s, which
-        // at kHz rates is a loop of thousands of samples per point (seconds per case); its
-        // properties are tested against closed forms above.
+        // The stability analysis too, delay scan included. Its cost is bounded by the settings'
+        // own limits (at most MAX_DELAY_SAMPLES periods of delay, a scan to 1 s): the 48 cases
+        // took 3.3 s with it in one run (a measurement, not a gate). Whatever it
+        // finds must be finite and one answer: its verdict at the settings' delay is the
+        // single-delay count's (`loop_stable`, what a map cell uses), the settings' delay lies in
+        // a stable interval exactly when it is stable, and the intervals are ordered within the
+        // scan.
+        let st = loop_stability(&p, &s);
+        prop_assert!(st.is_ok(), "{:?}", st.err());
+        let st = st.unwrap();
+        prop_assert!(st.spectral_radius.is_finite() && st.spectral_radius >= 0.0, "{}", st.spectral_radius);
+        let single = stewart_model::docking::loop_stable(&p, &s);
+        prop_assert_eq!(single.clone().ok(), Some(st.stable), "{:?}", single.err());
+        let inside = st.stable_delay_intervals_s.iter().any(|i| i[0] <= s.delay_s && s.delay_s < i[1]);
+        prop_assert!(facility == Facility::Ideal || inside == st.stable || s.delay_s >= st.searched_up_to_s,
+            "delay {} stable {} intervals {:?}", s.delay_s, st.stable, st.stable_delay_intervals_s);
+        prop_assert!(st.stable_delay_intervals_s.windows(2).all(|w| w[0][1] <= w[1][0]));
+        prop_assert!(st.stable_delay_intervals_s.iter().all(|i| 0.0 <= i[0] && i[0] < i[1]));
+        prop_assert!(st.critical_delay_s.is_none_or(|c| c.is_finite() && c <= st.searched_up_to_s + 1e-12));
         let ideal = run_facility(&p, &s, Facility::Ideal, Some(1e-3));
         prop_assert!(ideal.is_ok(), "{:?}", ideal.err());
         let emulated = run_facility(&p, &s, facility, Some(1e-3));

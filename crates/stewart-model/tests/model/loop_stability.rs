@@ -15,7 +15,7 @@ use stewart_model::params::Parameters;
 
 /// A continuous plant `x' = A x + bu u + bfa Fa` with `Fa = kf x` held from each sample and
 /// the sampled output `u = c x`, delayed by `tau` and held.
-struct Plant {
+pub(crate) struct Plant {
     /// Which states are positions (scaled by the fastest frequency before the exponential).
     positions: Vec<usize>,
     a: DMatrix<f64>,
@@ -26,7 +26,7 @@ struct Plant {
 }
 
 /// The loop over one period: `x+ = phi x + ga u_(k-n-1) + gb u_(k-n)`.
-struct Discrete {
+pub(crate) struct Discrete {
     phi: DMatrix<f64>,
     ga: DVector<f64>,
     gb: DVector<f64>,
@@ -61,7 +61,7 @@ fn zoh_once(p: &Plant, h: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
     (phi, gu, gfa)
 }
 
-fn discretise(p: &Plant, period: f64, tau: f64) -> Discrete {
+pub(crate) fn discretise(p: &Plant, period: f64, tau: f64) -> Discrete {
     let ratio = tau / period;
     let mut n = (ratio + 1e-12).floor();
     if n < 0.0 {
@@ -281,7 +281,7 @@ fn platform_plant(p: &Parameters, s: &DockingSettings, contact: bool) -> Plant {
     }
 }
 
-fn plant(p: &Parameters, s: &DockingSettings, contact: bool) -> Plant {
+pub(crate) fn plant(p: &Parameters, s: &DockingSettings, contact: bool) -> Plant {
     match s.facility {
         Facility::Platform => platform_plant(p, s, contact),
         _ => delay_plant(s, contact),
@@ -290,7 +290,7 @@ fn plant(p: &Parameters, s: &DockingSettings, contact: bool) -> Plant {
 
 /// The largest eigenvalue modulus and its angle, eigenvalues within 1e-3 rad/s x T of z = 1
 /// (free flight) set apart.
-fn dominant(d: &Discrete, period: f64) -> (f64, f64) {
+pub(crate) fn dominant(d: &Discrete, period: f64) -> (f64, f64) {
     d.eigenvalues()
         .into_iter()
         .filter(|z| (z - 1.0).norm() > 1e-3 * period)
