@@ -1,6 +1,8 @@
 //! The guided lessons: every step opens its view with its scenario, its text carries numbers
 //! computed for the model on screen (and they follow an edit), the links `#lesson=N` open their
-//! step, a bad step number keeps the page with a notice; and a rendered snapshot of step 1.
+//! step, a bad step number keeps the page with a notice; every number each step prints equals the
+//! model's (modes, static deflection, impacts, loop verdicts), before and after an edit; and a
+//! rendered snapshot of step 1.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use crate::common;
@@ -202,4 +204,273 @@ fn an_unlatched_unstable_contact_is_explained_not_alarmed() {
         h.query_by_label_contains("adds energy during that touch")
             .is_none()
     );
+}
+
+/// Every number a text prints, in order: a run of digits (with a point and an exponent) that is
+/// not part of a name such as `k1` or `x3`, or the sentence's closing point.
+fn printed_numbers(text: &str) -> Vec<String> {
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let starts = chars[i].is_ascii_digit()
+            && (i == 0 || !(chars[i - 1].is_alphanumeric() || chars[i - 1] == '_'));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        while j < chars.len() {
+            let c = chars[j];
+            let next_digit = chars.get(j + 1).is_some_and(char::is_ascii_digit);
+            let exponent = c == 'e'
+                && (next_digit
+                    || (chars.get(j + 1) == Some(&'-')
+                        && chars.get(j + 2).is_some_and(char::is_ascii_digit)));
+            if c.is_ascii_digit() || (c == '.' && next_digit) || exponent {
+                j += if exponent && chars[j + 1] == '-' {
+                    2
+                } else {
+                    1
+                };
+            } else {
+                break;
+            }
+        }
+        out.push(chars[i..j].iter().collect());
+        i = j;
+    }
+    out
+}
+
+/// Whether `printed` is `value` to the digits printed: within half a unit of its last digit
+/// (`12.34` within 0.005, `1.2e-5` within 0.05e-5, `50787` within 0.5).
+fn shows(printed: &str, value: f64) -> bool {
+    let (mantissa, exponent) = match printed.split_once('e') {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap()),
+        None => (printed, 0),
+    };
+    let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len());
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    let half_unit = 0.5 * 10f64.powi(exponent - decimals as i32);
+    let shown: f64 = printed.parse().unwrap();
+    (shown - value).abs() <= half_unit * (1.0 + 1e-9) + 1e-12 * value.abs()
+}
+
+/// What each step must print, in order, for the scenario on screen: the fixed numbers of its
+/// sentences (mode 1, 1 kN, 2 pi, ...) and every computed one, computed here. The modes from
+/// `ModalAnalysis`, the static deflection by Cramer's rule on K, the ideal impacts from their
+/// closed forms, the emulated restitutions from `simulate_docking`, the critical delay from the
+/// continuous-time crossing less half a period and the latched radius from the stability
+/// analysis.
+fn expected_numbers(step: usize, s: &stewart_model::scenario::Scenario) -> Vec<f64> {
+    use stewart_model::docking::{Compensator, Configuration, loop_stability, simulate_docking};
+    let p = &s.parameters;
+    let (k1, k2, k3, k4, c1) = (
+        p.k1_n_per_m,
+        p.k2_n_per_m,
+        p.k3_n_per_m,
+        p.k4_n_per_m,
+        p.c1_n_s_per_m,
+    );
+    let modal = |q: &stewart_model::Parameters| ModalAnalysis::new(q).unwrap();
+    let m = modal(p);
+    let d = s.docking;
+    let emulated = |c: Compensator| {
+        let settings = stewart_model::docking::DockingSettings {
+            compensator: c,
+            ..d
+        };
+        simulate_docking(p, &settings, None)
+            .unwrap()
+            .emulated
+            .restitution
+            .unwrap()
+    };
+    // Undamped contact, no delay: the ideal impact gives back all its energy.
+    let lossless = |c: f64| {
+        assert_eq!(c, 0.0, "the lesson's contact has no damper");
+        1.0
+    };
+    match step {
+        0 => {
+            let shape = m.mode_shapes[0];
+            let lo = shape.iter().fold(f64::INFINITY, |a, v| a.min(*v));
+            let hi = shape.iter().fold(f64::NEG_INFINITY, |a, v| a.max(*v));
+            let mass = p.m1_kg + p.m2_kg + p.m3_kg;
+            let det = (k1 + k2) * ((k2 + k3) * (k3 + k4) - k3 * k3) - k2 * k2 * (k3 + k4);
+            let x1_um = 1000.0 * ((k2 + k3) * (k3 + k4) - k3 * k3) / det * 1e6;
+            vec![
+                1.0,
+                1.0,
+                100.0 * lo / hi,
+                m.damped[0].damped_frequency_hz,
+                m.natural_frequencies_hz[0],
+                mass,
+                k1,
+                2.0,
+                ((k1 + k4) / mass).sqrt() / std::f64::consts::TAU,
+                x1_um,
+                1.0,
+            ]
+        }
+        1 => {
+            let f = m.natural_frequencies_hz;
+            vec![
+                f[1],
+                k2,
+                f[2],
+                k3,
+                f[1] / f[0],
+                f[2] / f[0],
+                1.0,
+                k2 / k1,
+                k3 / k1,
+                2.0,
+            ]
+        }
+        2 => {
+            let z = m.damping_ratios;
+            let mut doubled = *p;
+            doubled.c1_n_s_per_m = 2.0 * c1;
+            vec![
+                c1,
+                1.0,
+                z[0],
+                1.0,
+                2.0,
+                1.0 / (2.0 * z[0]),
+                modal(&doubled).damping_ratios[0],
+                2.0,
+                3.0,
+                z[1],
+                z[2],
+            ]
+        }
+        3 => {
+            let f_at = |k: f64| {
+                let mut q = *p;
+                q.k4_n_per_m = k;
+                modal(&q).natural_frequencies_hz[0]
+            };
+            vec![
+                k4,
+                100.0 * k4 / k1,
+                1.0,
+                f_at(k4),
+                1e3,
+                1e7,
+                1.0,
+                f_at(1e3),
+                f_at(1e7),
+            ]
+        }
+        4 => {
+            let w = (d.contact_stiffness_n_per_m / d.vehicle_mass_kg).sqrt();
+            let t = d.delay_s + 0.5 / d.control_rate_hz;
+            vec![
+                d.vehicle_mass_kg,
+                d.closing_velocity_m_s,
+                d.contact_stiffness_n_per_m,
+                lossless(d.contact_damping_n_s_per_m),
+                1e3 * d.delay_s,
+                d.control_rate_hz,
+                emulated(Compensator::None),
+                2.0,
+                1.0,
+                w * t,
+                (1.0 + std::f64::consts::PI * w * t).sqrt(),
+            ]
+        }
+        5 => {
+            // m x'' + (c x' + k x) delayed by T: the crossing w_c^2 = (c^2 + sqrt(c^4 +
+            // 4 m^2 k^2)) / (2 m^2), T_c = atan(c w_c / k) / w_c; the hold takes half a period.
+            let (mass, k, c) = (
+                d.vehicle_mass_kg,
+                d.contact_stiffness_n_per_m,
+                d.contact_damping_n_s_per_m,
+            );
+            let wc = ((c * c + (c.powi(4) + 4.0 * mass * mass * k * k).sqrt())
+                / (2.0 * mass * mass))
+                .sqrt();
+            let critical = (c * wc / k).atan() / wc - 0.5 / d.control_rate_hz;
+            let latched = loop_stability(p, &d).unwrap();
+            let radius = latched
+                .configuration(Configuration::Latched)
+                .unwrap()
+                .spectral_radius;
+            vec![
+                1e3 * d.capture_stroke_m,
+                1e3 * critical,
+                1e3 * d.delay_s,
+                radius,
+                1.0,
+            ]
+        }
+        6 => vec![
+            lossless(d.contact_damping_n_s_per_m),
+            emulated(Compensator::None),
+            1e3 * d.delay_s,
+            d.contact_stiffness_n_per_m * (d.delay_s + 0.5 / d.control_rate_hz),
+            emulated(Compensator::VirtualDamping),
+            emulated(Compensator::Prediction),
+        ],
+        _ => unreachable!("seven steps"),
+    }
+}
+
+/// Every number every step prints, against the values computed in `expected_numbers`, on the
+/// step's own scenario and after an edit (k1, c1 and k4 changed for the structure's steps, the
+/// delay for the docking ones), so no number is a constant that happens to fit.
+#[test]
+fn every_number_each_step_prints_is_the_models() {
+    use stewart_model::docking::DockingSettings;
+    let mut h = common::view_harness(View::Time, 1280.0, 800.0);
+    for step in 0..LESSONS.len() {
+        for edited in [false, true] {
+            h.state_mut().run_commands([AppCommand::Lesson(Some(step))]);
+            h.run_steps(2);
+            if edited {
+                if step < 4 {
+                    h.state_mut().run_commands([
+                        AppCommand::SetParameter(ParamName::K1, 3.0e6),
+                        AppCommand::SetParameter(ParamName::C1, 2.5e4),
+                        AppCommand::SetParameter(ParamName::K4, 4.0e5),
+                    ]);
+                } else {
+                    let d = h.state().scenario().docking;
+                    // Lesson 6 to a delay below its critical one: the other verdict.
+                    let delay_s = if step == 5 { 0.012 } else { 0.02 };
+                    h.state_mut()
+                        .run_commands([AppCommand::SetDocking(DockingSettings { delay_s, ..d })]);
+                }
+                h.run_steps(2);
+            }
+            let (at, text) = h.state().lesson().map(|(s, t)| (s, t.to_owned())).unwrap();
+            assert_eq!(at, step, "the edit kept the lesson open");
+            let printed = printed_numbers(&text);
+            let expected = expected_numbers(step, h.state().scenario());
+            assert_eq!(
+                printed.len(),
+                expected.len(),
+                "step {} (edited {edited}) prints {printed:?}, expected {expected:?}: {text}",
+                step + 1
+            );
+            if step == 5 {
+                // The verdict's words follow the radius (unstable at the step's 30 ms, stable
+                // at 12 ms).
+                let unstable = expected[3] > 1.0;
+                assert_eq!(text.contains("unstable"), unstable, "{text}");
+                assert_eq!(edited, !unstable, "both verdicts are seen");
+            }
+            for (k, (shown, want)) in printed.iter().zip(&expected).enumerate() {
+                assert!(
+                    shows(shown, *want),
+                    "step {} (edited {edited}), number {}: prints {shown}, the model gives {want}: {text}",
+                    step + 1,
+                    k + 1
+                );
+            }
+        }
+    }
 }
