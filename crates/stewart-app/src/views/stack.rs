@@ -228,6 +228,9 @@ impl StackView {
             let label = ui.label("exaggeration");
             let mut factor = exaggeration_px_per_m / 3780.0; // ~3780 px per m on a 96 dpi screen
             let speed = factor * 0.01;
+            let before = factor;
+            // A focused field commits its shown digits when it loses focus (13.228 for
+            // 13.2283): only a change beyond them (a drag moves 1 % a pixel) is an edit.
             if ui
                 .add(
                     egui::DragValue::new(&mut factor)
@@ -236,6 +239,7 @@ impl StackView {
                 )
                 .labelled_by(label.id)
                 .changed()
+                && (factor - before).abs() > 1e-3 * before.abs()
             {
                 auto = false;
                 exaggeration_px_per_m = factor * 3780.0;

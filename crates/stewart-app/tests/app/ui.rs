@@ -313,3 +313,36 @@ fn a_press_without_a_move_gets_one_at_its_place() {
     stewart_app::app::pointer_at_presses(&mut mouse);
     assert_eq!(mouse, vec![egui::Event::PointerMoved(p), press]);
 }
+
+/// Tabbing through the stack's controls changes nothing: the exaggeration field, focused and
+/// left, used to commit its shown digits (13.228 for 13.2283) as an edit and turn "auto" off.
+/// A real edit still does.
+#[test]
+fn tabbing_past_the_exaggeration_keeps_it_automatic() {
+    let mut h = common::view_harness(stewart_app::state::View::Time, 1280.0, 800.0);
+    assert_eq!(h.state().playback().exaggeration, None, "auto at the start");
+    h.get_by_label("exaggeration").focus();
+    h.run_steps(2);
+    assert!(h.get_by_label("exaggeration").is_focused());
+    h.key_press(egui::Key::Tab);
+    h.run_steps(2);
+    assert!(!h.get_by_label("exaggeration").is_focused(), "Tab moved on");
+    assert_eq!(
+        h.state().playback().exaggeration,
+        None,
+        "tabbing past the field kept auto"
+    );
+    // Typing a value is an edit: auto goes off, the factor is the one typed.
+    h.get_by_label("exaggeration").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("exaggeration").type_text("50");
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    let px_per_m = h
+        .state()
+        .playback()
+        .exaggeration
+        .expect("an edit turns auto off");
+    assert!((px_per_m / 3780.0 - 50.0).abs() < 1e-9, "{px_per_m}");
+}
