@@ -109,7 +109,10 @@ pub struct WhatIfView;
 impl WhatIfView {
     /// Draws the what-if view.
     pub fn ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
-        whatif_view_ui(ctx, ui);
+        // The four sweeps and the pole map are taller than a laptop's window: the page scrolls.
+        crate::theme::page_scroll(ui, egui::ScrollArea::vertical())
+            .id_salt("whatif_page")
+            .show(ui, |ui| whatif_view_ui(ctx, ui));
     }
 }
 
