@@ -36,7 +36,7 @@ async function open(page, url) {
   return { ms: Date.now() - start, problems };
 }
 
-const app = (page, expr) => page.evaluate(expr);
+const app = (page, expr, arg) => page.evaluate(expr, arg);
 
 // Pixel checks. eframe draws everything on one canvas, so the screenshots are what a user sees.
 // A blank page of the same browser decodes them (PNG -> RGBA through a 2D canvas) and keeps them,
@@ -80,6 +80,46 @@ const shotDiff = (a, b) => decoder.evaluate(([a, b]) => {
   }
   return n / (A.w * A.h);
 }, [a, b]);
+// The same share inside one rectangle [left, top, width, height] (CSS px) of both shots.
+const shotDiffIn = (a, b, rect) => decoder.evaluate(([a, b, rect]) => {
+  const A = window.shots[a], B = window.shots[b];
+  if (A.w !== B.w || A.h !== B.h) return 1;
+  const x0 = Math.max(0, Math.floor(rect[0])), y0 = Math.max(0, Math.floor(rect[1]));
+  const x1 = Math.min(A.w, Math.ceil(rect[0] + rect[2])), y1 = Math.min(A.h, Math.ceil(rect[1] + rect[3]));
+  let n = 0;
+  for (let y = y0; y < y1; y++) {
+    for (let x = x0; x < x1; x++) {
+      const i = 4 * (y * A.w + x);
+      if (Math.abs(A.d[i] - B.d[i]) > 24 || Math.abs(A.d[i + 1] - B.d[i + 1]) > 24 || Math.abs(A.d[i + 2] - B.d[i + 2]) > 24) n++;
+    }
+  }
+  return n / Math.max(1, (x1 - x0) * (y1 - y0));
+}, [a, b, rect]);
+// What one rectangle of a shot holds: the share of it on screen, its distinct colours, its
+// "ink" (strongly coloured pixels, as above), and for each of the given colours the pixels
+// within 60 of it (sum of the channels' differences: a curve's core and its anti-aliased edge).
+const regionStats = (name, rect, colours) => decoder.evaluate(([name, rect, colours]) => {
+  const { w, h, d } = window.shots[name];
+  const x0 = Math.max(0, Math.floor(rect[0])), y0 = Math.max(0, Math.floor(rect[1]));
+  const x1 = Math.min(w, Math.ceil(rect[0] + rect[2])), y1 = Math.min(h, Math.ceil(rect[1] + rect[3]));
+  const near = colours.map(() => 0);
+  if (x1 <= x0 || y1 <= y0) return { visible: 0, colours: 0, ink: 0, near };
+  const seen = new Set();
+  let ink = 0;
+  for (let y = y0; y < y1; y++) {
+    for (let x = x0; x < x1; x++) {
+      const i = 4 * (y * w + x);
+      const r = d[i], g = d[i + 1], b = d[i + 2];
+      seen.add((r << 16) | (g << 8) | b);
+      if (Math.max(r, g, b) - Math.min(r, g, b) >= 60) ink++;
+      for (let j = 0; j < colours.length; j++) {
+        const c = colours[j];
+        if (Math.abs(r - c[0]) + Math.abs(g - c[1]) + Math.abs(b - c[2]) <= 60) near[j]++;
+      }
+    }
+  }
+  return { visible: ((x1 - x0) * (y1 - y0)) / (rect[2] * rect[3]), colours: seen.size, ink, near };
+}, [name, rect, colours]);
 // Plotted curves: a curve is a thin path of one strongly coloured hue (max - min channel >= 60,
 // hue in 30-degree classes, so that its anti-aliased edges belong to it) running unbroken across
 // a plot, column after column. Text breaks at every space, filled buttons and the stack's
@@ -120,9 +160,8 @@ const curveBands = (name) => decoder.evaluate((name) => {
   }
   return bands;
 }, name);
-// Thresholds: a page with more than a handful of colours (text is anti-aliased: hundreds), and
-// views that differ from each other in at least 3 % of the canvas (the parameter panel and the
-// stack are shared; each view's own area is more than half of it).
+// Thresholds: a region with more than a handful of colours (text is anti-aliased: hundreds), and
+// views whose own regions (the central panel) differ from each other in at least 3 % of it.
 const MIN_COLOURS = 64;
 const MIN_VIEW_DIFF = 0.03;
 
@@ -166,6 +205,45 @@ try {
   // served beside the current one and measured alternately, read 3.7 to 4.4 ms the same hour.
   check("median recompute over 30 edits at most 5 ms (least of 3 rounds)", median <= 5,
     `${median.toFixed(3)} ms (rounds ${rounds.map((t) => t.toFixed(2)).join(", ")})`);
+
+  // 3b. The frame after an edit: what the user waits for beyond the recompute (building the
+  // views and their figures, egui's layout, then the paint). Twelve edits of k4, the animation
+  // paused; each read in the page: the app's own time for the frame's user interface (read in
+  // the animation frame right after eframe's, which ran the edit's frame) and the wall time
+  // from the edit to the next animation frame after it (the paint submitted). Not gated: under
+  // SwiftShader the paint is the software GPU's. Gated, because it is deterministic: the
+  // figures that frame built are the time view's two, holding no more points than the
+  // decimation allows (2,000 a channel: three displacements and the force).
+  await app(page, () => window.stewartApp.set_playing(false));
+  await page.waitForTimeout(500);
+  const edits = [];
+  for (let i = 0; i < 12; i++) {
+    edits.push(await page.evaluate(async (k4) => {
+      const before = window.stewartApp.frames();
+      const t0 = performance.now();
+      window.stewartApp.set_parameter("k4", k4);
+      const report = await new Promise((res) => requestAnimationFrame(() => res(JSON.parse(window.stewartApp.frame_report()))));
+      const framesRun = window.stewartApp.frames() - before;
+      await new Promise((res) => requestAnimationFrame(res));
+      return { wall_ms: performance.now() - t0, framesRun, ...report };
+    }, 40000 + 500 * i));
+  }
+  const med = (xs) => { const a = [...xs].sort((x, y) => x - y); return a[Math.floor(a.length / 2)]; };
+  metrics.edit_frame = {
+    wall_ms: med(edits.map((e) => e.wall_ms)),
+    ui_ms: med(edits.map((e) => e.ui_ms)),
+    recompute_ms: med(edits.map((e) => e.recompute_ms)),
+    ui_minus_recompute_ms: med(edits.map((e) => e.ui_ms - e.recompute_ms)),
+    frames_run: edits.map((e) => e.framesRun),
+    figures: edits[edits.length - 1].figures,
+  };
+  const budget = { time_x: 3 * 2000, time_fa: 2000 };
+  const editsWithin = edits.every((e) => e.framesRun === 1
+    && JSON.stringify(e.figures.map((f) => f[0])) === JSON.stringify(Object.keys(budget))
+    && e.figures.every(([id, points]) => points > 0 && points <= budget[id]));
+  check("the frame after an edit built the time view's two figures within the decimation's points", editsWithin,
+    `figures ${JSON.stringify(metrics.edit_frame.figures)}, frames run ${metrics.edit_frame.frames_run.join(" ")}; `
+    + `median: ui ${metrics.edit_frame.ui_ms.toFixed(1)} ms (recompute ${metrics.edit_frame.recompute_ms.toFixed(1)}), to the next frame ${metrics.edit_frame.wall_ms.toFixed(0)} ms`);
 
   // 4. An edit survives a reload.
   await app(page, () => window.stewartApp.set_parameter("k4", 61234));
@@ -479,10 +557,28 @@ try {
   await page.close();
   await calContext.close();
 
-  // 8. Every view's deep link, and what each draws: a picture of its own (more than a handful
-  // of colours, and different from every other view's in a meaningful share of the canvas).
+  // 8. Every view's deep link, and what each draws in its own region (the central panel,
+  // between the parameters and the stack, which every view shares): the plots it must draw,
+  // listed here (not taken from the app), each on screen with at least one of its series traced
+  // across it in that series' colour (a blank plot frame has grid and labels only, in greys);
+  // views without a plot show their own words and colours there; and every two views' own
+  // regions differ. Plots below the fold are brought up with the mouse wheel, as a user would.
   const views = ["time", "modes", "frf", "whatif", "derive", "motor", "sysid", "docking", "calibrate"];
+  const expectedPlots = {
+    time: ["time_x", "time_fa"],
+    modes: ["mode_shapes"],
+    frf: ["frf_mag", "frf_phase"],
+    whatif: ["whatif_f", "whatif_zeta", "whatif_static", "whatif_peak", "pole_map"],
+    derive: [],
+    motor: ["motor_mag", "motor_phase", "motor_step", "motor_pz"],
+    sysid: ["sysid_mag", "sysid_phase", "sysid_torque", "sysid_position", "sysid_coherence"],
+    docking: ["docking_force", "docking_velocity", "docking_motion"],
+    calibrate: [],
+  };
+  const markerPlots = new Set(["pole_map", "motor_pz"]);
   const stats = {};
+  const viewRects = {};
+  metrics.plot_regions = {};
   for (const view of views) {
     page = await context.newPage();
     await open(page, APP_URL + "#view=" + view);
@@ -491,12 +587,52 @@ try {
       // Its plots appear once the chirp test it starts has run.
       await page.waitForFunction(() => window.stewartApp.sysid_summary() != null, null, { timeout: 120000, polling: 200 });
     }
+    await app(page, () => window.stewartApp.set_playing(false));
     await page.waitForTimeout(1000);
     const png = await page.screenshot({ path: join(OUT_DIR, `view-${view}.png`) });
     check(`#view=${view} opens that view`, shown === view, String(shown));
     await keepShot(view, png);
-    stats[view] = await shotStats(view);
-    check(`#view=${view}: more than a handful of colours`, stats[view].colours >= MIN_COLOURS, `${stats[view].colours} colours`);
+    const frame = JSON.parse(await app(page, () => window.stewartApp.frame_report()));
+    viewRects[view] = frame.view_rect;
+    stats[view] = await regionStats(view, frame.view_rect, []);
+    check(`#view=${view}: its own region has more than a handful of colours`, stats[view].colours >= MIN_COLOURS,
+      `${stats[view].colours} colours in [${frame.view_rect.map(Math.round).join(", ")}]`);
+    const drawn = frame.figures.map((f) => f[0]);
+    check(`#view=${view}: draws the plots it must`, JSON.stringify(drawn) === JSON.stringify(expectedPlots[view]),
+      `drew [${drawn.join(", ")}], expected [${expectedPlots[view].join(", ")}]`);
+    metrics.plot_regions[view] = {};
+    for (const id of expectedPlots[view]) {
+      let placed = JSON.parse((await app(page, (i) => window.stewartApp.plot_placed(i), id)) || "null");
+      let shotName = view;
+      if (placed && placed.rect[1] + placed.rect[3] > 800) {
+        // Below the fold: wheel over the view until the plot's bottom is on screen.
+        const [vx, vy, vw] = frame.view_rect;
+        await page.mouse.move(vx + vw / 2, vy + 200);
+        await page.mouse.wheel(0, placed.rect[1] + placed.rect[3] - 780);
+        await page.waitForTimeout(700);
+        shotName = `${view}-${id}`;
+        await keepShot(shotName, await page.screenshot({ path: join(OUT_DIR, `view-${view}-${id}.png`) }));
+        placed = JSON.parse((await app(page, (i) => window.stewartApp.plot_placed(i), id)) || "null");
+      }
+      if (!placed) {
+        check(`#view=${view}: ${id} is drawn`, false, "not placed");
+        continue;
+      }
+      const r = await regionStats(shotName, placed.rect, placed.colours);
+      // A line runs across the plot (at least half its width of pixels); a map of poles and
+      // zeros has markers only (at least 20 pixels of one of them).
+      const traced = Math.max(0, ...r.near);
+      const need = markerPlots.has(id) ? 20 : Math.max(40, placed.rect[2] / 2);
+      metrics.plot_regions[view][id] = { rect: placed.rect.map(Math.round), visible: Number(r.visible.toFixed(3)), near: r.near };
+      check(`#view=${view}: ${id} is on screen with a series traced across it`, r.visible >= 0.95 && traced >= need,
+        `${(100 * r.visible).toFixed(0)} % visible${shotName === view ? "" : " after the wheel"}; pixels in each series' colour ${r.near.join(", ")} (need one >= ${need.toFixed(0)})`);
+    }
+    if (expectedPlots[view].length === 0) {
+      // No plot: the view's own words, and for the derivation its coloured verdicts.
+      const need = view === "derive" ? 500 : 0;
+      check(`#view=${view}: its own region holds its words${need ? " and coloured verdicts" : ""}`,
+        stats[view].colours >= MIN_COLOURS && stats[view].ink >= need, `${stats[view].colours} colours, ${stats[view].ink} coloured pixels`);
+    }
     check(`#view=${view}: no panic`, (await app(page, () => window.stewartApp.panic_message())) == null);
     await page.close();
   }
@@ -505,10 +641,14 @@ try {
   metrics.view_differences = {};
   for (let i = 0; i < views.length; i++) {
     for (let j = 0; j < i; j++) {
-      const share = await shotDiff(views[i], views[j]);
+      // Inside the region both views drew themselves in (the shared panels left out).
+      const [a, b] = [viewRects[views[i]], viewRects[views[j]]];
+      const left = Math.max(a[0], b[0]), top = Math.max(a[1], b[1]);
+      const rect = [left, top, Math.min(a[0] + a[2], b[0] + b[2]) - left, Math.min(a[1] + a[3], b[1] + b[3]) - top];
+      const share = await shotDiffIn(views[i], views[j], rect);
       metrics.view_differences[`${views[i]}-${views[j]}`] = Number(share.toFixed(4));
-      check(`${views[i]} and ${views[j]} views differ on the canvas`, share >= MIN_VIEW_DIFF,
-        `${(100 * share).toFixed(1)} % of the pixels`);
+      check(`${views[i]} and ${views[j]} views differ in their own region`, share >= MIN_VIEW_DIFF,
+        `${(100 * share).toFixed(1)} % of its pixels`);
     }
   }
   // The motor view draws its four plots (Bode magnitude and phase, step response, pole-zero

@@ -389,6 +389,23 @@ impl WebHandle {
         serde_json::to_string(&crate::web_access::stats()).unwrap_or_default()
     }
 
+    /// The last frame, as JSON `{ui_ms, recompute_ms, figures: [[id, points], ...], view_rect}`:
+    /// how long its user interface took to build (views, figures, layout; a recompute included
+    /// if it did one), the last recompute's time, each figure it built with the points it holds,
+    /// and where the view itself was drawn (CSS px at zoom 1).
+    pub fn frame_report(&self) -> String {
+        let Some(app) = self.runner.app_mut::<StewartApp>() else {
+            return "null".to_owned();
+        };
+        serde_json::json!({
+            "ui_ms": app.last_frame_ms,
+            "recompute_ms": app.derived.recompute_ms,
+            "figures": app.figure_points_drawn(),
+            "view_rect": app.view_rect(),
+        })
+        .to_string()
+    }
+
     /// The ids of the plots on screen, as a JSON array.
     pub fn figures(&self) -> String {
         let ids = self
@@ -428,10 +445,11 @@ impl WebHandle {
     }
 
     /// Where plot `id` was last drawn, as JSON `{bounds: [x0, x1, y0, y1], rect: [left, top,
-    /// width, height]}` (plot coordinates; CSS px), or null.
+    /// width, height], colours: [[r, g, b], ...]}` (plot coordinates; CSS px; the shown series'
+    /// colours on screen), or null.
     pub fn plot_placed(&self, id: &str) -> Option<String> {
-        let (bounds, rect) = self.runner.app_mut::<StewartApp>()?.plot_placed(id)?;
-        Some(serde_json::json!({ "bounds": bounds, "rect": rect }).to_string())
+        let (bounds, rect, colours) = self.runner.app_mut::<StewartApp>()?.plot_placed(id)?;
+        Some(serde_json::json!({ "bounds": bounds, "rect": rect, "colours": colours }).to_string())
     }
 
     /// egui's pixels per point: the screen's density (2 on a high-density screen) times the zoom.

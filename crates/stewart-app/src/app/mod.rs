@@ -85,6 +85,9 @@ pub struct StewartApp {
     pub workers_wanted: Option<usize>,
     /// Frames drawn so far (the browser test counts those a job's run costs the page).
     pub frames: u64,
+    /// How long the last frame's user interface took to build (the views, their figures and
+    /// egui's layout, a recompute included when the frame did one) [ms]; painting comes after.
+    pub last_frame_ms: f64,
     /// Workers were started once (they are not started again after failing).
     workers_started: bool,
 }
@@ -125,6 +128,7 @@ impl StewartApp {
             workers_wanted: None,
             workers_started: false,
             frames: 0,
+            last_frame_ms: 0.0,
         };
         app.recompute_if_needed();
         app
@@ -218,11 +222,13 @@ impl StewartApp {
             .unwrap_or_default()
     }
 
-    /// Where plot `id` was last drawn: bounds `[x0, x1, y0, y1]` and rectangle `[left, top,
-    /// width, height]` (points).
-    pub fn plot_placed(&self, id: &str) -> Option<([f64; 4], [f32; 4])> {
+    /// Where plot `id` was last drawn: bounds `[x0, x1, y0, y1]`, rectangle `[left, top, width,
+    /// height]` (points) and the colours its shown series were drawn in.
+    pub fn plot_placed(&self, id: &str) -> Option<([f64; 4], [f32; 4], Vec<[u8; 3]>)> {
         let ctx = self.egui_ctx.as_ref()?;
-        crate::figure::ui::placed(ctx, id).map(|(b, r)| ([b.x[0], b.x[1], b.y[0], b.y[1]], r))
+        let colours = crate::figure::ui::placed_colours(ctx, id);
+        crate::figure::ui::placed(ctx, id)
+            .map(|(b, r)| ([b.x[0], b.x[1], b.y[0], b.y[1]], r, colours))
     }
 
     /// egui's pixels per point (the screen's density times the zoom).
@@ -278,6 +284,19 @@ impl StewartApp {
     /// time response's.
     pub fn timeline_end_s(&self) -> f64 {
         self.persisted.timeline_end_s()
+    }
+
+    /// Where the last frame drew the view itself (left, top, width, height in points).
+    pub fn view_rect(&self) -> Option<[f32; 4]> {
+        self.egui_ctx.as_ref().and_then(crate::views::view_rect)
+    }
+
+    /// Each figure drawn in the last frame (built for it) with the points it holds.
+    pub fn figure_points_drawn(&self) -> Vec<(String, usize)> {
+        self.egui_ctx
+            .as_ref()
+            .map(crate::figure::ui::drawn_points)
+            .unwrap_or_default()
     }
 
     /// The ids of the plots drawn in the last frame (each has an "Export" menu).
@@ -583,7 +602,9 @@ pub fn pointer_at_presses(events: &mut Vec<egui::Event>) {
 
 impl eframe::App for StewartApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let start = web_time::Instant::now();
         self.ui_all(ui);
+        self.last_frame_ms = 1e3 * start.elapsed().as_secs_f64();
         self.save_if_needed(frame);
     }
 

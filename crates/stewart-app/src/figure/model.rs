@@ -234,6 +234,12 @@ impl Figure {
         }
     }
 
+    /// The points it holds: every series' points and the heat map's cells.
+    pub fn point_count(&self) -> usize {
+        self.series.iter().map(|s| s.points.len()).sum::<usize>()
+            + self.heat_map.as_ref().map_or(0, |h| h.values.len())
+    }
+
     /// The next automatic colour.
     pub fn next_color(&mut self) -> Color32 {
         let c = auto_color(self.auto_colors);

@@ -26,9 +26,9 @@ struct Requests(Vec<(String, Format, u64)>);
 #[derive(Clone, Default)]
 struct Hidden(Vec<String>);
 
-/// The ids of the figures drawn this frame.
+/// The ids of the figures drawn this frame, with the points each holds.
 #[derive(Clone, Default)]
-struct Drawn(Vec<String>);
+struct Drawn(Vec<(String, usize)>);
 
 fn queue_id() -> Id {
     Id::unique("figure_export_queue")
@@ -57,11 +57,20 @@ fn bounds_id_of(id: &str) -> Id {
 fn place_id(id: &str) -> Id {
     Id::unique(("figure_place", id))
 }
+fn colours_id(id: &str) -> Id {
+    Id::unique(("figure_colours", id))
+}
 
 /// Where plot `id` was last drawn: its axes' bounds (plot coordinates: log10 on a log axis) and
 /// its rectangle on screen (left, top, width, height in points). The browser tests read it.
 pub fn placed(ctx: &egui::Context, id: &str) -> Option<(Bounds, [f32; 4])> {
     ctx.data(|d| Some((d.get_temp(bounds_id_of(id))?, d.get_temp(place_id(id))?)))
+}
+
+/// The colours plot `id` last drew its shown series in (as on screen: made legible against the
+/// plot), one per series with points. The browser tests look for them in the plot's pixels.
+pub fn placed_colours(ctx: &egui::Context, id: &str) -> Vec<[u8; 3]> {
+    ctx.data(|d| d.get_temp(colours_id(id)).unwrap_or_default())
 }
 
 /// Where plot or heat map `id` was last drawn on screen: its data area (the heat map's cells)
@@ -88,6 +97,12 @@ pub fn request(ctx: &egui::Context, id: &str, format: Format) {
 
 /// The ids of the figures drawn in the last frame; `begin_frame` starts a new list.
 pub fn drawn(ctx: &egui::Context) -> Vec<String> {
+    drawn_points(ctx).into_iter().map(|(id, _)| id).collect()
+}
+
+/// The figures drawn in the last frame with the points each holds (its series' points and its
+/// heat map's cells): what the frame built and handed to the plots.
+pub fn drawn_points(ctx: &egui::Context) -> Vec<(String, usize)> {
     ctx.data(|d| d.get_temp::<Drawn>(drawn_id()).unwrap_or_default().0)
 }
 
@@ -187,7 +202,7 @@ pub fn header(ui: &mut Ui, fig: &Figure) -> Vec<String> {
     ui.data_mut(|d| {
         d.get_temp_mut_or_default::<Drawn>(drawn_id())
             .0
-            .push(fig.id.clone())
+            .push((fig.id.clone(), fig.point_count()))
     });
     hidden
 }
@@ -324,6 +339,16 @@ pub fn show<'a, R>(
         }
     }
     let visuals = ui.visuals().clone();
+    let colours: Vec<[u8; 3]> = fig
+        .series
+        .iter()
+        .filter(|s| !hidden.contains(&s.name) && !s.points.is_empty())
+        .map(|s| {
+            let c = screen_color(&visuals, s.color);
+            [c.r(), c.g(), c.b()]
+        })
+        .collect();
+    ui.data_mut(|d| d.insert_temp(colours_id(&fig.id), colours));
     let response = configure(plot).show(ui, move |plot_ui| {
         for s in fig.series.iter().filter(|s| !hidden.contains(&s.name)) {
             draw_series(plot_ui, s, &visuals);

@@ -122,11 +122,12 @@ impl Views {
         .resizable(true)
         .default_size(if layout == Layout::Wide { 260.0 } else { 210.0 })
         .show(ui, |ui| self.stack.ui(ctx, ui));
-        egui::CentralPanel::default().show(ui, |ui| {
+        let view = egui::CentralPanel::default().show(ui, |ui| {
             lesson_ui(ctx, ui);
             notices_ui(ctx, ui);
             self.view_ui(ctx, ui);
         });
+        remember_view_rect(ui.ctx(), view.response.rect);
     }
 
     /// The phone layout: the top bar, a bar of three panes, and the chosen pane full width.
@@ -150,7 +151,7 @@ impl Views {
                 }
             });
         });
-        egui::CentralPanel::default().show(ui, |ui| {
+        let view = egui::CentralPanel::default().show(ui, |ui| {
             if self.pane == Pane::View {
                 lesson_ui(ctx, ui);
             }
@@ -165,6 +166,7 @@ impl Views {
                 Pane::Stack => self.stack.ui(ctx, ui),
             }
         });
+        remember_view_rect(ui.ctx(), view.response.rect);
     }
 
     fn view_ui(&mut self, ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui) {
@@ -180,6 +182,20 @@ impl Views {
             View::Calibrate => self.calibrate.ui(ctx, ui),
         }
     }
+}
+
+fn view_rect_id() -> egui::Id {
+    egui::Id::unique("view_rect")
+}
+
+fn remember_view_rect(ctx: &egui::Context, r: egui::Rect) {
+    ctx.data_mut(|d| d.insert_temp(view_rect_id(), [r.left(), r.top(), r.width(), r.height()]));
+}
+
+/// Where the last frame drew the view itself (the central panel, between the parameters and the
+/// stack): left, top, width, height in points. The browser tests look at its pixels.
+pub fn view_rect(ctx: &egui::Context) -> Option<[f32; 4]> {
+    ctx.data(|d| d.get_temp(view_rect_id()))
 }
 
 /// The open lesson step: its title, its text (numbers computed for the model on screen), back,
