@@ -339,19 +339,22 @@ pub fn show<'a, R>(
         }
     }
     let visuals = ui.visuals().clone();
-    let colours: Vec<[u8; 3]> = fig
+    // The shown series with their colours on screen, made legible once a frame.
+    let shown: Vec<(&Series, Color32)> = fig
         .series
         .iter()
-        .filter(|s| !hidden.contains(&s.name) && !s.points.is_empty())
-        .map(|s| {
-            let c = screen_color(&visuals, s.color);
-            [c.r(), c.g(), c.b()]
-        })
+        .filter(|s| !hidden.contains(&s.name))
+        .map(|s| (s, screen_color(&visuals, s.color)))
+        .collect();
+    let colours: Vec<[u8; 3]> = shown
+        .iter()
+        .filter(|(s, _)| !s.points.is_empty())
+        .map(|(_, c)| [c.r(), c.g(), c.b()])
         .collect();
     ui.data_mut(|d| d.insert_temp(colours_id(&fig.id), colours));
     let response = configure(plot).show(ui, move |plot_ui| {
-        for s in fig.series.iter().filter(|s| !hidden.contains(&s.name)) {
-            draw_series(plot_ui, s, &visuals);
+        for (s, color) in shown {
+            draw_series(plot_ui, s, color);
         }
         for m in &fig.marks {
             match m {
@@ -458,8 +461,7 @@ pub fn screen_color(visuals: &egui::Visuals, c: Color32) -> Color32 {
     crate::theme::legible(c, visuals.extreme_bg_color, 3.0)
 }
 
-fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series, visuals: &egui::Visuals) {
-    let color = screen_color(visuals, s.color);
+fn draw_series(plot_ui: &mut PlotUi<'_>, s: &Series, color: Color32) {
     if s.width > 0.0 {
         let mut line = Line::new(s.name.clone(), PlotPoints::from(s.points.clone()))
             .color(color)

@@ -133,19 +133,7 @@ fn a_parameter_field_reads_its_name_quantity_value_and_unit() {
 
 /// Each CSV column's (x, y) extremes, computed here from the saved data.
 fn csv_extremes(text: &str) -> Vec<(String, [f64; 2], [f64; 2])> {
-    let mut r = csv::ReaderBuilder::new()
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let head: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
-    let rows: Vec<Vec<f64>> = r
-        .records()
-        .map(|rec| {
-            rec.unwrap()
-                .iter()
-                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
+    let (head, rows) = common::csv_rows(text);
     // One x column, then a column per series; or an x column before each series, named for it
     // ("t [s] (x1)").
     let shared = !(head[0].ends_with(')') && head.len().is_multiple_of(2));

@@ -71,3 +71,21 @@ pub fn compute_map(h: &mut Harness<'static, StewartApp>, x_points: usize, y_poin
         }
     }
 }
+
+/// A saved figure's CSV: its header and its rows as numbers (NaN where a cell is empty).
+pub fn csv_rows(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let head = r.headers().unwrap().iter().map(str::to_owned).collect();
+    let rows = r
+        .records()
+        .map(|rec| {
+            rec.unwrap()
+                .iter()
+                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    (head, rows)
+}

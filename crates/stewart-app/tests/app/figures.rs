@@ -139,23 +139,6 @@ fn save(h: &mut Harness<'static, StewartApp>, id: &str, format: Format) -> Expor
     e
 }
 
-fn csv_rows(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut r = csv::ReaderBuilder::new()
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let head = r.headers().unwrap().iter().map(str::to_owned).collect();
-    let rows = r
-        .records()
-        .map(|rec| {
-            rec.unwrap()
-                .iter()
-                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    (head, rows)
-}
-
 #[test]
 fn a_time_plot_saves_one_path_per_channel_with_every_plotted_point() {
     let mut h = harness(View::Time);
@@ -174,7 +157,7 @@ fn a_time_plot_saves_one_path_per_channel_with_every_plotted_point() {
     assert_eq!(svg.y_label, "displacement [µm]");
     assert!(svg.tick_labels >= 6, "ticks on both axes");
     // The CSV holds the simulation's samples in display units (µm), read back at each time.
-    let (head, rows) = csv_rows(&save(&mut h, "time_x", Format::Csv).text);
+    let (head, rows) = common::csv_rows(&save(&mut h, "time_x", Format::Csv).text);
     // Min-max decimation keeps each channel's own peaks, so each has its own t column.
     assert_eq!(
         head,
@@ -256,7 +239,7 @@ fn a_bode_plot_saves_log_axes_its_four_curves_and_the_receptance() {
     assert_eq!(svg.x_label, "frequency [Hz]");
     assert_eq!(svg.y_label, "|X/Fa| [µm / N], |T| [-]");
     // The CSV is in Hz and µm/N (not their logarithms), each point the receptance.
-    let (head, rows) = csv_rows(&save(&mut h, "frf_mag", Format::Csv).text);
+    let (head, rows) = common::csv_rows(&save(&mut h, "frf_mag", Format::Csv).text);
     assert_eq!(
         head,
         [
@@ -301,7 +284,7 @@ fn mode_shapes_and_the_pole_map_save_their_markers() {
     );
     assert_eq!(svg.y_label, "relative displacement [-]");
     // Each mode's shape in the CSV is the modal analysis's, largest entry +1.
-    let (head, rows) = csv_rows(&save(&mut h, "mode_shapes", Format::Csv).text);
+    let (head, rows) = common::csv_rows(&save(&mut h, "mode_shapes", Format::Csv).text);
     assert_eq!(head.len(), 4);
     let modal = &h.state().derived.analysis.as_ref().unwrap().modal;
     for i in 0..3 {
@@ -316,7 +299,7 @@ fn mode_shapes_and_the_pole_map_save_their_markers() {
     assert_eq!(svg.x_label, "Re(lambda) [1/s]");
     assert_eq!(svg.y_label, "Im(lambda) / 2pi [Hz]");
     // The sweeps: log10 x (the parameter) written back as values in the CSV.
-    let (head, rows) = csv_rows(&save(&mut h, "whatif_f", Format::Csv).text);
+    let (head, rows) = common::csv_rows(&save(&mut h, "whatif_f", Format::Csv).text);
     assert_eq!(head[1], "f1 [Hz]");
     let sweep = h
         .state()
@@ -344,7 +327,7 @@ fn the_heat_map_saves_every_cell() {
     assert!(svg.x_label.ends_with("[s]"), "{}", svg.x_label);
     assert!(svg.y_label.ends_with("[N/m]"), "{}", svg.y_label);
     let csv_text = save(&mut h, "docking_map", Format::Csv).text;
-    let (head, rows) = csv_rows(&csv_text);
+    let (head, rows) = common::csv_rows(&csv_text);
     assert_eq!(head[0], svg.x_label);
     // After the cells, the markers and the boundary: every line a record, the series' header
     // with units, each series' rows as long as its points.
@@ -484,7 +467,7 @@ fn every_plot_of_every_view_saves_a_parsable_figure_with_units() {
             );
             assert!(svg.y_label.contains('['), "{id}: {}", svg.y_label);
             assert!(!svg.paths.is_empty() || svg.cells > 0, "{id} has data");
-            let (head, rows) = csv_rows(&save(&mut h, &id, Format::Csv).text);
+            let (head, rows) = common::csv_rows(&save(&mut h, &id, Format::Csv).text);
             assert!(head.iter().all(|c| c.contains('[')), "{id}: {head:?}");
             // One x column shared by every series, or one x column per series.
             let n = svg.paths.len();
@@ -719,7 +702,7 @@ fn a_click_on_a_legend_entry_hides_its_series_on_screen_and_in_the_figure() {
     let svg = parse_svg(&save(&mut h, "frf_mag", Format::Svg).text);
     let names: Vec<&str> = svg.paths.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["X1/Fa", "X2/Fa", "X3/Fa"]);
-    let (head, _) = csv_rows(&save(&mut h, "frf_mag", Format::Csv).text);
+    let (head, _) = common::csv_rows(&save(&mut h, "frf_mag", Format::Csv).text);
     assert_eq!(head.len(), 4);
     // The phase plot keeps its own.
     assert_eq!(
