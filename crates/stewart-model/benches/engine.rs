@@ -177,7 +177,7 @@ fn docking(c: &mut Criterion) {
     g.bench_function("platform_run_2s_1khz_series_1ms", |b| {
         b.iter(|| black_box(run_facility(&p, &s, Facility::Platform, Some(1e-3)).unwrap()))
     });
-    // Each compensator on the same run (a compensated run steps each period in its two pieces).
+    // Each compensator on the same run.
     for compensator in Compensator::ALL {
         let sc = DockingSettings { compensator, ..s };
         g.bench_function(format!("platform_run_2s_1khz_{compensator}"), |b| {

@@ -267,6 +267,7 @@ impl VehicleHistory {
 /// The running compensator: what it holds between arrivals (the latch of its contact model,
 /// the passivity observer, the phase lead's lag); the vehicle's past is in the
 /// [`VehicleHistory`] the run keeps.
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct ForceLaw {
     i: LawInputs,
     /// When the model's own contact latched (its penetration reached the stroke).
@@ -316,6 +317,21 @@ impl ForceLaw {
         if let Some(u) = history.applied(j) {
             return u;
         }
+        let u = self.fresh(j, measured, (t_s, p, v), history);
+        history.record(j, u);
+        u
+    }
+
+    /// The force of a new arrival `j` (what [`Self::held`] computes the first time), updating
+    /// the compensator's own state but not `history`: a caller that tries it on a copy of the
+    /// law keeps the copy, and records the force, only if it goes on with it.
+    pub fn fresh(
+        &mut self,
+        j: usize,
+        measured: f64,
+        (t_s, p, v): (f64, f64, f64),
+        history: &VehicleHistory,
+    ) -> f64 {
         let i = self.i;
         if i.capture_stroke_m > 0.0
             && self.latched_at_s.is_none()
@@ -355,7 +371,6 @@ impl ForceLaw {
             }
         };
         self.last = Some((p, u));
-        history.record(j, u);
         u
     }
 

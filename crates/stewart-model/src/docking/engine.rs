@@ -804,6 +804,31 @@ impl<const N: usize> Core<N> {
         Ok(true)
     }
 
+    /// The vehicle's position and velocity at the end of piece 0 of a period whose first held
+    /// force is `ua`, with no event in it: what a step over piece 0 would leave there, to the
+    /// last bit (each a row of its propagator summed in the order of the step's product), so
+    /// that a compensator can take the arrival at mid-period before the period is taken in one
+    /// product ([`Self::whole_period`]).
+    pub fn mid_period_vehicle(&mut self, ua: f64) -> Result<(f64, f64), ModelError> {
+        let mode = self.mode;
+        self.standard(mode, 0)?;
+        let Some(phi) = &self.phi[mode.index()][0] else {
+            return Err(ModelError::Numerical(
+                "internal: no propagator for the period's first piece".to_owned(),
+            ));
+        };
+        let mut z0 = self.z;
+        z0[self.layout.u] = ua;
+        let row = |r: usize| {
+            let mut acc = phi[(r, 0)] * z0[0];
+            for j in 1..N {
+                acc += phi[(r, j)] * z0[j];
+            }
+            acc
+        };
+        Ok((row(self.layout.p), row(self.layout.v)))
+    }
+
     /// Whether the segment z0 .. z1 (length h) may hold an interior force extremum that beats
     /// the peak so far (what [`Self::check_extremum`] would search for).
     fn extremum_candidate(&self, z0: &Vect<N>, z1: &Vect<N>, h: f64) -> bool {

@@ -197,9 +197,9 @@ impl LoopPolynomial {
                 return zero;
             }
             if p != j {
-                for col in j..n {
-                    work.swap(j * n + col, p * n + col);
-                }
+                // p > j: row j lies in the first part.
+                let (upper, lower) = work.split_at_mut(p * n);
+                upper[j * n + j..j * n + n].swap_with_slice(&mut lower[j..n]);
                 det = -det;
             }
             let pivot = work[j * n + j];
@@ -207,14 +207,16 @@ impl LoopPolynomial {
             let rows: [usize; 2] = [if j + 1 < m { j + 1 } else { m }, m];
             let count = if j + 1 < m { 2 } else { 1 };
             for &r in rows.iter().take(count) {
-                let f = work[r * n + j] / pivot;
+                // r > j: the pivot row lies before row r.
+                let (upper, lower) = work.split_at_mut(r * n);
+                let f = lower[j] / pivot;
                 if f != zero {
-                    for col in j + 1..n {
-                        let v = work[j * n + col];
-                        work[r * n + col] -= f * v;
+                    let source = &upper[j * n + j + 1..j * n + n];
+                    for (target, &v) in lower[j + 1..n].iter_mut().zip(source) {
+                        *target -= f * v;
                     }
                 }
-                work[r * n + j] = zero;
+                lower[j] = zero;
             }
         }
         det * work[m * n + m]

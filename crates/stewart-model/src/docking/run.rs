@@ -693,19 +693,40 @@ fn run_sampled<const N: usize>(
         // Without outputs, a period of two one-step pieces where nothing happens goes in one
         // product (the pending release velocity is read at a piece's start: not while pending;
         // not when the active half jumps at the arrival).
-        let whole = rec.is_none()
-            && law.is_none()
+        let may_be_whole = rec.is_none()
             && !jumps
             && core.audit.is_none()
             && plan.frac > 0.0
             && plan.counts == [1, 1]
             && out.pending.is_none()
-            && k + 1 < plan.periods
-            && core.whole_period(
-                line.get(pieces[0].1),
-                line.get(pieces[1].1),
-                (k + 1) as f64 * plan.period,
-            )?;
+            && k + 1 < plan.periods;
+        #[allow(clippy::cast_precision_loss)]
+        let t_next = (k + 1) as f64 * plan.period;
+        let whole = may_be_whole
+            && match (law.as_mut(), history.as_mut()) {
+                (None, _) => {
+                    core.whole_period(line.get(pieces[0].1), line.get(pieces[1].1), t_next)?
+                }
+                (Some(l), Some(h)) => {
+                    // The compensator's two arrivals: the first on the period's start (as the
+                    // piece would take it), the second on the vehicle's state at mid-period,
+                    // tried on a copy of the law that is kept only if the period goes whole.
+                    let ua = l.held(k, line.get(pieces[0].1), (t_k, core.z[p], core.z[v]), h);
+                    let (p_mid, v_mid) = core.mid_period_vehicle(ua)?;
+                    let (measured, t_mid) = (line.get(pieces[1].1), t_k + plan.frac);
+                    let mut trial = *l;
+                    let ub = h
+                        .applied(k + 1)
+                        .unwrap_or_else(|| trial.fresh(k + 1, measured, (t_mid, p_mid, v_mid), h));
+                    let taken = core.whole_period(ua, ub, t_next)?;
+                    if taken && h.applied(k + 1).is_none() {
+                        *l = trial;
+                        h.record(k + 1, ub);
+                    }
+                    taken
+                }
+                (Some(_), None) => false,
+            };
         for (piece, index) in pieces {
             if whole {
                 break;

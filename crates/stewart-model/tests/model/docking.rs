@@ -397,8 +397,10 @@ fn events_do_not_depend_on_the_output_step() {
 /// The metrics-only run takes a period of two pieces where nothing happens in one product (open,
 /// closed or latched; with and without the latch); with the uncompensated sensor the vehicle
 /// force changes between the pieces even while the contact is open (the coil spring's reading),
-/// so the product's held-force correction matters. Its events, restitution and peak equal the
-/// recorded run's (which steps piece by piece) to rounding.
+/// so the product's held-force correction matters. With a compensator the second arrival of the
+/// period is taken on the vehicle's state at mid-period (red when the period's start was used), and
+/// kept only when the period goes whole. Its events, restitution and peak equal the recorded
+/// run's (which steps piece by piece) to rounding, for each compensator that acts on arrivals.
 #[test]
 fn whole_periods_equal_piece_by_piece_stepping() {
     let p = Parameters::paper();
@@ -409,37 +411,50 @@ fn whole_periods_equal_piece_by_piece_stepping() {
         (Facility::Platform, 0.0037, 0.003),
         (Facility::Delay, 0.0064, 0.003),
     ];
-    for (facility, delay, stroke) in cases {
+    let compensators = [
+        Compensator::None,
+        Compensator::VirtualDamping,
+        Compensator::Prediction,
+        Compensator::PhaseLead,
+        Compensator::Passivity,
+    ];
+    for ((facility, delay, stroke), compensator) in
+        cases.into_iter().flat_map(|c| compensators.map(|k| (c, k)))
+    {
         let s = DockingSettings {
             facility,
             delay_s: delay,
             gap_m: 0.00213,
             capture_stroke_m: stroke,
+            compensator,
             ..DockingSettings::default()
         };
         let a = run_facility(&p, &s, facility, Some(1e-3)).unwrap().metrics;
         let d = run_facility(&p, &s, facility, None).unwrap().metrics;
-        assert!(a.touches >= 1, "{facility} {delay}");
+        assert!(a.touches >= 1, "{facility} {delay} {compensator}");
         assert_eq!(
             a.events.len(),
             d.events.len(),
-            "{facility} {delay}: {a:?} vs {d:?}"
+            "{facility} {delay} {compensator}: {a:?} vs {d:?}"
         );
         for (x, y) in a.events.iter().zip(&d.events) {
             assert_eq!(x.kind, y.kind);
             assert!(
                 (x.t_s - y.t_s).abs() < 1e-10,
-                "{facility} {delay}: {x:?} vs {y:?}"
+                "{facility} {delay} {compensator}: {x:?} vs {y:?}"
             );
         }
         match (a.restitution, d.restitution) {
-            (Some(x), Some(y)) => assert!((x - y).abs() < 1e-9, "{facility} {delay}: {x} vs {y}"),
+            (Some(x), Some(y)) => assert!(
+                (x - y).abs() < 1e-9,
+                "{facility} {delay} {compensator}: {x} vs {y}"
+            ),
             (x, y) => assert_eq!(x, y),
         }
         let (fa, fd) = (a.peak_contact_force_n, d.peak_contact_force_n);
         assert!(
             (fa - fd).abs() < 1e-9 * fa,
-            "{facility} {delay}: {fa} vs {fd}"
+            "{facility} {delay} {compensator}: {fa} vs {fd}"
         );
     }
 }
