@@ -383,6 +383,7 @@ try {
     }, null, { timeout: 300000, polling: 50 });
     const pm = JSON.parse(await app(page, () => window.stewartApp.docking_map_summary()));
     metrics.docking_map_prediction_compute_ms = pm.compute_ms;
+    metrics.docking_map_prediction_wall_ms = pm.wall_ms;
     const cliP = JSON.parse(process.env.CLI_DOCK_MAP_PREDICTION || "{}");
     let pDiffs = 0, pCells = 0;
     for (let r = 0; r < (cliP.y || []).length; r++) {
@@ -398,75 +399,105 @@ try {
     await page.waitForTimeout(300);
   }
   {
-    // The map and a 2,000-sample dispersion on the page's own thread, on one Web Worker and on
-    // two (one per core here), the animation paused: the same numbers every way, and the wall
-    // times (start to done, as the session measures them) with the page's longest task.
+    // The map (plain and with the prediction) and a 2,000-sample dispersion on the page's own
+    // thread, on one Web Worker and on two (one per core here), the animation paused: the same
+    // numbers every way, and the wall times (start to done) with the page's longest task. Each
+    // job starts as a user's would, with input (a pointer move) and so the frame that shows it;
+    // the workers are warm (a map ran on them first, as the second map a user runs); each job
+    // runs three times and the median is kept.
     await app(page, () => window.stewartApp.set_playing(false));
     await app(page, () => window.stewartApp.set_dispersion_samples(2000));
     await page.waitForTimeout(300);
     const runs = {};
+    const jobs = ["map", "map_prediction", "dispersion"];
+    const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+    let pointer = 0;
+    const runJob = async (job) => {
+      const compensator = job === "map_prediction" ? "prediction" : "none";
+      await app(page, (c) => window.stewartApp.set_compensator(c), compensator);
+      await page.waitForTimeout(300);
+      await page.evaluate(() => {
+        window.__longest = 0;
+        window.__longObserver ||= new PerformanceObserver((l) => {
+          for (const e of l.getEntries()) window.__longest = Math.max(window.__longest, e.duration);
+        });
+        window.__longObserver.observe({ type: "longtask" });
+      });
+      const f0 = await app(page, () => window.stewartApp.frames());
+      await page.mouse.move(640 + (pointer++ % 7), 4);
+      if (job === "dispersion") {
+        await app(page, () => window.stewartApp.dispersion_run());
+        await page.waitForFunction(() => window.stewartApp.dispersion_summary() != null, null, { timeout: 300000, polling: 100 });
+      } else {
+        await app(page, () => window.stewartApp.docking_map_run());
+        await page.waitForFunction((c) => {
+          const m = window.stewartApp.docking_map_summary();
+          return m != null && (JSON.parse(m).compensator || "none") === c;
+        }, compensator, { timeout: 300000, polling: 100 });
+      }
+      const summary = JSON.parse(await page.evaluate((j) => j === "dispersion" ? window.stewartApp.dispersion_summary() : window.stewartApp.docking_map_summary(), job));
+      const one = {
+        summary,
+        wall_ms: summary.wall_ms,
+        page_compute_ms: summary.compute_ms,
+        frames: (await app(page, () => window.stewartApp.frames())) - f0,
+        longest_task_ms: await page.evaluate(() => window.__longest),
+      };
+      await page.waitForTimeout(500);
+      return one;
+    };
     for (const n of [0, 1, 2]) {
       await page.evaluate((k) => window.stewartApp.set_workers(k), n);
       if (n > 0) {
         await page.waitForFunction((k) => JSON.parse(window.stewartApp.workers()).ready === k, n, { timeout: 60000, polling: 50 });
+        await runJob("map_prediction");
       }
       await page.waitForTimeout(500);
       const one = {};
-      for (const job of ["map", "dispersion"]) {
-        await page.evaluate(() => {
-          window.__longest = 0;
-          window.__longObserver ||= new PerformanceObserver((l) => {
-            for (const e of l.getEntries()) window.__longest = Math.max(window.__longest, e.duration);
-          });
-          window.__longObserver.observe({ type: "longtask" });
-        });
-        const f0 = await app(page, () => window.stewartApp.frames());
-        if (job === "map") {
-          await app(page, () => window.stewartApp.docking_map_run());
-          await page.waitForFunction(() => window.stewartApp.docking_map_summary() != null, null, { timeout: 300000, polling: 100 });
-        } else {
-          await app(page, () => window.stewartApp.dispersion_run());
-          await page.waitForFunction(() => window.stewartApp.dispersion_summary() != null, null, { timeout: 300000, polling: 100 });
-        }
-        const summary = JSON.parse(await page.evaluate((j) => j === "map" ? window.stewartApp.docking_map_summary() : window.stewartApp.dispersion_summary(), job));
-        one[job] = {
-          summary,
-          wall_ms: summary.wall_ms,
-          page_compute_ms: summary.compute_ms,
-          frames: (await app(page, () => window.stewartApp.frames())) - f0,
-          longest_task_ms: await page.evaluate(() => window.__longest),
-        };
-        await page.waitForTimeout(500);
+      for (const job of jobs) {
+        const tries = [];
+        for (let i = 0; i < (n > 0 ? 3 : 1); i++) tries.push(await runJob(job));
+        const mid = median(tries.map((t) => t.wall_ms));
+        one[job] = { ...tries.find((t) => t.wall_ms === mid), tries };
       }
       one.workers = JSON.parse(await app(page, () => window.stewartApp.workers()));
       runs[n] = one;
     }
     const strip = (o) => { const c = { ...o }; delete c.compute_ms; delete c.wall_ms; return JSON.stringify(c); };
     const cliMapAgain = JSON.parse(process.env.CLI_DOCK_MAP || "{}");
-    const mapsSame = [0, 1, 2].every((n) => runs[n].map.summary.error == null && JSON.stringify(runs[n].map.summary.restitution) === JSON.stringify(runs[0].map.summary.restitution)
-      && JSON.stringify(runs[n].map.summary.stable) === JSON.stringify(cliMapAgain.stable));
-    const dispSame = [1, 2].every((n) => strip(runs[n].dispersion.summary) === strip(runs[0].dispersion.summary)) && runs[0].dispersion.summary.samples === 2000;
-    check("workers: the map is the same on the page, on one worker and on two (and its verdicts the CLI's)", mapsSame,
-      [0, 1, 2].map((n) => `${n}: ${runs[n].map.wall_ms.toFixed(0)} ms`).join(", "));
+    const cliPAgain = JSON.parse(process.env.CLI_DOCK_MAP_PREDICTION || "{}");
+    const mapsSame = [0, 1, 2].every((n) => runs[n].map.tries.every((t) => t.summary.error == null
+      && JSON.stringify(t.summary.restitution) === JSON.stringify(runs[0].map.summary.restitution)
+      && JSON.stringify(t.summary.stable) === JSON.stringify(cliMapAgain.stable))
+      && runs[n].map_prediction.tries.every((t) => t.summary.error == null
+        && JSON.stringify(t.summary.stable) === JSON.stringify(cliPAgain.stable)
+        && JSON.stringify(t.summary.restitution) === JSON.stringify(runs[0].map_prediction.summary.restitution)));
+    const dispSame = [1, 2].every((n) => runs[n].dispersion.tries.every((t) => strip(t.summary) === strip(runs[0].dispersion.summary)))
+      && runs[0].dispersion.summary.samples === 2000;
+    check("workers: the maps (plain and prediction) are the same on the page, on one worker and on two (and their verdicts the CLI's)", mapsSame,
+      [0, 1, 2].map((n) => `${n}: ${runs[n].map.wall_ms.toFixed(0)} / ${runs[n].map_prediction.wall_ms.toFixed(0)} ms`).join(", "));
     check("workers: the 2,000-sample dispersion's report is the same on the page, on one worker and on two", dispSame,
       [0, 1, 2].map((n) => `${n}: ${runs[n].dispersion.wall_ms.toFixed(0)} ms`).join(", "));
     check("workers: two workers ran, the page computed nothing, no piece is left out and none failed",
       runs[2].workers.count === 2 && runs[2].workers.pieces_out === 0 && runs[2].workers.failures.length === 0
-        && runs[2].map.page_compute_ms === 0 && runs[2].dispersion.page_compute_ms === 0 && runs[0].map.page_compute_ms > 0,
+        && jobs.every((j) => runs[2][j].tries.every((t) => t.page_compute_ms === 0)) && runs[0].map.page_compute_ms > 0,
       JSON.stringify(runs[2].workers));
     metrics.workers = {};
     for (const n of [0, 1, 2]) {
-      metrics.workers[n] = Object.fromEntries(["map", "dispersion"].map((j) => [j, {
+      metrics.workers[n] = Object.fromEntries(jobs.map((j) => [j, {
         wall_ms: Math.round(runs[n][j].wall_ms), frames: runs[n][j].frames, longest_task_ms: Math.round(runs[n][j].longest_task_ms),
+        tries_wall_ms: runs[n][j].tries.map((t) => Math.round(t.wall_ms)),
+        tries_longest_task_ms: runs[n][j].tries.map((t) => Math.round(t.longest_task_ms)),
       }]));
       metrics.workers[n].busy_ms = (runs[n].workers.busy_ms || []).map(Math.round);
     }
-    metrics.workers.speedup_two_over_one = {
-      map: Number((runs[1].map.wall_ms / runs[2].map.wall_ms).toFixed(2)),
-      dispersion: Number((runs[1].dispersion.wall_ms / runs[2].dispersion.wall_ms).toFixed(2)),
-    };
+    metrics.workers.speedup_two_over_one = Object.fromEntries(jobs.map((j) => [j, Number((runs[1][j].wall_ms / runs[2][j].wall_ms).toFixed(2))]));
+    metrics.workers.longest_task_two_minus_one_ms = Object.fromEntries(jobs.map((j) => [j,
+      Math.round(Math.max(...runs[2][j].tries.map((t) => t.longest_task_ms)) - Math.max(...runs[1][j].tries.map((t) => t.longest_task_ms)))]));
+    metrics.docking_map_prediction_two_workers_wall_ms = Math.round(runs[2].map_prediction.wall_ms);
     console.log(`workers (measured): ${JSON.stringify(metrics.workers)}`);
     await app(page, () => window.stewartApp.set_workers(-1));
+    await app(page, () => window.stewartApp.set_compensator("none"));
     await app(page, () => window.stewartApp.set_playing(true));
   }
   await page.waitForTimeout(500);

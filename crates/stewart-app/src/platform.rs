@@ -388,6 +388,31 @@ pub fn spawn_workers(
         .map(|w| Box::new(w) as Box<dyn crate::sessions::pieces::Workers>)
 }
 
+/// Holds the page's animation frames to one per `interval` (any input lets the next one
+/// through at once), or lets them go (`None`): `window.stewartHoldFrames` of `frames.js`.
+#[cfg(target_arch = "wasm32")]
+pub fn hold_frames(interval: Option<std::time::Duration>) {
+    use wasm_bindgen::JsCast as _;
+    let Some(window) = web_sys::window() else {
+        return;
+    };
+    let ms = interval.map_or(0.0, |d| d.as_secs_f64() * 1e3);
+    if let Ok(f) = js_sys::Reflect::get(
+        &window,
+        &wasm_bindgen::JsValue::from_str("stewartHoldFrames"),
+    ) && let Ok(f) = f.dyn_into::<js_sys::Function>()
+    {
+        let _ = f.call1(
+            &wasm_bindgen::JsValue::NULL,
+            &wasm_bindgen::JsValue::from_f64(ms),
+        );
+    }
+}
+
+/// The desktop draws its frames as egui asks.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn hold_frames(_interval: Option<std::time::Duration>) {}
+
 /// Starts workers for maps and dispersions: none on the desktop.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn spawn_workers(

@@ -90,6 +90,9 @@ pub struct StewartApp {
     pub last_frame_ms: f64,
     /// Workers were started once (they are not started again after failing).
     workers_started: bool,
+    /// The page's frames are held to one per [`WORKER_FRAME_INTERVAL`] (input excepted) while
+    /// the workers compute ([`crate::platform::hold_frames`]).
+    frames_held: bool,
 }
 
 impl Default for StewartApp {
@@ -127,6 +130,7 @@ impl StewartApp {
             pool: None,
             workers_wanted: None,
             workers_started: false,
+            frames_held: false,
             frames: 0,
             last_frame_ms: 0.0,
         };
@@ -459,6 +463,9 @@ impl StewartApp {
     /// pieces at once, not at the next frame.
     pub(crate) fn start_on_workers(&mut self) {
         self.ensure_workers();
+        if let Some(pool) = &mut self.pool {
+            pool.spare_one_for_the_frame();
+        }
         self.pump_workers();
     }
 
@@ -468,6 +475,7 @@ impl StewartApp {
     pub fn pump_workers(&mut self) -> bool {
         use crate::sessions::pieces::Pieced;
         let Some(pool) = self.pool.as_mut() else {
+            self.hold_frames(false);
             return false;
         };
         let was_running = [
@@ -491,7 +499,18 @@ impl StewartApp {
         {
             ctx.request_repaint();
         }
+        self.hold_frames(by_workers && running.contains(&true));
         by_workers
+    }
+
+    /// Holds the page's frames to one per [`WORKER_FRAME_INTERVAL`] (or lets them go): while
+    /// the workers compute, a frame moves only the progress bar, and egui asks for two after
+    /// each change (a software renderer spends hundreds of milliseconds of a core on each).
+    fn hold_frames(&mut self, hold: bool) {
+        if hold != self.frames_held {
+            self.frames_held = hold;
+            crate::platform::hold_frames(hold.then_some(WORKER_FRAME_INTERVAL));
+        }
     }
 
     /// Replaces the workers by `wanted` new ones (None: one per core; 0: none, the page

@@ -86,6 +86,9 @@ pub struct Pool {
     out: Vec<Out>,
     /// Why workers failed (the app shows the first).
     pub failures: Vec<String>,
+    /// A job just started: the frame that shows it is being drawn, so one worker is left
+    /// without pieces (the page draws on its core) until the first reply comes.
+    spare_one: bool,
 }
 
 impl std::fmt::Debug for Pool {
@@ -104,6 +107,7 @@ impl Pool {
             workers,
             out: Vec::new(),
             failures: Vec::new(),
+            spare_one: false,
         }
     }
 
@@ -129,11 +133,24 @@ impl Pool {
         self.out.len()
     }
 
+    /// Leaves one worker (of two or more) without pieces until the next reply: a job starts
+    /// and the page is about to draw the frame that shows it. Under a software renderer that
+    /// frame takes a core for hundreds of milliseconds; the worker that would have shared it
+    /// starts with the first reply, which the page takes once the frame is drawn.
+    pub fn spare_one_for_the_frame(&mut self) {
+        self.spare_one = true;
+    }
+
     /// Puts the replies in, hands a failed worker's pieces out again, and gives every ready
-    /// worker pieces of the first running job; false when no worker is ready (the page should
-    /// compute itself: pieces out with workers still starting stay out).
+    /// worker pieces of the first running job (all but the last while one is spared for a
+    /// frame); false when no worker is ready (the page should compute itself: pieces out with
+    /// workers still starting stay out).
     pub fn pump(&mut self, jobs: &mut [&mut dyn Pieced]) -> bool {
-        for (w, answer) in self.workers.receive() {
+        let replies = self.workers.receive();
+        if !replies.is_empty() {
+            self.spare_one = false;
+        }
+        for (w, answer) in replies {
             let reply = answer.and_then(|text| {
                 serde_json::from_str::<PieceReply>(&text)
                     .map_err(|e| format!("a worker's reply could not be read: {e}"))
@@ -172,7 +189,12 @@ impl Pool {
         if ready.is_empty() {
             return false;
         }
-        for &w in &ready {
+        let fed = if self.spare_one && ready.len() > 1 {
+            &ready[..ready.len() - 1]
+        } else {
+            &ready[..]
+        };
+        for &w in fed {
             while self.out.iter().filter(|o| o.worker == w).count() < PIECES_IN_FLIGHT {
                 let mut sent = false;
                 for job in jobs.iter_mut().filter(|j| j.running()) {

@@ -113,6 +113,52 @@ fn a_map_on_two_workers_is_the_map_at_once_and_the_page_computes_none() {
     assert_eq!(pool.pieces_out(), 0);
 }
 
+/// The frame that shows a job starting gets a core: the pump that starts it feeds one worker
+/// of two (and so does that frame's own pump), the other joins with the first reply.
+#[test]
+fn a_job_starts_on_all_workers_but_one_and_the_first_reply_brings_in_the_other() {
+    let mut h = common::view_harness(View::Docking, 1400.0, 2400.0);
+    let log = with_stand_ins(&mut h, 0, usize::MAX);
+    let mut m = h.state().persisted().docking_map;
+    m.x.points = 9;
+    m.y.points = 7;
+    h.state_mut().run_commands([
+        AppCommand::SetDockingMap(m),
+        AppCommand::RunDockingMap(true),
+    ]);
+    let sent_at_start = log.borrow().sent.clone();
+    assert!(
+        !sent_at_start.is_empty() && sent_at_start.iter().all(|&w| w == 0),
+        "the start fed {sent_at_start:?}, not worker 0 alone"
+    );
+    assert_eq!(sent_at_start.len(), PIECES_IN_FLIGHT);
+    // The first frame takes the replies (the stand-ins answer a frame late): worker 1 joins.
+    h.run_steps(1);
+    assert!(log.borrow().sent.contains(&1), "{:?}", log.borrow().sent);
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state()
+            .sessions
+            .docking_map
+            .as_ref()
+            .is_some_and(|m| m.done)
+        {
+            break;
+        }
+    }
+    let state = h.state().sessions.docking_map.as_ref().unwrap();
+    assert!(state.done && state.error.is_none(), "{:?}", state.error);
+    assert_eq!(state.compute_ms, 0.0, "the page computed cells itself");
+    let at_once = docking_map(
+        &Parameters::paper(),
+        &DockingSettings::default(),
+        &m.x,
+        &m.y,
+    )
+    .unwrap();
+    assert_eq!(state.map(), &at_once);
+}
+
 #[test]
 fn a_dispersion_on_two_workers_is_the_report_at_once() {
     let mut h = common::view_harness(View::Docking, 1400.0, 3400.0);
