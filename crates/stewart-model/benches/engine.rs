@@ -210,6 +210,18 @@ fn docking(c: &mut Criterion) {
         g.bench_function(format!("map_41x31_{facility}_prediction"), |b| {
             b.iter(|| black_box(docking_map(&p, &predicted, &x, &y).unwrap()))
         });
+        // The platform map with each of the other compensators (`prediction` is above).
+        if facility == Facility::Platform {
+            for compensator in Compensator::ALL {
+                if matches!(compensator, Compensator::None | Compensator::Prediction) {
+                    continue;
+                }
+                let sc = DockingSettings { compensator, ..sf };
+                g.bench_function(format!("map_41x31_platform_{compensator}"), |b| {
+                    b.iter(|| black_box(docking_map(&p, &sc, &x, &y).unwrap()))
+                });
+            }
+        }
         g.bench_function(format!("map_41x31_{facility}_one_thread"), |b| {
             b.iter(|| {
                 let mut job = MapJob::new(&p, &sf, &x, &y).unwrap();

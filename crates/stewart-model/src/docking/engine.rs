@@ -4,7 +4,7 @@
 //! (the force the vehicle simulation applies, the actuator force), so that between two changes
 //! of a held input or of the contact mode the motion is `z(t + h) = exp(A_mode h) z(t)` exactly.
 //! Contact, release and latch are the first zero crossings, inside a step, of the linear
-//! functions `min(d, F)`, `-F` and `d - stroke` of the exact solution; the force's interior
+//! functions `min(k d, F)`, `-F` and `d - stroke` of the exact solution; the force's interior
 //! extrema are the zeros of `F'`. Each is bracketed by the step's end points and located to
 //! better than 1e-12 s, so nothing depends on the output step.
 
@@ -75,7 +75,11 @@ pub(crate) struct PlatformLayout {
 /// The event functions, oriented so that the event is the crossing from `<= 0` to `> 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum EventFn {
-    /// Open -> closed: `min(d, F)`.
+    /// Open -> closed: `min(k d, F)`, positive when the penetration and the force both are.
+    /// `k d` (not `d`) so that both branches are forces: with `d` in metres the minimum took the
+    /// penetration's branch as soon as the force passed a few millinewtons, and the search
+    /// crept along it (a contact that closes with its penetration already positive, as it does
+    /// when the force turns from pulling to pushing, hit the iteration limit).
     Close,
     /// Closed -> open: `-F`.
     Open,
@@ -200,6 +204,8 @@ pub(crate) struct Core<const N: usize> {
     whole: [Option<(Mat<N>, Vect<N>)>; 3],
     /// Penetration `d` as a row.
     d_row: Vect<N>,
+    /// The contact stiffness `k` [N/m] (positive).
+    stiffness: f64,
     /// `k d + c d'` as a row.
     f_row: Vect<N>,
     /// `d - stroke` as a row (only used when the stroke is positive).
@@ -264,6 +270,7 @@ impl<const N: usize> Core<N> {
             phi: [[None; 2]; 3],
             whole: [None, None, None],
             d_row,
+            stiffness,
             f_row,
             latch_row,
             d_rate_row,
@@ -299,6 +306,7 @@ impl<const N: usize> Core<N> {
     ) {
         let l = self.layout;
         self.d_row[l.u] = per_newton;
+        self.stiffness = stiffness;
         let mut f_row = self.d_row * stiffness;
         f_row[l.vc] += damping;
         self.f_row = f_row;
@@ -441,7 +449,7 @@ impl<const N: usize> Core<N> {
 
     fn event_value(&self, f: EventFn, mode: ContactMode, z: &Vect<N>) -> f64 {
         match f {
-            EventFn::Close => self.d_row.dot(z).min(self.f_row.dot(z)),
+            EventFn::Close => (self.stiffness * self.d_row.dot(z)).min(self.f_row.dot(z)),
             EventFn::Open => -self.f_row.dot(z),
             EventFn::Latch => self.latch_row.dot(z),
             EventFn::ForceMax => -self.f_rate_row[mode.index()].dot(z),
@@ -456,9 +464,10 @@ impl<const N: usize> Core<N> {
         let az = a * z;
         match f {
             EventFn::Close => {
-                let (d, fl) = (self.d_row.dot(z), self.f_row.dot(z));
-                if d <= fl {
-                    (d, self.d_row.dot(&az))
+                let k = self.stiffness;
+                let (kd, fl) = (k * self.d_row.dot(z), self.f_row.dot(z));
+                if kd <= fl {
+                    (kd, k * self.d_row.dot(&az))
                 } else {
                     (fl, self.f_row.dot(&az))
                 }

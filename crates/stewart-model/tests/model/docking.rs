@@ -459,6 +459,67 @@ fn whole_periods_equal_piece_by_piece_stepping() {
     }
 }
 
+/// Every touch is located where the contact closes: the first instant after the last release
+/// at which the penetration `d = x3 - gap` and the Kelvin-Voigt force `F = k d + c d'` are both
+/// positive, found here in the recorded motion (`d'` by central differences, 10 us apart) to
+/// within two samples. The virtual compliance on the platform chatters: the contact opens and
+/// closes again and again, often with the penetration still positive while the force turns from
+/// pulling to pushing. Those touches the event search used to leave where its iteration limit
+/// stopped it, up to 0.4 ms late (it compared metres to newtons and crept along the wrong branch).
+#[test]
+fn touches_are_located_where_penetration_and_force_turn_positive() {
+    let p = Parameters::paper();
+    let s = DockingSettings {
+        compensator: Compensator::VirtualCompliance,
+        delay_s: 0.002,
+        contact_stiffness_n_per_m: 1e4,
+        t_end_s: 1.0,
+        ..DockingSettings::default()
+    };
+    let dt = 1e-5;
+    let run = run_facility(&p, &s, Facility::Platform, Some(dt)).unwrap();
+    let series = run.series.unwrap();
+    let (k, c, gap) = (
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        s.gap_m,
+    );
+    let x3 = &series.x_m[2];
+    let n = series.len();
+    let closed_at = |i: usize| {
+        let d = x3[i] - gap;
+        let rate = (x3[i + 1] - x3[i - 1]) / (series.t_s[i + 1] - series.t_s[i - 1]);
+        d > 0.0 && k * d + c * rate > 0.0
+    };
+    let mut after = 0.0;
+    let (mut touches, mut pressed) = (0, 0);
+    for e in &run.metrics.events {
+        if e.kind == EventKind::Touch {
+            let first = (1..n - 1)
+                .find(|&i| series.t_s[i] > after + 2.0 * dt && closed_at(i))
+                .unwrap();
+            let t = series.t_s[first];
+            assert!(
+                (t - e.t_s).abs() <= 2.0 * dt,
+                "touch {touches} at {} s: the motion closes the contact at {t} s",
+                e.t_s
+            );
+            // The penetration at the touch (linear between the samples around it).
+            let i = series.t_s.partition_point(|&ts| ts < e.t_s).max(1);
+            let w = (e.t_s - series.t_s[i - 1]) / (series.t_s[i] - series.t_s[i - 1]);
+            if x3[i - 1] + w * (x3[i] - x3[i - 1]) - gap > 1e-6 {
+                pressed += 1;
+            }
+            touches += 1;
+        }
+        after = e.t_s;
+    }
+    assert!(
+        touches >= 10 && pressed >= 5,
+        "{touches} touches, {pressed} of them with the penetration positive"
+    );
+}
+
 /// A sample taken between two steps equals the state the engine carries across them: the
 /// series is continuous where nothing happens, and the contact force is zero before the touch.
 #[test]
