@@ -91,6 +91,11 @@ enum EventFn {
     ForceMin,
     /// A maximum of the penetration: `-d'`.
     PenetrationMax,
+    /// The closing's force branch, `F`: where the penetration stays positive over the step, the
+    /// contact closes where the force turns from pulling to pushing.
+    CloseByForce,
+    /// The closing's penetration branch, `k d`: where the force stays positive over the step.
+    CloseByPenetration,
 }
 
 /// One recorded output sample.
@@ -455,6 +460,8 @@ impl<const N: usize> Core<N> {
             EventFn::ForceMax => -self.f_rate_row[mode.index()].dot(z),
             EventFn::ForceMin => self.f_rate_row[mode.index()].dot(z),
             EventFn::PenetrationMax => -self.d_row.dot(&(self.a[mode.index()] * z)),
+            EventFn::CloseByForce => self.f_row.dot(z),
+            EventFn::CloseByPenetration => self.stiffness * self.d_row.dot(z),
         }
     }
 
@@ -473,6 +480,11 @@ impl<const N: usize> Core<N> {
                 }
             }
             EventFn::Open => (-self.f_row.dot(z), -self.f_row.dot(&az)),
+            EventFn::CloseByForce => (self.f_row.dot(z), self.f_row.dot(&az)),
+            EventFn::CloseByPenetration => (
+                self.stiffness * self.d_row.dot(z),
+                self.stiffness * self.d_row.dot(&az),
+            ),
             EventFn::Latch => (self.latch_row.dot(z), self.latch_row.dot(&az)),
             EventFn::ForceMax | EventFn::ForceMin => {
                 let aaz = a * az;
@@ -491,6 +503,45 @@ impl<const N: usize> Core<N> {
     /// (within [`EVENT_TOLERANCE_S`] of it) and the state there.
     #[allow(clippy::too_many_arguments)]
     fn locate(
+        &self,
+        f: EventFn,
+        mode: ContactMode,
+        z0: &Vect<N>,
+        h: f64,
+        f0: f64,
+        z1: &Vect<N>,
+        f1: f64,
+    ) -> Result<(f64, Vect<N>), ModelError> {
+        if f == EventFn::Close {
+            // One branch of min(k d, F) crosses while the other stays positive at both ends: the
+            // search follows that branch (its value and rate are smooth, the minimum's are not),
+            // and takes the minimum again should it not be positive where the branch crossed.
+            let k = self.stiffness;
+            let (d0, d1) = (k * self.d_row.dot(z0), k * self.d_row.dot(z1));
+            let (g0, g1) = (self.f_row.dot(z0), self.f_row.dot(z1));
+            let branch = if d0 > 0.0 && d1 > 0.0 {
+                Some((EventFn::CloseByForce, g0, g1))
+            } else if g0 > 0.0 && g1 > 0.0 {
+                Some((EventFn::CloseByPenetration, d0, d1))
+            } else {
+                None
+            };
+            if let Some((branch, b0, b1)) = branch
+                && b0 <= 0.0
+                && b1 > 0.0
+            {
+                let (t, z) = self.bracket(branch, mode, z0, h, b0, z1, b1)?;
+                if self.event_value(EventFn::Close, mode, &z) > 0.0 {
+                    return Ok((t, z));
+                }
+            }
+        }
+        self.bracket(f, mode, z0, h, f0, z1, f1)
+    }
+
+    /// The safeguarded Newton search of [`Self::locate`] on one event function.
+    #[allow(clippy::too_many_arguments)]
+    fn bracket(
         &self,
         f: EventFn,
         mode: ContactMode,
@@ -527,10 +578,17 @@ impl<const N: usize> Core<N> {
         }
         // Each state is propagated from the nearest one known (the ends, then the last iterate).
         let (mut base_t, mut base_z) = if x <= 0.5 * h { (0.0, *z0) } else { (h, *z1) };
+        // The bracket's widths two and one iterations back: when two iterations have not halved
+        // it (a search creeping from one side), the next point is the bracket's middle.
+        let mut widths = [f64::INFINITY; 2];
         for _ in 0..200 {
             if b - a <= EVENT_TOLERANCE_S {
                 break;
             }
+            if b - a > 0.5 * widths[0] {
+                x = 0.5 * (a + b);
+            }
+            widths = [widths[1], b - a];
             let zx = self.propagate(mode, &base_z, x - base_t)?;
             (base_t, base_z) = (x, zx);
             let (fx, dfx) = self.event_with_rate(f, mode, &zx);
@@ -589,7 +647,7 @@ impl<const N: usize> Core<N> {
 
     fn apply_event(&mut self, f: EventFn, t: f64) {
         match f {
-            EventFn::Close => {
+            EventFn::Close | EventFn::CloseByForce | EventFn::CloseByPenetration => {
                 self.mode = ContactMode::Closed;
                 self.tally.touches += 1;
                 self.tally.first_contact.get_or_insert(t);
