@@ -59,6 +59,12 @@ pub fn compute_map(h: &mut Harness<'static, StewartApp>, x_points: usize, y_poin
         AppCommand::SetDockingMap(m),
         AppCommand::RunDockingMap(true),
     ]);
+    finish_map(h);
+}
+
+/// Runs frames until the docking map in progress is done (at most 200 frames).
+#[allow(dead_code)] // not every test file computes a map
+pub fn finish_map(h: &mut Harness<'static, StewartApp>) {
     for _ in 0..200 {
         h.run_steps(1);
         if h.state()

@@ -135,17 +135,7 @@ fn a_job_starts_on_all_workers_but_one_and_the_first_reply_brings_in_the_other()
     // The first frame takes the replies (the stand-ins answer a frame late): worker 1 joins.
     h.run_steps(1);
     assert!(log.borrow().sent.contains(&1), "{:?}", log.borrow().sent);
-    for _ in 0..200 {
-        h.run_steps(1);
-        if h.state()
-            .sessions
-            .docking_map
-            .as_ref()
-            .is_some_and(|m| m.done)
-        {
-            break;
-        }
-    }
+    common::finish_map(&mut h);
     let state = h.state().sessions.docking_map.as_ref().unwrap();
     assert!(state.done && state.error.is_none(), "{:?}", state.error);
     assert_eq!(state.compute_ms, 0.0, "the page computed cells itself");

@@ -516,9 +516,9 @@ impl<const N: usize> Core<N> {
             // One branch of min(k d, F) crosses while the other stays positive at both ends: the
             // search follows that branch (its value and rate are smooth, the minimum's are not),
             // and takes the minimum again should it not be positive where the branch crossed.
-            let k = self.stiffness;
-            let (d0, d1) = (k * self.d_row.dot(z0), k * self.d_row.dot(z1));
-            let (g0, g1) = (self.f_row.dot(z0), self.f_row.dot(z1));
+            let at = |g: EventFn| (self.event_value(g, mode, z0), self.event_value(g, mode, z1));
+            let (d0, d1) = at(EventFn::CloseByPenetration);
+            let (g0, g1) = at(EventFn::CloseByForce);
             let branch = if d0 > 0.0 && d1 > 0.0 {
                 Some((EventFn::CloseByForce, g0, g1))
             } else if g0 > 0.0 && g1 > 0.0 {

@@ -714,16 +714,19 @@ fn run_sampled<const N: usize>(
                     let ua = l.held(k, line.get(pieces[0].1), (t_k, core.z[p], core.z[v]), h);
                     let (p_mid, v_mid) = core.mid_period_vehicle(ua)?;
                     let (measured, t_mid) = (line.get(pieces[1].1), t_k + plan.frac);
-                    let mut trial = *l;
-                    let ub = h
-                        .applied(k + 1)
-                        .unwrap_or_else(|| trial.fresh(k + 1, measured, (t_mid, p_mid, v_mid), h));
-                    let taken = core.whole_period(ua, ub, t_next)?;
-                    if taken && h.applied(k + 1).is_none() {
-                        *l = trial;
-                        h.record(k + 1, ub);
+                    match h.applied(k + 1) {
+                        Some(ub) => core.whole_period(ua, ub, t_next)?,
+                        None => {
+                            let mut trial = *l;
+                            let ub = trial.fresh(k + 1, measured, (t_mid, p_mid, v_mid), h);
+                            let taken = core.whole_period(ua, ub, t_next)?;
+                            if taken {
+                                *l = trial;
+                                h.record(k + 1, ub);
+                            }
+                            taken
+                        }
                     }
-                    taken
                 }
                 (Some(_), None) => false,
             };
