@@ -24,6 +24,20 @@ pub enum CliError {
     /// A file could not be read or written.
     #[error("{0}")]
     Io(String),
+    /// Standard output was closed by its reader (`stewart ... | head`): the command ends
+    /// quietly, as Unix tools do.
+    #[error("the output was closed")]
+    BrokenPipe,
+}
+
+/// The exit status of a tool whose output was closed (128 + SIGPIPE, as a shell reports one
+/// that the signal ended).
+pub const BROKEN_PIPE_STATUS: u8 = 141;
+
+/// Whether a panic's message is the standard library's "failed printing to stdout: Broken
+/// pipe" (`println!` into a closed pipe).
+pub fn is_broken_pipe_panic(message: &str) -> bool {
+    message.contains("Broken pipe") || message.contains("os error 32")
 }
 
 impl CliError {

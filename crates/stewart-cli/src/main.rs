@@ -82,7 +82,26 @@ fn run(command: &Command) -> Result<(), CliError> {
     }
 }
 
+/// A closed standard output (`stewart ... | head`) ends the tool quietly, as Unix tools do:
+/// `println!` panics on it, and that panic alone is not reported.
+fn quiet_on_closed_output() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if error::is_broken_pipe_panic(message) {
+            std::process::exit(i32::from(error::BROKEN_PIPE_STATUS));
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_closed_output();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -102,6 +121,7 @@ fn main() -> ExitCode {
     };
     match run(&cli.command) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::BrokenPipe) => ExitCode::from(error::BROKEN_PIPE_STATUS),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)

@@ -20,6 +20,17 @@ use crate::error::CliError;
 
 /// A writer error as the CLI's error.
 pub fn io(e: std::io::Error) -> CliError {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        return CliError::BrokenPipe;
+    }
+    CliError::Io(e.to_string())
+}
+
+/// A JSON writer's error as the CLI's error (a closed pipe ends quietly).
+pub fn json_io(e: &serde_json::Error) -> CliError {
+    if e.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe) {
+        return CliError::BrokenPipe;
+    }
     CliError::Io(e.to_string())
 }
 
@@ -288,8 +299,13 @@ pub fn docking_text(r: &DockingReport) {
         "loop", "allowed", "spectral radius", "verdict", "growth [1/s]", "critical [s]"
     );
     for c in &s.configurations {
+        let none = if c.has_feedback {
+            "-"
+        } else {
+            "none: no feedback (the force sample does not depend on the loop's state)"
+        };
         let (growth, mode) = c.limiting.as_ref().map_or_else(
-            || ("-".to_owned(), "-".to_owned()),
+            || ("-".to_owned(), none.to_owned()),
             |m| {
                 (
                     format!("{:+.4e}", m.growth_rate_per_s),

@@ -1211,7 +1211,7 @@ fn dock_takes_the_honest_loop_and_maps_over_an_estimate_error() {
 /// `stewart dock --vary ... --json`: the issue's JSON shape; the same seed gives the same JSON;
 /// the worst case, loaded back as one run with its `--set`, gives its value (1e-12); a
 /// `stewart calibrate --json` report's parameters are drawn around its estimates; bad input is
-/// refused by name; a progress line goes to stderr.
+/// refused by name; no progress line on a stderr that is not a terminal.
 #[test]
 fn dock_dispersion_json_contract() {
     let args = [
@@ -1231,7 +1231,7 @@ fn dock_dispersion_json_contract() {
     ];
     let (code, out, err) = stewart(&args);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("dispersion: 64 / 64 runs"), "{err}");
+    assert!(!err.contains("dispersion:"), "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["samples"], 64);
     assert_eq!(v["sampling"], "sobol");
@@ -1517,4 +1517,75 @@ fn fit_agrees_with_scikit_rf_vector_fitting_on_the_committed_reference() {
             );
         }
     }
+}
+
+/// Issue 38, item 5: output into a closed pipe ends quietly (no panic, no "error:" line), as
+/// Unix tools do: `stewart dock --help | head -c 10`, `stewart simulate | head`.
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::Read as _;
+    for args in [
+        vec!["dock", "--help"],
+        vec!["simulate"],
+        vec!["dock", "--json"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_stewart"))
+            .args(&args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = [0u8; 10];
+        let mut stdout = child.stdout.take().unwrap();
+        stdout.read_exact(&mut first).unwrap();
+        // The reader goes away, as head does after its bytes.
+        drop(stdout);
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.trim().is_empty(), "{args:?}: {err}");
+        let code = out.status.code();
+        assert!(matches!(code, Some(0 | 141)), "{args:?}: status {code:?}");
+    }
+}
+
+/// Issue 38, item 5: `--compensation`'s help names every compensator of the engine's list; a
+/// repeated `--vary NAME=...` is refused by name; the dispersion's progress is not written to
+/// a stderr that is not a terminal.
+#[test]
+fn dock_help_lists_and_vary_and_progress() {
+    let (code, out, _) = stewart(&["dock", "--help"]);
+    assert_eq!(code, 0);
+    for name in [
+        "none",
+        "virtual_damping",
+        "prediction",
+        "phase_lead",
+        "passivity",
+        "virtual_compliance",
+    ] {
+        assert!(out.contains(name), "--help lacks {name}");
+    }
+    let (code, _, err) = stewart(&[
+        "dock",
+        "--vary",
+        "closing_velocity_m_s=uniform:0.05:0.1",
+        "--vary",
+        "closing_velocity_m_s=uniform:0.06:0.07",
+        "--samples",
+        "8",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("closing_velocity_m_s") && err.contains("more than once"),
+        "{err}"
+    );
+    let (code, _, err) = stewart(&[
+        "dock",
+        "--vary",
+        "closing_velocity_m_s=uniform:0.05:0.1",
+        "--samples",
+        "8",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("dispersion:"), "progress on a pipe: {err}");
 }

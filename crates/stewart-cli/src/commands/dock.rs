@@ -18,14 +18,7 @@ pub struct DockArgs {
     /// The facility (default: the scenario's, `platform` if none).
     #[arg(long, value_enum)]
     facility: Option<FacilityArg>,
-    /// The compensator in the vehicle simulation's force path: none, virtual_damping,
-    /// prediction, phase_lead or passivity (default: the scenario's, none if none). Its
-    /// estimates are --set k_hat=..., c_hat=..., delay_hat=... (the truth unless set),
-    /// damping_gain=... for virtual_damping. The loop's command delay, noise, filter and servo
-    /// limits are --set command_delay_s=..., sensor_noise_n=..., noise_seed=...,
-    /// sensor_filter_hz=..., sensor_filter_order=..., actuator_force_limit_n=...,
-    /// actuator_rate_limit_n_per_s=....
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", help = compensation_help())]
     compensation: Option<String>,
     /// Print JSON (the run's figures, or the map with two --map).
     #[arg(long)]
@@ -167,8 +160,17 @@ fn dispersion(
     } else {
         Vec::new()
     };
+    let mut varied: Vec<String> = Vec::new();
     for v in &a.vary {
         let input = VariedInput::parse(v)?;
+        if varied.contains(&input.name) {
+            return Err(CliError::Usage(format!(
+                "--vary {}: given more than once (each input is varied by one distribution)",
+                input.name
+            )));
+        }
+        varied.push(input.name.clone());
+        // A --vary replaces the presets' distribution of the same input.
         inputs.retain(|i| i.name != input.name);
         inputs.push(input);
     }
@@ -234,7 +236,12 @@ fn dispersion(
         stability: a.stability,
         envelope,
     };
+    // The progress line only on a terminal: a log or a pipe gets nothing.
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let progress = |done: usize, all: usize| {
+        if !terminal {
+            return;
+        }
         eprint!("\rdispersion: {done} / {all} runs");
         if done == all {
             eprintln!();
@@ -247,4 +254,21 @@ fn dispersion(
         output::dispersion_text(&report);
         Ok(())
     }
+}
+
+/// `--compensation`'s help, its names from the engine's one list.
+fn compensation_help() -> String {
+    let names: Vec<&str> = stewart_model::docking::Compensator::ALL
+        .iter()
+        .map(|c| c.as_str())
+        .collect();
+    format!(
+        "The compensator in the vehicle simulation's force path: {} (default: the scenario's, \
+         none if none). Its estimates are --set k_hat=..., c_hat=..., delay_hat=... (the truth \
+         unless set), damping_gain=... for virtual_damping. The loop's command delay, noise, \
+         filter and servo limits are --set command_delay_s=..., sensor_noise_n=..., \
+         noise_seed=..., sensor_filter_hz=..., sensor_filter_order=..., \
+         actuator_force_limit_n=..., actuator_rate_limit_n_per_s=....",
+        names.join(", ")
+    )
 }

@@ -135,7 +135,7 @@ fn arrays(
         "v1": series.v_m_per_s[0], "v2": series.v_m_per_s[1], "v3": series.v_m_per_s[2],
         "fa": series.fa_n, "dissipated": series.dissipated_j, "work": series.work_j,
     });
-    serde_json::to_writer(&mut out, &value).map_err(|e| CliError::Io(e.to_string()))?;
+    serde_json::to_writer(&mut out, &value).map_err(|e| crate::output::json_io(&e))?;
     writeln!(out).map_err(io)?;
     out.flush().map_err(io)
 }

@@ -40,6 +40,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::contact::judged_in_contact;
 use crate::names::Named;
 
 /// Which compensator the vehicle simulation applies to the force it reads.
@@ -132,6 +133,8 @@ pub(crate) struct LawInputs {
     pub virtual_damping_n_s_per_m: f64,
     /// The settings' `lead_filter()`: the ratio and the time constant [s].
     pub lead: (f64, f64),
+    /// The window of the touch rule ([`super::contact::judged_in_contact`]) [s].
+    pub touch_window_s: f64,
 }
 
 /// The vehicle's past, exactly: its state at each period start and the force applied at each
@@ -343,7 +346,10 @@ impl ForceLaw {
             // The compliance acts on the platform's command, not on the force.
             Compensator::None | Compensator::VirtualCompliance => measured,
             Compensator::VirtualDamping => {
-                let in_contact = p > i.gap_m || self.latched_at_s.is_some();
+                let d = p - i.gap_m;
+                let force = i.k_hat_n_per_m * d + i.c_hat_n_s_per_m * v;
+                let in_contact =
+                    judged_in_contact(d, v, force, i.touch_window_s) || self.latched_at_s.is_some();
                 if in_contact {
                     measured + i.virtual_damping_n_s_per_m * v
                 } else {
@@ -389,7 +395,7 @@ impl ForceLaw {
         let f = i.k_hat_n_per_m * d + i.c_hat_n_s_per_m * v;
         if self.latched_at_s.is_some_and(|t0| t_s >= t0) {
             f
-        } else if d > 0.0 {
+        } else if judged_in_contact(d, v, f, i.touch_window_s) {
             f.max(0.0)
         } else {
             0.0

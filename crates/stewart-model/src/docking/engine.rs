@@ -420,7 +420,7 @@ impl<const N: usize> Core<N> {
         }
         let rate = self.d_rate_row.dot(&z);
         let force = self.f_row.dot(&z);
-        if d <= 0.0 && rate > 0.0 && d + rate * window >= 0.0 && force > 0.0 {
+        if super::contact::closes_within(d, rate, force, window) {
             self.touched_in_step = true;
             self.apply_event(EventFn::Close, self.t);
             self.note_force(&z);

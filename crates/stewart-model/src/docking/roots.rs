@@ -8,10 +8,21 @@
 //! of degree `m + n + 1` (`m` states): the eigenvalues of the loop's explicit matrix on the state
 //! and the delay line. `P` is never expanded into coefficients (those lose the digits that
 //! separate slow poles crowded near `z = 1`, e.g. at 20 kHz): it is evaluated at a point by the LU
-//! factorisation of the bordered matrix, after `Phi = Q H Q'` (Hessenberg, once per loop), which
-//! costs `O(m^2)` per point and is backward stable: the value is exact for a matrix within
-//! rounding of the loop's, so the roots it places are those of a loop perturbed by about
-//! `1e-16` relative in `Phi`, whatever the delay line's length.
+//! factorisation of the bordered matrix, after `Phi - I = Q H Q'` (Hessenberg, once per loop),
+//! which costs `O(m^2)` per point and is backward stable: the value is exact for a matrix within
+//! rounding of the loop's, whatever the delay line's length.
+//!
+//! The loop is given by `Delta = Phi - I` and `P` evaluated as `det [[(z - 1) I - Delta, ..]]`,
+//! `z - 1` formed without cancellation on each path. The magnitudes compared along a path are
+//! logarithms, so a long delay line (`|z|^(n+1)` far below f64's range inside the unit circle)
+//! never underflows a count.
+//!
+//! A loop with no feedback (no state its sample reads is reached from a state its inputs drive,
+//! through `Delta`'s nonzero entries) has `P(z) = z^(n+1) det(zI - Phi)`: its roots are taken
+//! from `Phi`'s eigenvalues block by block (the strongly connected parts of `Delta`'s pattern),
+//! so a vehicle that nothing acts on keeps its exact double root at `z = 1`. In one matrix,
+//! rounding would split that double root by about the square root of the machine precision
+//! (1e-8), which at 100 kHz is the whole of the free-flight window around `z = 1`.
 //!
 //! The number of roots inside a closed path is the winding of `P` along it over `2 pi`. `P` is
 //! real, so the upper half of a path symmetric about the real axis carries half the winding. The
@@ -46,6 +57,35 @@ pub struct LoopPolynomial {
     open: bool,
     /// The bordered matrix without its `z` terms: `-H`, the last row `-cq'`, zeros elsewhere.
     template: Vec<C>,
+    /// `Delta = Phi - I` itself (for the eigenvalues of an open loop).
+    delta: DMatrix<f64>,
+}
+
+/// A point of a path: `z` and `z - 1`, the second formed without cancellation.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    z: C,
+    zm1: C,
+}
+
+impl Point {
+    /// `r e^(j t)`: `z - 1 = (r - 1) - 2 r sin^2(t / 2) + j r sin t`.
+    fn on_circle(r: f64, t: f64) -> Self {
+        let half = (0.5 * t).sin();
+        Self {
+            z: C::from_polar(r, t),
+            zm1: C::new((r - 1.0) - 2.0 * r * half * half, r * t.sin()),
+        }
+    }
+
+    /// `1 + rho e^(j t)`.
+    fn near_one(rho: f64, t: f64) -> Self {
+        let d = C::from_polar(rho, t);
+        Self {
+            z: C::new(1.0, 0.0) + d,
+            zm1: d,
+        }
+    }
 }
 
 /// What a count found: the roots inside and the sample of the path where `|P|` was smallest
@@ -59,16 +99,17 @@ pub struct Count {
 }
 
 impl LoopPolynomial {
-    /// The polynomial of the loop `(phi, g1, g2, c)` with `delay_periods` whole periods.
+    /// The polynomial of the loop `(Phi, g1, g2, c)` with `delay_periods` whole periods, given
+    /// by `delta = Phi - I` (see the module documentation).
     pub fn new(
-        phi: &DMatrix<f64>,
+        delta: &DMatrix<f64>,
         g1: &DVector<f64>,
         g2: &DVector<f64>,
         c: &DVector<f64>,
         delay_periods: usize,
     ) -> Result<Self, ModelError> {
-        let m = phi.nrows();
-        if m == 0 || m > MAX_LOOP_STATES || phi.ncols() != m {
+        let m = delta.nrows();
+        if m == 0 || m > MAX_LOOP_STATES || delta.ncols() != m {
             return Err(ModelError::Numerical(format!(
                 "a sampled loop of {m} states: expected 1 to {MAX_LOOP_STATES}"
             )));
@@ -78,13 +119,17 @@ impl LoopPolynomial {
                 "the loop's input and output vectors do not match its states".to_owned(),
             ));
         }
-        let finite = phi.iter().chain(g1.iter()).chain(g2.iter()).chain(c.iter());
+        let finite = delta
+            .iter()
+            .chain(g1.iter())
+            .chain(g2.iter())
+            .chain(c.iter());
         if !finite.into_iter().all(|v| v.is_finite()) {
             return Err(ModelError::Numerical(
                 "the sampled loop is not finite".to_owned(),
             ));
         }
-        let (q, hm) = phi.clone().hessenberg().unpack();
+        let (q, hm) = delta.clone().hessenberg().unpack();
         let mut h = vec![0.0; m * m];
         for i in 0..m {
             for j in 0..m {
@@ -104,7 +149,10 @@ impl LoopPolynomial {
         let a = (&qt * g1 / alpha).as_slice().to_vec();
         let b = (&qt * g2 / alpha).as_slice().to_vec();
         let cq = (&qt * c * alpha).as_slice().to_vec();
-        let open = c.iter().all(|&v| v == 0.0);
+        let reach = reach_pattern(delta);
+        // No feedback: no state the sample reads is reached from a state the inputs drive.
+        let open = !(0..m)
+            .any(|o| c[o] != 0.0 && (0..m).any(|s| (g1[s] != 0.0 || g2[s] != 0.0) && reach[o][s]));
         let n = m + 1;
         let mut template = vec![C::new(0.0, 0.0); n * n];
         for i in 0..m {
@@ -122,6 +170,7 @@ impl LoopPolynomial {
             a,
             b,
             open,
+            delta: delta.clone(),
         })
     }
 
@@ -140,41 +189,87 @@ impl LoopPolynomial {
         let mut work = vec![C::new(0.0, 0.0); (self.m + 1) * (self.m + 1)];
         #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
         let zpow = z.powi(self.n1 as i32);
-        self.bordered_det(z, zpow, C::new(1.0, 0.0), &mut work)
+        let p = Point {
+            z,
+            zm1: z - C::new(1.0, 0.0),
+        };
+        self.bordered_det(p, zpow, C::new(1.0, 0.0), &mut work)
     }
 
-    /// The phase of `P(z)` and a magnitude that is comparable along one circle (`|P| r^-(n+1)`
-    /// for `|z| >= 1`, `|P|` inside), or `None` where `P(z)` is 0 or not finite.
-    fn phase(&self, z: C, work: &mut [C]) -> Option<(f64, f64)> {
-        let (r, theta) = z.to_polar();
+    /// The eigenvalues of `Phi` (an open loop's roots apart from the delay line's `n + 1` at
+    /// the origin), as `z - 1`: the eigenvalues of `Delta`, block by block. States that do not
+    /// reach each other through `Delta`'s nonzero entries make it block triangular (the
+    /// strongly connected components of its pattern, in any order), and each block's
+    /// eigenvalues are found on their own: a vehicle that nothing acts on keeps its exact
+    /// double root at `z = 1`, which rounding in the rest of the matrix would split by about
+    /// the square root of the machine precision.
+    pub fn phi_eigenvalues_minus_one(&self) -> Option<Vec<C>> {
+        let m = self.m;
+        let reach = reach_pattern(&self.delta);
+        let mut placed = vec![false; m];
+        let mut out = Vec::with_capacity(m);
+        for i in 0..m {
+            if placed[i] {
+                continue;
+            }
+            let block: Vec<usize> = (0..m).filter(|&j| reach[i][j] && reach[j][i]).collect();
+            for &j in &block {
+                placed[j] = true;
+            }
+            let sub = DMatrix::from_fn(block.len(), block.len(), |a, b| {
+                self.delta[(block[a], block[b])]
+            });
+            let schur = nalgebra::linalg::Schur::try_new(sub, f64::EPSILON, 10_000)?;
+            out.extend(
+                schur
+                    .complex_eigenvalues()
+                    .iter()
+                    .map(|l| C::new(l.re, l.im)),
+            );
+        }
+        Some(out)
+    }
+
+    /// The phase of `P(z)` and `ln |P(z) z^-(n+1)|` (comparable along one path), or `None`
+    /// where `P(z)` is 0 or not finite.
+    fn phase(&self, p: Point, work: &mut [C]) -> Option<(f64, f64)> {
+        let (r, theta) = p.z.to_polar();
         #[allow(clippy::cast_precision_loss)]
         let n1 = self.n1 as f64;
         // (n+1) theta, reduced: the phase of z^(n+1).
         let turn = (n1 * theta).rem_euclid(std::f64::consts::TAU);
         let unit = C::from_polar(1.0, turn);
-        let value = if r >= 1.0 {
+        let log_zpow = n1 * r.ln();
+        let (value, shift) = if r >= 1.0 {
             // P(z) z^-(n+1): the last column divided by z^(n+1).
-            let scale = if r == 1.0 { 1.0 } else { (-n1 * r.ln()).exp() };
+            let scale = if r == 1.0 { 1.0 } else { (-log_zpow).exp() };
             let w = C::from_polar(scale, -turn);
-            self.bordered_det(z, C::new(1.0, 0.0), w, work) * unit
+            (self.bordered_det(p, C::new(1.0, 0.0), w, work) * unit, 0.0)
         } else {
-            let zpow = C::from_polar((n1 * r.ln()).exp(), turn);
-            self.bordered_det(z, zpow, C::new(1.0, 0.0), work)
+            // Where |z|^(n+1) underflows to 0 the feedback's part alone is left, which is then
+            // the whole of P to rounding (an open loop, whose feedback part is 0, has its roots
+            // from `phi_eigenvalues_minus_one` instead).
+            let zpow = C::from_polar(log_zpow.exp(), turn);
+            (
+                self.bordered_det(p, zpow, C::new(1.0, 0.0), work),
+                -log_zpow,
+            )
         };
         let mag = value.norm();
-        (mag > 0.0 && mag.is_finite()).then(|| (value.arg(), mag))
+        (mag > 0.0 && mag.is_finite()).then(|| (value.arg(), mag.ln() + shift))
     }
 
-    /// `det [[zI - H, -(a + z b) w], [-cq', zpow]]` by Gaussian elimination with partial
+    /// `det [[(z - 1) I - H, -(a + z b) w], [-cq', zpow]]` by Gaussian elimination with partial
     /// pivoting; only rows `j`, `j + 1` and the last have entries in column `j`, so each column
     /// costs `O(m)`.
-    fn bordered_det(&self, z: C, zpow: C, w: C, work: &mut [C]) -> C {
+    fn bordered_det(&self, p: Point, zpow: C, w: C, work: &mut [C]) -> C {
         let m = self.m;
         let n = m + 1;
         let zero = C::new(0.0, 0.0);
+        let z = p.z;
         work.copy_from_slice(&self.template);
         for i in 0..m {
-            work[i * n + i] += z;
+            work[i * n + i] += p.zm1;
             work[i * n + m] = -(C::new(self.a[i], 0.0) + z * self.b[i]) * w;
         }
         work[m * n + m] = zpow;
@@ -231,7 +326,7 @@ impl LoopPolynomial {
     /// magnitude seen. `None` when a sample hits a root.
     fn phase_change(
         &self,
-        path: &dyn Fn(f64) -> C,
+        path: &dyn Fn(f64) -> Point,
         grid: &[f64],
         work: &mut [C],
         nearest: &mut (f64, f64),
@@ -273,7 +368,7 @@ impl LoopPolynomial {
 
     fn segment(
         &self,
-        path: &dyn Fn(f64) -> C,
+        path: &dyn Fn(f64) -> Point,
         (sa, pa): (f64, f64),
         (sb, pb): (f64, f64),
         depth: usize,
@@ -299,7 +394,7 @@ impl LoopPolynomial {
     pub fn count_in_circle(&self, r: f64) -> Count {
         let mut work = self.scratch();
         let mut nearest = (f64::INFINITY, 0.0);
-        let path = |t: f64| C::from_polar(r, t);
+        let path = |t: f64| Point::on_circle(r, t);
         let grid = self.circle_grid(0.0, 1e-9);
         let change = self.phase_change(&path, &grid, &mut work, &mut nearest);
         Count {
@@ -324,8 +419,8 @@ impl LoopPolynomial {
         let theta0 = cos0.acos();
         let meet = C::from_polar(r, theta0) - C::new(1.0, 0.0);
         let phi0 = meet.arg();
-        let arc = |t: f64| C::new(1.0, 0.0) + C::from_polar(rho, t);
-        let circle = |t: f64| C::from_polar(r, t);
+        let arc = |t: f64| Point::near_one(rho, t);
+        let circle = |t: f64| Point::on_circle(r, t);
         let arc_grid: Vec<f64> = (0..=16).map(|i| phi0 * f64::from(i) / 16.0).collect();
         let first = self.phase_change(&arc, &arc_grid, &mut work, &mut nearest)?;
         let grid = self.circle_grid(theta0, theta0.max(1e-12));
@@ -337,7 +432,7 @@ impl LoopPolynomial {
     pub fn count_near_one(&self, rho: f64) -> Option<usize> {
         let mut work = self.scratch();
         let mut nearest = (f64::INFINITY, 0.0);
-        let path = |t: f64| C::new(1.0, 0.0) + C::from_polar(rho, t);
+        let path = |t: f64| Point::near_one(rho, t);
         let grid: Vec<f64> = (0..=32)
             .map(|i| std::f64::consts::PI * f64::from(i) / 32.0)
             .collect();
@@ -375,8 +470,10 @@ impl LoopPolynomial {
                 hi *= 2.0;
             }
         }
-        for _ in 0..80 {
-            if hi - lo <= 1e-7 * hi {
+        // To 1e-7 of the radius, and of its distance from the unit circle (what sets the
+        // growth rate: at 1 MHz a decay of 1 /s is 1e-6 of the radius).
+        for _ in 0..100 {
+            if hi - lo <= 1e-7 * hi.min((1.0 - hi).abs().max(1e-9)) {
                 break;
             }
             let mid = 0.5 * (lo + hi);
@@ -396,8 +493,8 @@ impl LoopPolynomial {
         let near_one = |z: C| set_apart > 0 && (z - 1.0).norm() <= band;
         let (radius, angle) = match self.newton(start) {
             Some(z)
-                if z.norm() >= lo * (1.0 - 1e-9)
-                    && z.norm() <= hi * (1.0 + 1e-9)
+                if z.norm() >= lo - 1e-3 * (hi - lo)
+                    && z.norm() <= hi + 1e-3 * (hi - lo)
                     && !near_one(z) =>
             {
                 (z.norm(), z.arg().abs())
@@ -415,7 +512,7 @@ impl LoopPolynomial {
 impl LoopPolynomial {
     /// The phase change of `P` along the circle `r` between the angles `a` and `b`.
     fn arc_change(&self, r: f64, a: f64, b: f64, work: &mut [C]) -> Option<f64> {
-        let path = |t: f64| C::from_polar(r, t);
+        let path = |t: f64| Point::on_circle(r, t);
         let mut nearest = (f64::INFINITY, 0.0);
         let (pa, _) = self.phase(path(a), work)?;
         let (pb, _) = self.phase(path(b), work)?;
@@ -426,7 +523,11 @@ impl LoopPolynomial {
     fn scaled_value(&self, z: C, work: &mut [C]) -> C {
         #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
         let w = z.powi(-(self.n1 as i32));
-        self.bordered_det(z, C::new(1.0, 0.0), w, work)
+        let p = Point {
+            z,
+            zm1: z - C::new(1.0, 0.0),
+        };
+        self.bordered_det(p, C::new(1.0, 0.0), w, work)
     }
 
     /// Newton's method on `P` from `z0` (derivative by central differences on the scale of
@@ -503,6 +604,30 @@ pub struct DominantRoot {
     pub set_apart: usize,
 }
 
+/// `reach[i][j]`: state `j` acts on state `i` through `delta`'s nonzero entries, directly or
+/// through others (every state reaches itself).
+fn reach_pattern(delta: &DMatrix<f64>) -> Vec<Vec<bool>> {
+    let m = delta.nrows();
+    let mut reach = vec![vec![false; m]; m];
+    for i in 0..m {
+        for j in 0..m {
+            reach[i][j] = i == j || delta[(i, j)] != 0.0;
+        }
+    }
+    for k in 0..m {
+        for i in 0..m {
+            if reach[i][k] {
+                for j in 0..m {
+                    if reach[k][j] {
+                        reach[i][j] = true;
+                    }
+                }
+            }
+        }
+    }
+    reach
+}
+
 fn note(nearest: &mut (f64, f64), magnitude: f64, s: f64) {
     if magnitude < nearest.0 {
         *nearest = (magnitude, s);
@@ -541,7 +666,8 @@ mod tests {
     fn counts_the_roots_of_a_known_polynomial() {
         let phi = DMatrix::from_diagonal(&DVector::from_vec(vec![0.5, 0.9, 1.2, -0.3]));
         let zero = DVector::zeros(4);
-        let p = LoopPolynomial::new(&phi, &zero, &zero, &zero, 7).unwrap();
+        let delta = phi - DMatrix::identity(4, 4);
+        let p = LoopPolynomial::new(&delta, &zero, &zero, &zero, 7).unwrap();
         assert_eq!(p.degree(), 12);
         assert_eq!(p.count_in_circle(1.0).inside, Some(11));
         // 0 eight times, 0.5 and -0.3 inside 0.7; 0 and -0.3 inside 0.4.
@@ -557,12 +683,12 @@ mod tests {
     #[test]
     fn a_delay_line_ring_has_the_modulus_of_its_gain_root() {
         let n = 40;
-        let phi = DMatrix::from_element(1, 1, 0.0);
+        let delta = DMatrix::from_element(1, 1, -1.0);
         let g1 = DVector::from_element(1, 0.0);
         let g2 = DVector::from_element(1, 1.0);
         for gain in [0.5_f64, 1.5] {
             let c = DVector::from_element(1, gain);
-            let p = LoopPolynomial::new(&phi, &g1, &g2, &c, n).unwrap();
+            let p = LoopPolynomial::new(&delta, &g1, &g2, &c, n).unwrap();
             #[allow(clippy::cast_precision_loss)]
             let expected = gain.powf(1.0 / (n + 1) as f64);
             let d = p.dominant_root(1e-12);
@@ -575,6 +701,38 @@ mod tests {
         }
     }
 
+    /// A feedback gain of 1e-30 behind 4000 periods: the roots' modulus `1e-30^(1/4001)`
+    /// (0.983) is found though `|z|^4001` is far below f64's range on the circles the
+    /// bisection tries (0.5^4001 = 1e-1205).
+    #[test]
+    fn a_long_delay_line_is_counted_without_underflow() {
+        let n = 4000;
+        let delta = DMatrix::from_element(1, 1, -1.0);
+        let g1 = DVector::from_element(1, 0.0);
+        let g2 = DVector::from_element(1, 1.0);
+        let c = DVector::from_element(1, 1e-30);
+        let p = LoopPolynomial::new(&delta, &g1, &g2, &c, n).unwrap();
+        #[allow(clippy::cast_precision_loss)]
+        let expected = 1e-30_f64.powf(1.0 / (n + 1) as f64);
+        // Inside 0.5 only the root at the origin.
+        assert_eq!(p.count_in_circle(0.5).inside, Some(1));
+        let d = p.dominant_root(1e-12);
+        assert!((d.radius - expected).abs() < 1e-9, "{d:?} vs {expected}");
+    }
+
+    /// Roots 1e-12 either side of the unit circle, given as `Phi - I`: counted apart (`Phi`
+    /// itself would round both to 1).
+    #[test]
+    fn roots_a_hair_from_z_1_are_told_apart() {
+        let delta = DMatrix::from_diagonal(&DVector::from_vec(vec![-2e-12, 3e-12]));
+        let zero = DVector::zeros(2);
+        let p = LoopPolynomial::new(&delta, &zero, &zero, &zero, 3).unwrap();
+        // The delay line's 4 at the origin and 1 - 2e-12.
+        assert_eq!(p.count_in_circle(1.0).inside, Some(5));
+        assert_eq!(p.count_in_circle(1.0 + 2.5e-12).inside, Some(5));
+        assert_eq!(p.count_in_circle(1.0 + 3.5e-12).inside, Some(6));
+    }
+
     #[test]
     fn the_bordered_determinant_equals_the_expanded_polynomial() {
         // Phi 2x2, n = 2: P(z) = z^3 det(zI - Phi) - c adj(zI - Phi) (g1 + z g2).
@@ -582,7 +740,7 @@ mod tests {
         let g1 = DVector::from_vec(vec![0.3, -0.2]);
         let g2 = DVector::from_vec(vec![0.1, 0.4]);
         let c = DVector::from_vec(vec![0.7, 0.5]);
-        let p = LoopPolynomial::new(&phi, &g1, &g2, &c, 2).unwrap();
+        let p = LoopPolynomial::new(&(phi - DMatrix::identity(2, 2)), &g1, &g2, &c, 2).unwrap();
         for z in [C::new(0.3, 0.4), C::new(-1.1, 0.2), C::new(2.0, -0.5)] {
             let (a, b, cc, d) = (z - 0.9, C::new(-0.2, 0.0), C::new(0.1, 0.0), z - 0.8);
             let det = a * d - b * cc;

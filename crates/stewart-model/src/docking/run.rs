@@ -576,6 +576,7 @@ fn force_law(s: &DockingSettings, plan: &PeriodPlan) -> Option<ForceLaw> {
         delay_hat_s: s.delay_hat(),
         virtual_damping_n_s_per_m: s.virtual_damping_n_s_per_m(),
         lead: s.lead_filter(),
+        touch_window_s: SAMPLE_TOUCH_WINDOW_PERIODS * plan.period,
     })
 }
 

@@ -124,7 +124,12 @@ pub struct ConfigurationStability {
     pub spectral_radius: f64,
     /// Eigenvalues set apart as free flight (see the module documentation).
     pub free_flight_poles: usize,
-    /// The root that sets the spectral radius.
+    /// Whether the loop feeds back at all: `false` when the force sample does not depend on
+    /// the loop's state (the delay facility without contact, the compensated sensor without
+    /// contact), so no delay changes its roots: those of the plant and the delay line's zeros.
+    pub has_feedback: bool,
+    /// The root that sets the spectral radius (`None` when every root apart from free flight
+    /// is the delay line's, at the origin).
     pub limiting: Option<LoopMode>,
     /// The delays [s] in `[0, searched_up_to_s]` at which this loop is stable, as
     /// `[from, to)` pairs (the other settings as they are).
@@ -165,8 +170,9 @@ impl LoopStability {
 /// One configuration's loop over one control period (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct SampledLoop {
-    /// `Phi` (balanced: positions divided by the control period).
-    pub phi: DMatrix<f64>,
+    /// `Phi - I` (balanced: positions divided by the control period), the form the root count
+    /// takes ([`super::roots`]).
+    pub delta: DMatrix<f64>,
     /// `G1`: the effect of the sample held over `[0, frac)`.
     pub g1: DVector<f64>,
     /// `G2`: the effect of the sample held over `[frac, T)`.
@@ -197,11 +203,12 @@ impl SampledLoop {
             Facility::Platform => platform_loop(params, settings, configuration)?,
             Facility::Delay | Facility::Ideal => delay_loop(settings, configuration),
         };
-        let (phi, g1, g2, c) = with_compensator(settings, pieces.compose(settings, configuration));
+        let (delta, g1, g2, c) =
+            with_compensator(settings, pieces.compose(settings, configuration));
         let (n, _) = settings.delay_split();
-        let poly = LoopPolynomial::new(&phi, &g1, &g2, &c, n)?;
+        let poly = LoopPolynomial::new(&delta, &g1, &g2, &c, n)?;
         Ok(Self {
-            phi,
+            delta,
             g1,
             g2,
             c,
@@ -220,17 +227,50 @@ impl SampledLoop {
         FREE_FLIGHT_RAD_S * self.period_s
     }
 
+    /// Whether the loop has no feedback: the force sample does not depend on its state, so its
+    /// roots are `Phi`'s and the delay line's `n + 1` at the origin, whatever the delay.
+    pub fn has_no_feedback(&self) -> bool {
+        self.poly.is_open()
+    }
+
+    /// An open loop's roots apart from the origin's, as `z - 1`, free flight set apart: the
+    /// eigenvalues of `Phi - I` (`None` when the eigenvalue iteration does not settle).
+    fn open_roots(&self) -> Option<(Vec<num_complex::Complex64>, usize)> {
+        let rho = self.free_flight_radius();
+        let all = self.poly.phi_eigenvalues_minus_one()?;
+        let set_apart = all.iter().filter(|l| l.norm() <= rho).count();
+        Some((
+            all.into_iter().filter(|l| l.norm() > rho).collect(),
+            set_apart,
+        ))
+    }
+
     /// Whether every eigenvalue lies inside the unit circle, free flight set apart (an
     /// eigenvalue on the circle to rounding counts as unstable).
     pub fn is_stable(&self) -> bool {
+        if let Some((roots, _)) = self.open_roots().filter(|_| self.has_no_feedback()) {
+            // |1 + l| < 1, with 1 + l formed from l.
+            return roots.iter().all(|l| (2.0 * l.re + l.norm_sqr()) < 0.0);
+        }
         self.poly
             .count_in_indented_unit_circle(self.free_flight_radius())
             == Some(self.size())
     }
 
     /// The largest eigenvalue modulus (free flight set apart), its angle per period [rad] and
-    /// the number of eigenvalues set apart.
+    /// the number of eigenvalues set apart. An open loop whose only roots are the delay
+    /// line's and free flight's has radius 0.
     pub fn dominant(&self) -> (f64, f64, usize) {
+        if let Some((roots, set_apart)) = self.open_roots().filter(|_| self.has_no_feedback()) {
+            let one = num_complex::Complex64::new(1.0, 0.0);
+            let best = roots
+                .iter()
+                .map(|l| one + l)
+                .max_by(|a, b| a.norm().total_cmp(&b.norm()));
+            return best.map_or((0.0, 0.0, set_apart), |z| {
+                (z.norm(), z.arg().abs(), set_apart)
+            });
+        }
         let d = self.poly.dominant_root(self.free_flight_radius());
         (d.radius, d.angle_rad, d.set_apart)
     }
@@ -249,10 +289,11 @@ type LoopParts = (DMatrix<f64>, DVector<f64>, DVector<f64>, DVector<f64>);
 /// (`r`: what the state at the period's start does over the second piece, the platform's
 /// actuator law); `c` the force sample; `last_velocity`: the state's row that holds the
 /// vehicle's velocity at the last sample (the platform's), set to it at each period's end.
+/// `p1`, `p2` are held as `d1 = p1 - I`, `d2 = p2 - I` (see [`SampledLoop::delta`]).
 struct Pieces {
-    p1: DMatrix<f64>,
+    d1: DMatrix<f64>,
     q1: DVector<f64>,
-    p2: DMatrix<f64>,
+    d2: DMatrix<f64>,
     q2: DVector<f64>,
     r: DMatrix<f64>,
     c: DVector<f64>,
@@ -273,7 +314,7 @@ impl Pieces {
         on_sample: f64,
         actuator: Option<(DVector<f64>, DVector<f64>)>,
     ) -> Self {
-        let n = self.p1.nrows();
+        let n = self.d1.nrows();
         let grow = |m: &DMatrix<f64>| {
             let mut out = DMatrix::zeros(n + 1, n + 1);
             out.view_mut((0, 0), (n, n)).copy_from(m);
@@ -285,17 +326,20 @@ impl Pieces {
             out[n] = last;
             out
         };
-        let mut p1 = grow(&self.p1);
-        p1[(n, n)] = 1.0;
+        // w is held over the first piece (p1 = 1 there, d1 = 0) and replaced over the second
+        // (p2 = 0, d2 = -1).
+        let mut d1 = grow(&self.d1);
         let mut r = grow(&self.r);
         if let Some((a1, a2)) = actuator {
-            p1.view_mut((0, n), (n, 1)).copy_from(&a1);
+            d1.view_mut((0, n), (n, 1)).copy_from(&a1);
             r.view_mut((0, n), (n, 1)).copy_from(&a2);
         }
+        let mut d2 = grow(&self.d2);
+        d2[(n, n)] = -1.0;
         Self {
-            p1,
+            d1,
             q1: grow_v(&self.q1, 0.0),
-            p2: grow(&self.p2),
+            d2,
             q2: grow_v(&self.q2, 1.0),
             r,
             c: grow_v(&self.c, on_sample),
@@ -310,15 +354,18 @@ impl Pieces {
     /// at `frac`.
     fn compose(self, settings: &DockingSettings, configuration: Configuration) -> LoopParts {
         let Self {
-            p1,
+            d1,
             q1,
-            p2,
+            d2,
             q2,
             r,
             c,
             last_velocity,
         } = self;
-        let n = p1.nrows();
+        let n = d1.nrows();
+        // p2 p1 - I = d2 d1 + d2 + d1, and p2 q1 = d2 q1 + q1.
+        let d21 = &d2 * &d1 + &d2 + &d1;
+        let p2q1 = &d2 * &q1 + &q1;
         // The state feedback at each arrival (on the state at frac) and what the delayed
         // sample becomes: virtual damping adds c_v v; the prediction (its delay estimate the
         // truth) applies the model's force of now, K_hat x_mid, plus the measured sample less
@@ -343,41 +390,45 @@ impl Pieces {
                 _ => None,
             }
         };
+        // The last velocity's row of Phi is e_VELOCITY: of Phi - I, e_VELOCITY - e_row.
+        let last_row = |delta: &mut DMatrix<f64>, row: usize| {
+            delta.row_mut(row).fill(0.0);
+            delta[(row, VELOCITY)] = 1.0;
+            delta[(row, row)] = -1.0;
+        };
         let Some((l, c)) = feedback else {
-            let mut phi = &p2 * &p1 + &r;
-            let mut g1 = &p2 * &q1;
+            let mut delta = d21 + &r;
+            let mut g1 = p2q1;
             let mut g2 = q2;
             if let Some(row) = last_velocity {
-                phi.row_mut(row).fill(0.0);
-                phi[(row, VELOCITY)] = 1.0;
+                last_row(&mut delta, row);
                 g1[row] = 0.0;
                 g2[row] = 0.0;
             }
-            return (phi, g1, g2, c);
+            return (delta, g1, g2, c);
         };
         // The feedback on the state at frac: l . (p1 x + q1 w).
-        let l_x = p1.transpose() * &l;
+        let l_x = d1.transpose() * &l + &l;
         let l_w = q1.dot(&l);
-        let mut phi = DMatrix::zeros(n + 1, n + 1);
-        let xx = &p2 * &p1 + &r + &q2 * l_x.transpose();
-        let xw = &p2 * &q1 + &q2 * l_w;
-        phi.view_mut((0, 0), (n, n)).copy_from(&xx);
-        phi.view_mut((0, n), (n, 1)).copy_from(&xw);
+        let mut delta = DMatrix::zeros(n + 1, n + 1);
+        let xx = d21 + &r + &q2 * l_x.transpose();
+        let xw = p2q1 + &q2 * l_w;
+        delta.view_mut((0, 0), (n, n)).copy_from(&xx);
+        delta.view_mut((0, n), (n, 1)).copy_from(&xw);
         for j in 0..n {
-            phi[(n, j)] = l_x[j];
+            delta[(n, j)] = l_x[j];
         }
-        phi[(n, n)] = l_w;
+        delta[(n, n)] = l_w - 1.0;
         let mut g2 = DVector::zeros(n + 1);
         g2.rows_mut(0, n).copy_from(&q2);
         g2[n] = 1.0;
         if let Some(row) = last_velocity {
-            phi.row_mut(row).fill(0.0);
-            phi[(row, VELOCITY)] = 1.0;
+            last_row(&mut delta, row);
             g2[row] = 0.0;
         }
         let mut c_x = DVector::zeros(n + 1);
         c_x.rows_mut(0, n).copy_from(&c);
-        (phi, DVector::zeros(n + 1), g2, c_x)
+        (delta, DVector::zeros(n + 1), g2, c_x)
     }
 }
 
@@ -390,29 +441,31 @@ impl Pieces {
 /// `d = 1 - b`, `e = b`.
 fn with_compensator(settings: &DockingSettings, parts: LoopParts) -> LoopParts {
     let mut parts = parts;
-    if let Some((b, order)) = settings.sensor_filter() {
+    let t = settings.control_period_s();
+    if let (Some((b, order)), Some(f)) = (settings.sensor_filter(), settings.sensor_filter_hz) {
+        let bm1 = (-std::f64::consts::TAU * f * t).exp_m1();
         for _ in 0..order {
-            parts = with_stage(parts, 1.0 - b, b, b);
+            parts = with_stage(parts, 1.0 - b, b, bm1);
         }
     }
     if settings.compensator == Compensator::PhaseLead {
         let (a, tau) = settings.lead_filter();
-        let b = (-settings.control_period_s() / tau).exp();
-        parts = with_stage(parts, a, 1.0 - a, b);
+        parts = with_stage(parts, a, 1.0 - a, (-t / tau).exp_m1());
     }
     parts
 }
 
-/// One filter stage on the loop's sample (see [`with_compensator`]).
-fn with_stage(parts: LoopParts, d: f64, e: f64, b: f64) -> LoopParts {
-    let (phi, g1, g2, c) = parts;
-    let n = phi.nrows();
+/// One filter stage on the loop's sample (see [`with_compensator`]), its pole `b` given as
+/// `b - 1`.
+fn with_stage(parts: LoopParts, d: f64, e: f64, bm1: f64) -> LoopParts {
+    let (delta, g1, g2, c) = parts;
+    let n = delta.nrows();
     let mut phi_x = DMatrix::zeros(n + 1, n + 1);
-    phi_x.view_mut((0, 0), (n, n)).copy_from(&phi);
+    phi_x.view_mut((0, 0), (n, n)).copy_from(&delta);
     for j in 0..n {
-        phi_x[(n, j)] = (1.0 - b) * c[j];
+        phi_x[(n, j)] = -bm1 * c[j];
     }
-    phi_x[(n, n)] = b;
+    phi_x[(n, n)] = bm1;
     let grow = |g: &DVector<f64>| {
         let mut out = DVector::zeros(n + 1);
         out.rows_mut(0, n).copy_from(g);
@@ -439,11 +492,15 @@ fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> Piece
     let a = small_matrices(settings, false)[configuration.mode_index()];
     let prop = |h: f64| {
         let e = (a * h).exp();
+        let de = e - nalgebra::Matrix4::<f64>::identity();
         // Balanced: position / T.
-        let phi =
-            DMatrix::from_row_slice(2, 2, &[e[(0, 0)], e[(0, 1)] / t, e[(1, 0)] * t, e[(1, 1)]]);
+        let d = DMatrix::from_row_slice(
+            2,
+            2,
+            &[de[(0, 0)], de[(0, 1)] / t, de[(1, 0)] * t, de[(1, 1)]],
+        );
         let g = DVector::from_vec(vec![e[(0, 3)] / t, e[(1, 3)]]);
-        (phi, g)
+        (d, g)
     };
     let (phi1, g1) = prop(h1);
     let (phi2, g2) = prop(h2);
@@ -455,9 +512,9 @@ fn delay_loop(settings: &DockingSettings, configuration: Configuration) -> Piece
         ]),
     };
     let pieces = Pieces {
-        p1: phi1,
+        d1: phi1,
         q1: g1,
-        p2: phi2,
+        d2: phi2,
         q2: g2,
         r: DMatrix::zeros(2, 2),
         c,
@@ -497,17 +554,20 @@ fn platform_loop(
         let ah = a_balanced * h;
         crate::simulation::check_exponent_norm(ah.norm(), h)?;
         let e = unbalance(&ah.exp(), &d);
-        let mut phi = DMatrix::zeros(9, 9);
+        let de = e - nalgebra::SMatrix::<f64, 11, 11>::identity();
+        // Row and column 8 (the last velocity) are set at the period's end: Phi's 0 there.
+        let mut delta = DMatrix::zeros(9, 9);
+        delta[(8, 8)] = -1.0;
         let mut gu = DVector::zeros(9);
         let mut ga = DVector::zeros(9);
         for i in 0..8 {
             for j in 0..8 {
-                phi[(i, j)] = e[(i, j)] * scale[j] / scale[i];
+                delta[(i, j)] = de[(i, j)] * scale[j] / scale[i];
             }
             gu[i] = e[(i, 9)] / scale[i];
             ga[i] = e[(i, 10)] / scale[i];
         }
-        Ok((phi, gu, ga))
+        Ok((delta, gu, ga))
     };
     let (phi1, gu1, ga1) = prop(h1)?;
     let (phi2, gu2, ga2) = prop(h2)?;
@@ -518,7 +578,8 @@ fn platform_loop(
     kf[2] = gains.fa_x1 * t;
     kf[5] = gains.fa_v1;
     kf[8] = -gains.fa_a / t;
-    // The actuator force, set from the state at the period's start, acts over both pieces.
+    // The actuator force, set from the state at the period's start, acts over both pieces
+    // (p1 - I = (Phi1 - I) + ga1 kf').
     let p1 = &phi1 + &ga1 * kf.transpose();
     let r = &ga2 * kf.transpose();
     // The tared, optionally compensated sensor: k2 (x1 - x2) - (m2 x2'' + m3 x3'' + k4 x3).
@@ -528,13 +589,28 @@ fn platform_loop(
     if settings.sensor_compensation {
         let row = compensation_row(params, &a);
         for j in 0..8 {
+            // The terms that cancel: what the sensor reads and the model's m2, m3 and k4 parts.
+            let size = c[j].abs()
+                + (params.m2_kg * a[(6, j)]).abs() * scale[j]
+                + (params.m3_kg * a[(7, j)]).abs() * scale[j]
+                + if j == 4 {
+                    params.k4_n_per_m * scale[j]
+                } else {
+                    0.0
+                };
             c[j] -= row[j] * scale[j];
+            // Zero to rounding is zero: without contact the compensated sensor reads nothing
+            // (m2 x2'' + m3 x3'' + k4 x3 = k2 (x1 - x2) exactly), and a rounding residue
+            // behind a long delay line would place spurious roots near the unit circle.
+            if c[j].abs() <= 16.0 * f64::EPSILON * size {
+                c[j] = 0.0;
+            }
         }
     }
     let pieces = Pieces {
-        p1,
+        d1: p1,
         q1: gu1,
-        p2: phi2,
+        d2: phi2,
         q2: gu2,
         r,
         c,
@@ -826,6 +902,7 @@ fn ideal_stability(settings: &DockingSettings) -> LoopStability {
         stable: rho < 1.0,
         spectral_radius: rho,
         free_flight_poles: 0,
+        has_feedback: true,
         limiting: Some(mode.clone()),
         stable_delay_intervals_s: Vec::new(),
         critical_delay_s: None,
@@ -836,6 +913,7 @@ fn ideal_stability(settings: &DockingSettings) -> LoopStability {
         stable: true,
         spectral_radius: 0.0,
         free_flight_poles: 2,
+        has_feedback: false,
         limiting: None,
         stable_delay_intervals_s: Vec::new(),
         critical_delay_s: None,
@@ -885,7 +963,7 @@ fn configuration_verdict(
         doubling_time_s: (growth > 0.0).then(|| std::f64::consts::LN_2 / growth),
         description: describe_mode(params, settings, configuration, frequency_hz),
     });
-    let intervals = if lp.poly.is_open() {
+    let intervals = if lp.has_no_feedback() {
         // The sample does not depend on the state: the delay changes nothing.
         if stable {
             vec![[0.0, limit]]
@@ -902,6 +980,7 @@ fn configuration_verdict(
         stable,
         spectral_radius: radius,
         free_flight_poles: set_apart,
+        has_feedback: !lp.has_no_feedback(),
         limiting,
         stable_delay_intervals_s: intervals,
         critical_delay_s,

@@ -633,3 +633,260 @@ fn a_touch_on_a_sample_instant_counts_as_before_it() {
         "{at} vs {after}: the jump is physical"
     );
 }
+
+/// The rightmost root of the continuous delayed contact `m s^2 + (c s + k) e^(-s tau) = 0`,
+/// by Newton from the undelayed contact's root (the closed form's branch).
+fn continuous_contact_root(s: &DockingSettings, tau: f64) -> C {
+    let (m, k, c) = (
+        s.vehicle_mass_kg,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+    );
+    let mut z = C::new(-c / (2.0 * m), (k / m - (c / (2.0 * m)).powi(2)).sqrt());
+    for _ in 0..100 {
+        let e = (-z * tau).exp();
+        let f = m * z * z + (c * z + k) * e;
+        let df = 2.0 * m * z + c * e - tau * (c * z + k) * e;
+        let step = f / df;
+        z -= step;
+        if step.norm() < 1e-15 * z.norm() {
+            break;
+        }
+    }
+    z
+}
+
+/// The eigenvalues of the test's open loop (its sample reads nothing: `c = 0`), whose
+/// explicit matrix is block triangular: the delay line's zeros, the vehicle's exact free
+/// flight `[[1, T], [0, 1]]` (nothing acts on it) and the rest of `phi` (the states after the
+/// vehicle's two), by its own Schur form.
+fn open_loop_roots(d: &Discrete) -> Vec<C> {
+    assert!(
+        d.c.iter().all(|&v| v == 0.0),
+        "the test's loop has feedback"
+    );
+    let m = d.phi.nrows();
+    if m <= 2 {
+        return Vec::new();
+    }
+    // The vehicle's rows read only the vehicle (no force): block triangular.
+    for i in 0..2 {
+        for j in 2..m {
+            assert_eq!(d.phi[(i, j)], 0.0);
+        }
+    }
+    let rest = d.phi.view((2, 2), (m - 2, m - 2)).clone_owned();
+    nalgebra::linalg::Schur::try_new(balanced(rest), 1e-15, 100_000)
+        .expect("Schur")
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| C::new(z.re, z.im))
+        .collect()
+}
+
+/// The explicit matrix's eigenvalue of largest modulus (free flight set apart, as `dominant`).
+fn dominant_root(d: &Discrete, period: f64) -> C {
+    d.eigenvalues()
+        .into_iter()
+        .filter(|z| (z - 1.0).norm() > 1e-3 * period)
+        .fold(
+            C::new(0.0, 0.0),
+            |a, b| if b.norm() > a.norm() { b } else { a },
+        )
+}
+
+/// A root polished by Newton on the test's return difference (the explicit matrix's
+/// eigenvalues carry the rounding of a 500-dimensional Schur iteration; this removes it).
+fn polished(d: &Discrete, z0: C) -> C {
+    let mut z = z0;
+    for _ in 0..30 {
+        let h = 1e-9 * z.norm();
+        let f = d.return_difference(z);
+        let df = (d.return_difference(z + h) - d.return_difference(z - h)) / (2.0 * h);
+        let step = f / df;
+        if !(step.re.is_finite() && step.im.is_finite()) {
+            break;
+        }
+        z -= step;
+        if step.norm() < 1e-16 {
+            break;
+        }
+    }
+    assert!(
+        (z - z0).norm() < 1e-6,
+        "Newton left the eigenvalue: {z0} -> {z}"
+    );
+    z
+}
+
+fn growth_of(radius: f64, t: f64) -> f64 {
+    radius.ln() / t
+}
+
+/// Issue 38, item 1: the verdicts at 100 kHz and at the highest rate the settings allow
+/// (1 MHz), with delay lines up to the search limit (4096 periods), on both facilities and
+/// every compensator the verdicts analyse, against the test's own loops: the delay
+/// facility's free loop has no feedback (radius 0 apart from free flight), its contact loop
+/// the continuous delayed contact's root (the hold adds half a period); the compensated
+/// platform's free loop reads nothing either (its roots are the structure's under the servo,
+/// from the test's own matrix); the uncompensated platform and the compensated platform in
+/// contact against the test's explicit shift-register matrix where it is small enough to
+/// solve (up to 500 periods).
+#[test]
+fn verdicts_hold_at_100_khz_and_1_mhz_up_to_the_search_limit() {
+    use stewart_model::docking::Compensator;
+    let p = Parameters::paper();
+    for rate in [1e5, 1e6] {
+        let t = 1.0 / rate;
+        #[allow(clippy::cast_precision_loss)]
+        let longest = (stewart_model::docking::settings::MAX_DELAY_SAMPLES as f64 - 0.5) * t;
+        let delays: Vec<f64> = [0.001, 0.005, 0.015, longest]
+            .into_iter()
+            .filter(|&d| d <= longest)
+            .collect();
+        for &delay in &delays {
+            // The delay facility, free: every compensator the verdicts analyse.
+            for comp in Compensator::ALL {
+                let s = DockingSettings {
+                    facility: Facility::Delay,
+                    control_rate_hz: rate,
+                    delay_s: delay,
+                    compensator: comp,
+                    ..DockingSettings::default()
+                };
+                let st = loop_stability(&p, &s).unwrap();
+                let free = st.configuration(Configuration::Free).unwrap();
+                assert!(free.stable, "{rate} Hz, {delay} s, {comp}: {free:?}");
+                // The phase lead's own pole (its lag state) is a root of the free loop too.
+                let lead = if comp == Compensator::PhaseLead {
+                    (-t / s.lead_filter().1).exp()
+                } else {
+                    0.0
+                };
+                assert!(
+                    (free.spectral_radius - lead).abs() <= 1e-12,
+                    "{rate} Hz, {delay} s, {comp}: radius {} against {lead}",
+                    free.spectral_radius
+                );
+                assert_eq!(free.free_flight_poles, 2, "{rate} Hz, {delay} s, {comp}");
+                assert!(!free.has_feedback, "{rate} Hz, {delay} s, {comp}");
+            }
+            // The delay facility in contact: the continuous root, the hold's half period added.
+            let s = DockingSettings {
+                facility: Facility::Delay,
+                control_rate_hz: rate,
+                delay_s: delay,
+                ..DockingSettings::default()
+            };
+            let root = continuous_contact_root(&s, delay + 0.5 * t);
+            let st = loop_stability(&p, &s).unwrap();
+            let contact = st.configuration(Configuration::Contact).unwrap();
+            let growth = growth_of(contact.spectral_radius, t);
+            assert!(
+                (growth - root.re).abs() < 1e-4 * root.re.abs() + 1e-6,
+                "{rate} Hz, {delay} s: growth {growth} /s against the continuous {}",
+                root.re
+            );
+            assert_eq!(contact.stable, root.re < 0.0, "{rate} Hz, {delay} s");
+            assert_eq!(st.stable, root.re < 0.0, "{rate} Hz, {delay} s");
+            // The compensated platform's free loop: the structure's roots.
+            let s = DockingSettings {
+                control_rate_hz: rate,
+                delay_s: delay,
+                ..DockingSettings::default()
+            };
+            let reference = open_loop_roots(&discretise(&plant(&p, &s, false), t, delay));
+            let worst = reference.iter().map(|z| z.norm()).fold(0.0f64, f64::max);
+            let st = loop_stability(&p, &s).unwrap();
+            let free = st.configuration(Configuration::Free).unwrap();
+            let (g, g_ref) = (growth_of(free.spectral_radius, t), growth_of(worst, t));
+            assert!(
+                (g - g_ref).abs() < 1e-5 * g_ref.abs(),
+                "{rate} Hz, {delay} s: free growth {g} /s against {g_ref} /s"
+            );
+            assert_eq!(free.stable, worst < 1.0, "{rate} Hz, {delay} s");
+            assert!(free.stable, "{rate} Hz, {delay} s: {}", st.verdict);
+            // Every compensator on the compensated platform: the free loop is the same.
+            for comp in Compensator::ALL {
+                let sc = DockingSettings {
+                    compensator: comp,
+                    ..s
+                };
+                let st = loop_stability(&p, &sc).unwrap();
+                let f = st.configuration(Configuration::Free).unwrap();
+                let lead = if comp == Compensator::PhaseLead {
+                    (-t / sc.lead_filter().1).exp()
+                } else {
+                    0.0
+                };
+                assert!(
+                    f.stable && (f.spectral_radius - free.spectral_radius.max(lead)).abs() < 1e-12,
+                    "{rate} Hz, {delay} s, {comp}: {f:?}"
+                );
+            }
+        }
+        // With feedback, against the explicit matrix (at most 500 periods of delay).
+        for (comp, configuration) in [
+            (false, Configuration::Free),
+            (true, Configuration::Contact),
+            (false, Configuration::Contact),
+        ] {
+            let delay = 500.0 * t;
+            let s = DockingSettings {
+                control_rate_hz: rate,
+                delay_s: delay,
+                sensor_compensation: comp,
+                ..DockingSettings::default()
+            };
+            let d = discretise(
+                &plant(&p, &s, configuration != Configuration::Free),
+                t,
+                delay,
+            );
+            let rho = polished(&d, dominant_root(&d, t)).norm();
+            let st = loop_stability(&p, &s).unwrap();
+            let c = st.configuration(configuration).unwrap();
+            let (g, g_ref) = (growth_of(c.spectral_radius, t), growth_of(rho, t));
+            assert!(
+                (g - g_ref).abs() < 1e-5 * g_ref.abs(),
+                "{rate} Hz, compensation {comp}, {configuration:?}: growth {g} /s against {g_ref} /s"
+            );
+            assert_eq!(c.stable, rho < 1.0, "{rate} Hz, {comp}, {configuration:?}");
+        }
+    }
+}
+
+/// Issue 38, item 2: one touch rule everywhere a contact is judged. With the gap at 2.0 mm the
+/// touch falls on the 40 ms sample (1 kHz), where the compensators' contact models judge it
+/// too; a gap 1e-15 m either way (2e-14 s, inside the rule's window, on either side of the
+/// instant by rounding) gives the same run with every compensator on both facilities.
+#[test]
+fn every_compensator_judges_a_touch_on_a_sample_instant_as_the_facility_does() {
+    use stewart_model::docking::Compensator;
+    let p = Parameters::paper();
+    for facility in [Facility::Delay, Facility::Platform] {
+        for comp in Compensator::ALL {
+            let on = DockingSettings {
+                facility,
+                compensator: comp,
+                gap_m: 0.002,
+                ..DockingSettings::default()
+            };
+            let e = |gap: f64| {
+                run_facility(&p, &DockingSettings { gap_m: gap, ..on }, facility, None)
+                    .unwrap()
+                    .metrics
+                    .restitution
+                    .unwrap()
+            };
+            let at = e(0.002);
+            for moved in [0.002 - 1e-15, 0.002 + 1e-15] {
+                let there = e(moved);
+                assert!(
+                    (there - at).abs() < 1e-9,
+                    "{facility} {comp}: {there} at a gap of {moved} m against {at} at 2 mm"
+                );
+            }
+        }
+    }
+}

@@ -201,7 +201,14 @@ pub(super) fn stability_line(ui: &mut egui::Ui, d: &DockingData) {
         if c.configuration == Configuration::Latched && !c.allowed {
             continue;
         }
-        let mode = c.limiting.as_ref().map_or_else(String::new, |m| {
+        let none = if c.has_feedback {
+            String::new()
+        } else {
+            "; no feedback: the force sample does not depend on this loop's state, so no delay \
+             changes it"
+                .to_owned()
+        };
+        let mode = c.limiting.as_ref().map_or(none, |m| {
             m.doubling_time_s.map_or_else(
                 || format!("; limited by {}", m.description),
                 |dt| {
