@@ -36,6 +36,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
+        Some("explore") => explore(args.get(1).map(String::as_str)),
         Some("bench") => bench(args.iter().any(|a| a == "--quick")),
         Some("wasm") => wasm_check(),
         Some("imports") => imports::check(&root()),
@@ -45,7 +46,7 @@ fn main() -> ExitCode {
         Some("e2e") => web::browser_tests(),
         Some("wasm-size") => web::check_wasm_size(),
         _ => Err(
-            "usage: cargo xtask <test | serve | web | publish [DIR] | e2e | wasm-size | bench [--quick] | wasm | imports>"
+            "usage: cargo xtask <test | explore [SEED] | serve | web | publish [DIR] | e2e | wasm-size | bench [--quick] | wasm | imports>"
                 .to_owned(),
         ),
     };
@@ -184,6 +185,27 @@ fn test() -> Result<(), String> {
     web::browser_tests()?;
     println!("xtask: all checks passed");
     Ok(())
+}
+
+/// The property tests on new cases: CI draws them from a fixed seed (`proptest_config` in each
+/// test binary), this from `SEED` or one drawn from the clock, printed first so a failure can be
+/// replayed with `cargo xtask explore SEED`.
+fn explore(seed: Option<&str>) -> Result<(), String> {
+    let seed: u64 = match seed {
+        Some(s) => s
+            .parse()
+            .map_err(|_| format!("explore: the seed must be a whole number, not '{s}'"))?,
+        None => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_nanos() as u64),
+    };
+    println!("xtask: exploring with PROPTEST_RNG_SEED={seed} (replay: cargo xtask explore {seed})");
+    let mut cmd = test_command();
+    cmd.env("PROPTEST_RNG_SEED", seed.to_string());
+    run(
+        &format!("cargo test with PROPTEST_RNG_SEED={seed}"),
+        &mut cmd,
+    )
 }
 
 fn model_has_no_ui_dependency() -> Result<(), String> {

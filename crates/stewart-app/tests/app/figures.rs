@@ -613,7 +613,7 @@ fn the_hover_read_out_gives_values_with_units_on_log_axes() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    #![proptest_config(crate::proptest_config(64))]
     /// Hostile data (NaN, infinities, huge and tiny values, empty series, odd names) on either
     /// scale and any shown bounds: the SVG still parses with one path per series and the CSV
     /// still reads, never a panic.
@@ -725,7 +725,7 @@ fn a_click_on_a_legend_entry_hides_its_series_on_screen_and_in_the_figure() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(400))]
+    #![proptest_config(crate::proptest_config(400))]
     /// Ticks over any range: at least two labels, no label twice, every tick inside the range,
     /// and each label reads back as the value at its position (linear: within a thousandth of
     /// a step; log: within 1e-6 of the value).
@@ -854,4 +854,16 @@ fn the_wheel_scrolls_past_a_plot_and_ctrl_wheel_zooms_it_with_a_reset() {
     }
     assert!(h.query_by_label("Reset view").is_none());
     assert_eq!(save(&mut h, "frf_mag", Format::Svg).text, before);
+}
+
+/// The committed regressions are where the property tests' configuration reads them (this
+/// file's `.proptest-regressions`, resolved as the runner resolves `file!()`): red when the file
+/// is moved or the configuration looks elsewhere, so the saved cases (tick labels near 9.6e6) run
+/// in every CI run.
+#[test]
+fn the_committed_proptest_regressions_are_read() {
+    let config = crate::proptest_config(1);
+    let persistence = config.failure_persistence.as_ref().unwrap();
+    let seeds = persistence.load_persisted_failures2(Some(file!()));
+    assert!(!seeds.is_empty(), "no regression read for {}", file!());
 }

@@ -449,7 +449,7 @@ mod hostile_input {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(300))]
+        #![proptest_config(crate::proptest_config(300))]
         /// Any text, and any mix of good and bad fields under a valid header, is read or refused
         /// with an error: never a panic. What is accepted calibrates or errors, never panics.
         #[test]

@@ -827,9 +827,8 @@ fn finite_metrics(m: &ContactMetrics) -> bool {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 48,
         max_shrink_iters: 32,
-        ..ProptestConfig::default()
+        ..crate::proptest_config(48)
     })]
 
     /// Random valid settings: no panic, finite results, the ideal docking never creates energy.

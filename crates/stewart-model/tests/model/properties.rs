@@ -32,7 +32,7 @@ fn params() -> impl Strategy<Value = Parameters> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(crate::proptest_config(64))]
 
     #[test]
     fn modal_frequencies_match_the_cubic(p in params()) {
@@ -450,7 +450,7 @@ fn accepted_is_sound(s: &Scenario) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(crate::proptest_config(512))]
 
     /// Structurally valid documents with one to three values replaced by hostile ones, at any
     /// leaf of any level: never a panic; an accepted document is valid and round-trips; a refused
@@ -586,4 +586,16 @@ fn a_wrong_shape_inside_the_input_is_named_by_its_field() {
             "{input}: {err:?}"
         );
     }
+}
+
+/// The committed regressions are where the property tests' configuration reads them (this
+/// file's `.proptest-regressions`, resolved as the runner resolves `file!()`): red when the file
+/// is moved or the configuration looks elsewhere, so the saved cases (k2 = k3 = 1e6 with c1 = 0) run
+/// in every CI run.
+#[test]
+fn the_committed_proptest_regressions_are_read() {
+    let config = crate::proptest_config(1);
+    let persistence = config.failure_persistence.as_ref().unwrap();
+    let seeds = persistence.load_persisted_failures2(Some(file!()));
+    assert!(!seeds.is_empty(), "no regression read for {}", file!());
 }
