@@ -246,6 +246,11 @@ pub fn fit_text(r: &FitReport) {
     }
 }
 
+/// The impulse the vehicle simulation applied after the contact's last sample reached it.
+fn or_sci(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".to_owned(), |v| format!("{v:.3e}"))
+}
+
 fn or_dash(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "-".to_owned(), |v| format!("{v:.digits$}"))
 }
@@ -273,6 +278,17 @@ pub fn docking_text(r: &DockingReport) {
         "{:<24} {:>14} {:>14.6}",
         "energy after/before", "", e.energy_ratio
     );
+    println!(
+        "{:<24} {:>14} {:>14}",
+        "impulse after [N s]",
+        "",
+        or_sci(e.impulse_after_release_n_s)
+    );
+    if e.acted_on_at_end {
+        println!(
+            "a force still acts on the vehicle at the end of the run: the restitution is its velocity then, not a settled departure"
+        );
+    }
     println!(
         "{:<24} {:>14} {:>14}",
         "first contact [s]",
@@ -377,6 +393,12 @@ fn compensation_text(c: &CompensationReport, e: &EmulatedSummary) {
         "{:<24} {:>14.6} {:>14.6}",
         "energy after/before", e.energy_ratio, u.energy_ratio
     );
+    println!(
+        "{:<24} {:>14} {:>14}",
+        "impulse after [N s]",
+        or_sci(e.impulse_after_release_n_s),
+        or_sci(u.impulse_after_release_n_s)
+    );
     if c.loop_analysed {
         println!("the loop verdicts below are the compensated loop's");
     } else {
@@ -440,14 +462,21 @@ pub fn dispersion_text(r: &stewart_model::docking::dispersion::DispersionReport)
     }
     println!("sensitivity ({}):", r.sensitivity_method);
     for (metric, per) in &r.sensitivity {
+        let with = |e: &stewart_model::docking::dispersion::statistics::Estimate| {
+            format!(
+                "{:+.3} [{:+.3}, {:+.3}]",
+                e.estimate, e.interval[0], e.interval[1]
+            )
+        };
         let parts: Vec<String> = per
             .iter()
-            .map(|(k, v)| match v {
-                Some(v) => format!("{k} {v:+.3}"),
-                None => format!("{k} -"),
+            .map(|(k, v)| match (v.first, v.total, v.rank_correlation) {
+                (Some(f), Some(t), _) => format!("{k} first {} total {}", with(&f), with(&t)),
+                (_, _, Some(rho)) => format!("{k} {}", with(&rho)),
+                _ => format!("{k} - ({})", v.reason.as_deref().unwrap_or("no index")),
             })
             .collect();
-        println!("  {metric}: {}", parts.join(", "));
+        println!("  {metric}: {}", parts.join("; "));
     }
     if let Some(e) = &r.envelope {
         println!(

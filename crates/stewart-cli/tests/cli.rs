@@ -1589,3 +1589,48 @@ fn dock_help_lists_and_vary_and_progress() {
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("dispersion:"), "progress on a pipe: {err}");
 }
+
+/// Issue 38, item 4: the Sobol indices' JSON shape, `sensitivity.METRIC.INPUT` as `{"first":
+/// {"estimate", "interval"}, "total": {...}}`, null with a reason where an index does not
+/// exist (a lossless contact's restitution does not vary); the mean, sd and median carry
+/// intervals that hold their estimates.
+#[test]
+fn dock_sobol_json_has_indices_with_intervals() {
+    let v = json(&[
+        "dock",
+        "--facility",
+        "ideal",
+        "--set",
+        "contact_damping_n_s_per_m=0",
+        "--vary",
+        "closing_velocity_m_s=uniform:0.05:0.1",
+        "--vary",
+        "contact_stiffness_n_per_m=uniform:5e4:2e5",
+        "--sensitivity",
+        "sobol",
+        "--samples",
+        "64",
+        "--json",
+    ]);
+    for input in ["closing_velocity_m_s", "contact_stiffness_n_per_m"] {
+        let s = &v["sensitivity"]["peak_contact_force_n"][input];
+        for kind in ["first", "total"] {
+            let e = s[kind]["estimate"].as_f64().unwrap();
+            let i = floats(&s[kind]["interval"]);
+            assert!(i.len() == 2 && i[0] <= i[1], "{input} {kind}: {s}");
+            assert!(e.is_finite(), "{input} {kind}: {s}");
+        }
+        let r = &v["sensitivity"]["restitution"][input];
+        assert!(r["first"].is_null() && r["total"].is_null(), "{r}");
+        assert!(
+            r["reason"].as_str().unwrap().contains("does not vary"),
+            "{r}"
+        );
+    }
+    let m = &v["metrics"]["peak_contact_force_n"];
+    for (key, at) in [("mean_ci", "mean"), ("sd_ci", "sd"), ("p50_ci", "p50")] {
+        let i = floats(&m[key]);
+        let x = m[at].as_f64().unwrap();
+        assert!(i[0] <= x && x <= i[1], "{key}: {i:?} around {x}");
+    }
+}

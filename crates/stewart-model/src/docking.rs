@@ -228,6 +228,11 @@ pub struct EmulatedSummary {
     pub contact_duration_s: f64,
     /// The vehicle's energy after the impact over its energy before.
     pub energy_ratio: f64,
+    /// The impulse of the forces applied to the vehicle after the contact's last force sample
+    /// reached it [N s] (see [`ContactMetrics::impulse_after_release_n_s`]).
+    pub impulse_after_release_n_s: Option<f64>,
+    /// A force still acts on the vehicle at the end of the run.
+    pub acted_on_at_end: bool,
     /// Whether the capture latch closed.
     pub latched: bool,
     /// The first touch [s].
@@ -267,6 +272,8 @@ fn emulated_summary(e: &ContactMetrics, growth_rate_per_s: Option<f64>) -> Emula
         peak_contact_force_n: e.peak_contact_force_n,
         contact_duration_s: e.contact_duration_s,
         energy_ratio: e.energy_ratio,
+        impulse_after_release_n_s: e.impulse_after_release_n_s,
+        acted_on_at_end: e.acted_on_at_end,
         latched: e.latched,
         first_contact_s: e.first_contact_s,
         touches: e.touches,

@@ -686,9 +686,18 @@ fn the_envelope_sobol_indices_and_stability_run_from_the_view() {
         .is_some()
     );
     assert!(
-        h.query_by_label_contains("first-order Sobol index of each input")
+        h.query_by_label_contains("first-order and total Sobol index of each input")
             .is_some()
     );
+    // The indices themselves, with their intervals, as the report has them.
+    let peak = &alone.sensitivity["peak_contact_force_n"];
+    let (name, index) = peak.iter().next().unwrap();
+    let (f, t) = (index.first.unwrap(), index.total.unwrap());
+    let shown = format!(
+        "{name} {:+.2} ({:+.2} to {:+.2}), total {:+.2} ({:+.2} to {:+.2})",
+        f.estimate, f.interval[0], f.interval[1], t.estimate, t.interval[0], t.interval[1]
+    );
+    assert!(h.query_by_label_contains(&shown).is_some(), "{shown}");
     let drawn = h.state().figures_drawn();
     assert!(
         drawn.iter().any(|d| d == "docking_dispersion_envelope"),

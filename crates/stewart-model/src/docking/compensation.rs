@@ -6,8 +6,9 @@
 //! from *estimates* (`k_hat`, `c_hat`, `delay_hat`), which default to the truth and can be set
 //! apart to try model error.
 //!
-//! - `virtual_damping`: `u = F_measured + c_v v` while the vehicle's own position says it is in
-//!   contact, with `c_v = damping_gain k_hat (delay_hat + T / 2)`: the delayed spring
+//! - `virtual_damping`: `u = F_measured + c_v v` while its contact model (`k_hat`, `c_hat` on the
+//!   vehicle's own position and velocity) is closed, penetrating with a compressive force (the
+//!   facility's touch rule, [`super::contact::judged_in_contact`]), with `c_v = damping_gain k_hat (delay_hat + T / 2)`: the delayed spring
 //!   `k x(t - T) ~ k x - k T x'` has a negative damping `k T` (the hold adds half a period), which
 //!   this cancels to first order.
 //! - `prediction`: `u = F_model(now) + F_measured - F_model(now - delay_hat)`, the model a
@@ -29,6 +30,11 @@
 //!   brings `E` exactly back to 0 at the next arrival, never more: `u` is the root nearest the
 //!   measured force of `E + u (v h - u h^2 / 2m) = 0`, `h` the interval. So the vehicle never
 //!   leaves with more energy than it came with, at any delay.
+//! - None of the force-path compensators pulls the vehicle harder than the measurement does
+//!   unless the contact latched (`u = max(u, min(F_measured, 0))`), and the phase lead adds
+//!   nothing where no force is measured: before 2026-12-24 virtual damping pulled (about -20 N)
+//!   while the vehicle was past the gap after the release, and the phase lead's lag decayed into
+//!   a pull (-24 N at release), so the vehicle left slower than the restitution said.
 //! - `virtual_compliance`: a virtual spring `k_v` in series with the real contact (the hybrid
 //!   approach of the DLR docking simulator): the platform is commanded to the vehicle's position
 //!   less the spring's deflection `F_measured / k_v`, and the vehicle feels the measured force.
@@ -342,7 +348,7 @@ impl ForceLaw {
         {
             self.latched_at_s = Some(t_s);
         }
-        let u = match i.compensator {
+        let compensated = match i.compensator {
             // The compliance acts on the platform's command, not on the force.
             Compensator::None | Compensator::VirtualCompliance => measured,
             Compensator::VirtualDamping => {
@@ -366,7 +372,9 @@ impl ForceLaw {
                 let y = a * measured + (1.0 - a) * self.lag_n;
                 let beta = (-Self::interval(&i, j, t_s) / tau).exp();
                 self.lag_n = beta * self.lag_n + (1.0 - beta) * measured;
-                y
+                // A filter of the measured force: where none is measured it adds none (its lag
+                // state goes on decaying, unseen).
+                if measured == 0.0 { 0.0 } else { y }
             }
             Compensator::Passivity => {
                 if let Some((p_last, u_last)) = self.last {
@@ -376,8 +384,25 @@ impl ForceLaw {
                 passive_force(measured, self.port_energy_j, v, h, i.vehicle_mass_kg)
             }
         };
+        let u = self.never_pulling(compensated, measured);
         self.last = Some((p, u));
         u
+    }
+
+    /// What a compensator may apply: unless the contact latched, a compensator never pulls the
+    /// vehicle harder than the measurement does (a unilateral contact pushes; no hardware pulls
+    /// a separating vehicle, so a pull that the correction alone makes is an artefact):
+    /// `max(u, min(measured, 0))`. The passivity controller is left as it is (the damping it
+    /// adds is what bounds the energy; it acts only while the port would create energy).
+    fn never_pulling(&self, u: f64, measured: f64) -> f64 {
+        match self.i.compensator {
+            Compensator::VirtualDamping | Compensator::Prediction | Compensator::PhaseLead
+                if self.latched_at_s.is_none() =>
+            {
+                u.max(measured.min(0.0))
+            }
+            _ => u,
+        }
     }
 
     /// The time from arrival `j` (at `t_s`) to the next: arrival `j + 1` comes at `j T + frac`

@@ -26,11 +26,12 @@ impl ContactMode {
 
 /// The one rule by which a contact is judged closed at an instant, wherever it is judged (the
 /// facility at each sample, the compensators' contact models at each arrival): penetrating
-/// (`d > 0`), or about to (penetration `d <= 0` closing at `rate` so that it reaches 0 within
-/// `window_s`, with the Kelvin-Voigt force `force` already compressive), so that a touch exactly
-/// on the instant counts as before it, whichever side rounding puts it.
+/// with a compressive Kelvin-Voigt force (`d > 0`, `force > 0`), or about to (penetration
+/// `d <= 0` closing at `rate` so that it reaches 0 within `window_s`, the force already
+/// compressive), so that a touch exactly on the instant counts as before it, whichever side
+/// rounding puts it.
 pub(crate) fn judged_in_contact(d: f64, rate: f64, force: f64, window_s: f64) -> bool {
-    d > 0.0 || closes_within(d, rate, force, window_s)
+    (d > 0.0 && force > 0.0) || closes_within(d, rate, force, window_s)
 }
 
 /// An open contact that the rule of [`judged_in_contact`] closes now: not yet penetrating, but

@@ -28,12 +28,18 @@ pub const MAX_STEP_CONTACT_RADIANS: f64 = 0.25;
 /// physical time.
 pub const SAMPLE_TOUCH_WINDOW_PERIODS: f64 = 1e-9;
 
+/// A force on the vehicle below this fraction of the peak contact force (and of 1 N) counts as
+/// nothing acting (the compensated sensor's rounding, about 1e-13 N, lies far below).
+pub const NOTHING_ACTS_FRACTION: f64 = 1e-9;
+
 /// What one run of one facility gives.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactMetrics {
-    /// The vehicle's separation velocity over its closing velocity; `None` when the contact
-    /// latched, is still closed at the end, never happened, or its last force samples have not
-    /// reached the vehicle simulation by the end.
+    /// The vehicle's separation velocity over its closing velocity: its departure once nothing
+    /// acts on it any more, read at the end of the run (a run that stops early stops when
+    /// nothing can act on it again); `None` when the contact latched, is still closed at the
+    /// end, never happened, or its last force samples have not reached the vehicle simulation
+    /// by the end. When something still acts at the end, `acted_on_at_end` says so.
     pub restitution: Option<f64>,
     /// The largest contact force magnitude [N] (interior maxima located exactly).
     pub peak_contact_force_n: f64,
@@ -42,6 +48,14 @@ pub struct ContactMetrics {
     /// The vehicle's energy after the impact over its energy before (`restitution^2` when the
     /// contact released; kinetic plus contact spring energy at the end otherwise).
     pub energy_ratio: f64,
+    /// The impulse [N s] of the forces the vehicle simulation applied after the contact's last
+    /// force sample reached it (`m (v_then - v_end)`: positive pushes it away, negative pulls
+    /// it back): what a compensator, or a sensor reading the structure, adds after the docking.
+    /// `None` when the restitution is.
+    pub impulse_after_release_n_s: Option<f64>,
+    /// A force still acts on the vehicle at the end of the run (above 1e-9 of the peak contact
+    /// force): its departure is not settled, and the restitution is the velocity at the end.
+    pub acted_on_at_end: bool,
     /// Whether the capture latch closed.
     pub latched: bool,
     /// The first touch [s], `None` if the halves never touched.
@@ -356,13 +370,18 @@ fn finish<const N: usize>(
     let v = core.z[core.layout.v];
     let d = core.penetration(&core.z);
     let tally = &core.tally;
+    let mut impulse = None;
     let (restitution, separation, energy) = match (core.mode, out.recorded) {
         _ if out.diverged => (
             None,
             None,
             (0.5 * s.vehicle_mass_kg * v * v + 0.5 * s.contact_stiffness_n_per_m * d * d) / e0,
         ),
-        (ContactMode::Open, Some(vr)) => (Some(-vr / v0), Some(vr), (vr / v0) * (vr / v0)),
+        (ContactMode::Open, Some(vr)) => {
+            // The departure at the end; what acted after the last contact sample arrived.
+            impulse = Some(s.vehicle_mass_kg * (vr - v));
+            (Some(-v / v0), Some(v), (v / v0) * (v / v0))
+        }
         (ContactMode::Open, None) => (None, None, (v / v0) * (v / v0)),
         (mode, _) => {
             let spring = if mode == ContactMode::Latched || d > 0.0 {
@@ -373,11 +392,14 @@ fn finish<const N: usize>(
             (None, None, (0.5 * s.vehicle_mass_kg * v * v + spring) / e0)
         }
     };
+    let held = core.z[core.layout.u];
     ContactMetrics {
         restitution,
         peak_contact_force_n: tally.peak_force,
         contact_duration_s: tally.duration,
         energy_ratio: energy,
+        impulse_after_release_n_s: impulse,
+        acted_on_at_end: held.abs() > NOTHING_ACTS_FRACTION * tally.peak_force.max(1.0),
         latched: tally.latched,
         first_contact_s: tally.first_contact,
         separation_velocity_m_s: separation,
@@ -542,18 +564,29 @@ fn period_plan(s: &DockingSettings, h_max: f64) -> Result<PeriodPlan, ModelError
 /// The delay line: sample j taken at the start of period j, read back by index.
 struct DelayLine {
     buffer: Vec<f64>,
+    /// The last sample pushed that was not 0.
+    last_nonzero: Option<usize>,
 }
 
 impl DelayLine {
     fn new(delay_periods: usize) -> Self {
         Self {
             buffer: vec![0.0; delay_periods + 2],
+            last_nonzero: None,
         }
     }
 
     fn push(&mut self, j: usize, value: f64) {
         let len = self.buffer.len();
         self.buffer[j % len] = value;
+        if value != 0.0 {
+            self.last_nonzero = Some(j);
+        }
+    }
+
+    /// Every sample from `j` on is 0 so far.
+    fn zero_from(&self, j: usize) -> bool {
+        self.last_nonzero.is_none_or(|last| last < j)
     }
 
     /// Sample `j` (the tared steady state, 0, before the run).
@@ -797,7 +830,16 @@ fn run_sampled<const N: usize>(
             out.diverged = true;
             break;
         }
-        if early_stop && core.mode == ContactMode::Open && out.recorded.is_some() && core.z[v] < 0.0
+        // Settled: moving away in the open with nothing held on the vehicle and only zeros
+        // still to arrive (the periods after this one read samples from `k + 1 - n` on, one
+        // earlier with a fractional delay), so nothing can act on it again.
+        let first_future = (k + 1).saturating_sub(n + usize::from(plan.frac > 0.0));
+        if early_stop
+            && core.mode == ContactMode::Open
+            && out.recorded.is_some()
+            && core.z[v] < 0.0
+            && core.z[u] == 0.0
+            && line.zero_from(first_future)
         {
             break;
         }

@@ -115,7 +115,9 @@ fn virtual_damping_cuts_the_restitution_error_tenfold() {
 /// loop written here: the vehicle moves under the held force in closed form
 /// (`p += v T - u T^2 / 2m`, `v -= u T / m`), the sample is the true spring force k max(d, 0) at
 /// each instant, and the force applied when sample j arrives (n periods later) is
-/// `F_model(now) + F_j - F_model(t_j)` with `F_model = k_hat max(d, 0)`. Limit: 1e-9 on the
+/// `F_model(now) + F_j - F_model(t_j)` with `F_model = k_hat max(d, 0)`, never pulling harder
+/// than the measurement (`max(u, min(F_j, 0))`); the restitution is the velocity after 2 s,
+/// when nothing acts any more. Limit: 1e-9 on the
 /// restitution; and the error is not negligible (it differs from the exact estimate's by more
 /// than 1e-3).
 #[test]
@@ -154,7 +156,8 @@ fn prediction_under_a_wrong_stiffness_matches_an_independent_loop() {
         measured.push(truth(p));
         let u = if step >= n {
             let j = step - n;
-            model(p) + measured[j] - model(past[j])
+            // Never a pull harder than the measurement (which never pulls here).
+            (model(p) + measured[j] - model(past[j])).max(measured[j].min(0.0))
         } else {
             0.0
         };
@@ -809,6 +812,102 @@ fn the_virtual_compliance_run_matches_an_independent_loop() {
                 let (err, plain_err) = (e - 1.0, plain.restitution.unwrap() - 1.0);
                 assert!(err.abs() < 0.9 * plain_err.abs(), "{err} vs {plain_err}");
             }
+        }
+    }
+}
+
+/// Issue 38, item 3: the restitution is what the vehicle leaves with. For every compensator
+/// on both facilities, at 5 and 10 ms: the recorded motion's last velocity is the reported
+/// restitution times the closing speed (1e-9 of it, with and without outputs); after the
+/// first force sample taken after the last release reaches the vehicle (`t_a`), nothing pulls
+/// it (on the delay facility nothing acts at all); and the reported impulse after release is
+/// `m (v(t_a) - v_end)` read from the recorded motion. The uncompensated sensor, which reads
+/// the structure and the coil spring after the docking too, says it still acts at the end and
+/// reports what that impulse was.
+#[test]
+fn the_restitution_is_what_the_vehicle_leaves_with() {
+    use stewart_model::docking::EventKind;
+    let p = Parameters::paper();
+    let mut cases = Vec::new();
+    for facility in [Facility::Delay, Facility::Platform] {
+        for comp in Compensator::ALL {
+            for delay in [0.005, 0.010] {
+                cases.push(DockingSettings {
+                    facility,
+                    compensator: comp,
+                    delay_s: delay,
+                    ..DockingSettings::default()
+                });
+            }
+        }
+    }
+    cases.push(DockingSettings {
+        facility: Facility::Platform,
+        sensor_compensation: false,
+        ..DockingSettings::default()
+    });
+    for s in cases {
+        let what = format!(
+            "{} {} {} s, compensated sensor {}",
+            s.facility, s.compensator, s.delay_s, s.sensor_compensation
+        );
+        let v0 = s.closing_velocity_m_s;
+        let m = s.vehicle_mass_kg;
+        let bare = run_facility(&p, &s, s.facility, None).unwrap().metrics;
+        let run = run_facility(&p, &s, s.facility, Some(1e-4)).unwrap();
+        let series = run.series.unwrap();
+        let e = run.metrics.restitution.unwrap();
+        let v = &series.vehicle_velocity_m_s;
+        let v_end = *v.last().unwrap();
+        assert!((v_end + e * v0).abs() < 1e-9 * v0, "{what}: {v_end} vs {e}");
+        assert!(
+            (bare.restitution.unwrap() - e).abs() < 1e-9,
+            "{what}: {:?} without outputs vs {e}",
+            bare.restitution
+        );
+        // The first sample taken after the last release, arriving.
+        let release = run
+            .metrics
+            .events
+            .iter()
+            .rev()
+            .find(|ev| ev.kind == EventKind::Release)
+            .unwrap()
+            .t_s;
+        let t = 1.0 / s.control_rate_hz;
+        let t_a = (release / t).ceil() * t + s.delay_s + s.command_delay_s;
+        let peak = run.metrics.peak_contact_force_n;
+        let after: Vec<usize> = (0..series.t_s.len())
+            .filter(|&i| series.t_s[i] > t_a + 1e-9)
+            .collect();
+        // (The uncompensated sensor goes on reading the structure: it pulls and pushes.)
+        for &i in after.iter().filter(|_| s.sensor_compensation) {
+            let f = series.vehicle_force_n[i];
+            assert!(
+                f >= -1e-9 * peak,
+                "{what}: {f} N pulls the vehicle at {} s",
+                series.t_s[i]
+            );
+            if s.facility == Facility::Delay {
+                assert!(f == 0.0, "{what}: {f} N at {} s", series.t_s[i]);
+            }
+        }
+        // The impulse from the recorded motion: the velocity at t_a (the sample before it, and
+        // the forces within the 1e-4 s to it, bounded by the peak).
+        let i_a = after[0] - 1;
+        let from_motion = m * (v[i_a] - v_end);
+        let slack = peak * 2e-4;
+        let impulse = run.metrics.impulse_after_release_n_s.unwrap();
+        assert!(
+            (impulse - from_motion).abs() <= slack + 1e-9 * m * v0,
+            "{what}: impulse {impulse} N s vs {from_motion} N s from the motion"
+        );
+        assert_eq!(
+            run.metrics.acted_on_at_end, !s.sensor_compensation,
+            "{what}: {impulse}"
+        );
+        if !s.sensor_compensation {
+            assert!(impulse.abs() > 0.1, "{what}: {impulse}");
         }
     }
 }

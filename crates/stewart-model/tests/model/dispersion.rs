@@ -8,7 +8,7 @@
 use stewart_model::ParamName;
 use stewart_model::Parameters;
 use stewart_model::docking::dispersion::sampling::{self, Sampling, sobol_unscrambled};
-use stewart_model::docking::dispersion::statistics::first_order_index;
+use stewart_model::docking::dispersion::statistics::sobol_indices;
 use stewart_model::docking::dispersion::{
     CalibratedSet, DispersionSettings, Distribution, EnvelopeSpec, Sensitivity, VariedInput,
     run_dispersion,
@@ -157,8 +157,11 @@ fn a_normal_contact_damping_spreads_the_restitution_as_the_delta_method_says() {
         rest.mean
     );
     // The spread drives it: the rank correlation with the damping is -1 (e falls with c).
-    let rho = r.sensitivity["restitution"]["contact_damping_n_s_per_m"].unwrap();
-    assert!(rho < -0.999, "{rho}");
+    let rho = r.sensitivity["restitution"]["contact_damping_n_s_per_m"]
+        .rank_correlation
+        .unwrap();
+    assert!(rho.estimate < -0.999, "{rho:?}");
+    assert!(rho.interval[0] <= rho.estimate && rho.estimate <= rho.interval[1]);
 }
 
 /// Capture where the deepest penetration reaches the stroke: with the stroke at the RK4
@@ -252,8 +255,9 @@ fn the_capture_envelope_follows_the_penetration() {
     }
 }
 
-/// The pick-freeze estimator on the Ishigami function (a = 7, b = 0.1) with 2^14 scrambled Sobol
-/// points: first-order indices 0.3139, 0.4424 and 0 (Saltelli et al. 2008) to 0.02.
+/// The pick-freeze estimators on the Ishigami function (a = 7, b = 0.1) with 2^14 scrambled
+/// Sobol points: first-order indices 0.3139, 0.4424 and 0, total 0.5576, 0.4424 and 0.2437
+/// (Saltelli et al. 2008) to 0.02, each inside its bootstrap interval widened by 0.01.
 #[test]
 fn sobol_indices_of_the_ishigami_function() {
     use std::f64::consts::PI;
@@ -264,16 +268,163 @@ fn sobol_indices_of_the_ishigami_function() {
     };
     let fa: Vec<f64> = (0..n).map(|i| f(point(i, 0))).collect();
     let fb: Vec<f64> = (0..n).map(|i| f(point(i, 3))).collect();
-    for (j, want) in [0.3139, 0.4424, 0.0].into_iter().enumerate() {
-        let fab: Vec<f64> = (0..n)
-            .map(|i| {
-                let mut x = point(i, 0);
-                x[j] = point(i, 3)[j];
-                f(x)
-            })
-            .collect();
-        let s = first_order_index(&fa, &fb, &fab).unwrap();
-        assert!((s - want).abs() < 0.02, "S{} = {s}, want {want}", j + 1);
+    let fab: Vec<Vec<f64>> = (0..3)
+        .map(|j| {
+            (0..n)
+                .map(|i| {
+                    let mut x = point(i, 0);
+                    x[j] = point(i, 3)[j];
+                    f(x)
+                })
+                .collect()
+        })
+        .collect();
+    let indices = sobol_indices(&fa, &fb, &fab, 1);
+    let firsts = [0.3139, 0.4424, 0.0];
+    let totals = [0.5576, 0.4424, 0.2437];
+    for j in 0..3 {
+        let (s, t) = (indices[j].first.unwrap(), indices[j].total.unwrap());
+        for (e, want, what) in [(s, firsts[j], "S"), (t, totals[j], "ST")] {
+            assert!(
+                (e.estimate - want).abs() < 0.02,
+                "{what}{} = {e:?}, want {want}",
+                j + 1
+            );
+            assert!(
+                e.interval[0] - 0.01 <= want && want <= e.interval[1] + 0.01,
+                "{what}{} = {e:?}, want {want}",
+                j + 1
+            );
+        }
+    }
+}
+
+/// Issue 38, item 4: Sobol indices through the whole dispersion run on an output whose indices
+/// lie strictly between 0 and 1 in closed form: the undamped ideal peak force `v0 sqrt(k m)`
+/// with lognormal closing velocity, stiffness and mass (`ln F = ln v0 + ln k / 2 + ln m / 2`, a
+/// sum of normals of variances `a_i^2 s_i^2`, `s^2` their sum): `S_i = (e^(a_i^2 s_i^2) - 1) /
+/// (e^(s^2) - 1)`, `ST_i = 1 - (e^(s^2 - a_i^2 s_i^2) - 1) / (e^(s^2) - 1)`. Over 30 seeds of 256
+/// random samples, each index's 95 % interval covers the closed form in at least 25 (83 %;
+/// nominal 28.5), and the mean of the estimates is within 0.03 of it.
+#[test]
+fn sobol_indices_and_their_intervals_through_the_dispersion() {
+    let s = DockingSettings {
+        contact_damping_n_s_per_m: 0.0,
+        ..ideal()
+    };
+    let inputs = [
+        ("closing_velocity_m_s", 0.07, 1.25_f64, 1.0),
+        ("contact_stiffness_n_per_m", 1e5, 1.6, 0.5),
+        ("vehicle_mass_kg", 1000.0, 1.3, 0.5),
+    ];
+    let var: Vec<f64> = inputs
+        .iter()
+        .map(|(_, _, gsd, a)| (a * gsd.ln()).powi(2))
+        .collect();
+    let s2: f64 = var.iter().sum();
+    let first: Vec<f64> = var.iter().map(|v| v.exp_m1() / s2.exp_m1()).collect();
+    let total: Vec<f64> = var
+        .iter()
+        .map(|v| 1.0 - (s2 - v).exp_m1() / s2.exp_m1())
+        .collect();
+    for j in 0..3 {
+        assert!(first[j] > 0.05 && total[j] < 0.95 && total[j] > first[j]);
+    }
+    let seeds = 30;
+    let mut covered = [[0usize; 2]; 3];
+    let mut mean = [[0.0f64; 2]; 3];
+    for seed in 0..seeds {
+        let disp = DispersionSettings {
+            inputs: inputs
+                .iter()
+                .map(|(name, median, gsd, _)| {
+                    vary(
+                        name,
+                        Distribution::LogNormal {
+                            median: *median,
+                            gsd: *gsd,
+                        },
+                    )
+                })
+                .collect(),
+            samples: 256,
+            seed,
+            sensitivity: Sensitivity::Sobol,
+            ..DispersionSettings::default()
+        };
+        let r = run_dispersion(&Parameters::paper(), &s, &disp, &quiet).unwrap();
+        let per = &r.sensitivity["peak_contact_force_n"];
+        for (j, (name, ..)) in inputs.iter().enumerate() {
+            let got = &per[*name];
+            for (k, (e, want)) in [
+                (got.first.unwrap(), first[j]),
+                (got.total.unwrap(), total[j]),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if e.interval[0] <= want && want <= e.interval[1] {
+                    covered[j][k] += 1;
+                }
+                #[allow(clippy::cast_precision_loss)]
+                {
+                    mean[j][k] += e.estimate / seeds as f64;
+                }
+            }
+        }
+    }
+    for (j, (name, ..)) in inputs.iter().enumerate() {
+        for (k, want) in [first[j], total[j]].into_iter().enumerate() {
+            let what = if k == 0 { "first" } else { "total" };
+            assert!(
+                covered[j][k] >= 25,
+                "{name} {what}: covered {} of {seeds} (closed form {want})",
+                covered[j][k]
+            );
+            assert!(
+                (mean[j][k] - want).abs() < 0.03,
+                "{name} {what}: mean estimate {} against {want}",
+                mean[j][k]
+            );
+        }
+    }
+}
+
+/// Issue 38, item 4: a metric that does not vary (the restitution of a lossless contact, 1 to
+/// rounding) has no index, and says why, instead of indices of 1e13.
+#[test]
+fn a_constant_metric_has_no_sobol_index() {
+    let s = DockingSettings {
+        contact_damping_n_s_per_m: 0.0,
+        ..ideal()
+    };
+    let disp = DispersionSettings {
+        inputs: vec![
+            vary(
+                "closing_velocity_m_s",
+                Distribution::Uniform { lo: 0.05, hi: 0.10 },
+            ),
+            vary(
+                "contact_stiffness_n_per_m",
+                Distribution::Uniform { lo: 5e4, hi: 2e5 },
+            ),
+        ],
+        samples: 128,
+        sensitivity: Sensitivity::Sobol,
+        ..DispersionSettings::default()
+    };
+    let r = run_dispersion(&Parameters::paper(), &s, &disp, &quiet).unwrap();
+    for (name, got) in &r.sensitivity["restitution"] {
+        assert!(
+            got.first.is_none() && got.total.is_none(),
+            "{name}: {got:?}"
+        );
+        assert!(
+            got.reason
+                .as_deref()
+                .is_some_and(|w| w.contains("does not vary")),
+            "{name}: {got:?}"
+        );
     }
 }
 
@@ -302,11 +453,18 @@ fn sobol_indices_through_the_docking() {
     };
     let r = run_dispersion(&Parameters::paper(), &ideal(), &disp, &quiet).unwrap();
     let s = &r.sensitivity["restitution"];
+    let first = |k: &str| s[k].first.unwrap().estimate;
+    let total = |k: &str| s[k].total.unwrap().estimate;
     assert!(
-        (s["contact_damping_n_s_per_m"].unwrap() - 1.0).abs() < 0.05,
+        (first("contact_damping_n_s_per_m") - 1.0).abs() < 0.05,
         "{s:?}"
     );
-    assert!(s["closing_velocity_m_s"].unwrap().abs() < 0.05, "{s:?}");
+    assert!(
+        (total("contact_damping_n_s_per_m") - 1.0).abs() < 0.05,
+        "{s:?}"
+    );
+    assert!(first("closing_velocity_m_s").abs() < 0.05, "{s:?}");
+    assert!(total("closing_velocity_m_s").abs() < 0.05, "{s:?}");
     assert_eq!(r.runs, 512 * 4);
 }
 

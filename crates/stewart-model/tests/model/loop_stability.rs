@@ -523,7 +523,7 @@ fn check_intervals(s: &DockingSettings) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(crate::proptest_config(24))]
     /// `stable` is "the delay lies in a stable interval", and for the delay facility it agrees
     /// with the explicit matrix's eigenvalues built here (loops up to 80 eigenvalues).
     #[test]
@@ -590,8 +590,16 @@ fn one_case_gives_one_answer_on_every_path() {
                     map.restitution[0][0].unwrap(),
                 );
                 let what = format!("{facility} gap {gap} delay {delay}");
-                assert!((a - b).abs() < 1e-12, "{what}: {a} vs {b} with series");
-                assert!((a - c).abs() < 1e-12, "{what}: {a} vs {c} in a map cell");
+                // The platform's restitution is its velocity after 2 s: whole periods and
+                // pieces round apart over the compensated sensor's residue after the release
+                // (1.6e-12 seen at 12.3 ms).
+                let limit = if facility == Facility::Platform {
+                    1e-11
+                } else {
+                    1e-12
+                };
+                assert!((a - b).abs() < limit, "{what}: {a} vs {b} with series");
+                assert!((a - c).abs() < limit, "{what}: {a} vs {c} in a map cell");
                 assert!(
                     (bare.peak_contact_force_n - with.peak_contact_force_n).abs()
                         < 1e-9 * bare.peak_contact_force_n,

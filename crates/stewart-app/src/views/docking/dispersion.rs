@@ -212,17 +212,26 @@ fn results_ui(ctx: &mut ViewCtx<'_>, ui: &mut egui::Ui, r: &DispersionReport, ch
             Some((crate::figure::Marker::Dot, 2.5));
         crate::figure::ui::show(ui, &fig, 180.0, |p| p, |_| ());
         if let Some(per) = r.sensitivity.get(name) {
+            let with = |e: &stewart_model::docking::dispersion::statistics::Estimate| {
+                format!(
+                    "{:+.2} ({:+.2} to {:+.2})",
+                    e.estimate, e.interval[0], e.interval[1]
+                )
+            };
             let parts: Vec<String> = per
                 .iter()
-                .map(|(k, v)| match v {
-                    Some(v) => format!("{k} {v:+.2}"),
-                    None => format!("{k} (no spread)"),
+                .map(|(k, v)| match (v.first, v.total, v.rank_correlation) {
+                    (Some(f), Some(t), _) => {
+                        format!("{k} {}, total {}", with(&f), with(&t))
+                    }
+                    (_, _, Some(rho)) => format!("{k} {}", with(&rho)),
+                    _ => format!("{k}: none ({})", v.reason.as_deref().unwrap_or("no index")),
                 })
                 .collect();
-            let how = if r.sensitivity_method.starts_with("first-order Sobol") {
-                "first-order Sobol index of each input"
+            let how = if r.sensitivity_method.starts_with("first-order") {
+                "first-order and total Sobol index of each input, 95 % intervals"
             } else {
-                "rank correlation with each input"
+                "rank correlation with each input, 95 % interval"
             };
             ui.label(format!("What drives it ({how}): {}.", parts.join(", ")));
         }

@@ -63,11 +63,51 @@ pub(super) fn results_table(ui: &mut egui::Ui, d: &DockingData) {
                 });
         });
     ui.weak(
-        "Restitution: the vehicle's separation over its closing velocity (above the ideal's: the \
-         facility created energy); in brackets, emulated minus ideal. Energy out/in: the \
-         vehicle's energy after the impact over before. A run that diverged or grows without \
-         bound has no figures: its numbers are not a docking result.",
+        "Restitution: the vehicle's separation over its closing velocity once nothing acts on it \
+         (above the ideal's: the facility created energy); in brackets, emulated minus ideal. \
+         Energy out/in: the vehicle's energy after the impact over before. A run that diverged \
+         or grows without bound has no figures: its numbers are not a docking result.",
     );
+    after_release_ui(ui, d);
+}
+
+/// What acted on the vehicle after the contact's last force sample reached it, where anything
+/// did (above 1e-6 of the approach's momentum), and whether it still acts at the end.
+fn after_release_ui(ui: &mut egui::Ui, d: &DockingData) {
+    let momentum = d.settings.vehicle_mass_kg * d.settings.closing_velocity_m_s;
+    let shown = d.settings.facility;
+    let mut runs: Vec<(String, &ContactMetrics)> = d
+        .facilities
+        .iter()
+        .filter(|(f, _)| *f != Facility::Ideal)
+        .map(|(f, m)| (f.to_string(), m))
+        .collect();
+    if let Some(c) = d.run.compensation.as_ref() {
+        runs.push((
+            format!("{shown} + {}", c.compensator.words()),
+            &d.run.emulated,
+        ));
+    }
+    for (name, m) in runs {
+        let Some(impulse) = m.impulse_after_release_n_s else {
+            continue;
+        };
+        if impulse.abs() <= 1e-6 * momentum && !m.acted_on_at_end {
+            continue;
+        }
+        let still = if m.acted_on_at_end {
+            ", and a force still acts at the end of the run: the restitution is its velocity then"
+        } else {
+            ""
+        };
+        ui.colored_label(
+            crate::theme::notice(ui.visuals()),
+            format!(
+                "{name}: after the docking the vehicle simulation applied {impulse:.3} N s to the \
+                 vehicle (the sensor or the compensator, with no contact force){still}."
+            ),
+        );
+    }
 }
 
 /// One row of the table: a facility's run, or a verdict in words when its figures are not a

@@ -359,38 +359,45 @@ fn assemble(
                         .zip(&base_values)
                         .filter_map(|(o, v)| o.metric(m).map(|y| (v[k].1, y)))
                         .unzip();
-                    per.insert((*name).clone(), statistics::spearman(&xs, &ys));
+                    per.insert((*name).clone(), statistics::spearman_estimate(&xs, &ys));
                 }
                 sensitivity.insert(m.to_owned(), per);
             }
-            "spearman rank correlation of each input with each metric, from the samples".to_owned()
+            "spearman rank correlation of each input with each metric, from the samples, with \
+             Fisher's 95 % interval"
+                .to_owned()
         }
         Sensitivity::Sobol => {
-            for m in METRICS {
-                let mut per = BTreeMap::new();
-                for (g, group) in groups.iter().enumerate() {
-                    let ab = &outcomes[(2 + g) * n..(3 + g) * n];
-                    let (mut fa, mut fb, mut fab) = (Vec::new(), Vec::new(), Vec::new());
-                    for i in 0..n {
-                        if let (Some(a), Some(b), Some(c)) = (
-                            outcomes[i].metric(m),
-                            outcomes[n + i].metric(m),
-                            ab[i].metric(m),
-                        ) {
-                            fa.push(a);
-                            fb.push(b);
-                            fab.push(c);
+            for (mi, m) in METRICS.iter().enumerate() {
+                // The rows where the metric is defined in A, B and every group's AB.
+                let (mut fa, mut fb) = (Vec::new(), Vec::new());
+                let mut fab: Vec<Vec<f64>> = vec![Vec::new(); groups.len()];
+                for i in 0..n {
+                    let ab: Option<Vec<f64>> = (0..groups.len())
+                        .map(|g| outcomes[(2 + g) * n + i].metric(m))
+                        .collect();
+                    if let (Some(a), Some(b), Some(ab)) =
+                        (outcomes[i].metric(m), outcomes[n + i].metric(m), ab)
+                    {
+                        fa.push(a);
+                        fb.push(b);
+                        for (g, v) in ab.into_iter().enumerate() {
+                            fab[g].push(v);
                         }
                     }
-                    per.insert(
-                        group.name.clone(),
-                        statistics::first_order_index(&fa, &fb, &fab),
-                    );
                 }
-                sensitivity.insert(m.to_owned(), per);
+                #[allow(clippy::cast_possible_truncation)]
+                let seed = disp.seed ^ (0x9e37_79b9_u64.wrapping_mul(mi as u64 + 1));
+                let indices = statistics::sobol_indices(&fa, &fb, &fab, seed);
+                let per: BTreeMap<String, statistics::InputSensitivity> = groups
+                    .iter()
+                    .zip(indices)
+                    .map(|(group, s)| (group.name.clone(), s))
+                    .collect();
+                sensitivity.insert((*m).to_owned(), per);
             }
             format!(
-                "first-order Sobol indices by pick-freeze (Saltelli et al. 2010), {} runs: {} samples times {} groups + 2",
+                "first-order (centred, Saltelli et al. 2010) and total (Jansen 1999) Sobol indices by pick-freeze with bootstrap 95 % intervals, {} runs: {} samples times {} groups + 2",
                 plan.runs.len(),
                 n,
                 groups.len()

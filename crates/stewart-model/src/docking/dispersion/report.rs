@@ -77,7 +77,7 @@ pub struct DispersionReport {
     /// The probability that the loop is stable, when asked.
     pub stable_probability: Option<Proportion>,
     /// Each metric's sensitivity to each input (or group).
-    pub sensitivity: BTreeMap<String, BTreeMap<String, Option<f64>>>,
+    pub sensitivity: BTreeMap<String, BTreeMap<String, super::statistics::InputSensitivity>>,
     /// How it was estimated.
     pub sensitivity_method: String,
     /// The worst case.

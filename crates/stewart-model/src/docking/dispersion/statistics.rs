@@ -1,6 +1,16 @@
 //! The statistics of a dispersion: mean, spread, percentiles with distribution-free confidence
-//! intervals, histograms, a proportion's Wilson interval, rank correlations and first-order
-//! Sobol indices by pick-freeze.
+//! intervals, histograms, a proportion's Wilson interval, rank correlations with Fisher's
+//! interval, and first-order and total Sobol indices by pick-freeze with bootstrap intervals.
+//!
+//! The Sobol estimators (Saltelli et al. 2010, Table 2; Jansen 1999), on outputs `f_A`, `f_B` at
+//! two independent point sets and `f_ABi` at A with input i's coordinates from B, `f0` and `V`
+//! the mean and variance of `f_A` and `f_B` together:
+//! first order `S_i = mean((f_B - f0) (f_ABi - f_A)) / V` (centred: without `- f0` the estimate
+//! carries the output's mean squared into its noise, 3 to 5 times the spread for a metric far
+//! from zero; SALib centres the same way), total `ST_i = mean((f_A - f_ABi)^2) / (2 V)`. Each
+//! index's 95 % interval is the percentile interval of [`BOOTSTRAP_REPLICATES`] bootstrap
+//! resamples of the sample rows (the same rows for `f_A`, `f_B` and every `f_ABi`), from a fixed
+//! seed, so a report repeats exactly.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,6 +21,48 @@ pub const CONFIDENCE: f64 = 0.95;
 
 /// Bins of a histogram.
 pub const HISTOGRAM_BINS: usize = 20;
+
+/// Bootstrap resamples behind each Sobol index's and the spread's interval.
+pub const BOOTSTRAP_REPLICATES: usize = 300;
+
+/// A metric whose variance is below this fraction of its mean square does not vary (a lossless
+/// contact's restitution varies by rounding alone): it has no sensitivity to anything.
+pub const NO_SPREAD_RELATIVE_VARIANCE: f64 = 1e-20;
+
+/// An estimate with its 95 % confidence interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    /// The estimate.
+    pub estimate: f64,
+    /// Its 95 % confidence interval `[lo, hi]`.
+    pub interval: [f64; 2],
+}
+
+/// One metric's sensitivity to one input (or group): the first-order and total Sobol indices
+/// (`--sensitivity sobol`) or the rank correlation (`rank`), each with its interval; where an
+/// index does not exist (the metric does not vary, too few samples), `None` and the reason.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct InputSensitivity {
+    /// The first-order Sobol index: the share of the metric's variance this input explains alone.
+    pub first: Option<Estimate>,
+    /// The total Sobol index: its share with every interaction it takes part in (near 0: the
+    /// input may be fixed).
+    pub total: Option<Estimate>,
+    /// Spearman's rank correlation (the rank method).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rank_correlation: Option<Estimate>,
+    /// Why an index is missing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+impl InputSensitivity {
+    /// The headline number: the first-order index, else the rank correlation.
+    pub fn headline(&self) -> Option<f64> {
+        self.first.or(self.rank_correlation).map(|e| e.estimate)
+    }
+}
 
 /// A histogram: `counts[i]` values in `[edges[i], edges[i + 1])` (the last bin closed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,12 +80,21 @@ pub struct Summary {
     pub count: usize,
     /// Mean.
     pub mean: f64,
+    /// The mean's 95 % confidence interval (normal, `sd / sqrt(n)`).
+    #[serde(default)]
+    pub mean_ci: [f64; 2],
     /// Standard deviation (n - 1).
     pub sd: f64,
+    /// The standard deviation's 95 % confidence interval (bootstrap percentile).
+    #[serde(default)]
+    pub sd_ci: [f64; 2],
     /// 5th percentile.
     pub p5: f64,
     /// Median.
     pub p50: f64,
+    /// The median's 95 % confidence interval (order statistics).
+    #[serde(default)]
+    pub p50_ci: [f64; 2],
     /// 95th percentile.
     pub p95: f64,
     /// The 5th percentile's 95 % confidence interval (order statistics).
@@ -134,12 +195,17 @@ pub fn summarize(values: &[f64]) -> Option<Summary> {
     } else {
         0.0
     };
+    let z = normal_quantile(0.5 + CONFIDENCE / 2.0);
+    let half = z * sd / nf.sqrt();
     Some(Summary {
         count: n,
         mean,
+        mean_ci: [mean - half, mean + half],
         sd,
+        sd_ci: sd_interval(&sorted),
         p5: quantile_sorted(&sorted, 0.05),
         p50: quantile_sorted(&sorted, 0.5),
+        p50_ci: quantile_interval(&sorted, 0.5),
         p95: quantile_sorted(&sorted, 0.95),
         p5_ci: quantile_interval(&sorted, 0.05),
         p95_ci: quantile_interval(&sorted, 0.95),
@@ -235,24 +301,175 @@ pub fn spearman(x: &[f64], y: &[f64]) -> Option<f64> {
     correlation(&ranks(x), &ranks(y))
 }
 
-/// The first-order Sobol index of an input by pick-freeze (Saltelli et al. 2010): `f_a`, `f_b`
-/// the outputs at two independent point sets, `f_ab` at A with that input's coordinates taken
-/// from B. `V_i = mean(f_B (f_AB - f_A))` over the variance of `f_A` and `f_B` together.
-pub fn first_order_index(f_a: &[f64], f_b: &[f64], f_ab: &[f64]) -> Option<f64> {
-    let n = f_a.len().min(f_b.len()).min(f_ab.len());
-    if n < 2 {
+/// Spearman's rank correlation with its interval (Fisher's z, the standard error
+/// `sqrt(1.06 / (n - 3))` of Fieller, Hartley and Pearson 1957).
+pub fn spearman_estimate(x: &[f64], y: &[f64]) -> InputSensitivity {
+    let n = x.len().min(y.len());
+    match spearman(x, y) {
+        Some(r) if n > 3 => {
+            #[allow(clippy::cast_precision_loss)]
+            let se = (1.06 / (n as f64 - 3.0)).sqrt();
+            let z = normal_quantile(0.5 + CONFIDENCE / 2.0);
+            let centre = r.clamp(-1.0 + 1e-15, 1.0 - 1e-15).atanh();
+            InputSensitivity {
+                // (At |r| = 1 the transform saturates: the interval holds r itself.)
+                rank_correlation: Some(Estimate {
+                    estimate: r,
+                    interval: [
+                        (centre - z * se).tanh().min(r),
+                        (centre + z * se).tanh().max(r),
+                    ],
+                }),
+                ..InputSensitivity::default()
+            }
+        }
+        _ => InputSensitivity {
+            reason: Some(if n <= 3 {
+                "fewer than four samples".to_owned()
+            } else {
+                "the metric or the input does not vary over the samples".to_owned()
+            }),
+            ..InputSensitivity::default()
+        },
+    }
+}
+
+/// The first-order and total Sobol indices of each group by pick-freeze (see the module
+/// documentation): `f_a`, `f_b` at two independent point sets, `f_ab[g]` at A with group g's
+/// coordinates from B, all on the same rows. `seed`: the bootstrap's.
+pub fn sobol_indices(
+    f_a: &[f64],
+    f_b: &[f64],
+    f_ab: &[Vec<f64>],
+    seed: u64,
+) -> Vec<InputSensitivity> {
+    use rand::{Rng as _, SeedableRng as _};
+    let n = f_ab
+        .iter()
+        .map(Vec::len)
+        .fold(f_a.len().min(f_b.len()), usize::min);
+    let missing = |why: &str| InputSensitivity {
+        reason: Some(why.to_owned()),
+        ..InputSensitivity::default()
+    };
+    if n < 4 {
+        return vec![missing("fewer than four samples where the metric is defined"); f_ab.len()];
+    }
+    let rows: Vec<usize> = (0..n).collect();
+    let Some(point) = sobol_at(f_a, f_b, f_ab, &rows) else {
+        return vec![
+            missing(
+                "the metric does not vary over the samples (its variance is below 1e-20 of its \
+                 mean square): no input moves it, and no index exists"
+            );
+            f_ab.len()
+        ];
+    };
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut boots: Vec<Vec<(f64, f64)>> =
+        vec![Vec::with_capacity(BOOTSTRAP_REPLICATES); f_ab.len()];
+    let mut resample = vec![0usize; n];
+    for _ in 0..BOOTSTRAP_REPLICATES {
+        for r in &mut resample {
+            *r = rng.random_range(0..n);
+        }
+        if let Some(b) = sobol_at(f_a, f_b, f_ab, &resample) {
+            for (g, v) in b.into_iter().enumerate() {
+                boots[g].push(v);
+            }
+        }
+    }
+    point
+        .into_iter()
+        .zip(boots)
+        .map(|((first, total), b)| {
+            let (mut fs, mut ts): (Vec<f64>, Vec<f64>) = b.into_iter().unzip();
+            InputSensitivity {
+                first: Some(Estimate {
+                    estimate: first,
+                    interval: percentile_interval(&mut fs),
+                }),
+                total: Some(Estimate {
+                    estimate: total,
+                    interval: percentile_interval(&mut ts),
+                }),
+                ..InputSensitivity::default()
+            }
+        })
+        .collect()
+}
+
+/// Every group's (first, total) on the rows `rows`; `None` when the metric does not vary there.
+fn sobol_at(
+    f_a: &[f64],
+    f_b: &[f64],
+    f_ab: &[Vec<f64>],
+    rows: &[usize],
+) -> Option<Vec<(f64, f64)>> {
+    #[allow(clippy::cast_precision_loss)]
+    let nf = rows.len() as f64;
+    let f0 = rows.iter().map(|&j| f_a[j] + f_b[j]).sum::<f64>() / (2.0 * nf);
+    let var = rows
+        .iter()
+        .map(|&j| (f_a[j] - f0).powi(2) + (f_b[j] - f0).powi(2))
+        .sum::<f64>()
+        / (2.0 * nf - 1.0);
+    let square = rows
+        .iter()
+        .map(|&j| f_a[j] * f_a[j] + f_b[j] * f_b[j])
+        .sum::<f64>()
+        / (2.0 * nf);
+    if !(var.is_finite() && var > NO_SPREAD_RELATIVE_VARIANCE * square && var > 0.0) {
         return None;
+    }
+    Some(
+        f_ab.iter()
+            .map(|ab| {
+                let (mut v1, mut vt) = (0.0, 0.0);
+                for &j in rows {
+                    v1 += (f_b[j] - f0) * (ab[j] - f_a[j]);
+                    vt += (f_a[j] - ab[j]).powi(2);
+                }
+                (v1 / nf / var, vt / (2.0 * nf) / var)
+            })
+            .collect(),
+    )
+}
+
+/// The 2.5 and 97.5 percentiles of `values` (sorted here).
+fn percentile_interval(values: &mut [f64]) -> [f64; 2] {
+    values.sort_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - CONFIDENCE);
+    [
+        quantile_sorted(values, tail),
+        quantile_sorted(values, 1.0 - tail),
+    ]
+}
+
+/// The standard deviation's bootstrap percentile interval (a fixed seed: a report repeats).
+fn sd_interval(values: &[f64]) -> [f64; 2] {
+    use rand::{Rng as _, SeedableRng as _};
+    let n = values.len();
+    if n < 2 {
+        return [0.0, 0.0];
     }
     #[allow(clippy::cast_precision_loss)]
     let nf = n as f64;
-    let all: Vec<f64> = f_a[..n].iter().chain(&f_b[..n]).copied().collect();
-    let mean = all.iter().sum::<f64>() / (2.0 * nf);
-    let var = all.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (2.0 * nf - 1.0);
-    if var <= 0.0 || !var.is_finite() {
-        return None;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(0x5d_u64 ^ n as u64);
+    let mut sds = Vec::with_capacity(BOOTSTRAP_REPLICATES);
+    for _ in 0..BOOTSTRAP_REPLICATES {
+        let (mut s, mut s2) = (0.0, 0.0);
+        let pick: Vec<f64> = (0..n).map(|_| values[rng.random_range(0..n)]).collect();
+        for v in &pick {
+            s += v;
+        }
+        let mean = s / nf;
+        for v in &pick {
+            s2 += (v - mean).powi(2);
+        }
+        sds.push((s2 / (nf - 1.0)).sqrt());
     }
-    let vi = (0..n).map(|j| f_b[j] * (f_ab[j] - f_a[j])).sum::<f64>() / nf;
-    Some(vi / var)
+    percentile_interval(&mut sds)
 }
 
 #[cfg(test)]
