@@ -1548,6 +1548,30 @@ fn a_closed_pipe_ends_quietly() {
     }
 }
 
+/// Issue 38, item 5: a sample drawn outside a setting's range names the input, the value drawn
+/// and the range, not a "numerical failure".
+#[test]
+fn a_drawn_sample_out_of_range_names_the_input_and_its_range() {
+    let (code, _, err) = stewart(&[
+        "dock",
+        "--facility",
+        "ideal",
+        "--vary",
+        "contact_damping_n_s_per_m=normal:100:1000",
+        "--samples",
+        "50",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!err.contains("numerical failure"), "{err}");
+    assert!(
+        err.contains("contact_damping_n_s_per_m = -")
+            && err.contains("from 0 to")
+            && err.contains("truncnormal"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
 /// Issue 38, item 5: `--compensation`'s help names every compensator of the engine's list; a
 /// repeated `--vary NAME=...` is refused by name; the dispersion's progress is not written to
 /// a stderr that is not a terminal.

@@ -236,15 +236,19 @@ fn dispersion(
         stability: a.stability,
         envelope,
     };
-    // The progress line only on a terminal: a log or a pipe gets nothing.
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    // A progress bar only on a terminal (indicatif draws nothing elsewhere): a log or a pipe
+    // gets nothing.
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "dispersion: {bar:40} {pos} / {len} runs, {elapsed} (about {eta} left)",
+    ) {
+        bar.set_style(style);
+    }
     let progress = |done: usize, all: usize| {
-        if !terminal {
-            return;
-        }
-        eprint!("\rdispersion: {done} / {all} runs");
+        bar.set_length(all as u64);
+        bar.set_position(done as u64);
         if done == all {
-            eprintln!();
+            bar.finish();
         }
     };
     let report = run_dispersion(params, settings, &disp, &progress)?;

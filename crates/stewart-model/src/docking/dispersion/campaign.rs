@@ -76,6 +76,18 @@ fn run_one(
     values: &[(String, f64)],
 ) -> Result<Outcome, ModelError> {
     evaluate(params, settings, values, disp.stability).map_err(|e| {
+        // A drawn value outside a setting's range: say which input, which value and the range.
+        if let ModelError::OutOfRange { field, allowed, .. } = &e
+            && let Some((name, value)) = values.iter().find(|(k, _)| k == field)
+        {
+            return ModelError::Parse {
+                what: format!("--vary {name}"),
+                message: format!(
+                    "the dispersion drew {name} = {value:.6e}, outside its range ({allowed}); \
+                     bound its distribution (uniform:LO:HI, or truncnormal:MEAN:SD:LO:HI)"
+                ),
+            };
+        }
         let at: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v:.6e}")).collect();
         ModelError::Numerical(format!("the run at {}: {e}", at.join(", ")))
     })
