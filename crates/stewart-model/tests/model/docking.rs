@@ -520,6 +520,76 @@ fn touches_are_located_where_penetration_and_force_turn_positive() {
     );
 }
 
+/// Issue 38, item 6: grazing touches. Over the virtual-compliance map's range (the platform,
+/// delay 0 to 30 ms, contact stiffness 1e4 to 1e6 N/m, 1 s runs; 9 x 7 cells here), every time
+/// the recorded motion (d and F by central differences, 10 us samples) closes the contact after
+/// an event, the engine's next touch is within two samples of it: none is missed because the
+/// contact closed and opened again inside one step (the step's ends read open both times).
+#[test]
+fn no_touch_is_missed_inside_a_step_over_the_virtual_compliance_map() {
+    let p = Parameters::paper();
+    let dt = 1e-5;
+    let (mut touches, mut missed) = (0usize, Vec::new());
+    for i in 0..9 {
+        for j in 0..7 {
+            let s = DockingSettings {
+                compensator: Compensator::VirtualCompliance,
+                delay_s: 0.03 * f64::from(i) / 8.0,
+                contact_stiffness_n_per_m: 1e4 * 100f64.powf(f64::from(j) / 6.0),
+                t_end_s: 1.0,
+                ..DockingSettings::default()
+            };
+            let run = run_facility(&p, &s, Facility::Platform, Some(dt)).unwrap();
+            if run.metrics.diverged {
+                continue;
+            }
+            let series = run.series.unwrap();
+            let (k, c, gap) = (
+                s.contact_stiffness_n_per_m,
+                s.contact_damping_n_s_per_m,
+                s.gap_m,
+            );
+            let x3 = &series.x_m[2];
+            let n = series.len();
+            let closed_at = |i: usize| {
+                let d = x3[i] - gap;
+                let rate = (x3[i + 1] - x3[i - 1]) / (series.t_s[i + 1] - series.t_s[i - 1]);
+                d > 0.0 && k * d + c * rate > 0.0
+            };
+            // Each stretch the motion says is closed must begin at an engine touch.
+            let touch_times: Vec<f64> = run
+                .metrics
+                .events
+                .iter()
+                .filter(|e| e.kind == EventKind::Touch)
+                .map(|e| e.t_s)
+                .collect();
+            touches += touch_times.len();
+            let mut was = false;
+            for i in 1..n - 1 {
+                let now = closed_at(i);
+                if now && !was {
+                    let t = series.t_s[i];
+                    if !touch_times.iter().any(|&te| (te - t).abs() <= 2.0 * dt) {
+                        missed.push(format!(
+                            "delay {} s, k {:.0} N/m: the motion closes at {t} s",
+                            s.delay_s, k
+                        ));
+                    }
+                }
+                was = now;
+            }
+        }
+    }
+    assert!(touches > 100, "{touches} touches");
+    assert!(
+        missed.is_empty(),
+        "{} of {touches} touches missed or late: {:?}",
+        missed.len(),
+        &missed[..missed.len().min(5)]
+    );
+}
+
 /// A sample taken between two steps equals the state the engine carries across them: the
 /// series is continuous where nothing happens, and the contact force is zero before the touch.
 #[test]
