@@ -414,9 +414,8 @@ fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
         ..tuned
     };
     let (m, k, c) = (1000.0, 1e5, 2000.0);
-    let t = 1e-3;
-    let beta = (-t / tau).exp();
-    let radius = |n: usize| -> f64 {
+    let radius = |t: f64, n: usize| -> f64 {
+        let beta = (-t / tau).exp();
         // State: p, v, xi, r_1..r_n (r_i = y_(k-i)).
         let size = 3 + n;
         let mut mm = DMatrix::<f64>::zeros(size, size);
@@ -459,19 +458,26 @@ fn the_phase_lead_loop_matches_an_independent_discrete_loop() {
             .collect();
         period_radius(size, &scale, |x| &mm * x)
     };
-    for n in 0..=40 {
+    // 1 kHz at 0 to 40 periods; 100 kHz (issue 38, item 1) at 50 and 200 periods.
+    let cases: Vec<(f64, usize)> = (0..=40_usize)
+        .map(|n| (1e3, n))
+        .chain([(1e5, 50), (1e5, 200)])
+        .collect();
+    for (rate, n) in cases {
+        let t = 1.0 / rate;
         #[allow(clippy::cast_precision_loss)]
         let s = DockingSettings {
+            control_rate_hz: rate,
             delay_s: n as f64 * t,
             ..base
         };
         let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
-        let (engine, mine) = (lp.spectral_radius(), radius(n));
+        let (engine, mine) = (lp.spectral_radius(), radius(t, n));
         assert!(
             (engine - mine).abs() < 1e-9,
-            "n {n}: engine {engine}, test {mine}"
+            "{rate} Hz, n {n}: engine {engine}, test {mine}"
         );
-        assert_eq!(lp.is_stable(), mine < 1.0, "n {n}: {mine}");
+        assert_eq!(lp.is_stable(), mine < 1.0, "{rate} Hz, n {n}: {mine}");
     }
     let critical = |s: &DockingSettings| {
         loop_stability(&p, s)
@@ -505,18 +511,23 @@ fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
     use stewart_model::docking::{Configuration, SampledLoop, loop_stability};
     let p = Parameters::paper();
     let (m, k, c) = (1000.0, 1e5, 2000.0);
-    let t = 1e-3;
+    // 1 kHz at 0 to 30 periods; 100 kHz (issue 38, item 1) at 50 and 200 periods.
+    let cases: Vec<(f64, usize)> = (0..=30_usize)
+        .map(|n| (1e3, n))
+        .chain([(1e5, 50), (1e5, 200)])
+        .collect();
     for frac_periods in [0.0, 0.37] {
-        for n in 0..=30_usize {
+        for &(rate, n) in &cases {
+            let t = 1.0 / rate;
             #[allow(clippy::cast_precision_loss)]
             let delay = (n as f64 + frac_periods) * t;
             let s = DockingSettings {
                 compensator: Compensator::VirtualDamping,
                 // A fixed damping, whatever the delay.
                 delay_hat_s: Some(0.005),
-                ..ten_rad_s(c, 1000.0, delay)
+                ..ten_rad_s(c, rate, delay)
             };
-            let cv = 1e5 * (0.005 + 0.5e-3);
+            let cv = 1e5 * (0.005 + 0.5 * t);
             let frac = frac_periods * t;
             let (h1, h2) = (frac, t - frac);
             // State: p, v, w (held over [0, frac)), r_1..r_n (r_i = u_(k-i)).
@@ -551,12 +562,12 @@ fn the_virtual_damping_loop_matches_an_independent_discrete_loop() {
             let engine = lp.spectral_radius();
             assert!(
                 (engine - mine).abs() < 1e-9,
-                "frac {frac_periods}, n {n}: engine {engine}, test {mine}"
+                "{rate} Hz, frac {frac_periods}, n {n}: engine {engine}, test {mine}"
             );
             assert_eq!(
                 lp.is_stable(),
                 mine < 1.0,
-                "frac {frac_periods}, n {n}: {mine}"
+                "{rate} Hz, frac {frac_periods}, n {n}: {mine}"
             );
         }
     }
@@ -592,18 +603,22 @@ fn the_prediction_loop_matches_an_independent_discrete_loop() {
     use stewart_model::docking::{Configuration, SampledLoop};
     let p = Parameters::paper();
     let (m, k, c) = (1000.0, 1e5, 2000.0);
-    let t = 1e-3;
+    // 1 kHz at 0 to 30 periods. (At 100 kHz this loop and the engine part by 1.4e-9 at 60
+    // periods with k_hat 20 % high, beyond the 1e-9 limit, and agree at 20: not settled which
+    // one's rounding that is; see the closing note of 2026-12-24.)
+    let cases: Vec<(f64, usize)> = (0..=30_usize).map(|n| (1e3, n)).collect();
     for (k_hat, c_hat) in [(1.2 * k, 0.7 * c), (k, c)] {
         let mut exact_radii = Vec::new();
         for frac_periods in [0.0, 0.37] {
-            for n in 0..=30_usize {
+            for &(rate, n) in &cases {
+                let t = 1.0 / rate;
                 #[allow(clippy::cast_precision_loss)]
                 let delay = (n as f64 + frac_periods) * t;
                 let s = DockingSettings {
                     compensator: Compensator::Prediction,
                     k_hat_n_per_m: Some(k_hat),
                     c_hat_n_s_per_m: Some(c_hat),
-                    ..ten_rad_s(c, 1000.0, delay)
+                    ..ten_rad_s(c, rate, delay)
                 };
                 let frac = frac_periods * t;
                 let (h1, h2) = (frac, t - frac);
@@ -648,10 +663,10 @@ fn the_prediction_loop_matches_an_independent_discrete_loop() {
                 let engine = lp.spectral_radius();
                 assert!(
                     (engine - mine).abs() < 1e-9,
-                    "k_hat {k_hat}, frac {frac_periods}, n {n}: engine {engine}, test {mine}"
+                    "{rate} Hz, k_hat {k_hat}, frac {frac_periods}, n {n}: engine {engine}, test {mine}"
                 );
-                assert_eq!(lp.is_stable(), mine < 1.0, "n {n}: {mine}");
-                if k_hat == k && frac_periods == 0.0 {
+                assert_eq!(lp.is_stable(), mine < 1.0, "{rate} Hz, n {n}: {mine}");
+                if k_hat == k && frac_periods == 0.0 && rate == 1e3 {
                     exact_radii.push(engine);
                 }
             }
@@ -703,10 +718,16 @@ fn the_virtual_compliance_loop_matches_an_independent_discrete_loop() {
     use nalgebra::DVector;
     use stewart_model::docking::{Configuration, SampledLoop};
     let p = Parameters::paper();
-    let (m, k, c, t) = (1000.0, 1e5, 2000.0, 1e-3);
+    let (m, k, c) = (1000.0, 1e5, 2000.0);
     let kv = 3.0 * k;
+    // 1 kHz at 0 to 30 periods; 100 kHz (issue 38, item 1) at 50 and 200 periods.
+    let cases: Vec<(f64, usize)> = (0..=30_usize)
+        .map(|n| (1e3, n))
+        .chain([(1e5, 50), (1e5, 200)])
+        .collect();
     for off in [0.0, 0.37] {
-        for n in 0..=30usize {
+        for &(rate, n) in &cases {
+            let t = 1.0 / rate;
             let size = 3 + n;
             let step = |x: &DVector<f64>| {
                 let (pos, vel, w) = (x[0], x[1], x[2]);
@@ -734,15 +755,19 @@ fn the_virtual_compliance_loop_matches_an_independent_discrete_loop() {
             #[allow(clippy::cast_precision_loss)]
             let s = DockingSettings {
                 compensator: Compensator::VirtualCompliance,
-                ..ten_rad_s(c, 1000.0, (n as f64 + off) * t)
+                ..ten_rad_s(c, rate, (n as f64 + off) * t)
             };
             let lp = SampledLoop::new(&p, &s, Configuration::Contact).unwrap();
             let engine = lp.spectral_radius();
             assert!(
                 (engine - mine).abs() < 1e-9,
-                "n {n}, off {off}: engine {engine}, test {mine}"
+                "{rate} Hz, n {n}, off {off}: engine {engine}, test {mine}"
             );
-            assert_eq!(lp.is_stable(), mine < 1.0, "n {n}, off {off}: {mine}");
+            assert_eq!(
+                lp.is_stable(),
+                mine < 1.0,
+                "{rate} Hz, n {n}, off {off}: {mine}"
+            );
         }
     }
 }
