@@ -1316,14 +1316,19 @@ fn dock_dispersion_json_contract() {
         let se = r["parameters"][name]["std_error"].as_f64().unwrap();
         let got = &d["inputs"][name];
         assert_eq!(got["distribution"], "calibrated");
-        // 400 draws: the mean within 4 standard errors of the mean, the sd within 20 %.
+        // 400 draws: the mean within 4 standard errors of the mean, the sd within 4 of its own
+        // standard errors (a sample sd's relative one is 1 / sqrt(2 (n - 1)) = 3.5 %: 14 %).
         let mean = got["sample_mean"].as_f64().unwrap();
         assert!(
             (mean - est).abs() < 4.0 * se / 20.0,
             "{name}: {mean} against {est}"
         );
         let sd = got["sample_sd"].as_f64().unwrap();
-        assert!((sd / se - 1.0).abs() < 0.2, "{name}: {sd} against {se}");
+        let rel_se = 1.0 / (2.0 * 399.0_f64).sqrt();
+        assert!(
+            (sd / se - 1.0).abs() < 4.0 * rel_se,
+            "{name}: {sd} against {se}"
+        );
     }
 
     // Bad input, by name.

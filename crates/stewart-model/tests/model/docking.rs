@@ -400,7 +400,8 @@ fn events_do_not_depend_on_the_output_step() {
 /// so the product's held-force correction matters. With a compensator the second arrival of the
 /// period is taken on the vehicle's state at mid-period (red when the period's start was used), and
 /// kept only when the period goes whole. Its events, restitution and peak equal the recorded
-/// run's (which steps piece by piece) to rounding, for each compensator that acts on arrivals.
+/// run's (which steps piece by piece) to rounding, for every compensator, the virtual
+/// compliance included.
 #[test]
 fn whole_periods_equal_piece_by_piece_stepping() {
     let p = Parameters::paper();
@@ -411,13 +412,9 @@ fn whole_periods_equal_piece_by_piece_stepping() {
         (Facility::Platform, 0.0037, 0.003),
         (Facility::Delay, 0.0064, 0.003),
     ];
-    let compensators = [
-        Compensator::None,
-        Compensator::VirtualDamping,
-        Compensator::Prediction,
-        Compensator::PhaseLead,
-        Compensator::Passivity,
-    ];
+    // Every compensator (issue 40, item 9: the virtual compliance too; on the platform its
+    // metrics-only path is then compared with the piece-by-piece run with outputs).
+    let compensators = Compensator::ALL;
     for ((facility, delay, stroke), compensator) in
         cases.into_iter().flat_map(|c| compensators.map(|k| (c, k)))
     {
