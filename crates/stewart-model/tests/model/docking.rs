@@ -476,18 +476,9 @@ fn touches_are_located_where_penetration_and_force_turn_positive() {
     let dt = 1e-5;
     let run = run_facility(&p, &s, Facility::Platform, Some(dt)).unwrap();
     let series = run.series.unwrap();
-    let (k, c, gap) = (
-        s.contact_stiffness_n_per_m,
-        s.contact_damping_n_s_per_m,
-        s.gap_m,
-    );
-    let x3 = &series.x_m[2];
+    let (x3, gap) = (&series.x_m[2], s.gap_m);
     let n = series.len();
-    let closed_at = |i: usize| {
-        let d = x3[i] - gap;
-        let rate = (x3[i + 1] - x3[i - 1]) / (series.t_s[i + 1] - series.t_s[i - 1]);
-        d > 0.0 && k * d + c * rate > 0.0
-    };
+    let closed_at = |i: usize| closed_in_motion(&s, &series, i);
     let mut after = 0.0;
     let (mut touches, mut pressed) = (0, 0);
     for e in &run.metrics.events {
@@ -517,6 +508,20 @@ fn touches_are_located_where_penetration_and_force_turn_positive() {
     );
 }
 
+/// Whether the recorded motion says the contact (on m3) is closed at sample `i`: the
+/// penetration `d = x3 - gap` and the Kelvin-Voigt force `k d + c d'` both positive, `d'` by
+/// central differences.
+fn closed_in_motion(
+    s: &DockingSettings,
+    series: &stewart_model::docking::DockingSeries,
+    i: usize,
+) -> bool {
+    let x3 = &series.x_m[2];
+    let d = x3[i] - s.gap_m;
+    let rate = (x3[i + 1] - x3[i - 1]) / (series.t_s[i + 1] - series.t_s[i - 1]);
+    d > 0.0 && s.contact_stiffness_n_per_m * d + s.contact_damping_n_s_per_m * rate > 0.0
+}
+
 /// Issue 38, item 6: grazing touches. Over the virtual-compliance map's range (the platform,
 /// delay 0 to 30 ms, contact stiffness 1e4 to 1e6 N/m, 1 s runs; 9 x 7 cells here), every time
 /// the recorded motion (d and F by central differences, 10 us samples) closes the contact after
@@ -541,18 +546,9 @@ fn no_touch_is_missed_inside_a_step_over_the_virtual_compliance_map() {
                 continue;
             }
             let series = run.series.unwrap();
-            let (k, c, gap) = (
-                s.contact_stiffness_n_per_m,
-                s.contact_damping_n_s_per_m,
-                s.gap_m,
-            );
-            let x3 = &series.x_m[2];
+            let k = s.contact_stiffness_n_per_m;
             let n = series.len();
-            let closed_at = |i: usize| {
-                let d = x3[i] - gap;
-                let rate = (x3[i + 1] - x3[i - 1]) / (series.t_s[i + 1] - series.t_s[i - 1]);
-                d > 0.0 && k * d + c * rate > 0.0
-            };
+            let closed_at = |i: usize| closed_in_motion(&s, &series, i);
             // Each stretch the motion says is closed must begin at an engine touch.
             let touch_times: Vec<f64> = run
                 .metrics
