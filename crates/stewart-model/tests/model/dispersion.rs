@@ -121,6 +121,78 @@ fn a_uniform_closing_velocity_through_the_ideal_facility_follows_exactly() {
     assert_eq!(r.capture_probability.successes, 0);
 }
 
+/// Issue 40, item 4: the intervals say what they claim. A uniform closing velocity (0.05 to 0.10
+/// m/s) through the ideal facility makes the peak force uniform (linear in it, the RK4 peak
+/// per m/s), so its true mean, median, 5th and 95th percentiles are known: over 200 seeds of 100
+/// random samples each 95 % interval (mean, median, p5, p95 and the sd's bootstrap one) covers
+/// its true value in at least 180 (nominal 190, a binomial 2.3 sd below; measured 188, 188, 193,
+/// 194 and 189). With 4000 random
+/// samples the 20-bin histogram of that uniform force is flat: its chi-square against equal
+/// counts below 43.8 (the 0.999 point of chi-square with 19 degrees of freedom).
+#[test]
+fn the_summary_intervals_cover_at_their_rate_and_a_uniform_histogram_is_flat() {
+    let s = ideal();
+    let (lo, hi) = (0.05, 0.10);
+    let (_, peak_per_v, _) = impact(
+        s.vehicle_mass_kg,
+        s.contact_stiffness_n_per_m,
+        s.contact_damping_n_s_per_m,
+        1.0,
+    );
+    let q = |p: f64| peak_per_v * (lo + p * (hi - lo));
+    let sd_true = peak_per_v * (hi - lo) / 12f64.sqrt();
+    let run = |samples: usize, seed: u64| {
+        let disp = DispersionSettings {
+            inputs: vec![vary(
+                "closing_velocity_m_s",
+                Distribution::Uniform { lo, hi },
+            )],
+            samples,
+            seed,
+            ..DispersionSettings::default()
+        };
+        run_dispersion(&Parameters::paper(), &s, &disp, &quiet).unwrap()
+    };
+    let inside = |i: [f64; 2], x: f64| i[0] <= x && x <= i[1];
+    let mut covered = [0usize; 5];
+    for seed in 0..200 {
+        let r = run(100, seed);
+        let m = &r.metrics["peak_contact_force_n"];
+        for (k, hit) in [
+            inside(m.mean_ci, q(0.5)),
+            inside(m.p50_ci, q(0.5)),
+            inside(m.p5_ci, q(0.05)),
+            inside(m.p95_ci, q(0.95)),
+            inside(m.sd_ci, sd_true),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            covered[k] += usize::from(hit);
+        }
+    }
+    let names = ["mean", "median", "p5", "p95", "sd"];
+    for k in 0..5 {
+        assert!(
+            covered[k] >= 180,
+            "{}: covered {} of 200 {covered:?}",
+            names[k],
+            covered[k]
+        );
+    }
+    let r = run(4000, 11);
+    let h = &r.metrics["peak_contact_force_n"].histogram;
+    #[allow(clippy::cast_precision_loss)]
+    let expected = 4000.0 / h.counts.len() as f64;
+    #[allow(clippy::cast_precision_loss)]
+    let chi2: f64 = h
+        .counts
+        .iter()
+        .map(|&c| (c as f64 - expected).powi(2) / expected)
+        .sum();
+    assert!(chi2 < 43.8, "chi-square {chi2}: {:?}", h.counts);
+}
+
 /// A normal contact damping (2000 +- 100 N s/m) through the ideal facility, 4096 random
 /// samples: the restitution's spread is the delta method's |de/dc| 100 (the derivative from the
 /// RK4 reference by central differences) to 5 %, and its mean the RK4 value within four standard
