@@ -524,8 +524,9 @@ fn check_intervals(s: &DockingSettings) {
 
 proptest! {
     #![proptest_config(crate::proptest_config(24))]
-    /// `stable` is "the delay lies in a stable interval", and for the delay facility it agrees
-    /// with the explicit matrix's eigenvalues built here (loops up to 80 eigenvalues).
+    /// `stable` is "the delay lies in a stable interval", and every case agrees with the
+    /// explicit matrix's eigenvalues built here: the delay facility in contact, the platform free
+    /// and in contact (loops up to 80 eigenvalues).
     #[test]
     fn stable_is_the_delay_inside_a_stable_interval(
         platform in any::<bool>(),
@@ -546,16 +547,31 @@ proptest! {
             ..DockingSettings::default()
         };
         check_intervals(&s);
-        if !platform {
-            let t = 1.0 / rate;
-            let (rho, _) = dominant(&discretise(&plant(&Parameters::paper(), &s, true), t, delay), t);
-            let st = loop_stability(&Parameters::paper(), &s).unwrap();
-            let contact = st.configuration(Configuration::Contact).unwrap();
+        // Every case against the test's own loop (issue 40, item 6): the delay facility in
+        // contact, the platform free and in contact (its plant from the paper's equations).
+        let t = 1.0 / rate;
+        let st = loop_stability(&Parameters::paper(), &s).unwrap();
+        let configurations: &[Configuration] = if platform {
+            &[Configuration::Free, Configuration::Contact]
+        } else {
+            &[Configuration::Contact]
+        };
+        for &configuration in configurations {
+            let contact = configuration == Configuration::Contact;
+            let d = discretise(&plant(&Parameters::paper(), &s, contact), t, delay);
+            // A sample that reads nothing (the compensated sensor, free): the block-triangular
+            // roots, which a Schur iteration on the whole matrix may not reach.
+            let rho = if d.c.iter().all(|&v| v == 0.0) {
+                open_loop_roots(&d).iter().map(|z| z.norm()).fold(0.0, f64::max)
+            } else {
+                dominant(&d, t).0
+            };
+            let engine = st.configuration(configuration).unwrap();
             if (rho - 1.0).abs() > 1e-9 {
-                prop_assert_eq!(contact.stable, rho < 1.0, "rho {}", rho);
+                prop_assert_eq!(engine.stable, rho < 1.0, "{:?}: rho {}", configuration, rho);
             }
-            prop_assert!((contact.spectral_radius - rho).abs() < 1e-8 * rho.max(1e-3),
-                "{} vs {}", contact.spectral_radius, rho);
+            prop_assert!((engine.spectral_radius - rho).abs() < 1e-8 * rho.max(1e-3),
+                "{:?}: {} vs {}", configuration, engine.spectral_radius, rho);
         }
     }
 }
