@@ -186,6 +186,7 @@ try {
   // 3. Recompute time over 30 slider-like edits of k4, three rounds; the least of the three
   // medians counts (on 2 cores the browser's own raster threads compete with the page).
   const rounds = [];
+  const allTimes = [];
   for (let round = 0; round < 3; round++) {
     const times = await app(page, () => {
       const out = [];
@@ -197,14 +198,17 @@ try {
     });
     times.sort((a, b) => a - b);
     rounds.push(times[15]);
+    allTimes.push(...times);
   }
   const median = Math.min(...rounds);
   metrics.median_recompute_ms = median;
   metrics.median_recompute_rounds_ms = rounds;
-  // The gate catches a real regression, not this machine's noise: the session-start build,
-  // served beside the current one and measured alternately, read 3.7 to 4.4 ms the same hour.
-  check("median recompute over 30 edits at most 5 ms (least of 3 rounds)", median <= 5,
-    `${median.toFixed(3)} ms (rounds ${rounds.map((t) => t.toFixed(2)).join(", ")})`);
+  // A measurement, not a gate (issue 40, item 10: 5 ms was within this machine's noise, 3.7 to
+  // 4.4 ms measured in one hour under SwiftShader). Gated is what is deterministic: every edit
+  // ran one recompute, whose time the app reports.
+  check("every one of the 30 x 3 edits ran a recompute (its time reported, not gated)",
+    allTimes.length === 90 && allTimes.every((t) => Number.isFinite(t) && t >= 0),
+    `median ${median.toFixed(3)} ms (rounds ${rounds.map((t) => t.toFixed(2)).join(", ")}), a measurement`);
 
   // 3b. The frame after an edit: what the user waits for beyond the recompute (building the
   // views and their figures, egui's layout, then the paint). Twelve edits of k4, the animation
