@@ -293,3 +293,40 @@ fn the_check_p_values_match_the_tables() {
         assert!((p / tail - 1.0).abs() < 1e-4, "normal at {z}: {p}");
     }
 }
+
+/// Issue 40, item 2 (its Ljung-Box part): `ljung_box` against statsmodels' `acorr_ljungbox` on
+/// the fixed series `scripts/ljung_box_compare.py` wrote with its results
+/// (`tests/model/reference/ljung_box.json`, statsmodels and numpy versions in the file): white
+/// noise, AR(1) at 0.5 and 0.9 and a 50 Hz hum in noise, 500 samples, lags 1 to 40. Q to 1e-10
+/// relative, p to 1e-8 relative or 1e-300 absolute (the tail of an AR(1) at 0.9 underflows).
+#[test]
+fn ljung_box_matches_statsmodels_on_the_committed_series() {
+    use stewart_model::calibrate::adequacy::ljung_box;
+    let text = include_str!("reference/ljung_box.json");
+    let doc: serde_json::Value = serde_json::from_str(text).unwrap();
+    let cases = doc["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 4);
+    for case in cases {
+        let name = case["name"].as_str().unwrap();
+        let x: Vec<f64> = case["series"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        for (i, lag) in case["lags"].as_array().unwrap().iter().enumerate() {
+            let h = usize::try_from(lag.as_u64().unwrap()).unwrap();
+            let (q, p) = ljung_box(&x, h);
+            let q_ref = case["q"][i].as_f64().unwrap();
+            let p_ref = case["p"][i].as_f64().unwrap();
+            assert!(
+                (q - q_ref).abs() <= 1e-10 * q_ref.abs(),
+                "{name}, {h} lags: Q {q} against statsmodels' {q_ref}"
+            );
+            assert!(
+                (p - p_ref).abs() <= 1e-8 * p_ref.abs() + 1e-300,
+                "{name}, {h} lags: p {p} against statsmodels' {p_ref}"
+            );
+        }
+    }
+}
