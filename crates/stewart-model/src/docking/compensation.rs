@@ -8,7 +8,8 @@
 //!
 //! - `virtual_damping`: `u = F_measured + c_v v` while its contact model (`k_hat`, `c_hat` on the
 //!   vehicle's own position and velocity) is closed, penetrating with a compressive force (the
-//!   facility's touch rule, [`super::contact::judged_in_contact`]), with `c_v = damping_gain k_hat (delay_hat + T / 2)`: the delayed spring
+//!   facility's touch rule, [`super::contact::judged_in_contact`]), with
+//!   `c_v = damping_gain k_hat (delay_hat + T / 2)`: the delayed spring
 //!   `k x(t - T) ~ k x - k T x'` has a negative damping `k T` (the hold adds half a period), which
 //!   this cancels to first order.
 //! - `prediction`: `u = F_model(now) + F_measured - F_model(now - delay_hat)`, the model a

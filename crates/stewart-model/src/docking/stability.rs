@@ -234,8 +234,12 @@ impl SampledLoop {
     }
 
     /// An open loop's roots apart from the origin's, as `z - 1`, free flight set apart: the
-    /// eigenvalues of `Phi - I` (`None` when the eigenvalue iteration does not settle).
+    /// eigenvalues of `Phi - I` (`None` for a loop with feedback, or when the eigenvalue
+    /// iteration does not settle).
     fn open_roots(&self) -> Option<(Vec<num_complex::Complex64>, usize)> {
+        if !self.has_no_feedback() {
+            return None;
+        }
         let rho = self.free_flight_radius();
         let all = self.poly.phi_eigenvalues_minus_one()?;
         let set_apart = all.iter().filter(|l| l.norm() <= rho).count();
@@ -248,7 +252,7 @@ impl SampledLoop {
     /// Whether every eigenvalue lies inside the unit circle, free flight set apart (an
     /// eigenvalue on the circle to rounding counts as unstable).
     pub fn is_stable(&self) -> bool {
-        if let Some((roots, _)) = self.open_roots().filter(|_| self.has_no_feedback()) {
+        if let Some((roots, _)) = self.open_roots() {
             // |1 + l| < 1, with 1 + l formed from l.
             return roots.iter().all(|l| (2.0 * l.re + l.norm_sqr()) < 0.0);
         }
@@ -261,7 +265,7 @@ impl SampledLoop {
     /// the number of eigenvalues set apart. An open loop whose only roots are the delay
     /// line's and free flight's has radius 0.
     pub fn dominant(&self) -> (f64, f64, usize) {
-        if let Some((roots, set_apart)) = self.open_roots().filter(|_| self.has_no_feedback()) {
+        if let Some((roots, set_apart)) = self.open_roots() {
             let one = num_complex::Complex64::new(1.0, 0.0);
             let best = roots
                 .iter()
